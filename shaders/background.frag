@@ -1,0 +1,11 @@
+#version 330 core
+// A subtle vertical gradient (sRGB endpoints, blended as written).
+uniform vec3 u_top;
+uniform vec3 u_bottom;
+
+in float v_height;
+out vec4 frag_color;
+
+void main() {
+    frag_color = vec4(mix(u_bottom, u_top, clamp(v_height, 0.0, 1.0)), 1.0);
+}

@@ -1,0 +1,55 @@
+#version 330 core
+// Blinn-Phong with a headlight, a fill light and a sky/ground ambient, computed in
+// linear light and written gamma-encoded. Normals that face away from the eye are
+// flipped, so open meshes and files with inconsistent winding are lit on both sides.
+uniform vec4 u_base_color;      // sRGB, 0..1
+uniform bool u_use_vertex_color;
+uniform bool u_use_texture;
+uniform bool u_flat;            // facet normals from screen-space derivatives
+uniform bool u_orthographic;
+uniform sampler2D u_texture;
+uniform vec4 u_override_color;  // a > 0: draw this colour unlit (wireframe overlay)
+
+in vec3 v_eye_pos;
+in vec3 v_normal;
+in vec4 v_color;
+in vec2 v_uv;
+
+out vec4 frag_color;
+
+vec3 to_linear(vec3 srgb) {
+    return mix(srgb / 12.92, pow((srgb + 0.055) / 1.055, vec3(2.4)), step(0.04045, srgb));
+}
+
+vec3 to_srgb(vec3 linear) {
+    linear = clamp(linear, 0.0, 1.0);
+    return mix(linear * 12.92, 1.055 * pow(linear, vec3(1.0 / 2.4)) - 0.055,
+               step(0.0031308, linear));
+}
+
+void main() {
+    if (u_override_color.a > 0.0) {
+        frag_color = vec4(u_override_color.rgb, 1.0);
+        return;
+    }
+    vec3 albedo = to_linear(u_base_color.rgb);
+    if (u_use_vertex_color) albedo *= to_linear(v_color.rgb);
+    if (u_use_texture) albedo *= to_linear(texture(u_texture, v_uv).rgb);
+
+    vec3 n = u_flat ? cross(dFdx(v_eye_pos), dFdy(v_eye_pos)) : v_normal;
+    n = length(n) > 0.0 ? normalize(n) : vec3(0.0, 0.0, 1.0);
+    vec3 to_eye = u_orthographic ? vec3(0.0, 0.0, 1.0) : normalize(-v_eye_pos);
+    if (dot(n, to_eye) < 0.0) n = -n;
+
+    const vec3 key_dir = normalize(vec3(-0.35, 0.45, 1.0));   // headlight, above-left of the eye
+    const vec3 fill_dir = normalize(vec3(0.8, -0.1, 0.35));   // from the right
+    float key = max(dot(n, key_dir), 0.0);
+    float fill = max(dot(n, fill_dir), 0.0);
+    vec3 half_vec = normalize(key_dir + to_eye);
+    float spec = key > 0.0 ? pow(max(dot(n, half_vec), 0.0), 48.0) : 0.0;
+    float sky = 0.5 + 0.5 * n.y;
+    vec3 ambient = mix(vec3(0.06, 0.055, 0.05), vec3(0.13, 0.14, 0.16), sky);
+
+    vec3 color = albedo * (ambient + 0.72 * key + 0.25 * fill) + vec3(0.15 * spec);
+    frag_color = vec4(to_srgb(color), 1.0);
+}

@@ -1,0 +1,16 @@
+#version 330 core
+// Points and lines: colour only, sized in framebuffer pixels.
+uniform mat4 u_view;
+uniform mat4 u_proj;
+uniform float u_point_size;
+
+in vec3 in_position;
+in vec4 in_color;
+
+out vec4 v_color;
+
+void main() {
+    v_color = in_color;
+    gl_Position = u_proj * u_view * vec4(in_position, 1.0);
+    gl_PointSize = u_point_size;
+}

@@ -1,0 +1,34 @@
+"""orbitview: a fast, solid 3D mesh viewer with a quaternion trackball and headless EGL rendering.
+
+Imports are lazy so that `import orbitview` (and the CLI's start-up) stays cheap: the
+heavy modules (trimesh, moderngl) load only when a name that needs them is used.
+"""
+
+from __future__ import annotations
+
+from importlib import import_module
+from typing import Any
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "Camera": "orbitview.camera",
+    "CameraManipulator": "orbitview.manipulator",
+    "Renderer": "orbitview.renderer",
+    "OffscreenRenderer": "orbitview.headless",
+    "render": "orbitview.headless",
+    "load": "orbitview.loader",
+    "show": "orbitview.window",
+    "slerp": "orbitview.rotation",
+    "squad": "orbitview.rotation",
+    "SquadPath": "orbitview.rotation",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'orbitview' has no attribute {name!r}")
+    return getattr(import_module(module), name)

@@ -1,0 +1,159 @@
+"""The camera: a small value object that turns a target, a distance and one unit
+quaternion into view and projection matrices.
+
+Conventions (used everywhere in orbitview):
+- right-handed world, +y up; the eye looks down its own -z axis;
+- `fov_y` is the vertical field of view in degrees; every other angle is in radians;
+- quaternions are `glm.quat`, stored w-first (`glm.quat(w, x, y, z)`);
+- `orientation` rotates the world about `target` into the eye's frame, so
+  view = lookAt(eye on +z at distance, origin, +y up) * mat4(orientation) * translate(-target).
+
+The camera is immutable: every change makes a new one (`dataclasses.replace` or the
+`with_*` helpers), so the manipulator's history and saved views are plain values.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from pyglm import glm
+import numpy as np
+
+PERSPECTIVE = "perspective"
+ORTHOGRAPHIC = "orthographic"
+PROJECTIONS = (PERSPECTIVE, ORTHOGRAPHIC)
+
+#: How much room `fit` leaves around the bounding sphere (1.0 = touching the frame).
+FIT_MARGIN = 1.05
+
+_EYE_UP = glm.vec3(0.0, 1.0, 0.0)
+_ORIGIN = glm.vec3(0.0, 0.0, 0.0)
+
+
+def _vec3(value: Any) -> glm.vec3:
+    return glm.vec3(*(float(v) for v in value))
+
+
+def _quat(value: Any) -> glm.quat:
+    if isinstance(value, glm.quat):
+        q = glm.quat(value)
+    else:
+        w, x, y, z = (float(v) for v in value)
+        q = glm.quat(w, x, y, z)
+    # float32 normalize is not idempotent: keep an already-unit quaternion bit for bit, so
+    # `replace(camera, distance=...)` does not nudge the orientation.
+    return q if abs(glm.length(q) - 1.0) <= 5e-7 else glm.normalize(q)
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Where the viewer looks from. All fields are plain values; methods never mutate."""
+
+    target: glm.vec3 = field(default_factory=lambda: glm.vec3(0.0))
+    distance: float = 3.0
+    orientation: glm.quat = field(default_factory=glm.quat)
+    fov_y: float = 45.0
+    projection: str = PERSPECTIVE
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "target", _vec3(self.target))
+        object.__setattr__(self, "orientation", _quat(self.orientation))
+        object.__setattr__(self, "distance", float(self.distance))
+        object.__setattr__(self, "fov_y", float(self.fov_y))
+        if not (math.isfinite(self.distance) and self.distance > 0.0):
+            raise ValueError(f"camera distance must be finite and > 0, got {self.distance}")
+        if not 0.0 < self.fov_y < 180.0:
+            raise ValueError(f"fov_y must be in (0, 180) degrees, got {self.fov_y}")
+        if self.projection not in PROJECTIONS:
+            raise ValueError(f"projection must be one of {PROJECTIONS}, got {self.projection!r}")
+
+    # --- matrices -------------------------------------------------------------------
+    def view_matrix(self) -> glm.mat4:
+        """World -> eye: lookAt(+z * distance) * mat4(orientation) * translate(-target)."""
+        look = glm.lookAt(glm.vec3(0.0, 0.0, self.distance), _ORIGIN, _EYE_UP)
+        return look * glm.mat4_cast(self.orientation) * glm.translate(-self.target)
+
+    def projection_matrix(
+        self, aspect: float, near: float | None = None, far: float | None = None
+    ) -> glm.mat4:
+        """Eye -> clip for a viewport of width/height `aspect`.
+
+        Without explicit planes, near/far bracket a unit-ish scene around the target;
+        the renderer passes planes computed from the scene radius (`clip_planes`).
+        """
+        aspect = aspect if math.isfinite(aspect) and aspect > 0 else 1.0
+        if near is None or far is None:
+            near, far = self.clip_planes(self.distance * 0.5)
+        if self.projection == ORTHOGRAPHIC:
+            half_h = self.ortho_half_height()
+            half_w = half_h * aspect
+            return glm.ortho(-half_w, half_w, -half_h, half_h, near, far)
+        return glm.perspective(math.radians(self.fov_y), aspect, near, far)
+
+    def ortho_half_height(self) -> float:
+        """Half the height the orthographic view shows: what perspective shows at the target."""
+        return self.distance * math.tan(math.radians(self.fov_y) / 2.0)
+
+    def clip_planes(self, radius: float) -> tuple[float, float]:
+        """Near and far planes for a scene of bounding-sphere `radius` around the target.
+
+        Near hugs the sphere but never comes closer than a thousandth of the far plane,
+        which keeps 24-bit depth precise for huge and tiny models alike.
+        """
+        radius = radius if math.isfinite(radius) and radius > 0 else self.distance
+        far = self.distance + radius * 1.5
+        if self.projection == ORTHOGRAPHIC:
+            # Orthographic depth is linear, and a plane behind the eye is fine.
+            return self.distance - radius * 1.5, far
+        return max(self.distance - radius * 1.5, far * 1e-3), far
+
+    @property
+    def eye(self) -> glm.vec3:
+        """The eye position in world space."""
+        return self.target + glm.inverse(self.orientation) * glm.vec3(0.0, 0.0, self.distance)
+
+    def rotation_matrix(self) -> np.ndarray:
+        """The 3x3 world -> eye rotation as a numpy array (rows are the eye axes)."""
+        m = glm.mat3_cast(self.orientation)
+        return np.array(m.to_list(), dtype=np.float64).T
+
+    # --- framing --------------------------------------------------------------------
+    def fit(self, bounds: Any, aspect: float = 1.0, margin: float = FIT_MARGIN) -> Camera:
+        """A camera with the same orientation that frames the box `bounds` = (min, max).
+
+        The bounding sphere fills the narrower field of view, with `margin` to spare.
+        """
+        lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+        centre = (lo + hi) / 2.0
+        radius = float(np.linalg.norm(hi - lo)) / 2.0
+        if not math.isfinite(radius) or radius <= 0.0:
+            radius = 1.0
+        half_fov = math.radians(self.fov_y) / 2.0
+        if math.isfinite(aspect) and 0 < aspect < 1.0:
+            half_fov = math.atan(math.tan(half_fov) * aspect)
+        distance = radius * margin / math.sin(half_fov)
+        return replace(self, target=glm.vec3(*centre), distance=distance)
+
+    def with_orientation(self, orientation: glm.quat) -> Camera:
+        return replace(self, orientation=orientation)
+
+    # --- saving ---------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict: the format of saved views and the clipboard."""
+        q = self.orientation
+        return {
+            "target": [float(self.target.x), float(self.target.y), float(self.target.z)],
+            "distance": self.distance,
+            "orientation": [float(q.w), float(q.x), float(q.y), float(q.z)],
+            "fov_y": self.fov_y,
+            "projection": self.projection,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Camera:
+        """The inverse of `to_dict`; missing keys take the defaults."""
+        known = {k: data[k] for k in ("target", "distance", "orientation", "fov_y", "projection")
+                 if k in data}
+        return cls(**known)

@@ -1,0 +1,202 @@
+"""The `orbitview` command: open a window, or render headless to a PNG.
+
+Start-up is kept cheap: only argparse is imported up front; trimesh, moderngl and glfw
+load when the command needs them. Every user-facing failure is one line on stderr and
+exit status 2; internal errors exit 1; `--debug` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from pathlib import Path
+from typing import Any
+
+from orbitview import __version__
+from orbitview.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    EXIT_OK,
+    OrbitviewError,
+    format_error,
+    warn,
+)
+
+EXAMPLES = """\
+examples:
+  orbitview                               open the bundled model in a window
+  orbitview bunny.ply                     open a mesh (any format trimesh reads)
+  orbitview part.stl --view iso           start from a standard view
+  orbitview part.stl --screenshot out.png --size 1280x720
+                                          render headless (EGL) to a PNG, no display needed
+  orbitview scan.ply --screenshot s.png --background white --wireframe
+"""
+
+NAMED_COLORS = {
+    "white": (1.0, 1.0, 1.0),
+    "black": (0.0, 0.0, 0.0),
+    "grey": (0.5, 0.5, 0.5),
+    "gray": (0.5, 0.5, 0.5),
+    "lightgrey": (0.83, 0.83, 0.83),
+    "darkgrey": (0.25, 0.25, 0.25),
+    "blue": (0.10, 0.20, 0.45),
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"orbitview: error: {message} (see orbitview --help)", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'1280x720' -> (1280, 720)."""
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
+    if not (0 < width <= 16384 and 0 < height <= 16384):
+        raise argparse.ArgumentTypeError(f"size must be 1..16384 pixels a side, got {text!r}")
+    return width, height
+
+
+def parse_color(text: str) -> tuple[float, float, float]:
+    """'white', '#202830' or '0.1,0.2,0.3' -> an sRGB triple in 0..1."""
+    value = text.strip().lower()
+    if value in NAMED_COLORS:
+        return NAMED_COLORS[value]
+    try:
+        if value.startswith("#") and len(value) == 7:
+            return tuple(int(value[i:i + 2], 16) / 255.0 for i in (1, 3, 5))  # type: ignore
+        parts = tuple(float(p) for p in value.split(","))
+        if len(parts) == 3 and all(0.0 <= p <= 1.0 for p in parts):
+            return parts  # type: ignore[return-value]
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(
+        f"colour must be a name ({', '.join(NAMED_COLORS)}), #rrggbb or r,g,b in 0..1, "
+        f"got {text!r}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from orbitview.views import UP_AXES, VIEW_NAMES
+
+    parser = _Parser(
+        prog="orbitview",
+        description="A fast 3D mesh viewer: quaternion trackball window, headless EGL renders.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("files", nargs="*", metavar="FILE",
+                        help="mesh files to open (default: the bundled model)")
+    parser.add_argument("--screenshot", metavar="PNG", type=Path,
+                        help="render headless to this PNG and exit (no window, no display)")
+    parser.add_argument("--size", type=parse_size, metavar="WxH",
+                        help="window or image size in pixels (default 1280x800 window, "
+                             "1280x720 image)")
+    parser.add_argument("--background", type=parse_color, metavar="COLOR",
+                        help="solid background: a name, #rrggbb or r,g,b (default: gradient)")
+    parser.add_argument("--view", choices=VIEW_NAMES, default="front",
+                        help="the starting standard view (default front)")
+    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
+                        help="the model's up axis (default auto: z for STL/3MF, else y)")
+    parser.add_argument("--crease", type=float, default=None, metavar="DEG",
+                        help="edges sharper than this stay sharp (default 35; 180 = smooth)")
+    parser.add_argument("--flat", action="store_true", help="flat shading")
+    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    parser.add_argument("--debug", action="store_true",
+                        help="show tracebacks of errors (for bug reports)")
+    parser.add_argument("--version", action="version", version=f"orbitview {__version__}")
+    return parser
+
+
+def _style(args: argparse.Namespace) -> Any:
+    from orbitview.renderer import RenderStyle
+
+    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat)
+    return style.with_background(args.background) if args.background else style
+
+
+def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Path) -> Any:
+    from orbitview.camera import Camera
+    from orbitview.views import default_up_for, standard_orientation
+
+    up = default_up_for(path.name) if args.up == "auto" else args.up
+    camera = Camera(orientation=standard_orientation(args.view, up))
+    return camera.fit(model.bounds, aspect=aspect)
+
+
+def load_model(path: Path, args: argparse.Namespace) -> Any:
+    """Load one file, printing its warnings; raises `LoadError` for bad input."""
+    from orbitview.loader import load
+    from orbitview.normals import DEFAULT_CREASE_DEG
+
+    crease = DEFAULT_CREASE_DEG if args.crease is None else args.crease
+    model = load(path, crease_deg=crease)
+    for message in model.warnings:
+        warn(message, path)
+    return model
+
+
+def run_screenshot(path: Path, args: argparse.Namespace) -> int:
+    """Headless: load, render once through EGL, write the PNG."""
+    from orbitview.headless import DEFAULT_SIZE, OffscreenRenderer, save_png
+
+    size = args.size or DEFAULT_SIZE
+    model = load_model(path, args)
+    offscreen = OffscreenRenderer(size)
+    offscreen.style = _style(args)
+    offscreen.set_model(model)
+    image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
+    try:
+        save_png(image, args.screenshot)
+    except OSError as exc:
+        raise OrbitviewError(f"cannot write the image: {exc.strerror or exc}",
+                             args.screenshot, "check the folder exists and is writable") from exc
+    return EXIT_OK
+
+
+def run_window(paths: list[Path], args: argparse.Namespace) -> int:
+    """Interactive: hand over to the GLFW window."""
+    try:
+        from orbitview import window
+    except ImportError:
+        raise OrbitviewError("the interactive window is not available in this build",
+                             hint="use --screenshot OUT.png to render headless") from None
+    return window.run(paths, args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of `orbitview`; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        from orbitview.resources import default_model_path
+
+        paths = [Path(f) for f in args.files] or [default_model_path()]
+        if args.screenshot is not None:
+            if len(paths) > 1:
+                raise OrbitviewError("--screenshot takes one file", hint="render them one by one")
+            return run_screenshot(paths[0], args)
+        return run_window(paths, args)
+    except OrbitviewError as error:
+        if args.debug:
+            traceback.print_exc()
+        print(format_error(error), file=sys.stderr)
+        return error.exit_code
+    except KeyboardInterrupt:
+        print("orbitview: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:
+        if args.debug:
+            traceback.print_exc()
+        print(format_error(f"internal error: {type(error).__name__}: {error} "
+                           "(run with --debug for the traceback, and please report it)"),
+              file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""Rendering without a window: an EGL context, a 4x MSAA framebuffer, pixels as numpy.
+
+`OffscreenRenderer` keeps its context, framebuffers and uploaded model between calls, so
+rendering many views of one mesh costs one draw and one read-back each.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import moderngl
+import numpy as np
+
+from orbitview.camera import Camera
+from orbitview.errors import ContextError
+from orbitview.loader import Model, load
+from orbitview.renderer import Renderer, RenderStyle
+
+DEFAULT_SIZE = (1280, 720)
+MSAA_SAMPLES = 4
+
+_EGL_HINT = ("install Mesa's EGL and DRI drivers, e.g. on Debian/Ubuntu: "
+             "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri")
+
+
+def create_context() -> moderngl.Context:
+    """A standalone OpenGL 3.3 context: EGL on Linux (no display needed), native elsewhere."""
+    backend = {"backend": "egl"} if sys.platform.startswith("linux") else {}
+    try:
+        return moderngl.create_standalone_context(require=330, **backend)
+    except Exception as exc:
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        hint = _EGL_HINT if backend else "update the graphics driver (OpenGL 3.3 is needed)"
+        raise ContextError(f"no headless OpenGL context could be created: {detail}",
+                           hint=hint) from exc
+
+
+class OffscreenRenderer:
+    """A reusable headless renderer: `set_model` once, `render(camera)` many times."""
+
+    def __init__(self, size: tuple[int, int] = DEFAULT_SIZE,
+                 ctx: moderngl.Context | None = None, samples: int = MSAA_SAMPLES) -> None:
+        self.ctx = ctx if ctx is not None else create_context()
+        self.renderer = Renderer(self.ctx)
+        self.samples = min(samples, self.ctx.max_samples)
+        self._framebuffers: list[Any] = []
+        self.size = (0, 0)
+        self.resize(size)
+
+    @property
+    def style(self) -> RenderStyle:
+        return self.renderer.style
+
+    @style.setter
+    def style(self, style: RenderStyle) -> None:
+        self.renderer.style = style
+
+    @property
+    def model(self) -> Model | None:
+        return self.renderer.model
+
+    def resize(self, size: tuple[int, int]) -> None:
+        """(Re)make the framebuffers for `size` = (width, height) pixels."""
+        width, height = (int(v) for v in size)
+        if width <= 0 or height <= 0:
+            raise ValueError(f"image size must be positive, got {width}x{height}")
+        if (width, height) == self.size:
+            return
+        self._release_framebuffers()
+        ctx = self.ctx
+        msaa_color = ctx.renderbuffer((width, height), 4, samples=self.samples)
+        msaa_depth = ctx.depth_renderbuffer((width, height), samples=self.samples)
+        resolved = ctx.renderbuffer((width, height), 4)
+        self.msaa = ctx.framebuffer([msaa_color], msaa_depth)
+        self.resolved = ctx.framebuffer([resolved])
+        self._framebuffers = [self.msaa, self.resolved, msaa_color, msaa_depth, resolved]
+        self.size = (width, height)
+
+    def set_model(self, model: Model | Any) -> Model:
+        """Upload a `Model` (or anything `load` takes); returns the Model."""
+        if not isinstance(model, Model):
+            model = load(model)
+        self.renderer.set_model(model)
+        return model
+
+    def default_camera(self) -> Camera:
+        """The camera that frames the current model, looking along -z."""
+        camera = Camera()
+        if self.model is None:
+            return camera
+        return camera.fit(self.model.bounds, aspect=self.size[0] / self.size[1])
+
+    def render(self, camera: Camera | None = None) -> np.ndarray:
+        """One picture, shape (height, width, 3) uint8, first row at the top."""
+        camera = camera if camera is not None else self.default_camera()
+        self.renderer.render(camera, self.msaa, self.size)
+        self.ctx.copy_framebuffer(self.resolved, self.msaa)
+        data = self.resolved.read(components=3, alignment=1)
+        image = np.frombuffer(data, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)
+        return np.ascontiguousarray(image[::-1])
+
+    def _release_framebuffers(self) -> None:
+        for obj in self._framebuffers:
+            obj.release()
+        self._framebuffers = []
+
+    def release(self) -> None:
+        self._release_framebuffers()
+        self.renderer.release()
+        self.ctx.release()
+
+
+_shared: OffscreenRenderer | None = None
+
+
+def render(mesh_or_path: Any, camera: Camera | None = None,
+           size: tuple[int, int] = DEFAULT_SIZE, style: RenderStyle | None = None) -> np.ndarray:
+    """One headless picture of a mesh file, trimesh object, (vertices, faces) or Model.
+
+    Returns (height, width, 3) uint8. The EGL context is made on the first call and kept
+    for the next ones; use `OffscreenRenderer` to also keep the uploaded mesh.
+    """
+    global _shared
+    if _shared is None:
+        _shared = OffscreenRenderer(size)
+    _shared.resize(size)
+    _shared.style = style if style is not None else RenderStyle()
+    _shared.set_model(mesh_or_path)
+    return _shared.render(camera)
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write an (h, w, 3) uint8 image as PNG, making the folder if needed."""
+    from PIL import Image
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(image).save(path)
+    return path

@@ -1,0 +1,461 @@
+"""CameraManipulator: turns GLFW-shaped mouse events into a new `Camera` per change.
+
+Conventions (the same as `orbitview.camera` and `orbitview.trackball`):
+- window pixels, origin top-left, y down; times in seconds; angles in radians;
+- w-first `glm.quat`; rotations from drags are applied in view space
+  (orientation = normalize(delta * orientation)); right-handed, world +y is up;
+- GLFW integer codes, without importing glfw: buttons LEFT 0, RIGHT 1, MIDDLE 2; actions
+  RELEASE 0, PRESS 1; modifier bits SHIFT 1, CONTROL 2, ALT 4, SUPER 8. A GLFW app passes
+  its callback arguments straight through (dropping the window argument).
+
+Rates: a left drag across the window height turns 180 degrees (trackball, turntable);
+a right drag across the height scales the distance by `ZOOM_DRAG_RATE` = 4; one wheel
+notch up divides it by `WHEEL_STEP`. Pans move the target by 2*distance*tan(fov_y/2)/height
+world units per pixel (orthographic: 2*ortho_half_height/height, the same number here).
+
+Each button runs idle -> pressed (press) -> tracking (first cursor event: records the start
+point, moves nothing) -> idle (release). The action of a drag is fixed at its press from
+`BINDINGS`. Hostile input (NaN, huge jumps, zero-size windows, stray releases) is ignored
+or clamped; the camera is only ever replaced by a finite, valid one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time as _time
+from collections import deque
+from enum import Enum
+from typing import NamedTuple
+
+from pyglm import glm
+
+from orbitview.camera import Camera
+from orbitview.trackball import (
+    RADIANS_PER_HEIGHT,
+    arcball_point,
+    arcball_rotation,
+    drag_rotation,
+    turntable_angles,
+    turntable_quat,
+)
+
+LEFT, RIGHT, MIDDLE = 0, 1, 2
+RELEASE, PRESS = 0, 1
+MOD_SHIFT, MOD_CONTROL, MOD_ALT, MOD_SUPER = 1, 2, 4, 8
+_MOD_MASK = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # caps/num lock bits ignored
+
+ZOOM_DRAG_RATE = math.log(4.0)  #: distance *= exp(rate * dy / height)
+WHEEL_STEP = 1.2  #: distance /= WHEEL_STEP ** notches
+MIN_DISTANCE_FACTOR = 1e-2  #: closest zoom, times the scene radius
+MAX_DISTANCE_FACTOR = 1e2  #: farthest zoom, times the scene radius
+PAN_LIMIT_FACTOR = 1e4  #: the target stays this many scene radii from its home
+MAX_COORD = 1e6  #: cursor coordinates are clamped to +-this many pixels
+MAX_SCROLL = 20.0  #: notches per scroll event, at most
+LEVEL_RATE = 3.0  #: turntable: roll *= exp(-rate * dragged_pixels / height)
+INERTIA_TAU = 0.3  #: seconds for the spin speed to fall by 1/e
+INERTIA_WINDOW = 0.1  #: seconds of drag history the release velocity is measured over
+INERTIA_STILL = 0.05  #: no spin when the cursor rested this long before the release
+INERTIA_STOP = 0.005  #: spin stops below this speed, in window heights per second
+
+
+class Mode(Enum):
+    """How a left drag rotates; all share the camera's quaternion, so switching never jumps."""
+
+    TRACKBALL = "trackball"  # small view-space rotations composed per cursor event
+    ARCBALL = "arcball"  # Shoemake/Bell arcball from the drag-start pose: path independent
+    TURNTABLE = "turntable"  # yaw about world +y, pitch clamped to +-90 degrees, roll eased out
+
+
+class Action(Enum):
+    ROTATE = "rotate"
+    PAN = "pan"
+    ZOOM = "zoom"
+    ZOOM_TO_CURSOR = "zoom to cursor"
+    NONE = "none"
+
+
+class ButtonState(Enum):
+    IDLE = "idle"
+    PRESSED = "pressed"
+    TRACKING = "tracking"
+
+
+class Binding(NamedTuple):
+    input: str
+    mods: int
+    action: Action
+    description: str
+
+
+#: The mouse bindings, as data: the window's help and the README print this table.
+BINDINGS: tuple[Binding, ...] = (
+    Binding("left drag", 0, Action.ROTATE, "rotate (trackball, arcball or turntable mode)"),
+    Binding("left drag", MOD_SHIFT, Action.PAN, "pan: the point under the cursor follows it"),
+    Binding("middle drag", 0, Action.PAN, "pan: the point under the cursor follows it"),
+    Binding("right drag", 0, Action.ZOOM, "zoom: drag up moves closer, down moves away"),
+    Binding("wheel", 0, Action.ZOOM, "zoom: one step per notch, up moves closer"),
+    Binding("wheel", MOD_CONTROL, Action.ZOOM_TO_CURSOR, "zoom toward the point under the cursor"),
+)
+_BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
+_MOD_NAMES = ((MOD_SHIFT, "Shift"), (MOD_CONTROL, "Ctrl"), (MOD_ALT, "Alt"), (MOD_SUPER, "Super"))
+
+
+def binding_for(input_name: str, mods: int, bindings: tuple[Binding, ...] = BINDINGS) -> Action:
+    """The action for an input under modifier bits: an exact match, else the plain binding."""
+    table = {(b.input, b.mods): b.action for b in bindings}
+    mods &= _MOD_MASK
+    return table.get((input_name, mods), table.get((input_name, 0), Action.NONE))
+
+
+def mods_label(mods: int) -> str:
+    """'Shift+Ctrl' style label for modifier bits; '' for none."""
+    return "+".join(name for bit, name in _MOD_NAMES if mods & bit)
+
+
+def bindings_markdown(bindings: tuple[Binding, ...] = BINDINGS) -> str:
+    """The binding table as a markdown table (for `--help`, the README and the help overlay)."""
+    rows = ["| Input | Action |", "| --- | --- |"]
+    for b in bindings:
+        key = f"{mods_label(b.mods)}+{b.input}" if b.mods else b.input
+        rows.append(f"| {key} | {b.description} |")
+    return "\n".join(rows) + "\n"
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def _camera_ok(cam: Camera) -> bool:
+    t, q = cam.target, cam.orientation
+    return _finite(t.x, t.y, t.z, q.w, q.x, q.y, q.z, cam.distance) and cam.distance > 0.0
+
+
+@dataclasses.dataclass
+class _Drag:
+    """One button's drag: what it does and where it started."""
+
+    action: Action
+    state: ButtonState = ButtonState.PRESSED
+    start: tuple[float, float] = (0.0, 0.0)
+    last: tuple[float, float] = (0.0, 0.0)
+    start_orientation: glm.quat = dataclasses.field(default_factory=glm.quat)
+    angles: tuple[float, float, float] = (0.0, 0.0, 0.0)  # turntable yaw, pitch, roll
+    history: deque = dataclasses.field(default_factory=lambda: deque(maxlen=64))
+
+
+class CameraManipulator:
+    """Mouse-driven orbit camera. Handlers record events; `camera` is replaced on each change.
+
+    `take_changed()` tells the window whether to redraw; `step(dt)` advances inertia.
+    """
+
+    def __init__(
+        self,
+        camera: Camera,
+        width: float,
+        height: float,
+        scene_radius: float | None = None,
+        mode: Mode | str = Mode.TRACKBALL,
+        inertia_enabled: bool = True,
+    ) -> None:
+        if not _camera_ok(camera):
+            raise ValueError("camera must be finite")
+        self._camera = camera
+        self.home = camera
+        self.width = float(width) if _finite(width) and width >= 1 else 1.0
+        self.height = float(height) if _finite(height) and height >= 1 else 1.0
+        if scene_radius is None:
+            scene_radius = camera.distance / 3.0  # about what Camera.fit leaves
+        if not (_finite(scene_radius) and scene_radius > 0.0):
+            raise ValueError(f"scene_radius must be finite and > 0, got {scene_radius}")
+        self.scene_radius = float(scene_radius)
+        self.min_distance = min(MIN_DISTANCE_FACTOR * self.scene_radius, camera.distance)
+        self.max_distance = max(MAX_DISTANCE_FACTOR * self.scene_radius, camera.distance)
+        self.mode = Mode(mode)
+        self.inertia_enabled = inertia_enabled
+        self.modifiers = 0
+        self.version = 0
+        self._changed = False
+        self._cursor: tuple[float, float] | None = None
+        self._drags: dict[int, _Drag] = {}
+        self._spin: tuple[float, float] | None = None  # pixels per second
+
+    # --- state -------------------------------------------------------------------------
+    @property
+    def camera(self) -> Camera:
+        return self._camera
+
+    @camera.setter
+    def camera(self, camera: Camera) -> None:
+        """Replace the camera from outside (a saved view); live drags continue from it."""
+        self.stop_inertia()
+        self._commit(camera)
+        self._reanchor()
+
+    def button_state(self, button: int) -> ButtonState:
+        drag = self._drags.get(button)
+        return drag.state if drag else ButtonState.IDLE
+
+    def take_changed(self) -> bool:
+        """True once after any change of the camera (events, inertia, reset)."""
+        changed, self._changed = self._changed, False
+        return changed
+
+    @property
+    def spinning(self) -> bool:
+        return self._spin is not None
+
+    def stop_inertia(self) -> None:
+        self._spin = None
+
+    def reset(self) -> None:
+        """Back to the home camera (the one the manipulator started with)."""
+        self.stop_inertia()
+        self._commit(self.home)
+        self._reanchor()
+
+    def set_mode(self, mode: Mode | str) -> None:
+        """Switch rotation mode; a drag in progress continues from the current pose."""
+        self.mode = Mode(mode)
+        self._reanchor()
+
+    def set_modifiers(self, mods: int) -> None:
+        """Modifier bits from the window's key callback (GLFW's scroll callback has none)."""
+        self.modifiers = int(mods) & _MOD_MASK
+
+    # --- GLFW-shaped callbacks -----------------------------------------------------------
+    def mouse_button(
+        self, button: int, action: int, mods: int = 0, time: float | None = None
+    ) -> None:
+        """GLFW mouse-button callback: press starts a drag, release ends it."""
+        if button not in _BUTTON_INPUTS or action not in (PRESS, RELEASE):
+            return
+        try:
+            self.modifiers = int(mods) & _MOD_MASK
+        except (TypeError, ValueError):
+            self.modifiers = 0
+        if action == PRESS:
+            self.stop_inertia()
+            input_name = _BUTTON_INPUTS[button]
+            self._drags[button] = _Drag(binding_for(input_name, self.modifiers))
+            return
+        drag = self._drags.pop(button, None)
+        if drag is None or drag.state is not ButtonState.TRACKING:
+            return
+        if drag.action is Action.ROTATE and self.inertia_enabled:
+            self._spin = self._release_velocity(drag, self._now(time))
+
+    def cursor_pos(self, x: float, y: float, time: float | None = None) -> None:
+        """GLFW cursor callback (window pixels, top-left origin; outside the window is fine)."""
+        try:
+            x, y = float(x), float(y)
+        except (TypeError, ValueError):
+            return
+        if not _finite(x, y):
+            return
+        x = min(max(x, -MAX_COORD), MAX_COORD)
+        y = min(max(y, -MAX_COORD), MAX_COORD)
+        self._cursor = (x, y)
+        now = self._now(time)
+        for drag in self._drags.values():
+            if drag.state is ButtonState.PRESSED:
+                drag.state = ButtonState.TRACKING
+                self._anchor(drag, (x, y))
+            else:
+                self._drag_to(drag, x, y)
+            self._record(drag, now, x, y)
+
+    def scroll(self, dx: float, dy: float, mods: int | None = None) -> None:
+        """GLFW scroll callback: dy > 0 (wheel up) zooms in. Ctrl (in `mods` or the last
+        known modifiers) zooms toward the cursor."""
+        try:
+            notches = float(dy)
+        except (TypeError, ValueError):
+            return
+        if not _finite(notches) or notches == 0.0:
+            return
+        notches = min(max(notches, -MAX_SCROLL), MAX_SCROLL)
+        held = self.modifiers if mods is None else int(mods) & _MOD_MASK
+        action = binding_for("wheel", held)
+        if action is Action.NONE:
+            return
+        anchor = self._cursor if action is Action.ZOOM_TO_CURSOR else None
+        self._zoom(WHEEL_STEP ** (-notches), anchor)
+
+    def resize(self, width: float, height: float) -> None:
+        """GLFW framebuffer/window-size callback; a zero or bad size keeps the last one."""
+        try:
+            width, height = float(width), float(height)
+        except (TypeError, ValueError):
+            return
+        if not (_finite(width, height) and width >= 1.0 and height >= 1.0):
+            return
+        if (width, height) != (self.width, self.height):
+            self.width, self.height = width, height
+            self._reanchor()
+
+    def step(self, dt: float) -> bool:
+        """Advance inertia by dt seconds; True when the camera moved.
+
+        The speed decays as exp(-t / INERTIA_TAU) and each step moves by the exact integral
+        over its interval, so the path depends only on the elapsed time, not the frame rate.
+        """
+        if self._spin is None or not _finite(dt) or dt <= 0.0:
+            return False
+        vx, vy = self._spin
+        decay = math.exp(-dt / INERTIA_TAU)
+        moved = INERTIA_TAU * (1.0 - decay)
+        before = self._camera
+        self._rotate_by(vx * moved, vy * moved)
+        vx, vy = vx * decay, vy * decay
+        stopped = math.hypot(vx, vy) < INERTIA_STOP * self.height
+        self._spin = None if stopped else (vx, vy)
+        return self._camera is not before
+
+    # --- internals ---------------------------------------------------------------------
+    @staticmethod
+    def _now(time: float | None) -> float:
+        if time is None:
+            return _time.monotonic()
+        try:
+            return float(time)
+        except (TypeError, ValueError):
+            return math.nan
+
+    def _commit(self, camera: Camera) -> None:
+        if camera is self._camera or not _camera_ok(camera):
+            return
+        if camera != self._camera:
+            self._camera = camera
+            self.version += 1
+            self._changed = True
+
+    def _replace(self, **changes: object) -> None:
+        try:
+            camera = dataclasses.replace(self._camera, **changes)
+        except (ValueError, TypeError, OverflowError):
+            return
+        self._commit(camera)
+
+    def _anchor(self, drag: _Drag, point: tuple[float, float]) -> None:
+        drag.start = drag.last = point
+        drag.start_orientation = self._camera.orientation
+        drag.angles = turntable_angles(self._camera.orientation)
+
+    def _reanchor(self) -> None:
+        for drag in self._drags.values():
+            if drag.state is ButtonState.TRACKING:
+                self._anchor(drag, drag.last)
+
+    def _record(self, drag: _Drag, now: float, x: float, y: float) -> None:
+        if drag.action is not Action.ROTATE:
+            return
+        if not math.isfinite(now) or (drag.history and now < drag.history[-1][0]):
+            drag.history.clear()
+            return
+        drag.history.append((now, x, y))
+
+    def _release_velocity(self, drag: _Drag, now: float) -> tuple[float, float] | None:
+        """Pixels/second over the last INERTIA_WINDOW of the drag, or None if it was still."""
+        hist = drag.history
+        if len(hist) < 2 or not math.isfinite(now) or now - hist[-1][0] > INERTIA_STILL:
+            return None
+        t1, x1, y1 = hist[-1]
+        t0, x0, y0 = next(h for h in hist if h[0] >= t1 - INERTIA_WINDOW)
+        if t1 - t0 < 1e-3:
+            return None
+        vx, vy = (x1 - x0) / (t1 - t0), (y1 - y0) / (t1 - t0)
+        limit = 10.0 * self.height  # at most ten window heights per second
+        speed = math.hypot(vx, vy)
+        if speed < INERTIA_STOP * self.height:
+            return None
+        if speed > limit:
+            vx, vy = vx * limit / speed, vy * limit / speed
+        return vx, vy
+
+    def _drag_to(self, drag: _Drag, x: float, y: float) -> None:
+        step = 2.0 * max(self.width, self.height)  # one event moves at most this far
+        dx = min(max(x - drag.last[0], -step), step)
+        dy = min(max(y - drag.last[1], -step), step)
+        drag.last = (x, y)
+        if drag.action is Action.ROTATE:
+            if self.mode is Mode.ARCBALL:
+                self._arcball(drag, x, y)
+            elif self.mode is Mode.TURNTABLE:
+                drag.angles = self._turntable(drag.angles, dx, dy)
+            else:
+                self._rotate_by(dx, dy)
+        elif drag.action is Action.PAN:
+            self._pan(dx, dy)
+        elif drag.action in (Action.ZOOM, Action.ZOOM_TO_CURSOR):
+            self._zoom(math.exp(ZOOM_DRAG_RATE * dy / self.height), None)
+
+    def _rotate_by(self, dx: float, dy: float) -> None:
+        """A view-space turn for a drag of (dx, dy) pixels in the current mode's sense."""
+        if dx == 0.0 and dy == 0.0:
+            return
+        if self.mode is Mode.TURNTABLE:
+            self._turntable(turntable_angles(self._camera.orientation), dx, dy)
+            return
+        delta = drag_rotation(dx, dy, self.height)
+        self._replace(orientation=glm.normalize(delta * self._camera.orientation))
+
+    def _arcball(self, drag: _Drag, x: float, y: float) -> None:
+        if (x, y) == drag.start:  # back where it started: exactly the start pose
+            self._replace(orientation=drag.start_orientation)
+            return
+        p0 = arcball_point(*drag.start, self.width, self.height)
+        p1 = arcball_point(x, y, self.width, self.height)
+        q = arcball_rotation(p0, p1) * drag.start_orientation
+        self._replace(orientation=glm.normalize(q))
+
+    def _turntable(
+        self, angles: tuple[float, float, float], dx: float, dy: float
+    ) -> tuple[float, float, float]:
+        """Yaw by dx, pitch by dy (clamped to +-pi/2), ease roll out; returns the new angles."""
+        yaw, pitch, roll = angles
+        rate = RADIANS_PER_HEIGHT / self.height
+        yaw = math.remainder(yaw + rate * dx, 2.0 * math.pi)
+        pitch = min(max(pitch + rate * dy, -math.pi / 2.0), math.pi / 2.0)
+        roll *= math.exp(-LEVEL_RATE * math.hypot(dx, dy) / self.height)
+        self._replace(orientation=turntable_quat(yaw, pitch, roll))
+        return yaw, pitch, roll
+
+    def _units_per_pixel(self) -> float:
+        """World units per pixel in the plane through the target, facing the eye."""
+        cam = self._camera
+        if cam.projection == "orthographic":
+            return 2.0 * cam.ortho_half_height() / self.height
+        return 2.0 * cam.distance * math.tan(math.radians(cam.fov_y) / 2.0) / self.height
+
+    def _screen_axes(self) -> tuple[glm.vec3, glm.vec3]:
+        inv = glm.inverse(self._camera.orientation)
+        return inv * glm.vec3(1.0, 0.0, 0.0), inv * glm.vec3(0.0, 1.0, 0.0)
+
+    def _pan(self, dx: float, dy: float) -> None:
+        """Move the target so the scene follows the cursor by (dx, dy) pixels."""
+        right, up = self._screen_axes()
+        units = self._units_per_pixel()
+        target = self._camera.target - right * (units * dx) + up * (units * dy)
+        offset = target - self.home.target
+        limit = PAN_LIMIT_FACTOR * self.scene_radius
+        if glm.length(offset) > limit:
+            target = self.home.target + glm.normalize(offset) * limit
+        self._replace(target=target)
+
+    def _zoom(self, factor: float, anchor: tuple[float, float] | None) -> None:
+        """Scale the distance (clamped); with an anchor pixel, keep the point under it fixed."""
+        cam = self._camera
+        distance = min(max(cam.distance * factor, self.min_distance), self.max_distance)
+        if not math.isfinite(distance):
+            return
+        if anchor is None:
+            self._replace(distance=distance)
+            return
+        f = distance / cam.distance
+        ax = min(max(anchor[0], 0.0), self.width) - self.width / 2.0
+        ay = min(max(anchor[1], 0.0), self.height) - self.height / 2.0
+        right, up = self._screen_axes()
+        offset = (right * ax - up * ay) * self._units_per_pixel()
+        self._replace(distance=distance, target=cam.target + offset * (1.0 - f))

@@ -1,0 +1,212 @@
+"""Draws a `Model` seen by a `Camera` into a framebuffer, with the caller's moderngl context.
+
+The renderer never makes a context of its own: the window passes its GLFW context, the
+headless path an EGL one (`headless.py`). It keeps one set of GPU buffers per model, so
+many cameras can be drawn without uploading again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from pyglm import glm
+import moderngl
+import numpy as np
+
+from orbitview.camera import ORTHOGRAPHIC, Camera
+from orbitview.loader import LINES, POINTS, TRIANGLES, Model, Primitive
+from orbitview.resources import shader_source
+
+#: The default background: a subtle gradient, sRGB 0..1.
+BACKGROUND_TOP = (0.33, 0.36, 0.42)
+BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
+WIREFRAME_COLOR = (0.05, 0.06, 0.08)
+
+
+@dataclass
+class RenderStyle:
+    """How to draw: everything the user can toggle, plain values."""
+
+    background_top: tuple[float, float, float] = BACKGROUND_TOP
+    background_bottom: tuple[float, float, float] = BACKGROUND_BOTTOM
+    wireframe: bool = False
+    flat_shading: bool = False
+    cull_backfaces: bool = False
+    point_size: float = 3.0  # framebuffer pixels
+
+    def with_background(self, color: tuple[float, float, float]) -> RenderStyle:
+        """A solid background of one sRGB colour."""
+        from dataclasses import replace
+
+        return replace(self, background_top=color, background_bottom=color)
+
+
+def pack_normals(normals: np.ndarray) -> np.ndarray:
+    """Unit normals -> 4 unsigned bytes each (x, y, z, pad): 4 bytes instead of 12."""
+    packed = np.empty((len(normals), 4), dtype=np.uint8)
+    packed[:, :3] = np.clip(np.rint((normals + 1.0) * 127.5), 0, 255)
+    packed[:, 3] = 0
+    return packed
+
+
+@dataclass
+class _GpuPrimitive:
+    """The GPU side of one `Primitive`: its vertex array and what the shader needs."""
+
+    mode: str
+    vao: moderngl.VertexArray
+    resources: list[Any] = field(default_factory=list)
+    texture: moderngl.Texture | None = None
+    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    vertex_colors: bool = False
+
+    def release(self) -> None:
+        for resource in [self.vao, *self.resources]:
+            resource.release()
+
+
+class Renderer:
+    """Model + camera -> pixels in a framebuffer of the caller's context."""
+
+    def __init__(self, ctx: moderngl.Context) -> None:
+        self.ctx = ctx
+        self.mesh_program = self._program("mesh")
+        self.unlit_program = self._program("unlit")
+        self.background_program = self._program("background")
+        self.background_vao = ctx.vertex_array(self.background_program, [])
+        self.style = RenderStyle()
+        self.model: Model | None = None
+        self._gpu: list[_GpuPrimitive] = []
+
+    def _program(self, name: str) -> moderngl.Program:
+        return self.ctx.program(vertex_shader=shader_source(f"{name}.vert"),
+                                fragment_shader=shader_source(f"{name}.frag"))
+
+    # --- uploading ------------------------------------------------------------------
+    def set_model(self, model: Model | None) -> None:
+        """Upload `model` (replacing the previous one); None clears the scene."""
+        for gpu in self._gpu:
+            gpu.release()
+        self._gpu = []
+        self.model = model
+        if model is not None:
+            self._gpu = [self._upload(p) for p in model.primitives if len(p.positions)]
+
+    def _upload(self, primitive: Primitive) -> _GpuPrimitive:
+        ctx = self.ctx
+        is_surface = primitive.mode == TRIANGLES
+        program = self.mesh_program if is_surface else self.unlit_program
+        buffers = [(ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
+                    "3f4", "in_position")]
+        if is_surface:
+            normals = primitive.normals
+            if normals is None:
+                normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
+            buffers.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
+        if primitive.colors is not None:
+            buffers.append((ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")),
+                            "4f1", "in_color"))
+        texture = None
+        if is_surface and primitive.texture is not None and primitive.uvs is not None:
+            buffers.append((ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")),
+                            "2f4", "in_uv"))
+            image = primitive.texture
+            texture = ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes())
+            texture.build_mipmaps()
+            texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            texture.repeat_x = texture.repeat_y = True
+        index_buffer = None
+        if primitive.indices is not None:
+            index_buffer = ctx.buffer(np.ascontiguousarray(primitive.indices, dtype="u4"))
+        content = [(buf, fmt, name) for buf, fmt, name in buffers if name in program]
+        vao = ctx.vertex_array(program, content, index_buffer=index_buffer,
+                               index_element_size=4)
+        resources = [buf for buf, _, _ in buffers]
+        if index_buffer is not None:
+            resources.append(index_buffer)
+        if texture is not None:
+            resources.append(texture)
+        return _GpuPrimitive(primitive.mode, vao, resources, texture,
+                             tuple(c / 255.0 for c in primitive.base_color),
+                             primitive.colors is not None)
+
+    # --- drawing --------------------------------------------------------------------
+    def clip_planes(self, camera: Camera) -> tuple[float, float]:
+        """Near/far around the model's bounding sphere, wherever the target has moved."""
+        if self.model is None:
+            return camera.clip_planes(camera.distance)
+        centre = glm.vec3(*((self.model.bounds[0] + self.model.bounds[1]) / 2.0))
+        radius = self.model.radius + glm.length(camera.target - centre)
+        return camera.clip_planes(max(radius, 1e-30))
+
+    def render(self, camera: Camera, framebuffer: moderngl.Framebuffer,
+               size: tuple[int, int] | None = None) -> None:
+        """Draw the background and the model into `framebuffer` (its whole viewport)."""
+        ctx = self.ctx
+        width, height = size if size is not None else framebuffer.size
+        framebuffer.use()
+        ctx.viewport = (0, 0, width, height)
+        framebuffer.clear(depth=1.0)
+        if width <= 0 or height <= 0:
+            return
+        self._draw_background()
+        near, far = self.clip_planes(camera)
+        view = camera.view_matrix()
+        projection = camera.projection_matrix(width / height, near, far)
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
+        if self.style.cull_backfaces:
+            ctx.enable(moderngl.CULL_FACE)
+        else:
+            ctx.disable(moderngl.CULL_FACE)
+        for program in (self.mesh_program, self.unlit_program):
+            program["u_view"].write(view)
+            program["u_proj"].write(projection)
+        self.mesh_program["u_orthographic"] = camera.projection == ORTHOGRAPHIC
+        self.mesh_program["u_flat"] = self.style.flat_shading
+        self.unlit_program["u_point_size"] = float(self.style.point_size)
+        for gpu in self._gpu:
+            self._draw(gpu)
+        ctx.disable(moderngl.CULL_FACE)
+
+    def _draw_background(self) -> None:
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        self.background_program["u_top"] = self.style.background_top
+        self.background_program["u_bottom"] = self.style.background_bottom
+        self.background_vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _draw(self, gpu: _GpuPrimitive) -> None:
+        if gpu.mode == TRIANGLES:
+            program = self.mesh_program
+            program["u_base_color"] = gpu.base_color
+            program["u_use_vertex_color"] = gpu.vertex_colors
+            program["u_use_texture"] = gpu.texture is not None
+            program["u_override_color"] = (0.0, 0.0, 0.0, 0.0)
+            if gpu.texture is not None:
+                gpu.texture.use(0)
+                program["u_texture"] = 0
+            if self.style.wireframe:
+                self.ctx.polygon_offset = (1.0, 1.0)
+            gpu.vao.render(moderngl.TRIANGLES)
+            if self.style.wireframe:
+                self.ctx.polygon_offset = (0.0, 0.0)
+                self.ctx.wireframe = True
+                program["u_override_color"] = (*WIREFRAME_COLOR, 1.0)
+                gpu.vao.render(moderngl.TRIANGLES)
+                self.ctx.wireframe = False
+            return
+        program = self.unlit_program
+        program["u_base_color"] = gpu.base_color
+        program["u_use_vertex_color"] = gpu.vertex_colors
+        program["u_round_points"] = gpu.mode == POINTS
+        gpu.vao.render(moderngl.POINTS if gpu.mode == POINTS else moderngl.LINES)
+
+    def release(self) -> None:
+        """Free every GPU object this renderer made (the context stays the caller's)."""
+        self.set_model(None)
+        for obj in (self.background_vao, self.mesh_program, self.unlit_program,
+                    self.background_program):
+            obj.release()
+
+
+__all__ = ["LINES", "POINTS", "TRIANGLES", "RenderStyle", "Renderer"]

@@ -1,0 +1,159 @@
+"""Camera: the view formula, the eye, framing, saving and projection basics."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from pyglm import glm
+from scipy.spatial.transform import Rotation
+
+from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+
+
+def mat(m) -> np.ndarray:
+    """glm matrices list columns; numpy wants rows."""
+    return np.array(m.to_list(), dtype=np.float64).T
+
+
+def rotation_of(q: glm.quat) -> np.ndarray:
+    return Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+
+
+CAMERAS = [
+    Camera(),
+    Camera(target=(1.0, -2.0, 0.5), distance=7.5, orientation=(0.9, 0.1, -0.3, 0.2)),
+    Camera(target=(0, 0, 0), distance=0.01, orientation=glm.angleAxis(1.0, glm.vec3(1, 0, 0))),
+    Camera(
+        target=(100, 3, -4),
+        distance=250.0,
+        orientation=glm.angleAxis(2.9, glm.normalize(glm.vec3(1, 2, 3))),
+        fov_y=80.0,
+        projection=ORTHOGRAPHIC,
+    ),
+]
+
+
+@pytest.mark.parametrize("cam", CAMERAS)
+def test_view_matrix_is_the_formula(cam: Camera):
+    r = rotation_of(cam.orientation)
+    t = np.array(cam.target)
+    expected = np.eye(4)
+    expected[:3, :3] = r
+    expected[:3, 3] = -r @ t - np.array([0.0, 0.0, cam.distance])
+    assert np.allclose(mat(cam.view_matrix()), expected, atol=1e-4 * max(1.0, np.abs(t).max()))
+    assert np.allclose(cam.rotation_matrix(), r, atol=1e-6)
+
+
+@pytest.mark.parametrize("cam", CAMERAS)
+def test_eye_is_at_distance_and_maps_to_the_origin(cam: Camera):
+    eye = np.array(cam.eye)
+    scale = max(1.0, cam.distance, np.abs(np.array(cam.target)).max())
+    assert np.linalg.norm(eye - np.array(cam.target)) == pytest.approx(cam.distance, rel=1e-5)
+    at_eye = mat(cam.view_matrix()) @ np.r_[eye, 1.0]
+    assert np.allclose(at_eye[:3], 0.0, atol=1e-5 * scale)
+    at_target = mat(cam.view_matrix()) @ np.r_[np.array(cam.target), 1.0]
+    assert np.allclose(at_target[:3], [0.0, 0.0, -cam.distance], atol=1e-5 * scale)
+    up = glm.inverse(cam.orientation) * glm.vec3(0, 1, 0)
+    look = glm.lookAt(cam.eye, cam.target, up)
+    assert np.allclose(mat(look), mat(cam.view_matrix()), atol=1e-4 * scale)
+
+
+@pytest.mark.parametrize("aspect", [0.5, 1.0, 16 / 9])
+@pytest.mark.parametrize("cam", CAMERAS[:2] + [dataclasses.replace(CAMERAS[1], fov_y=20.0)])
+def test_fit_frames_the_bounding_sphere(cam: Camera, aspect: float):
+    lo, hi = np.array([-1.0, 2.0, 0.0]), np.array([3.0, 2.5, 9.0])
+    fitted = cam.fit((lo, hi), aspect)
+    centre, radius = (lo + hi) / 2.0, np.linalg.norm(hi - lo) / 2.0
+    assert np.allclose(np.array(fitted.target), centre, atol=1e-5)
+    assert fitted.orientation == cam.orientation
+    half_v = math.radians(fitted.fov_y) / 2.0
+    half_h = math.atan(math.tan(half_v) * aspect)
+    narrow = min(half_v, half_h)
+    assert radius < fitted.distance * math.sin(narrow)  # the sphere is inside the cone
+    assert radius * 1.2 > fitted.distance * math.sin(narrow)  # ...and fills it
+    clip = mat(fitted.projection_matrix(aspect, *fitted.clip_planes(radius)))
+    view = mat(fitted.view_matrix())
+    for corner in np.array(np.meshgrid(*zip(lo, hi))).reshape(3, -1).T:
+        p = clip @ view @ np.r_[corner, 1.0]
+        assert np.all(np.abs(p[:3] / p[3]) <= 1.0)
+
+
+def test_fit_survives_a_degenerate_box():
+    cam = Camera().fit(((1, 1, 1), (1, 1, 1)))
+    assert math.isfinite(cam.distance) and cam.distance > 0
+
+
+@pytest.mark.parametrize("cam", CAMERAS)
+def test_dict_round_trip_through_json(cam: Camera):
+    back = Camera.from_dict(json.loads(json.dumps(cam.to_dict())))
+    assert back == cam
+    assert Camera.from_dict({}) == Camera()
+
+
+def test_replacing_a_field_keeps_the_orientation_bits():
+    cam = CAMERAS[3]
+    assert dataclasses.replace(cam, distance=1.0).orientation == cam.orientation
+
+
+def test_perspective_projection_facts():
+    cam = Camera(distance=5.0, fov_y=60.0)
+    near, far = 1.0, 10.0
+    p = mat(cam.projection_matrix(2.0, near, far))
+    assert p[3, 2] == pytest.approx(-1.0)  # divides by depth
+    for z, ndc in ((-near, -1.0), (-far, 1.0)):
+        v = p @ np.array([0.0, 0.0, z, 1.0])
+        assert v[2] / v[3] == pytest.approx(ndc, abs=1e-5)
+    top = p @ np.array([0.0, math.tan(math.radians(30.0)) * 4.0, -4.0, 1.0])
+    assert top[1] / top[3] == pytest.approx(1.0, abs=1e-5)
+    right = p @ np.array([2.0 * math.tan(math.radians(30.0)) * 4.0, 0.0, -4.0, 1.0])
+    assert right[0] / right[3] == pytest.approx(1.0, abs=1e-5)
+
+
+def test_orthographic_projection_facts():
+    cam = Camera(distance=5.0, fov_y=60.0, projection=ORTHOGRAPHIC)
+    half = cam.ortho_half_height()
+    assert half == pytest.approx(5.0 * math.tan(math.radians(30.0)))
+    p = mat(cam.projection_matrix(1.5, 1.0, 10.0))
+    assert np.allclose(p[3], [0.0, 0.0, 0.0, 1.0])  # no perspective divide
+    for depth in (-2.0, -9.0):
+        v = p @ np.array([1.5 * half, half, depth, 1.0])
+        assert v[:2] == pytest.approx([1.0, 1.0], abs=1e-5)
+
+
+def test_projection_guards_bad_aspect_and_defaults_planes():
+    cam = Camera()
+    assert np.all(np.isfinite(mat(cam.projection_matrix(0.0))))
+    assert np.all(np.isfinite(mat(cam.projection_matrix(math.nan))))
+    near, far = cam.clip_planes(1.0)
+    assert 0.0 < near < far
+    near, far = Camera(projection=ORTHOGRAPHIC).clip_planes(1.0)
+    assert near < far
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"distance": 0.0},
+        {"distance": -1.0},
+        {"distance": math.nan},
+        {"distance": math.inf},
+        {"fov_y": 0.0},
+        {"fov_y": 180.0},
+        {"projection": "fisheye"},
+    ],
+)
+def test_camera_rejects_bad_values(kwargs):
+    with pytest.raises(ValueError):
+        Camera(**kwargs)
+
+
+def test_camera_is_immutable_and_normalises():
+    cam = Camera(orientation=(2.0, 0.0, 0.0, 0.0))
+    assert cam.orientation == glm.quat()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cam.distance = 2.0  # type: ignore[misc]
+    assert cam.projection == PERSPECTIVE

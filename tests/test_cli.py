@@ -1,0 +1,98 @@
+"""The `orbitview` command through a real subprocess: exit codes, messages, files."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+DATA = Path(__file__).parent / "data"
+
+
+def orbitview(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_version():
+    result = orbitview("--version")
+    assert result.returncode == 0 and result.stdout.startswith("orbitview ")
+
+
+def test_help_has_examples():
+    result = orbitview("--help")
+    assert result.returncode == 0
+    assert "examples:" in result.stdout and "--screenshot" in result.stdout
+
+
+@pytest.mark.egl
+def test_screenshot_of_the_bundled_model(tmp_path):
+    out = tmp_path / "out.png"
+    result = orbitview("--screenshot", str(out))
+    assert result.returncode == 0, result.stderr
+    image = np.asarray(Image.open(out))
+    assert image.shape == (720, 1280, 3)
+    assert image.std() > 10  # a model, not a blank picture
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize("name", ["teapot.stl", "HalfDonut.stl", "fuze.obj", "cube_quads.ply",
+                                  "pond.0.ply", "ballA.off", "BoxTextured.glb",
+                                  "pyramids.3mf", "blue_cube.dae"])
+def test_screenshot_of_each_format(tmp_path, name):
+    out = tmp_path / "shot.png"
+    result = orbitview(str(DATA / name), "--screenshot", str(out), "--size", "200x150",
+                       "--background", "black")
+    assert result.returncode == 0, result.stderr
+    image = np.asarray(Image.open(out))
+    assert image.shape == (150, 200, 3)
+    assert (image.max(axis=2) > 30).mean() > 0.002  # something drawn on black
+
+
+@pytest.mark.egl
+def test_screenshot_from_a_zip_archive(tmp_path):
+    import zipfile
+
+    archive = tmp_path / "meshes.zip"
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.write(DATA / "teapot.stl", "teapot.stl")
+    out = tmp_path / "zip.png"
+    result = orbitview(str(archive), "--screenshot", str(out), "--size", "160x120")
+    assert result.returncode == 0, result.stderr
+    assert out.exists()
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["missing.stl", "--screenshot", "x.png"], "missing.stl: no such file"),
+    ([str(DATA / "empty.stl"), "--screenshot", "x.png"], "contains no geometry"),
+    ([str(DATA / "malformed.obj"), "--screenshot", "x.png"], "could not be read as .obj"),
+    ([str(DATA / "README.md"), "--screenshot", "x.png"], "unknown file type '.md'"),
+    ([str(DATA), "--screenshot", "x.png"], "is a directory"),
+    (["--size", "12", "--screenshot", "x.png"], "size must look like 1280x720"),
+    (["--background", "nocolour", "--screenshot", "x.png"], "colour must be"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+    result = subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
+                            text=True, timeout=120, cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("orbitview: error: ") and message in lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    result = orbitview(str(DATA / "malformed.obj"), "--screenshot", str(tmp_path / "x.png"),
+                       "--debug")
+    assert result.returncode == 2 and "Traceback" in result.stderr
+
+
+@pytest.mark.egl
+def test_unwritable_output_is_reported(tmp_path):
+    result = orbitview(str(DATA / "teapot.stl"), "--screenshot", "/proc/nope/x.png",
+                       "--size", "64x64")
+    assert result.returncode == 2 and "cannot write the image" in result.stderr

@@ -1,0 +1,144 @@
+"""Loading: trimesh objects and real files -> centred, GPU-ready arrays (no GL here)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from orbitview.errors import LoadError
+from orbitview.loader import LINES, POINTS, TRIANGLES, load
+from orbitview.normals import corner_normals
+
+
+def test_cube_keeps_its_sharp_edges():
+    model = load(trimesh.creation.box())
+    (cube,) = model.primitives
+    assert len(cube.positions) == 24  # 8 corners x 3 faces meeting at each
+    assert cube.element_count == 12
+    dots = np.abs(cube.normals @ np.array([1.0, 0.0, 0.0]))
+    assert set(np.round(dots, 5)) == {0.0, 1.0}  # every normal is a face's normal
+
+
+def test_sphere_is_smooth_and_keeps_one_vertex_per_position():
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    (prim,) = load(sphere).primitives
+    assert len(prim.positions) == len(sphere.vertices)
+    radial = prim.positions / np.linalg.norm(prim.positions, axis=1, keepdims=True)
+    assert np.einsum("ij,ij->i", radial, prim.normals).min() > 0.99
+
+
+def test_crease_angle_controls_splitting():
+    box = trimesh.creation.box()
+    smooth = corner_normals(box.vertices, box.faces, crease_deg=180.0)
+    assert len(np.unique(np.round(smooth, 5), axis=0)) == 8  # one normal per corner
+    flat = corner_normals(box.vertices, box.faces, crease_deg=0.0)
+    assert len(np.unique(np.round(flat, 5), axis=0)) == 6
+
+
+def test_triangle_soup_is_smoothed_across_duplicate_vertices():
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    soup = trimesh.Trimesh(sphere.vertices[sphere.faces].reshape(-1, 3),
+                           np.arange(len(sphere.faces) * 3).reshape(-1, 3), process=False)
+    (prim,) = load(soup).primitives
+    assert len(prim.positions) == len(sphere.vertices)
+
+
+def test_geometry_far_from_origin_is_centred_in_float64():
+    box = trimesh.creation.box((1.0, 2.0, 3.0))
+    box.apply_translation((1e7, -2e7, 3e7))
+    model = load(box)
+    np.testing.assert_allclose(model.offset, (1e7, -2e7, 3e7))
+    np.testing.assert_allclose(model.bounds, [[-0.5, -1, -1.5], [0.5, 1, 1.5]], atol=1e-6)
+    assert model.primitives[0].positions.dtype == np.float32
+    np.testing.assert_allclose(np.abs(model.primitives[0].positions), [[0.5, 1, 1.5]] * 24,
+                               atol=1e-6)
+
+
+def test_scene_graph_transforms_are_applied(data_dir):
+    model = load(data_dir / "nested.glb")
+    assert len(model.primitives) == 3
+    centres = [p.positions.mean(axis=0) for p in model.primitives]
+    assert min(np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1:]) > 0.5
+
+
+def test_mirroring_transform_keeps_normals_outward():
+    box = trimesh.creation.box()
+    scene = trimesh.Scene()
+    scene.add_geometry(box, transform=np.diag([-1.0, 1.0, 1.0, 1.0]))
+    model = load(scene)
+    prim = model.primitives[0]
+    tri = prim.positions[prim.indices.reshape(-1, 3)]
+    geometric = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    outward = np.einsum("ij,ij->i", geometric, tri.mean(axis=1))
+    assert (outward > 0).all()
+
+
+@pytest.mark.parametrize(("name", "check"), [
+    ("cycloidal.ply", lambda p: p.colors is not None and p.texture is None),
+    ("cube_with_vertexcolors.obj", lambda p: p.colors is not None),
+    ("Duck.glb", lambda p: p.texture is not None and p.uvs is not None),
+    ("fuze.obj", lambda p: p.texture is not None and p.texture.shape == (1024, 1024, 4)),
+    ("BoxTextured-embedded.gltf", lambda p: p.texture is not None),
+    ("blue_cube.dae", lambda p: p.base_color[2] > p.base_color[0]),
+])
+def test_colours_and_textures_are_kept(data_dir, name, check):
+    model = load(data_dir / name)
+    assert any(check(p) for p in model.primitives)
+
+
+def test_face_colours_split_vertices():
+    box = trimesh.creation.box()
+    box.visual.face_colors = np.tile([[255, 0, 0, 255], [0, 0, 255, 255]], (6, 1))
+    (prim,) = load(box).primitives
+    tri_colors = prim.colors[prim.indices.reshape(-1, 3)]
+    assert (tri_colors == tri_colors[:, :1]).all()  # each triangle one colour
+    assert {tuple(c) for c in prim.colors[:, :3]} == {(255, 0, 0), (0, 0, 255)}
+
+
+def test_point_clouds_and_drawings_are_drawable(data_dir):
+    assert load(data_dir / "pond.0.ply").primitives[0].mode == POINTS
+    assert load(data_dir / "points_bin.ply").count(POINTS) == 5
+    wrench = load(data_dir / "wrench.dxf")
+    assert wrench.primitives[0].mode == LINES and wrench.count(LINES) > 50
+
+
+def test_non_finite_vertices_drop_their_faces_with_a_warning():
+    box = trimesh.creation.box()
+    vertices = box.vertices.copy()
+    vertices[0] = np.nan
+    model = load((vertices, box.faces))
+    assert model.count(TRIANGLES) == 12 - int((box.faces == 0).any(axis=1).sum())
+    assert any("non-finite" in w for w in model.warnings)
+
+
+def test_out_of_range_faces_are_dropped_with_a_warning():
+    box = trimesh.creation.box()
+    faces = np.vstack([box.faces, [[0, 1, 99]]])
+    model = load((box.vertices, faces))
+    assert model.count(TRIANGLES) == 12
+    assert any("out-of-range" in w for w in model.warnings)
+
+
+@pytest.mark.parametrize(("name", "message"), [
+    ("empty.stl", "contains no geometry"),
+    ("malformed.obj", "could not be read as .obj"),
+])
+def test_unusable_files_raise_load_error(data_dir, name, message):
+    with pytest.raises(LoadError, match=message):
+        load(data_dir / name)
+
+
+def test_all_non_finite_is_an_error():
+    with pytest.raises(LoadError, match="NaN or infinite"):
+        load((np.full((3, 3), np.inf), [[0, 1, 2]]))
+
+
+def test_single_point_is_an_error():
+    with pytest.raises(LoadError, match="single point"):
+        load((np.ones((3, 3)), [[0, 1, 2]]))
+
+
+def test_flat_plane_loads():
+    model = load(([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]))
+    assert model.count(TRIANGLES) == 1 and model.radius > 0

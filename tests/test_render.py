@@ -1,0 +1,130 @@
+"""Pixel facts of the headless renderer: real EGL (Mesa llvmpipe), real meshes."""
+
+from __future__ import annotations
+
+import math
+
+from pyglm import glm
+import numpy as np
+import pytest
+import trimesh
+from PIL import Image
+
+from orbitview.camera import Camera
+from orbitview.loader import load
+
+pytestmark = pytest.mark.egl
+
+SIZE = (400, 400)
+
+
+def foreground(fresh, image: np.ndarray) -> np.ndarray:
+    """Pixels that differ from the empty background."""
+    fresh.renderer.set_model(None)
+    background = fresh.render(Camera())
+    return np.abs(image.astype(int) - background.astype(int)).max(axis=2) > 12
+
+
+def test_unit_cube_from_the_front_covers_the_expected_area(fresh):
+    fresh.resize(SIZE)
+    fresh.set_model(trimesh.creation.box((1.0, 1.0, 1.0)))
+    camera = Camera(distance=3.0, fov_y=45.0)
+    image = fresh.render(camera)
+    covered = foreground(fresh, image).mean()
+    # The front face is the silhouette: a square of side 1 at distance 2.5 from the eye.
+    side = 1.0 / (2 * 2.5 * math.tan(math.radians(22.5)))
+    assert covered == pytest.approx(side * side, rel=0.03)
+
+
+def test_vertex_coloured_mesh_renders_in_its_colour(fresh):
+    fresh.resize(SIZE)
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    sphere.visual.vertex_colors = np.tile([230, 20, 20, 255], (len(sphere.vertices), 1))
+    model = fresh.set_model(sphere)
+    image = fresh.render(Camera().fit(model.bounds))
+    r, g, b = image[200, 200].astype(int)
+    assert r > 120 and r > 3 * g and r > 3 * b
+
+
+def test_nearer_sphere_hides_the_farther_one_whatever_the_draw_order(fresh):
+    fresh.resize(SIZE)
+    near = trimesh.creation.icosphere(radius=0.5).apply_translation((0, 0, 1.0))
+    far = trimesh.creation.icosphere(radius=1.0).apply_translation((0, 0, -1.0))
+    near.visual.vertex_colors = [220, 30, 30, 255]
+    far.visual.vertex_colors = [30, 220, 30, 255]
+    for order in ([near, far], [far, near]):
+        model = fresh.set_model(trimesh.Scene(order))
+        image = fresh.render(Camera(target=model.bounds.mean(axis=0), distance=6.0))
+        r, g, _ = image[200, 200].astype(int)
+        assert r > 2 * g, f"far sphere drawn over the near one (order {order})"
+
+
+def test_textured_quad_shows_its_texture_colours(fresh):
+    fresh.resize(SIZE)
+    texels = np.array([[[255, 0, 0], [0, 255, 0]],
+                       [[0, 0, 255], [255, 255, 0]]], dtype=np.uint8)  # top row first
+    vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
+    uv = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    quad = trimesh.Trimesh(vertices, [[0, 1, 2], [0, 2, 3]], process=False,
+                           visual=trimesh.visual.TextureVisuals(uv=uv, image=Image.fromarray(
+                               texels)))
+    fresh.set_model(quad)
+    half_height = 1.25  # of the view at the quad: the quad fills 80% of the image
+    image = fresh.render(Camera(distance=half_height / math.tan(math.radians(22.5))))
+    lo, hi = (int(SIZE[0] / 2 * (1 + s * 0.5 / half_height)) for s in (-1, 1))
+    picks = {"top-left": image[lo, lo], "top-right": image[lo, hi],
+             "bottom-left": image[hi, lo], "bottom-right": image[hi, hi]}
+    dominant = {name: tuple(int(c > 0.5 * max(px)) for px in [pixel] for c in px)
+                for name, pixel in picks.items()}
+    assert dominant == {"top-left": (1, 0, 0), "top-right": (0, 1, 0),
+                        "bottom-left": (0, 0, 1), "bottom-right": (1, 1, 0)}
+
+
+def test_mesh_far_from_the_origin_renders_as_at_the_origin(fresh, data_dir):
+    fresh.resize((320, 240))
+    bunny = trimesh.load(data_dir / "bunny.ply")
+    camera_for = {}
+    images = []
+    for shift in (0.0, 1e7):
+        moved = bunny.copy()
+        moved.apply_translation((shift, -shift, shift))
+        model = fresh.set_model(moved)
+        camera_for[shift] = Camera().fit(model.bounds, aspect=320 / 240)
+        images.append(fresh.render(camera_for[shift]))
+    diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
+    assert (diff > 24).mean() < 0.002
+
+
+def test_orientation_turns_the_picture(fresh, data_dir):
+    fresh.resize((320, 240))
+    model = fresh.set_model(load(data_dir / "fandisk.obj"))
+    front = fresh.render(Camera().fit(model.bounds))
+    turned = fresh.render(Camera(orientation=glm.angleAxis(math.pi / 2, glm.vec3(0, 1, 0)))
+                          .fit(model.bounds))
+    assert (np.abs(front.astype(int) - turned.astype(int)).max(axis=2) > 24).mean() > 0.05
+
+
+def test_point_cloud_renders_points(fresh, data_dir):
+    fresh.resize((320, 240))
+    model = fresh.set_model(load(data_dir / "pond.0.ply"))
+    image = fresh.render(Camera().fit(model.bounds))
+    assert 0.005 < foreground(fresh, image).mean() < 0.5
+
+
+def test_wireframe_overlay_darkens_edges(fresh, data_dir):
+    fresh.resize((320, 240))
+    model = fresh.set_model(load(data_dir / "ballA.off"))
+    camera = Camera().fit(model.bounds)
+    plain = fresh.render(camera).astype(int).sum()
+    fresh.style.wireframe = True
+    wired = fresh.render(camera).astype(int).sum()
+    assert wired < plain * 0.97
+
+
+def test_msaa_smooths_silhouette_edges(fresh):
+    fresh.resize(SIZE)
+    fresh.set_model(trimesh.creation.box((1.0, 1.0, 1.0)).apply_transform(
+        trimesh.transformations.rotation_matrix(0.3, (0, 0, 1))))
+    image = fresh.render(Camera(distance=3.0))
+    levels = np.unique(image[:, :, 0])
+    assert len(levels) > 20  # in-between shades along the edges, not just two colours
