@@ -63,7 +63,7 @@ def test_eye_is_at_distance_and_maps_to_the_origin(cam: Camera):
 
 
 @pytest.mark.parametrize("aspect", [0.5, 1.0, 16 / 9])
-@pytest.mark.parametrize("cam", CAMERAS[:2] + [dataclasses.replace(CAMERAS[1], fov_y=20.0)])
+@pytest.mark.parametrize("cam", [*CAMERAS[:2], dataclasses.replace(CAMERAS[1], fov_y=20.0)])
 def test_fit_frames_the_bounding_sphere(cam: Camera, aspect: float):
     lo, hi = np.array([-1.0, 2.0, 0.0]), np.array([3.0, 2.5, 9.0])
     fitted = cam.fit((lo, hi), aspect)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-from pyglm import glm
 import numpy as np
 import pytest
 import trimesh
 from PIL import Image
+from pyglm import glm
 
 from orbitview.camera import Camera
 from orbitview.loader import load

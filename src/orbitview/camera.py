@@ -18,8 +18,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from pyglm import glm
 import numpy as np
+from pyglm import glm
 
 PERSPECTIVE = "perspective"
 ORTHOGRAPHIC = "orthographic"

@@ -82,12 +82,13 @@ def parse_color(text: str) -> tuple[float, float, float]:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from orbitview.keys import bindings_text
     from orbitview.views import UP_AXES, VIEW_NAMES
 
     parser = _Parser(
         prog="orbitview",
         description="A fast 3D mesh viewer: quaternion trackball window, headless EGL renders.",
-        epilog=EXAMPLES,
+        epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("files", nargs="*", metavar="FILE",
@@ -107,16 +108,26 @@ def build_parser() -> argparse.ArgumentParser:
                         help="edges sharper than this stay sharp (default 35; 180 = smooth)")
     parser.add_argument("--flat", action="store_true", help="flat shading")
     parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    window = parser.add_argument_group("window")
+    window.add_argument("--no-inertia", action="store_true",
+                        help="no spinning on after a flick of the mouse")
+    window.add_argument("--transition-ms", type=float, default=350.0, metavar="MS",
+                        help="length of animated view changes (default 350, 0 = jump)")
+    window.add_argument("--screenshot-dir", type=Path, metavar="DIR",
+                        help="where the screenshot key writes (default: current folder)")
+    window.add_argument("--views", type=Path, metavar="JSON",
+                        help="bookmarks file: loaded at start, saved on change")
     parser.add_argument("--debug", action="store_true",
                         help="show tracebacks of errors (for bug reports)")
     parser.add_argument("--version", action="version", version=f"orbitview {__version__}")
     return parser
 
 
-def _style(args: argparse.Namespace) -> Any:
+def make_style(args: argparse.Namespace) -> Any:
     from orbitview.renderer import RenderStyle
 
-    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat)
+    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat,
+                        point_size=3.0)
     return style.with_background(args.background) if args.background else style
 
 
@@ -148,7 +159,7 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     size = args.size or DEFAULT_SIZE
     model = load_model(path, args)
     offscreen = OffscreenRenderer(size)
-    offscreen.style = _style(args)
+    offscreen.style = make_style(args)
     offscreen.set_model(model)
     image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
     try:

@@ -78,73 +78,7 @@ class Model:
         return ", ".join(parts) or "empty"
 
 
-# --- reading files ------------------------------------------------------------------
-
-def supported_formats() -> list[str]:
-    """File extensions trimesh can read here (without the dot)."""
-    import trimesh
-
-    return sorted(trimesh.available_formats())
-
-
-def _extension(path: Path) -> str:
-    name = path.name.lower()
-    for double in ("tar.gz", "tar.bz2", "tar.xz"):
-        if name.endswith("." + double):
-            return double
-    return path.suffix.lower().lstrip(".")
-
-
-def check_path(path: str | os.PathLike) -> Path:
-    """Fail early, with a useful line, for paths that cannot be a mesh file."""
-    p = Path(path)
-    if not p.exists():
-        raise LoadError("no such file", p, "check the path and the spelling")
-    if p.is_dir():
-        raise LoadError("is a directory, not a mesh file", p, "pass a file inside it")
-    if not os.access(p, os.R_OK):
-        raise LoadError("permission denied", p, "check the file's read permissions")
-    ext = _extension(p)
-    formats = supported_formats()
-    if ext not in formats:
-        what = f"unknown file type '.{ext}'" if ext else "no file extension"
-        raise LoadError(what, p, "supported: " + ", ".join(formats))
-    if p.stat().st_size == 0:
-        raise LoadError("the file is empty", p, "it may not have finished downloading")
-    return p
-
-
-def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
-    """A `Model` from a path, a trimesh object, or a (vertices, faces) pair."""
-    if isinstance(source, (str, os.PathLike)):
-        path = check_path(source)
-        return from_trimesh(read_file(path), crease_deg, name or path.name, path)
-    if isinstance(source, tuple) and len(source) == 2:
-        import trimesh
-
-        vertices, faces = (np.asarray(a) for a in source)
-        source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
-    return from_trimesh(source, crease_deg, name or type(source).__name__)
-
-
-def read_file(path: Path) -> Any:
-    """trimesh.load with every failure turned into a `LoadError` naming the file."""
-    import trimesh
-
-    ext = _extension(path)
-    try:
-        return trimesh.load(str(path))
-    except MemoryError:
-        raise LoadError("too large to load into memory", path,
-                        "try a smaller or decimated copy") from None
-    except (ImportError, ModuleNotFoundError) as exc:
-        raise LoadError(f"reading .{ext} needs the Python package '{exc.name}'", path,
-                        f"pip install {exc.name}") from exc
-    except Exception as exc:  # trimesh raises many kinds for corrupt input
-        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise LoadError(f"could not be read as .{ext}: {detail[:160]}", path,
-                        f"the file may be truncated, corrupt or not really .{ext}") from exc
-
+@@READING@@
 
 # --- trimesh objects -> primitives ----------------------------------------------------
 

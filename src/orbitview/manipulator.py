@@ -13,6 +13,18 @@ a right drag across the height scales the distance by `ZOOM_DRAG_RATE` = 4; one 
 notch up divides it by `WHEEL_STEP`. Pans move the target by 2*distance*tan(fov_y/2)/height
 world units per pixel (orthographic: 2*ortho_half_height/height, the same number here).
 
+Modes (`Mode`, switchable at any time, also mid-drag, without a jump: all work on the one
+orientation, and a switch re-anchors a drag in progress at the current pose):
+- TRACKBALL: each cursor event composes a small view-space turn (`trackball.drag_rotation`);
+- ARCBALL: Shoemake's arcball on Bell's sphere + hyperbolic sheet, always computed from the
+  orientation saved when the drag started, so dragging out and back restores it exactly;
+- TURNTABLE: yaw about world +y and pitch about the screen's horizontal axis, clamped to
+  +-90 degrees. Yaw/pitch/roll are read from the current orientation when a turntable drag
+  starts, so entering turntable from a rolled pose never jumps; the roll is then levelled
+  lazily, shrinking by exp(-LEVEL_RATE * dragged_pixels / height). A level pose never rolls.
+Inertia (`step(dt)`) replays the release velocity (pixels/second over the last
+INERTIA_WINDOW) as a decaying drag in the current mode (arcball spins like the trackball).
+
 Each button runs idle -> pressed (press) -> tracking (first cursor event: records the start
 point, moves nothing) -> idle (release). The action of a drag is fixed at its press from
 `BINDINGS`. Hostile input (NaN, huge jumps, zero-size windows, stray releases) is ignored
@@ -51,6 +63,7 @@ MIN_DISTANCE_FACTOR = 1e-2  #: closest zoom, times the scene radius
 MAX_DISTANCE_FACTOR = 1e2  #: farthest zoom, times the scene radius
 PAN_LIMIT_FACTOR = 1e4  #: the target stays this many scene radii from its home
 MAX_COORD = 1e6  #: cursor coordinates are clamped to +-this many pixels
+MAX_SIZE = 1e5  #: larger window sizes are taken for garbage and ignored
 MAX_SCROLL = 20.0  #: notches per scroll event, at most
 LEVEL_RATE = 3.0  #: turntable: roll *= exp(-rate * dragged_pixels / height)
 INERTIA_TAU = 0.3  #: seconds for the spin speed to fall by 1/e
@@ -65,6 +78,13 @@ class Mode(Enum):
     TRACKBALL = "trackball"  # small view-space rotations composed per cursor event
     ARCBALL = "arcball"  # Shoemake/Bell arcball from the drag-start pose: path independent
     TURNTABLE = "turntable"  # yaw about world +y, pitch clamped to +-90 degrees, roll eased out
+
+    @classmethod
+    def _missing_(cls, value: object) -> Mode | None:
+        """Accept names in any case: Mode("Arcball") is Mode.ARCBALL."""
+        if isinstance(value, str):
+            return next((m for m in cls if m.value == value.lower()), None)
+        return None
 
 
 class Action(Enum):
@@ -148,6 +168,9 @@ class CameraManipulator:
     """Mouse-driven orbit camera. Handlers record events; `camera` is replaced on each change.
 
     `take_changed()` tells the window whether to redraw; `step(dt)` advances inertia.
+    `scene_radius` (default: the start distance / 3, about what `Camera.fit` leaves) sets
+    the zoom range [MIN_DISTANCE_FACTOR, MAX_DISTANCE_FACTOR] * radius (widened to include
+    the start distance) and the pan limit. `home` is the camera `reset()` returns to.
     """
 
     def __init__(
@@ -158,13 +181,17 @@ class CameraManipulator:
         scene_radius: float | None = None,
         mode: Mode | str = Mode.TRACKBALL,
         inertia_enabled: bool = True,
+        up_rotation: glm.quat | None = None,
     ) -> None:
+        """`up_rotation` stands the model's up axis on world +y for the turntable
+        (`views.up_rotation("z")` for z-up files); the default is y-up."""
         if not _camera_ok(camera):
             raise ValueError("camera must be finite")
         self._camera = camera
         self.home = camera
-        self.width = float(width) if _finite(width) and width >= 1 else 1.0
-        self.height = float(height) if _finite(height) and height >= 1 else 1.0
+        self._drags: dict[int, _Drag] = {}
+        self.width = self.height = 1.0
+        self.resize(width, height)
         if scene_radius is None:
             scene_radius = camera.distance / 3.0  # about what Camera.fit leaves
         if not (_finite(scene_radius) and scene_radius > 0.0):
@@ -174,11 +201,11 @@ class CameraManipulator:
         self.max_distance = max(MAX_DISTANCE_FACTOR * self.scene_radius, camera.distance)
         self.mode = Mode(mode)
         self.inertia_enabled = inertia_enabled
+        self.up_rotation = glm.quat() if up_rotation is None else glm.normalize(up_rotation)
         self.modifiers = 0
         self.version = 0
         self._changed = False
         self._cursor: tuple[float, float] | None = None
-        self._drags: dict[int, _Drag] = {}
         self._spin: tuple[float, float] | None = None  # pixels per second
 
     # --- state -------------------------------------------------------------------------
@@ -189,6 +216,8 @@ class CameraManipulator:
     @camera.setter
     def camera(self, camera: Camera) -> None:
         """Replace the camera from outside (a saved view); live drags continue from it."""
+        if not _camera_ok(camera):
+            raise ValueError("camera must be finite")
         self.stop_inertia()
         self._commit(camera)
         self._reanchor()
@@ -276,7 +305,10 @@ class CameraManipulator:
         if not _finite(notches) or notches == 0.0:
             return
         notches = min(max(notches, -MAX_SCROLL), MAX_SCROLL)
-        held = self.modifiers if mods is None else int(mods) & _MOD_MASK
+        try:
+            held = self.modifiers if mods is None else int(mods) & _MOD_MASK
+        except (TypeError, ValueError):
+            held = 0
         action = binding_for("wheel", held)
         if action is Action.NONE:
             return
@@ -289,7 +321,7 @@ class CameraManipulator:
             width, height = float(width), float(height)
         except (TypeError, ValueError):
             return
-        if not (_finite(width, height) and width >= 1.0 and height >= 1.0):
+        if not (_finite(width, height) and 1 <= width <= MAX_SIZE and 1 <= height <= MAX_SIZE):
             return
         if (width, height) != (self.width, self.height):
             self.width, self.height = width, height
@@ -341,7 +373,7 @@ class CameraManipulator:
     def _anchor(self, drag: _Drag, point: tuple[float, float]) -> None:
         drag.start = drag.last = point
         drag.start_orientation = self._camera.orientation
-        drag.angles = turntable_angles(self._camera.orientation)
+        drag.angles = self._turntable_angles()
 
     def _reanchor(self) -> None:
         for drag in self._drags.values():
@@ -389,14 +421,15 @@ class CameraManipulator:
         elif drag.action is Action.PAN:
             self._pan(dx, dy)
         elif drag.action in (Action.ZOOM, Action.ZOOM_TO_CURSOR):
-            self._zoom(math.exp(ZOOM_DRAG_RATE * dy / self.height), None)
+            exponent = min(max(ZOOM_DRAG_RATE * dy / self.height, -50.0), 50.0)
+            self._zoom(math.exp(exponent), None)
 
     def _rotate_by(self, dx: float, dy: float) -> None:
         """A view-space turn for a drag of (dx, dy) pixels in the current mode's sense."""
         if dx == 0.0 and dy == 0.0:
             return
         if self.mode is Mode.TURNTABLE:
-            self._turntable(turntable_angles(self._camera.orientation), dx, dy)
+            self._turntable(self._turntable_angles(), dx, dy)
             return
         delta = drag_rotation(dx, dy, self.height)
         self._replace(orientation=glm.normalize(delta * self._camera.orientation))
@@ -419,8 +452,13 @@ class CameraManipulator:
         yaw = math.remainder(yaw + rate * dx, 2.0 * math.pi)
         pitch = min(max(pitch + rate * dy, -math.pi / 2.0), math.pi / 2.0)
         roll *= math.exp(-LEVEL_RATE * math.hypot(dx, dy) / self.height)
-        self._replace(orientation=turntable_quat(yaw, pitch, roll))
+        self._replace(orientation=glm.normalize(turntable_quat(yaw, pitch, roll)
+                                                * self.up_rotation))
         return yaw, pitch, roll
+
+    def _turntable_angles(self) -> tuple[float, float, float]:
+        """Yaw, pitch, roll of the current view about the model's up axis."""
+        return turntable_angles(self._camera.orientation * glm.inverse(self.up_rotation))
 
     def _units_per_pixel(self) -> float:
         """World units per pixel in the plane through the target, facing the eye."""

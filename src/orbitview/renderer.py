@@ -7,15 +7,16 @@ many cameras can be drawn without uploading again.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
-from pyglm import glm
 import moderngl
 import numpy as np
+from pyglm import glm
 
 from orbitview.camera import ORTHOGRAPHIC, Camera
 from orbitview.loader import LINES, POINTS, TRIANGLES, Model, Primitive
+from orbitview.overlays import Overlays
 from orbitview.resources import shader_source
 
 #: The default background: a subtle gradient, sRGB 0..1.
@@ -34,11 +35,13 @@ class RenderStyle:
     flat_shading: bool = False
     cull_backfaces: bool = False
     point_size: float = 3.0  # framebuffer pixels
+    show_axes: bool = False
+    show_grid: bool = False
+    up: str = "y"  # the model's up axis: where the grid lies
+    ui_scale: float = 1.0  # framebuffer pixels per window pixel (HiDPI)
 
     def with_background(self, color: tuple[float, float, float]) -> RenderStyle:
         """A solid background of one sRGB colour."""
-        from dataclasses import replace
-
         return replace(self, background_top=color, background_bottom=color)
 
 
@@ -75,6 +78,7 @@ class Renderer:
         self.unlit_program = self._program("unlit")
         self.background_program = self._program("background")
         self.background_vao = ctx.vertex_array(self.background_program, [])
+        self.overlays = Overlays(ctx, self.unlit_program)
         self.style = RenderStyle()
         self.model: Model | None = None
         self._gpu: list[_GpuPrimitive] = []
@@ -168,6 +172,30 @@ class Renderer:
         for gpu in self._gpu:
             self._draw(gpu)
         ctx.disable(moderngl.CULL_FACE)
+        if self.style.show_grid and self.model is not None:
+            self.overlays.draw_grid(self.model.bounds, self.style.up, view, projection)
+        if self.style.show_axes:
+            self.overlays.draw_axes(camera.orientation, (width, height), self.style.ui_scale)
+
+    def depth_at(self, camera: Camera, size: tuple[int, int],
+                 pixel: tuple[int, int]) -> float | None:
+        """The depth-buffer value (0..1, 1 = nothing) at `pixel` (bottom-left origin)."""
+        width, height = size
+        x, y = pixel
+        if not (0 <= x < width and 0 <= y < height):
+            return None
+        depth = self.ctx.depth_renderbuffer((width, height))
+        framebuffer = self.ctx.framebuffer(depth_attachment=depth)
+        try:
+            style, self.style = self.style, replace(self.style, show_axes=False,
+                                                    show_grid=False, wireframe=False)
+            self.render(camera, framebuffer, size)
+            data = framebuffer.read(viewport=(x, y, 1, 1), attachment=-1, dtype="f4")
+        finally:
+            self.style = style
+            framebuffer.release()
+            depth.release()
+        return float(np.frombuffer(data, dtype="f4")[0])
 
     def _draw_background(self) -> None:
         self.ctx.disable(moderngl.DEPTH_TEST)
@@ -204,6 +232,7 @@ class Renderer:
     def release(self) -> None:
         """Free every GPU object this renderer made (the context stays the caller's)."""
         self.set_model(None)
+        self.overlays.release()
         for obj in (self.background_vao, self.mesh_program, self.unlit_program,
                     self.background_program):
             obj.release()

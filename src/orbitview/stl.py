@@ -1,0 +1,78 @@
+"""STL files checked before trimesh reads them: binary headers must agree with the size.
+
+A binary STL is an 80-byte header, a little-endian uint32 triangle count and 50 bytes per
+triangle, so its size is known from its first 84 bytes. trimesh only reads a binary STL
+whose size matches exactly and otherwise tries ASCII, which turns a truncated download
+into an empty model. `check` tells these cases apart without reading (or allocating) the
+triangles, and repairs the two that are safe to repair: a count of 0 written by a
+streaming exporter, and stray bytes after the last triangle.
+"""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+from orbitview.errors import LoadError
+
+HEADER_BYTES = 84
+RECORD_BYTES = 50
+#: Bytes sniffed to tell ASCII from binary STL.
+SNIFF_BYTES = 1024
+
+_TEXT_BYTES = frozenset(range(32, 127)) | {9, 10, 12, 13}
+
+
+def expected_size(count: int) -> int:
+    """Bytes of a binary STL holding `count` triangles."""
+    return HEADER_BYTES + RECORD_BYTES * count
+
+
+def _looks_like_text(head: bytes) -> bool:
+    """True if `head` is plain ASCII text (ASCII STL allows nothing else)."""
+    if not head:
+        return False
+    sample = head[:SNIFF_BYTES]
+    return sum(b in _TEXT_BYTES for b in sample) >= 0.99 * len(sample)
+
+
+def _triangles(n: int) -> str:
+    return f"{n:,} triangle" + ("" if n == 1 else "s")
+
+
+def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
+    """Reject STL files that cannot be right; return (warnings, repaired bytes or None).
+
+    `head` is the start of the file (at least its first 84 bytes when it has them). The
+    repaired bytes, when given, are a whole binary STL to read instead of the file.
+    """
+    count = struct.unpack_from("<I", head, 80)[0] if len(head) >= HEADER_BYTES else None
+    if count is not None and size == expected_size(count):
+        return [], None  # binary, and consistent
+    if _looks_like_text(head):
+        if head.lstrip()[:5].lower() == b"solid":
+            return [], None  # ASCII STL: trimesh parses it
+        start = head.lstrip()[:20].decode("ascii", "replace").split("\n")[0].strip()
+        raise LoadError(f"is text, but not an ASCII STL (that starts with 'solid'; this "
+                        f"starts with {start!r})", path, "the file is not really .stl")
+    if count is None:
+        raise LoadError(f"too short for a binary STL: {size:,} bytes, less than its "
+                        f"{HEADER_BYTES}-byte header", path,
+                        "the file is truncated or not really .stl")
+    need = expected_size(count)
+    if need > size:
+        raise LoadError(f"truncated binary STL: header says {_triangles(count)} ({need:,} "
+                        f"bytes) but the file has {size:,} bytes", path,
+                        "it may not have finished downloading")
+    whole = (size - HEADER_BYTES) // RECORD_BYTES
+    if count == 0:
+        warning = (f"binary STL header says 0 triangles but the file holds "
+                   f"{_triangles(whole)}; reading them all")
+        count = whole
+    else:
+        warning = (f"{size - need:,} bytes after the header's {_triangles(count)} "
+                   "ignored")
+    with open(path, "rb") as handle:
+        data = bytearray(handle.read(expected_size(count)))
+    struct.pack_into("<I", data, 80, count)
+    return [warning], bytes(data)

@@ -1,0 +1,441 @@
+"""What the interactive window does, without knowing it is a GLFW window.
+
+`Viewer` owns the renderer, the manipulator, the list of files and the toggles; the window
+module feeds it GLFW-shaped events and a clock and shows the frames it draws. Keeping this
+free of glfw lets the tests drive it with the same codes a real window sends.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import moderngl
+import numpy as np
+from pyglm import glm
+
+from orbitview import keys
+from orbitview.animation import DEFAULT_DURATION, CameraTransition
+from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.errors import OrbitviewError, format_error, warn
+from orbitview.headless import OffscreenTarget, save_png
+from orbitview.history import CameraHistory
+from orbitview.loader import Model, load
+from orbitview.manipulator import LEFT, PRESS, RELEASE, CameraManipulator, Mode
+from orbitview.normals import DEFAULT_CREASE_DEG
+from orbitview.renderer import Renderer, RenderStyle
+from orbitview.views import default_up_for, standard_orientation, up_rotation
+
+MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
+DOUBLE_CLICK_SECONDS = 0.35
+DOUBLE_CLICK_PIXELS = 5.0
+
+
+class Viewer:
+    """The viewer's state and behaviour; `draw` renders into the caller's framebuffer."""
+
+    def __init__(self, ctx: moderngl.Context, framebuffer_size: tuple[int, int],
+                 window_size: tuple[int, int] | None = None, *,
+                 style: RenderStyle | None = None, view: str = "front", up: str = "auto",
+                 crease_deg: float = DEFAULT_CREASE_DEG, inertia: bool = True,
+                 transition: float = DEFAULT_DURATION, screenshot_dir: Path | None = None,
+                 clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None = None,
+                 on_quit: Callable[[], None] | None = None) -> None:
+        self.ctx = ctx
+        self.renderer = Renderer(ctx)
+        self.renderer.style = style or RenderStyle()
+        self.target = OffscreenTarget(ctx, _at_least_one(framebuffer_size))
+        self.framebuffer_size = _at_least_one(framebuffer_size)
+        self.window_size = _at_least_one(window_size or framebuffer_size)
+        self.start_view, self.up_option = view, up
+        self.crease_deg = crease_deg
+        self.transition_seconds = transition
+        self.screenshot_dir = screenshot_dir or Path.cwd()
+        self.clipboard = clipboard
+        self.on_quit = on_quit or (lambda: None)
+        self.files: list[Path | Any] = []
+        self.index = -1
+        self.model: Model | None = None
+        self.up = "y"
+        self.manipulator = CameraManipulator(Camera(), *self.framebuffer_size,
+                                             inertia_enabled=inertia)
+        self.history = CameraHistory(self.manipulator.camera)
+        self.transition: CameraTransition | None = None
+        self.transition_clock = 0.0
+        self.bookmarks: dict[int, Camera] = {}
+        self.tour = None
+        self.snap = False
+        self.dirty = True
+        self.last_frame_seconds = 0.0
+        self.interacting = False
+        self._last_click: tuple[float, float, float] | None = None
+        self._cursor = (0.0, 0.0)
+        self.commands: dict[str, Callable[[], None]] = self._command_table()
+
+    # --- files -------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.model.name if self.model is not None else "no model"
+
+    def open_files(self, sources: list[Any]) -> bool:
+        """Add files (or meshes) to the list and show the first that loads."""
+        start = len(self.files)
+        self.files.extend(sources)
+        return any(self.show_index(i) for i in range(start, len(self.files)))
+
+    def show_index(self, index: int) -> bool:
+        """Load file `index`; on failure print the error and keep the current model."""
+        if not self.files:
+            return False
+        index %= len(self.files)
+        source = self.files[index]
+        try:
+            model = load(source, crease_deg=self.crease_deg)
+        except OrbitviewError as error:
+            print(format_error(error), file=sys.stderr)
+            return False
+        except Exception as error:  # never let a bad file take the window down
+            print(format_error(f"{source}: could not be shown: {type(error).__name__}: "
+                               f"{error}"), file=sys.stderr)
+            return False
+        for message in model.warnings:
+            warn(message, source)
+        self.index = index
+        self.set_model(model, source)
+        return True
+
+    def set_model(self, model: Model, source: Any = None) -> None:
+        self.model = model
+        self.renderer.set_model(model)
+        if self.up_option == "auto":
+            self.up = default_up_for(str(source)) if isinstance(source, (str, Path)) else "y"
+        else:
+            self.up = self.up_option
+        self.renderer.style.up = self.up
+        home = self.fitted(Camera(orientation=standard_orientation(self.start_view, self.up)))
+        inertia = self.manipulator.inertia_enabled
+        mode = self.manipulator.mode
+        self.manipulator = CameraManipulator(home, *self.framebuffer_size,
+                                             scene_radius=model.radius, mode=mode,
+                                             inertia_enabled=inertia,
+                                             up_rotation=up_rotation(self.up))
+        self.history = CameraHistory(home)
+        self.transition = None
+        self.tour = None
+        self.dirty = True
+
+    def fitted(self, camera: Camera) -> Camera:
+        if self.model is None:
+            return camera
+        width, height = self.framebuffer_size
+        return camera.fit(self.model.bounds, aspect=width / height)
+
+    # --- camera moves ------------------------------------------------------------------
+    @property
+    def camera(self) -> Camera:
+        return self.manipulator.camera
+
+    def animate_to(self, camera: Camera, record: bool = True) -> None:
+        """Move to `camera` along a SLERP transition (a jump when transitions are off)."""
+        self.manipulator.stop_inertia()
+        self.tour = None
+        if record:
+            self.history.push(camera)
+        if self.transition_seconds <= 0:
+            self.manipulator.camera = camera
+            self.dirty = True
+            return
+        self.transition = CameraTransition(self.camera, camera, self.transition_seconds)
+        self.transition_clock = 0.0
+        self.dirty = True
+
+    def view(self, name: str) -> None:
+        orientation = standard_orientation(name, self.up)
+        self.animate_to(replace(self.camera, orientation=orientation))
+
+    def set_pivot(self, x: float, y: float) -> None:
+        """Double-click: the surface point under (x, y) becomes the rotation centre."""
+        point = self.pick(x, y)
+        if point is None:  # background: back to the model's centre
+            if self.model is None:
+                return
+            centre = glm.vec3(*((self.model.bounds[0] + self.model.bounds[1]) / 2.0))
+            self.animate_to(replace(self.camera, target=centre))
+            return
+        distance = glm.length(self.camera.eye - point)
+        distance = max(distance, self.manipulator.min_distance)
+        self.animate_to(replace(self.camera, target=point, distance=distance))
+
+    def pick(self, x: float, y: float) -> glm.vec3 | None:
+        """The world point drawn at framebuffer pixel (x, y), top-left origin, or None."""
+        width, height = self.framebuffer_size
+        px, py = int(x), int(height - 1 - y)
+        if not (0 <= px < width and 0 <= py < height) or self.model is None:
+            return None
+        depth = self.renderer.depth_at(self.camera, (width, height), (px, py))
+        if depth is None or depth >= 1.0:
+            return None
+        near, far = self.renderer.clip_planes(self.camera)
+        projection = self.camera.projection_matrix(width / height, near, far)
+        inverse = glm.inverse(projection * self.camera.view_matrix())
+        ndc = glm.vec4(2.0 * (px + 0.5) / width - 1.0, 2.0 * (py + 0.5) / height - 1.0,
+                       2.0 * depth - 1.0, 1.0)
+        world = inverse * ndc
+        if world.w == 0:
+            return None
+        return glm.vec3(world) / world.w
+
+    # --- commands (keys) ---------------------------------------------------------------
+    def _command_table(self) -> dict[str, Callable[[], None]]:
+        table: dict[str, Callable[[], None]] = {
+            "reset": lambda: self.animate_to(self.manipulator.home),
+            "fit": lambda: self.animate_to(self.fitted(self.camera)),
+            "projection": self.toggle_projection,
+            "mode": self.cycle_mode,
+            "wireframe": lambda: self._toggle_style("wireframe"),
+            "shading": lambda: self._toggle_style("flat_shading"),
+            "culling": lambda: self._toggle_style("cull_backfaces"),
+            "axes": lambda: self._toggle_style("show_axes"),
+            "grid": lambda: self._toggle_style("show_grid"),
+            "inertia": self.toggle_inertia,
+            "screenshot": self.screenshot,
+            "copy camera": self.copy_camera,
+            "paste camera": self.paste_camera,
+            "undo": lambda: self._history_step(self.history.undo()),
+            "redo": lambda: self._history_step(self.history.redo()),
+            "tour": self.toggle_tour,
+            "snap": self.toggle_snap,
+            "next": lambda: self.show_index(self.index + 1),
+            "previous": lambda: self.show_index(self.index - 1),
+            "help": lambda: print(keys.bindings_text()),
+            "quit": self.on_quit,
+        }
+        for name in ("front", "back", "left", "right", "top", "bottom", "iso"):
+            table[f"view {name}"] = lambda n=name: self.view(n)
+        for n in range(1, 10):
+            table[f"save {n}"] = lambda n=n: self.save_bookmark(n)
+            table[f"recall {n}"] = lambda n=n: self.recall_bookmark(n)
+        return table
+
+    def run_command(self, name: str) -> None:
+        command = self.commands.get(name)
+        if command is not None:
+            command()
+            self.dirty = True
+
+    def _toggle_style(self, field_name: str) -> None:
+        style = self.renderer.style
+        setattr(style, field_name, not getattr(style, field_name))
+        print(f"orbitview: {field_name.replace('_', ' ')} "
+              f"{'on' if getattr(style, field_name) else 'off'}")
+
+    def toggle_projection(self) -> None:
+        projection = ORTHOGRAPHIC if self.camera.projection == PERSPECTIVE else PERSPECTIVE
+        self.manipulator.camera = replace(self.camera, projection=projection)
+        self.history.push(self.camera)
+        print(f"orbitview: {projection} projection")
+
+    def cycle_mode(self) -> None:
+        mode = MODES[(MODES.index(self.manipulator.mode) + 1) % len(MODES)]
+        self.manipulator.set_mode(mode)
+        print(f"orbitview: {mode.name.lower()} rotation")
+
+    def toggle_inertia(self) -> None:
+        self.manipulator.inertia_enabled = not self.manipulator.inertia_enabled
+        self.manipulator.stop_inertia()
+        print(f"orbitview: inertia {'on' if self.manipulator.inertia_enabled else 'off'}")
+
+    def toggle_snap(self) -> None:
+        self.snap = not self.snap
+        print(f"orbitview: snap to standard views {'on' if self.snap else 'off'}")
+
+    def _history_step(self, camera: Camera | None) -> None:
+        if camera is not None:
+            self.animate_to(camera, record=False)
+
+    def copy_camera(self) -> None:
+        if self.clipboard is not None:
+            self.clipboard[1](json.dumps(self.camera.to_dict()))
+            print("orbitview: camera copied to the clipboard")
+
+    def paste_camera(self) -> None:
+        if self.clipboard is None:
+            return
+        text = self.clipboard[0]() or ""
+        try:
+            camera = Camera.from_dict(json.loads(text))
+        except (ValueError, TypeError, KeyError) as error:
+            print(format_error(f"the clipboard holds no camera: {error}"), file=sys.stderr)
+            return
+        self.animate_to(camera)
+
+    def save_bookmark(self, slot: int) -> None:
+        self.bookmarks[slot] = self.camera
+        print(f"orbitview: view saved as bookmark {slot}")
+
+    def recall_bookmark(self, slot: int) -> None:
+        camera = self.bookmarks.get(slot)
+        if camera is not None:
+            self.animate_to(camera)
+
+    def toggle_tour(self) -> None:
+        """Bookmarks tour: implemented in orbitview.tour; here a no-op without bookmarks."""
+        from orbitview.tour import LoopedTour
+
+        if self.tour is not None:
+            self.tour = None
+            return
+        cameras = [self.bookmarks[k] for k in sorted(self.bookmarks)]
+        if len(cameras) < 2:
+            print("orbitview: a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
+            return
+        self.manipulator.stop_inertia()
+        self.transition = None
+        self.tour = LoopedTour(cameras)
+
+    def screenshot(self, path: Path | None = None) -> Path | None:
+        """Write the current view as a PNG (by default named by the time)."""
+        if path is None:
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            millis = int(time.time() * 1000) % 1000
+            path = self.screenshot_dir / f"orbitview-{stamp}-{millis:03d}.png"
+        self.render_frame()
+        try:
+            save_png(self.target.read(), path)
+        except OSError as error:
+            print(format_error(f"{path}: cannot write the screenshot: {error}"), file=sys.stderr)
+            return None
+        print(f"orbitview: screenshot saved to {path}")
+        return path
+
+    # --- events ------------------------------------------------------------------------
+    def interrupt_animation(self) -> None:
+        """Any user input stops a transition or a tour where it is."""
+        if self.transition is not None:
+            self.manipulator.camera = self.transition.at(self.transition_clock)
+            self.transition = None
+        self.tour = None
+
+    def key(self, key: int, action: int, mods: int) -> None:
+        self.manipulator.set_modifiers(mods)
+        if action not in (keys.PRESS, keys.REPEAT):
+            return
+        command = keys.command_for(key, mods)
+        if command is not None:
+            if command not in ("tour",):
+                self.tour = None
+            self.run_command(command)
+
+    def mouse_button(self, button: int, action: int, mods: int, now: float) -> None:
+        if action == PRESS:
+            self.interrupt_animation()
+            if button == LEFT and self._is_double_click(now):
+                self._last_click = None
+                self.set_pivot(*self._cursor)
+                return
+            if button == LEFT:
+                self._last_click = (now, *self._cursor)
+        self.manipulator.mouse_button(button, action, mods, now)
+        self.interacting = any(self.manipulator.button_state(b).name != "IDLE"
+                               for b in (0, 1, 2))
+        if action == RELEASE:
+            self._finish_move()
+
+    def _is_double_click(self, now: float) -> bool:
+        if self._last_click is None:
+            return False
+        t, x, y = self._last_click
+        return (now - t <= DOUBLE_CLICK_SECONDS
+                and abs(x - self._cursor[0]) <= DOUBLE_CLICK_PIXELS
+                and abs(y - self._cursor[1]) <= DOUBLE_CLICK_PIXELS)
+
+    def _finish_move(self) -> None:
+        """A drag ended: snap onto a nearby standard view, and record it for undo."""
+        if self.manipulator.spinning:
+            return
+        if self.snap:
+            from orbitview.snapping import nearest_standard_view
+
+            snapped = nearest_standard_view(self.camera.orientation, self.up)
+            if snapped is not None:
+                self.animate_to(replace(self.camera, orientation=snapped))
+                return
+        self.history.push(self.camera)
+
+    def cursor_pos(self, x: float, y: float, now: float) -> None:
+        self._cursor = (x, y)
+        self.manipulator.cursor_pos(x, y, now)
+
+    def scroll(self, dx: float, dy: float) -> None:
+        self.interrupt_animation()
+        self.manipulator.scroll(dx, dy)
+        self.history.push(self.camera, merge=True)
+
+    def resize(self, framebuffer_size: tuple[int, int], window_size: tuple[int, int]) -> None:
+        """Window resized or minimised; a 0x0 size keeps the last good one."""
+        if framebuffer_size[0] <= 0 or framebuffer_size[1] <= 0:
+            return
+        self.framebuffer_size = tuple(framebuffer_size)
+        self.window_size = _at_least_one(window_size)
+        self.manipulator.resize(*self.framebuffer_size)
+        self.target.resize(self.framebuffer_size)
+        self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
+        self.dirty = True
+
+    # --- time and drawing --------------------------------------------------------------
+    @property
+    def animating(self) -> bool:
+        return self.transition is not None or self.tour is not None or self.manipulator.spinning
+
+    def advance(self, dt: float) -> bool:
+        """Move animations on by dt seconds; True when a new frame is needed."""
+        if self.transition is not None:
+            self.transition_clock += dt
+            self.manipulator.camera = self.transition.at(self.transition_clock)
+            if self.transition.done(self.transition_clock):
+                self.transition = None
+            self.dirty = True
+        elif self.tour is not None:
+            self.manipulator.camera = self.tour.advance(dt)
+            self.dirty = True
+        elif self.manipulator.step(dt) and not self.manipulator.spinning:
+            self.history.push(self.camera)
+        if self.manipulator.take_changed():
+            self.dirty = True
+        return self.dirty
+
+    def render_frame(self) -> None:
+        """Draw into the offscreen MSAA target (the same path as headless renders)."""
+        started = time.perf_counter()
+        self.renderer.render(self.camera, self.target.framebuffer, self.framebuffer_size)
+        self.last_frame_seconds = time.perf_counter() - started
+
+    def draw(self, screen: moderngl.Framebuffer) -> None:
+        """Render a frame and copy it to the window's framebuffer."""
+        self.render_frame()
+        self.ctx.copy_framebuffer(screen, self.target.resolve())
+        self.dirty = False
+
+    def title(self) -> str:
+        base = f"{self.name} - {self.model.summary() if self.model else ''} - orbitview"
+        if self.interacting or self.animating:
+            return f"{base} - {self.last_frame_seconds * 1000:.0f} ms/frame"
+        return base
+
+    def image(self) -> np.ndarray:
+        """The current frame as (h, w, 3) uint8 (for tests and `show`)."""
+        self.render_frame()
+        return self.target.read()
+
+    def release(self) -> None:
+        self.target.release()
+        self.renderer.release()
+
+
+def _at_least_one(size: tuple[int, int]) -> tuple[int, int]:
+    return max(1, int(size[0])), max(1, int(size[1]))

@@ -1,0 +1,185 @@
+"""The GLFW window: the only module that imports glfw. A thin adapter.
+
+It opens an OpenGL 3.3 core window, passes GLFW's callback arguments to the `Viewer`
+(cursor positions scaled to framebuffer pixels for HiDPI screens), and redraws only when
+something changed: otherwise it sleeps in `glfw.wait_events`, so an idle window costs
+next to no CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import glfw
+import moderngl
+
+from orbitview.errors import ContextError, OrbitviewError
+from orbitview.viewer import Viewer
+
+DEFAULT_SIZE = (1280, 800)
+ANIMATION_TICK = 1.0 / 120.0  # how often to wake while something animates
+
+
+class _GlfwError(Exception):
+    pass
+
+
+def _no_display_error(detail: str) -> ContextError:
+    hint = ("set DISPLAY or run under Xvfb (xvfb-run orbitview FILE), "
+            "or render headless with --screenshot OUT.png")
+    return ContextError(f"cannot open a window: {detail}", hint=hint)
+
+
+def _create_window(size: tuple[int, int], title: str) -> Any:
+    if not glfw.init():
+        _code, description = glfw.get_error()
+        if isinstance(description, bytes):
+            description = description.decode(errors="replace")
+        raise _no_display_error(description or "GLFW could not initialise")
+    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+    glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
+    window = glfw.create_window(size[0], size[1], title, None, None)
+    if not window:
+        glfw.terminate()
+        raise ContextError("cannot create an OpenGL 3.3 window",
+                           hint="update the graphics driver, or use --screenshot OUT.png")
+    glfw.make_context_current(window)
+    glfw.swap_interval(1)
+    return window
+
+
+class Window:
+    """A GLFW window showing a `Viewer`; `run()` loops until it is closed."""
+
+    def __init__(self, sources: list[Any], size: tuple[int, int] = DEFAULT_SIZE,
+                 title: str = "orbitview", **viewer_options: Any) -> None:
+        glfw.ERROR_REPORTING = "ignore"
+        self.window = _create_window(size, title)
+        self.ctx = moderngl.create_context(require=330)
+        self.viewer = Viewer(
+            self.ctx, glfw.get_framebuffer_size(self.window), glfw.get_window_size(self.window),
+            clipboard=(self._get_clipboard, self._set_clipboard),
+            on_quit=lambda: glfw.set_window_should_close(self.window, True),
+            **viewer_options)
+        self._install_callbacks()
+        self._shown_title = ""
+        if not self.viewer.open_files(sources):
+            self.close()
+            raise OrbitviewError("none of the files could be opened")
+
+    # --- clipboard ---------------------------------------------------------------------
+    def _get_clipboard(self) -> str | None:
+        text = glfw.get_clipboard_string(self.window)
+        return text.decode("utf-8", errors="replace") if isinstance(text, bytes) else text
+
+    def _set_clipboard(self, text: str) -> None:
+        glfw.set_clipboard_string(self.window, text)
+
+    # --- callbacks: translate and pass on ---------------------------------------------
+    def _scale(self) -> tuple[float, float]:
+        fw, fh = glfw.get_framebuffer_size(self.window)
+        ww, wh = glfw.get_window_size(self.window)
+        return (fw / ww if ww else 1.0), (fh / wh if wh else 1.0)
+
+    def _install_callbacks(self) -> None:
+        w, viewer = self.window, self.viewer
+
+        def on_cursor(_w: Any, x: float, y: float) -> None:
+            sx, sy = self._scale()
+            viewer.cursor_pos(x * sx, y * sy, time.monotonic())
+
+        glfw.set_cursor_pos_callback(w, on_cursor)
+        glfw.set_mouse_button_callback(
+            w, lambda _w, button, action, mods: viewer.mouse_button(button, action, mods,
+                                                                    time.monotonic()))
+        glfw.set_scroll_callback(w, lambda _w, dx, dy: viewer.scroll(dx, dy))
+        glfw.set_key_callback(w, lambda _w, key, _sc, action, mods: viewer.key(key, action, mods))
+        glfw.set_framebuffer_size_callback(w, lambda _w, fw, fh: self._resized())
+        glfw.set_window_refresh_callback(w, lambda _w: setattr(viewer, "dirty", True))
+        glfw.set_drop_callback(w, lambda _w, paths: self._dropped(paths))
+
+    def _resized(self) -> None:
+        self.viewer.resize(glfw.get_framebuffer_size(self.window),
+                           glfw.get_window_size(self.window))
+
+    def _dropped(self, paths: list[str]) -> None:
+        self.viewer.open_files([Path(p) for p in paths])
+
+    # --- loop --------------------------------------------------------------------------
+    def run(self) -> int:
+        last = time.monotonic()
+        try:
+            while not glfw.window_should_close(self.window):
+                if self.viewer.animating:
+                    glfw.wait_events_timeout(ANIMATION_TICK)
+                else:
+                    glfw.wait_events()
+                now = time.monotonic()
+                dt, last = min(now - last, 0.25), now
+                if self.viewer.advance(dt) and not self._minimised():
+                    self.viewer.draw(self.ctx.detect_framebuffer())
+                    glfw.swap_buffers(self.window)
+                self._update_title()
+        finally:
+            self.close()
+        return 0
+
+    def _minimised(self) -> bool:
+        width, height = glfw.get_framebuffer_size(self.window)
+        return width <= 0 or height <= 0 or bool(glfw.get_window_attrib(self.window,
+                                                                          glfw.ICONIFIED))
+
+    def _update_title(self) -> None:
+        title = self.viewer.title()
+        if title != self._shown_title:
+            glfw.set_window_title(self.window, title)
+            self._shown_title = title
+
+    def close(self) -> None:
+        if self.window is not None:
+            self.viewer.release() if hasattr(self, "viewer") else None
+            glfw.destroy_window(self.window)
+            self.window = None
+            glfw.terminate()
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    """Viewer options from the command line."""
+    from orbitview.cli import make_style
+    from orbitview.normals import DEFAULT_CREASE_DEG
+
+    return {
+        "style": make_style(args),
+        "view": args.view,
+        "up": args.up,
+        "crease_deg": DEFAULT_CREASE_DEG if args.crease is None else args.crease,
+        "inertia": not getattr(args, "no_inertia", False),
+        "transition": getattr(args, "transition_ms", 350) / 1000.0,
+        "screenshot_dir": getattr(args, "screenshot_dir", None),
+    }
+
+
+def run(paths: list[Path], args: argparse.Namespace) -> int:
+    """`orbitview FILE...`: open the window on the files; returns the exit status."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                 or os.environ.get("WAYLAND_DISPLAY")):
+        raise _no_display_error("no display (DISPLAY is not set)")
+    from orbitview.loader import check_path
+
+    check_path(paths[0]) if len(paths) == 1 else None
+    window = Window(list(paths), size=args.size or DEFAULT_SIZE, **_options(args))
+    return window.run()
+
+
+def show(mesh_or_path: Any, size: tuple[int, int] = DEFAULT_SIZE, **viewer_options: Any) -> None:
+    """Open the viewer window on a file, a trimesh object or a (vertices, faces) pair and
+    return when the window is closed."""
+    Window([mesh_or_path], size=size, **viewer_options).run()
