@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,12 @@ examples:
   orbitview part.stl --screenshot out.png --size 1280x720
                                           render headless (EGL) to a PNG, no display needed
   orbitview scan.ply --screenshot s.png --background white --wireframe
+  orbitview part.stl --turntable --frames 120 --output spin.mp4
+                                          a seamless 360-degree video (also .gif, %04d.png)
+  orbitview scan.ply --tour views.json --frames 180 --output tour.mp4
+                                          a smooth SQUAD tour through saved views
+  orbitview render meshes/ --views 8 --out thumbs/ --jobs 2
+                                          8 views around every mesh in a folder
 """
 
 NAMED_COLORS = {
@@ -108,6 +115,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help="edges sharper than this stay sharp (default 35; 180 = smooth)")
     parser.add_argument("--flat", action="store_true", help="flat shading")
     parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    video = parser.add_argument_group("video (headless)")
+    video.add_argument("--turntable", action="store_true",
+                       help="render a 360-degree turn about the model's up axis to --output")
+    video.add_argument("--tour", type=Path, metavar="VIEWS.json",
+                       help="render a smooth tour through saved views to --output")
+    video.add_argument("--output", type=Path, metavar="FILE",
+                       help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png")
+    video.add_argument("--frames", type=int, default=None, metavar="N",
+                       help="number of frames (default 120)")
+    video.add_argument("--fps", type=float, default=None, help="frames per second (default 30)")
+    video.add_argument("--loop", action="store_true",
+                       help="close the tour: its end runs back into its first view")
     window = parser.add_argument_group("window")
     window.add_argument("--no-inertia", action="store_true",
                         help="no spinning on after a flick of the mouse")
@@ -170,6 +189,42 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def run_video(path: Path, args: argparse.Namespace) -> int:
+    """Headless turntable or tour to a video file or PNG frames."""
+    from orbitview import video
+    from orbitview.headless import DEFAULT_SIZE, OffscreenRenderer
+    from orbitview.views import default_up_for
+
+    if args.output is None:
+        raise OrbitviewError("--turntable and --tour need --output FILE",
+                             hint="e.g. --output spin.mp4")
+    video.output_kind(args.output)  # reject a bad name before any work
+    frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
+    fps = video.DEFAULT_FPS if args.fps is None else args.fps
+    if frames < 1 or not fps > 0:
+        raise OrbitviewError("--frames and --fps must be positive")
+    size = args.size or DEFAULT_SIZE
+    views = video.load_views(args.tour) if args.tour is not None else None
+    model = load_model(path, args)
+    offscreen = OffscreenRenderer(size)
+    offscreen.style = make_style(args)
+    offscreen.set_model(model)
+    if views is not None:
+        camera_path = video.CameraPath(views, loop=args.loop)
+    else:
+        up = default_up_for(path.name) if args.up == "auto" else args.up
+        start = _start_camera(model, args, size[0] / size[1], path)
+        camera_path = video.turntable_path(start, up)
+    try:
+        written = video.write_frames(video.render_path(offscreen, camera_path, frames),
+                                     args.output, fps, frames)
+    except OSError as exc:
+        raise OrbitviewError(f"cannot write the video: {exc.strerror or exc}", args.output,
+                             "check the folder exists and is writable") from exc
+    print(f"orbitview: wrote {frames} frames to {written}", file=sys.stderr)
+    return EXIT_OK
+
+
 def run_window(paths: list[Path], args: argparse.Namespace) -> int:
     """Interactive: hand over to the GLFW window."""
     try:
@@ -182,18 +237,40 @@ def run_window(paths: list[Path], args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `orbitview`; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["render"] and not Path("render").exists():
+        return _guarded(lambda: _batch(argv[1:]), debug="--debug" in argv)
     args = build_parser().parse_args(argv)
-    try:
-        from orbitview.resources import default_model_path
+    return _guarded(lambda: _run(args), debug=args.debug)
 
-        paths = [Path(f) for f in args.files] or [default_model_path()]
-        if args.screenshot is not None:
-            if len(paths) > 1:
-                raise OrbitviewError("--screenshot takes one file", hint="render them one by one")
-            return run_screenshot(paths[0], args)
-        return run_window(paths, args)
+
+def _batch(argv: list[str]) -> int:
+    from orbitview import batch
+
+    return batch.main([a for a in argv if a != "--debug"])
+
+
+def _run(args: argparse.Namespace) -> int:
+    from orbitview.resources import default_model_path
+
+    paths = [Path(f) for f in args.files] or [default_model_path()]
+    headless = args.screenshot is not None or args.turntable or args.tour is not None
+    if headless and len(paths) > 1:
+        raise OrbitviewError("headless output takes one file",
+                             hint="render them one by one, or use orbitview render")
+    if args.turntable or args.tour is not None:
+        return run_video(paths[0], args)
+    if args.screenshot is not None:
+        return run_screenshot(paths[0], args)
+    return run_window(paths, args)
+
+
+def _guarded(action: Callable[[], int], debug: bool) -> int:
+    """Run `action`, turning every failure into one line on stderr and an exit status."""
+    try:
+        return action()
     except OrbitviewError as error:
-        if args.debug:
+        if debug:
             traceback.print_exc()
         print(format_error(error), file=sys.stderr)
         return error.exit_code
@@ -201,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
         print("orbitview: interrupted", file=sys.stderr)
         return 130
     except Exception as error:
-        if args.debug:
+        if debug:
             traceback.print_exc()
         print(format_error(f"internal error: {type(error).__name__}: {error} "
                            "(run with --debug for the traceback, and please report it)"),

@@ -1,0 +1,156 @@
+"""`orbitview render`: many views of many meshes, for datasets and thumbnails.
+
+Each worker process keeps one EGL context and uploads each mesh once, then renders its
+N views. Bad files are reported (one line each) and skipped; a summary ends the run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Iterable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from pyglm import glm
+
+from orbitview.camera import Camera
+from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, OrbitviewError, format_error
+
+DEFAULT_ELEVATION_DEG = 25.0
+
+
+def ring_orientations(count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG,
+                      up: str = "y") -> list[glm.quat]:
+    """`count` views evenly around the up axis, looking down at `elevation_deg`."""
+    from orbitview.views import up_rotation
+
+    tilt = glm.angleAxis(math.radians(elevation_deg), glm.vec3(1, 0, 0))
+    return [glm.normalize(tilt * glm.angleAxis(-2.0 * math.pi * k / count, glm.vec3(0, 1, 0))
+                          * up_rotation(up)) for k in range(count)]
+
+
+@dataclass
+class Job:
+    source: Path
+    out_dir: Path
+    views: int
+    size: tuple[int, int]
+    up: str
+    elevation: float
+
+
+@dataclass
+class Result:
+    source: Path
+    written: list[Path]
+    error: str | None = None
+
+
+_worker_renderer = None
+
+
+def _renderer(size: tuple[int, int]):
+    global _worker_renderer
+    from orbitview.headless import OffscreenRenderer
+
+    if _worker_renderer is None:
+        _worker_renderer = OffscreenRenderer(size)
+    _worker_renderer.resize(size)
+    return _worker_renderer
+
+
+def render_job(job: Job) -> Result:
+    """Render one mesh's views; errors come back as text, never as an exception."""
+    from orbitview.headless import save_png
+    from orbitview.loader import load
+    from orbitview.views import default_up_for
+
+    try:
+        model = load(job.source)
+        offscreen = _renderer(job.size)
+        offscreen.set_model(model)
+        up = default_up_for(job.source.name) if job.up == "auto" else job.up
+        aspect = job.size[0] / job.size[1]
+        written = []
+        for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up)):
+            camera = Camera(orientation=orientation).fit(model.bounds, aspect=aspect)
+            path = job.out_dir / f"{job.source.stem}_{k:03d}.png"
+            save_png(offscreen.render(camera), path)
+            written.append(path)
+        return Result(job.source, written)
+    except OrbitviewError as error:
+        return Result(job.source, [], str(error))
+    except Exception as error:  # one bad mesh must not stop the batch
+        return Result(job.source, [], f"{job.source}: {type(error).__name__}: {error}")
+
+
+def collect_sources(inputs: Iterable[Path]) -> list[Path]:
+    """Files as given, plus every readable mesh file inside given folders (sorted)."""
+    from orbitview.loader import supported_formats
+
+    formats = set(supported_formats())
+    sources: list[Path] = []
+    for item in inputs:
+        if item.is_dir():
+            sources.extend(sorted(p for p in item.rglob("*") if p.is_file()
+                                  and p.suffix.lower().lstrip(".") in formats))
+        else:
+            sources.append(item)
+    return sources
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from orbitview.cli import _Parser, parse_size
+
+    parser = _Parser(prog="orbitview render",
+                     description="Render N views around each mesh into a folder of PNGs.")
+    parser.add_argument("inputs", nargs="+", type=Path, metavar="DIR_OR_FILE")
+    parser.add_argument("--views", type=int, default=8, help="views per mesh (default 8)")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH",
+                        help="image size (default 512x512)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--up", choices=("auto", "y", "z"), default="auto")
+    parser.add_argument("--elevation", type=float, default=DEFAULT_ELEVATION_DEG,
+                        metavar="DEG", help="camera height above the equator (default 25)")
+    return parser
+
+
+def main(argv: list[str]) -> int:
+    """Entry point of `orbitview render`."""
+    from tqdm import tqdm
+
+    args = build_parser().parse_args(argv)
+    if args.views < 1 or args.jobs < 1:
+        print(format_error("--views and --jobs must be at least 1"), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    sources = collect_sources(args.inputs)
+    if not sources:
+        print(format_error("no mesh files found in the inputs"), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    args.out.mkdir(parents=True, exist_ok=True)
+    jobs = [Job(s, args.out, args.views, args.size, args.up, args.elevation) for s in sources]
+    if args.jobs == 1:
+        results = map(render_job, jobs)
+        pool = None
+    else:
+        pool = ProcessPoolExecutor(max_workers=args.jobs)
+        results = pool.map(render_job, jobs)
+    failed, written = [], 0
+    try:
+        for result in tqdm(results, total=len(jobs), desc="orbitview render", unit="mesh",
+                           file=sys.stderr):
+            if result.error:
+                failed.append(result)
+                tqdm.write(format_error(result.error), file=sys.stderr)
+            written += len(result.written)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    ok = len(jobs) - len(failed)
+    print(f"orbitview: rendered {written} views of {ok} meshes into {args.out}"
+          + (f"; {len(failed)} files skipped" if failed else ""), file=sys.stderr)
+    return EXIT_BAD_INPUT if failed else EXIT_OK

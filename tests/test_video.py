@@ -1,0 +1,205 @@
+"""Headless animation: turntables and SQUAD tours to MP4, GIF and PNG frames."""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from pyglm import glm
+
+from imagecompare import difference_fraction
+from orbitview.camera import Camera
+from orbitview.loader import load
+from orbitview.rotation import slerp
+from orbitview.snapping import rotation_angle
+from orbitview.tour import CameraPath
+from orbitview.video import output_kind, turntable_path
+from orbitview.views import standard_orientation
+
+DATA = Path(__file__).parent / "data"
+
+
+def orbitview(*args: str, **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
+                          text=True, timeout=300, **kwargs)
+
+
+def tour_views() -> list[Camera]:
+    base = Camera(distance=4.0)
+    return [
+        base.with_orientation(standard_orientation("front")),
+        Camera(target=(0.1, 0, 0), distance=3.0, orientation=standard_orientation("iso")),
+        base.with_orientation(standard_orientation("top")),
+        Camera(target=(0, -0.1, 0), distance=5.0, orientation=standard_orientation("left")),
+    ]
+
+
+def angular_speeds(orientations: np.ndarray, dt: float) -> np.ndarray:
+    """Finite-difference angular speed between consecutive (w, x, y, z) rows."""
+    dots = np.abs(np.sum(orientations[1:] * orientations[:-1], axis=1)).clip(0, 1)
+    return 2 * np.arccos(dots) / dt
+
+
+def test_output_kinds():
+    assert output_kind(Path("a.mp4")) == "mp4"
+    assert output_kind(Path("a.GIF")) == "gif"
+    assert output_kind(Path("f_%04d.png")) == "png"
+
+
+def test_turntable_is_a_uniform_seamless_loop():
+    start = Camera(orientation=standard_orientation("iso"))
+    path = turntable_path(start, up="y")
+    frames = 36
+    cameras = path.cameras(path.frame_fractions(frames))
+    steps = [rotation_angle(a.orientation, b.orientation)
+             for a, b in zip(cameras, [*cameras[1:], cameras[0]])]
+    # Every step, including last -> first, turns by the same 10 degrees.
+    np.testing.assert_allclose(steps, math.radians(360 / frames), atol=2e-4)
+    up_in_eye = [c.orientation * glm.vec3(0, 1, 0) for c in cameras]
+    assert all(glm.length(u - up_in_eye[0]) < 1e-5 for u in up_in_eye)  # about the up axis
+
+
+def test_tour_velocity_is_continuous_at_keys_but_piecewise_slerp_jumps():
+    views = tour_views()
+    path = CameraPath(views)
+    per_segment = 200
+    us = np.linspace(0, 1, per_segment * 3 + 1)
+    squad = path.sample(us)[0]
+    keys = [v.orientation for v in views]
+    piecewise = []
+    for u in us:
+        i = min(int(u * 3), 2)
+        q = slerp(keys[i], keys[i + 1], u * 3 - i)
+        piecewise.append([q.w, q.x, q.y, q.z])
+    dt = us[1] - us[0]
+    for name, samples, continuous in (("squad", squad, True),
+                                      ("slerp", np.array(piecewise), False)):
+        speed = angular_speeds(samples, dt)
+        jumps = [abs(speed[k * per_segment] - speed[k * per_segment - 1]) / speed.mean()
+                 for k in (1, 2)]
+        if continuous:
+            assert max(jumps) < 0.02, (name, jumps)
+        else:
+            assert max(jumps) > 0.2, (name, jumps)
+
+
+@pytest.mark.egl
+def test_tour_frame_at_each_knot_equals_a_still_render(fresh):
+    from orbitview.video import render_path
+
+    fresh.resize((160, 120))
+    fresh.set_model(load(DATA / "fandisk.obj"))
+    views = [v.fit(fresh.model.bounds) if i % 2 == 0 else v for i, v in enumerate(tour_views())]
+    views = [Camera(target=v.target, distance=max(v.distance, 3.0),
+                    orientation=v.orientation) for v in views]
+    path = CameraPath(views)
+    frames = 3 * 4 + 1  # knots at frames 0, 4, 8, 12
+    rendered = list(render_path(fresh, path, frames))
+    for key, frame in zip(views, rendered[::4]):
+        assert difference_fraction(frame, fresh.render(key)) < 0.001
+
+
+@pytest.mark.egl
+def test_mp4_decodes_with_the_expected_frames_and_size(tmp_path):
+    import imageio.v2 as imageio
+
+    out = tmp_path / "spin.mp4"
+    result = orbitview(str(DATA / "teapot.stl"), "--turntable", "--frames", "24", "--output",
+                       str(out), "--size", "160x120")
+    assert result.returncode == 0, result.stderr
+    reader = imageio.get_reader(str(out), format="FFMPEG")
+    assert reader.count_frames() == 24
+    assert reader.get_data(0).shape == (120, 160, 3)
+    assert "24/24" in result.stderr  # the progress bar ran to the end
+    assert not list(tmp_path.glob(".*partial*"))
+
+
+@pytest.mark.egl
+def test_gif_has_the_frames_and_its_last_frame_turns_into_the_first(tmp_path):
+    out = tmp_path / "spin.gif"
+    result = orbitview(str(DATA / "fandisk.obj"), "--turntable", "--frames", "12", "--output",
+                       str(out), "--size", "96x72", "--view", "iso")
+    assert result.returncode == 0, result.stderr
+    with Image.open(out) as gif:
+        assert gif.n_frames == 12 and gif.size == (96, 72)
+
+
+@pytest.mark.egl
+def test_png_pattern_writes_numbered_frames(tmp_path):
+    result = orbitview(str(DATA / "Duck.glb"), "--turntable", "--frames", "5", "--output",
+                       str(tmp_path / "f_%03d.png"), "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in tmp_path.glob("f_*.png")) == [f"f_{i:03d}.png"
+                                                                  for i in range(5)]
+
+
+@pytest.mark.egl
+def test_tour_from_a_views_file(tmp_path):
+    from orbitview.video import save_views
+
+    views = tmp_path / "views.json"
+    save_views(views, tour_views())
+    out = tmp_path / "tour_%02d.png"
+    result = orbitview(str(DATA / "bunny.ply"), "--tour", str(views), "--frames", "7",
+                       "--output", str(out), "--size", "64x48", "--loop")
+    assert result.returncode == 0, result.stderr
+    assert len(list(tmp_path.glob("tour_*.png"))) == 7
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--turntable"], "need --output"),
+    (["--turntable", "--output", "x.avi"], "cannot write video as '.avi'"),
+    (["--tour", "missing.json", "--output", "x.mp4"], "cannot read the views file"),
+])
+def test_video_usage_errors(tmp_path, args, message):
+    result = orbitview(str(DATA / "teapot.stl"), *args, cwd=tmp_path)
+    assert result.returncode == 2 and message in result.stderr
+
+
+@pytest.mark.egl
+def test_ctrl_c_leaves_no_broken_video(tmp_path):
+    out = tmp_path / "long.mp4"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orbitview", str(DATA / "bunny.ply"), "--turntable", "--frames",
+         "100000", "--output", str(out), "--size", "320x240"],
+        stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    partial = []
+    while time.monotonic() < deadline and not partial:  # wait until frames are being written
+        partial = list(tmp_path.glob(".*partial*"))
+        time.sleep(0.1)
+    assert partial, "the export never started"
+    process.send_signal(signal.SIGINT)
+    process.wait(timeout=60)
+    assert process.returncode == 130
+    assert not out.exists() and not list(tmp_path.glob(".*partial*"))
+
+
+@pytest.mark.egl
+def test_render_many_views_of_a_folder(tmp_path):
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    for name in ("teapot.stl", "Duck.glb", "malformed.obj"):
+        (meshes / name).write_bytes((DATA / name).read_bytes())
+    out = tmp_path / "thumbs"
+    result = orbitview("render", str(meshes), "--views", "3", "--out", str(out), "--size",
+                       "64x64", "--jobs", "2")
+    assert result.returncode == 2  # one file was bad
+    assert len(list(out.glob("*.png"))) == 6
+    assert "malformed.obj" in result.stderr and "2 meshes" in result.stderr
+    assert "1 files skipped" in result.stderr
+
+
+@pytest.mark.egl
+def test_python_render_api_returns_an_image(data_dir):
+    import orbitview
+
+    image = orbitview.render(data_dir / "teapot.stl", size=(64, 48))
+    assert image.shape == (48, 64, 3) and image.dtype == np.uint8 and image.std() > 5
