@@ -32,3 +32,38 @@ def fresh(offscreen):
     offscreen.style = RenderStyle()
     offscreen.renderer.set_model(None)
     return offscreen
+
+
+@pytest.fixture(scope="session")
+def xserver():
+    """A private Xvfb display (1600x1000x24) for the window tests; skips without Xvfb,
+    xdotool or xdpyinfo. Yields the `tests.xvfb.Xvfb` (`.display`, `.env()`)."""
+    from xvfb import Xvfb, missing_tools
+
+    missing = missing_tools("Xvfb", "xdotool", "xdpyinfo")
+    if missing:
+        pytest.skip(f"the window tests need {', '.join(missing)}")
+    server = Xvfb().start()
+    yield server
+    server.stop()
+
+
+@pytest.fixture()
+def egl_viewer(offscreen, tmp_path):
+    """A factory of `Viewer`s on the shared EGL context (no window), released afterwards."""
+    from orbitview.viewer import Viewer
+
+    made = []
+
+    def make(files=(DATA / "bunny.ply",), size=(400, 300), **options):
+        options.setdefault("transition", 0.0)
+        options.setdefault("screenshot_dir", tmp_path)
+        viewer = Viewer(offscreen.ctx, size, size, **options)
+        made.append(viewer)
+        if files:
+            assert viewer.open_files(list(files))
+        return viewer
+
+    yield make
+    for viewer in made:
+        viewer.release()

@@ -6,6 +6,8 @@ The bad files are written here into tmp_path; none are shipped. Every case goes 
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -59,8 +61,6 @@ def glb(tree: dict, binary: bytes | None, claimed: int | None = None) -> bytes:
 
 
 def zipped(**members: bytes) -> bytes:
-    import io
-
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w") as archive:
         for name, data in members.items():
@@ -71,7 +71,7 @@ def zipped(**members: bytes) -> bytes:
 #: name -> (file contents, what the error message must say)
 BAD_FILES = {
     # binary STL whose triangle count disagrees with its size
-    "truncated.stl": (binary_stl(1000, 23) + b"\0" * 34,
+    "truncated.stl": (binary_stl(1000, 23),
                       "truncated binary STL: header says 1,000 triangles (50,084 bytes) but "
                       "the file has 1,234 bytes (it may not have finished downloading)"),
     "claims_2e31.stl": (binary_stl(2**31, 10), "header says 2,147,483,648 triangles"),
@@ -285,12 +285,9 @@ def test_some_non_finite_vertices_in_a_file_are_dropped_with_a_warning(tmp_path)
 def test_warnings_are_printed_by_the_cli_with_the_file(tmp_path):
     path = tmp_path / "somenan.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
-    from orbitview.cli import load_model, build_parser
+    from orbitview.cli import build_parser, load_model
 
     args = build_parser().parse_args([str(path)])
-    import contextlib
-    import io
-
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr):
         load_model(path, args)
@@ -355,15 +352,25 @@ def test_broken_visual_falls_back_to_the_default_colour():
     assert model.warnings and "drawn in the default colour" in model.warnings[0]
 
 
-def test_broken_geometry_is_a_load_error_not_a_crash():
-    class Weird(trimesh.Trimesh):
-        @property
-        def faces(self):
-            return np.zeros((2, 2))  # not triangles
+def test_broken_geometry_is_a_load_error_not_a_crash(monkeypatch):
+    """Any failure while converting trimesh's objects becomes a LoadError."""
+    import orbitview.loader
 
-    weird = Weird(trimesh.creation.box().vertices, trimesh.creation.box().faces)
-    with pytest.raises(LoadError, match="geometry could not be converted"):
-        load(weird)
+    def fail(*args, **kwargs):
+        raise ValueError("operands could not be broadcast together")
+
+    monkeypatch.setattr(orbitview.loader, "corner_normals", fail)
+    with pytest.raises(LoadError, match=r"model: its geometry could not be converted "
+                                        r"\(ValueError: operands could not"):
+        load(trimesh.creation.box(), name="model")
+
+
+def test_vertices_without_three_coordinates_are_a_load_error():
+    """A corrupt OBJ once gave trimesh (n, 1) vertices, and a ValueError deep in numpy."""
+    box = trimesh.creation.box()
+    box._data["vertices"] = np.zeros((8, 1))
+    with pytest.raises(LoadError, match="box: its vertices have 1 coordinates each, not 3"):
+        load(box, name="box")
 
 
 # --- EGL --------------------------------------------------------------------------
@@ -380,22 +387,29 @@ def test_missing_egl_names_the_packages_to_install(tmp_path):
 
 # --- scale ------------------------------------------------------------------------
 
-@pytest.mark.egl
-@pytest.mark.parametrize(("scale", "origin"), [
-    (1e15, 0.0), (1e-12, 0.0), (1.0, 1e12), (1e-3, 1e6), (1e15, 1e16),
-], ids=["huge", "tiny", "far-off", "small-far", "huge-far"])
-def test_extreme_scales_and_origins_render(fresh, scale, origin):
+def _sphere_picture(renderer, scale: float, origin: float) -> np.ndarray:
     from orbitview.camera import Camera
+    from orbitview.renderer import RenderStyle
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
-    vertices = sphere.vertices * scale + origin
-    model = load((vertices, sphere.faces))
+    model = load((sphere.vertices * scale + origin, sphere.faces))
     assert np.isfinite(model.primitives[0].positions).all()
-    fresh.set_model(model)
-    image = fresh.render(Camera().fit(model.bounds, aspect=320 / 240)).astype(int)
-    background = image[2, 2]
-    drawn = np.abs(image - background).max(axis=2) > 20
-    assert 0.1 < drawn.mean() < 0.9, drawn.mean()  # a whole sphere, framed
+    renderer.style = RenderStyle().with_background((0.0, 0.0, 0.0))
+    renderer.set_model(model)
+    return renderer.render(Camera().fit(model.bounds, aspect=320 / 240)).astype(int)
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize(("scale", "origin"), [
+    (1e15, 0.0), (1e-12, 0.0), (1.0, 1e12), (1e-3, 1e6), (1e15, 1e16), (1e-12, -1e-3),
+], ids=["huge", "tiny", "far-off", "small-far", "huge-far", "tiny-off-centre"])
+def test_extreme_scales_and_origins_render(fresh, scale, origin):
+    """The same sphere at any size and place frames and shades the same."""
+    reference = _sphere_picture(fresh, 1.0, 0.0)
+    image = _sphere_picture(fresh, scale, origin)
+    drawn = image.max(axis=2) > 20
+    assert 0.05 < drawn.mean() < 0.9, drawn.mean()  # a whole sphere, framed
     ys, xs = np.nonzero(drawn)
-    assert abs(xs.mean() - 160) < 10 and abs(ys.mean() - 120) < 10  # centred
-    assert image[drawn].std() > 5  # shaded, not a flat silhouette of NaNs
+    assert abs(xs.mean() - 160) < 5 and abs(ys.mean() - 120) < 5  # centred
+    assert image[drawn].std() > 5  # shaded, not a flat silhouette
+    assert np.abs(image - reference).mean() < 2.0  # as the unit sphere at the origin

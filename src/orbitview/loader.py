@@ -15,6 +15,7 @@ import os
 import re
 import struct
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,6 +185,21 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
 
 
 _OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)")
+_RECORDS = "its numbers do not add up to whole records"
+#: Raw numpy / Python messages from parsing corrupt text, and what they mean.
+_PARSE_ERRORS = [
+    (re.compile(r"could not convert string to float: (.{0,40})"),
+     lambda m: f"expected a number, found {m.group(1)}"),
+    (re.compile(r"invalid literal for int\(\) with base 10: (.{0,40})"),
+     lambda m: f"expected a whole number, found {m.group(1)}"),
+    (re.compile(r"cannot reshape array of size (\d+) into shape"),
+     lambda m: f"{_RECORDS} ({int(m.group(1)):,} values)"),
+    (re.compile(r"could not be read to its end due to unmatched data|setting an array "
+                r"element with a sequence|inhomogeneous shape|not enough values to unpack"),
+     lambda m: _RECORDS),
+    (re.compile(r"PLY is unexpected length"),
+     lambda m: "the data after the PLY header does not have the length it describes"),
+]
 
 
 def _first_line(exc: BaseException) -> str:
@@ -197,12 +213,15 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
     match = _OUT_OF_BOUNDS.search(str(exc)) if isinstance(exc, IndexError) else None
     if match:
         index, size = int(match.group(1)), int(match.group(2))
-        return (f"face indices point past the {size:,} vertices (index {index:,}, "
-                "counting from 0)", "the file is corrupt or was cut short")
+        what = "an entity refers to a point" if ext == "dxf" else "face indices point"
+        return (f"{what} past the {size:,} vertices (index {index:,}, counting from 0)",
+                "the file is corrupt or was cut short")
     if isinstance(exc, UnicodeDecodeError):
         return (f"not valid text: a byte that is not UTF-8 at offset {exc.start:,}", corrupt)
     if isinstance(exc, zipfile.BadZipFile):
         return f"not a valid zip archive ({_first_line(exc)})", corrupt
+    if isinstance(exc, zlib.error):
+        return f"a compressed part of it is corrupt ({_first_line(exc)})", corrupt
     if isinstance(exc, json.JSONDecodeError):
         return (f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
                 corrupt)
@@ -212,6 +231,10 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
     if isinstance(exc, struct.error):
         return f"it ends in the middle of a record ({_first_line(exc)})", corrupt
     detail = _first_line(exc)
+    for pattern, meaning in _PARSE_ERRORS:
+        found = pattern.search(detail)
+        if found:
+            return meaning(found), corrupt
     if "XML" in detail or "xml" in type(exc).__module__:
         detail = re.sub(r"\s*\(<string>, line \d+\)", "", detail.split("Error: ")[-1])
         return f"not valid XML: {detail}", corrupt
@@ -554,6 +577,16 @@ def _geometries(obj: Any) -> list[tuple[np.ndarray, Any]]:
     return [(np.eye(4), obj)]
 
 
+def _xyz(vertices: Any) -> np.ndarray:
+    """Vertices as (n, 3) float64; a `LoadError` (named by the caller) if they are not."""
+    array = np.asarray(vertices, dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 3:
+        width = array.shape[1] if array.ndim == 2 else "?"
+        raise LoadError(f"its vertices have {width} coordinates each, not 3",
+                        hint="the file is corrupt")
+    return array
+
+
 def _transform(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     points = np.asarray(points, dtype=np.float64)
     if np.allclose(matrix, np.eye(4)):
@@ -578,8 +611,13 @@ def from_trimesh(obj: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str = "
     where = path if path is not None else name
     try:
         return _from_trimesh(obj, crease_deg, name, path, where)
-    except (LoadError, MemoryError):
+    except LoadError as error:
+        if error.path is None:
+            error.path = str(where)
         raise
+    except MemoryError:
+        raise LoadError("too large to convert in memory", where,
+                        "try a smaller or decimated copy") from None
     except Exception as exc:
         detail = _first_line(exc) or type(exc).__name__
         raise LoadError(f"its geometry could not be converted ({type(exc).__name__}: "
@@ -632,7 +670,7 @@ def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None
     if isinstance(geom, trimesh.Trimesh):
         return _raw_triangles(geom, matrix, warnings)
     if isinstance(geom, trimesh.PointCloud):
-        positions = _transform(geom.vertices, matrix)
+        positions = _transform(_xyz(geom.vertices), matrix)
         good = np.isfinite(positions).all(axis=1)
         colors = _point_colors(geom, len(positions))
         if not good.all():
@@ -694,7 +732,7 @@ def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | Non
 
 
 def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
-    vertices = _transform(geom.vertices, matrix)
+    vertices = _transform(_xyz(geom.vertices), matrix)
     faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
     visual = _visual(geom, len(vertices), len(faces), warnings)
     in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)

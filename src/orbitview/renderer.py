@@ -82,6 +82,9 @@ class Renderer:
         self.style = RenderStyle()
         self.model: Model | None = None
         self._gpu: list[_GpuPrimitive] = []
+        self._gpu_reduced: list[_GpuPrimitive] = []
+        #: Draw the reduced level of detail (set by the window while the camera moves).
+        self.reduced_detail = False
 
     def _program(self, name: str) -> moderngl.Program:
         return self.ctx.program(vertex_shader=shader_source(f"{name}.vert"),
@@ -90,12 +93,23 @@ class Renderer:
     # --- uploading ------------------------------------------------------------------
     def set_model(self, model: Model | None) -> None:
         """Upload `model` (replacing the previous one); None clears the scene."""
-        for gpu in self._gpu:
+        for gpu in self._gpu + self._gpu_reduced:
             gpu.release()
-        self._gpu = []
+        self._gpu, self._gpu_reduced = [], []
         self.model = model
         if model is not None:
             self._gpu = [self._upload(p) for p in model.primitives if len(p.positions)]
+
+    def set_reduced_model(self, reduced: Model | None) -> None:
+        """Upload a simplified copy of the current model (see lod.py) for moving frames."""
+        for gpu in self._gpu_reduced:
+            gpu.release()
+        self._gpu_reduced = [] if reduced is None else [
+            self._upload(p) for p in reduced.primitives if len(p.positions)]
+
+    @property
+    def has_reduced_detail(self) -> bool:
+        return bool(self._gpu_reduced)
 
     def _upload(self, primitive: Primitive) -> _GpuPrimitive:
         ctx = self.ctx
@@ -169,7 +183,8 @@ class Renderer:
         self.mesh_program["u_orthographic"] = camera.projection == ORTHOGRAPHIC
         self.mesh_program["u_flat"] = self.style.flat_shading
         self.unlit_program["u_point_size"] = float(self.style.point_size)
-        for gpu in self._gpu:
+        use_reduced = self.reduced_detail and self._gpu_reduced
+        for gpu in self._gpu_reduced if use_reduced else self._gpu:
             self._draw(gpu)
         ctx.disable(moderngl.CULL_FACE)
         if self.style.show_grid and self.model is not None:

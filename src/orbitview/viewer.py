@@ -3,11 +3,16 @@
 `Viewer` owns the renderer, the manipulator, the list of files and the toggles; the window
 module feeds it GLFW-shaped events and a clock and shows the frames it draws. Keeping this
 free of glfw lets the tests drive it with the same codes a real window sends.
+
+Bookmarks file (`--views FILE`): a JSON list whose entry i is bookmark slot i + 1 (F1 is
+the first entry, F9 the ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing
+empty slots are left out. It is read at start and rewritten whenever a bookmark is saved.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -26,7 +31,17 @@ from orbitview.errors import OrbitviewError, format_error, warn
 from orbitview.headless import OffscreenTarget, save_png
 from orbitview.history import CameraHistory
 from orbitview.loader import Model, load
-from orbitview.manipulator import LEFT, PRESS, RELEASE, CameraManipulator, Mode
+from orbitview.manipulator import (
+    LEFT,
+    MIDDLE,
+    PRESS,
+    RELEASE,
+    RIGHT,
+    Action,
+    CameraManipulator,
+    Mode,
+    binding_for,
+)
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.renderer import Renderer, RenderStyle
 from orbitview.views import default_up_for, standard_orientation, up_rotation
@@ -34,6 +49,8 @@ from orbitview.views import default_up_for, standard_orientation, up_rotation
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 DOUBLE_CLICK_SECONDS = 0.35
 DOUBLE_CLICK_PIXELS = 5.0
+BOOKMARK_SLOTS = range(1, 10)
+_BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
 
 
 class Viewer:
@@ -45,7 +62,8 @@ class Viewer:
                  crease_deg: float = DEFAULT_CREASE_DEG, inertia: bool = True,
                  transition: float = DEFAULT_DURATION, screenshot_dir: Path | None = None,
                  clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None = None,
-                 on_quit: Callable[[], None] | None = None) -> None:
+                 on_quit: Callable[[], None] | None = None,
+                 views_file: Path | None = None) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
         self.renderer.style = style or RenderStyle()
@@ -68,12 +86,16 @@ class Viewer:
         self.transition: CameraTransition | None = None
         self.transition_clock = 0.0
         self.bookmarks: dict[int, Camera] = {}
+        self.views_file = Path(views_file) if views_file is not None else None
+        self._views_writable = True
+        self.load_bookmarks()
         self.tour = None
         self.snap = False
         self.dirty = True
         self.last_frame_seconds = 0.0
         self.interacting = False
         self._last_click: tuple[float, float, float] | None = None
+        self._drag_actions: dict[int, Action] = {}
         self._cursor = (0.0, 0.0)
         self.commands: dict[str, Callable[[], None]] = self._command_table()
 
@@ -83,25 +105,45 @@ class Viewer:
         return self.model.name if self.model is not None else "no model"
 
     def open_files(self, sources: list[Any]) -> bool:
-        """Add files (or meshes) to the list and show the first that loads."""
-        start = len(self.files)
+        """Add files (or meshes) to the list and show the first that loads.
+
+        Files that fail are reported on stderr and dropped from the list; the model on
+        screen stays when none of them loads (a bad file dropped onto the window)."""
+        index = len(self.files)
         self.files.extend(sources)
-        return any(self.show_index(i) for i in range(start, len(self.files)))
+        while index < len(self.files):
+            if self.show_index(index):
+                return True
+        return False
+
+    def step_file(self, direction: int) -> bool:
+        """Show the next (+1) or previous (-1) file, skipping (and reporting) bad ones."""
+        while len(self.files) > 1:
+            candidate = (self.index + direction) % len(self.files)
+            if candidate == self.index:
+                return False
+            if self.show_index(candidate):
+                return True
+        return False
 
     def show_index(self, index: int) -> bool:
-        """Load file `index`; on failure print the error and keep the current model."""
+        """Load file `index`; on failure print the error, drop the file from the list and
+        keep the current model."""
         if not self.files:
             return False
         index %= len(self.files)
         source = self.files[index]
         try:
             model = load(source, crease_deg=self.crease_deg)
-        except OrbitviewError as error:
-            print(format_error(error), file=sys.stderr)
-            return False
         except Exception as error:  # never let a bad file take the window down
-            print(format_error(f"{source}: could not be shown: {type(error).__name__}: "
-                               f"{error}"), file=sys.stderr)
+            if isinstance(error, OrbitviewError):
+                print(format_error(error), file=sys.stderr)
+            else:
+                print(format_error(f"{source}: could not be shown: {type(error).__name__}: "
+                                   f"{error}"), file=sys.stderr)
+            del self.files[index]
+            if index < self.index:
+                self.index -= 1
             return False
         for message in model.warnings:
             warn(message, source)
@@ -210,9 +252,9 @@ class Viewer:
             "redo": lambda: self._history_step(self.history.redo()),
             "tour": self.toggle_tour,
             "snap": self.toggle_snap,
-            "next": lambda: self.show_index(self.index + 1),
-            "previous": lambda: self.show_index(self.index - 1),
-            "help": lambda: print(keys.bindings_text()),
+            "next": lambda: self.step_file(+1),
+            "previous": lambda: self.step_file(-1),
+            "help": lambda: print(f"orbitview controls:\n{keys.bindings_text()}", flush=True),
             "quit": self.on_quit,
         }
         for name in ("front", "back", "left", "right", "top", "bottom", "iso"):
@@ -277,6 +319,43 @@ class Viewer:
     def save_bookmark(self, slot: int) -> None:
         self.bookmarks[slot] = self.camera
         print(f"orbitview: view saved as bookmark {slot}")
+        self.save_bookmarks()
+
+    def load_bookmarks(self) -> None:
+        """Read `views_file` (see the module docstring); a missing file is no bookmarks."""
+        if self.views_file is None or not self.views_file.exists():
+            return
+        try:
+            data = json.loads(self.views_file.read_text(encoding="utf-8"))
+            if not isinstance(data, list):
+                raise ValueError("expected a JSON list of cameras")
+            bookmarks = {slot: Camera.from_dict(entry)
+                         for slot, entry in zip(BOOKMARK_SLOTS, data) if entry is not None}
+        except (OSError, ValueError, TypeError, KeyError, AttributeError) as error:
+            self._views_writable = False  # never overwrite a file we could not read
+            print(format_error(f"{self.views_file}: cannot read the bookmarks: {error} "
+                               "(it is left as it is; saved views are not written)"),
+                  file=sys.stderr)
+            return
+        if len(data) > len(BOOKMARK_SLOTS):
+            warn(f"only the first {len(BOOKMARK_SLOTS)} views are bookmarks", self.views_file)
+        self.bookmarks = bookmarks
+
+    def save_bookmarks(self) -> None:
+        """Write the bookmarks to `views_file` (atomically), if there is one."""
+        if self.views_file is None or not self._views_writable:
+            return
+        last = max(self.bookmarks, default=0)
+        data = [self.bookmarks[slot].to_dict() if slot in self.bookmarks else None
+                for slot in range(1, last + 1)]
+        temporary = self.views_file.with_name(self.views_file.name + ".tmp")
+        try:
+            self.views_file.parent.mkdir(parents=True, exist_ok=True)
+            temporary.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+            os.replace(temporary, self.views_file)
+        except OSError as error:
+            print(format_error(f"{self.views_file}: cannot save the bookmarks: {error}"),
+                  file=sys.stderr)
 
     def recall_bookmark(self, slot: int) -> None:
         camera = self.bookmarks.get(slot)
@@ -322,16 +401,28 @@ class Viewer:
         self.tour = None
 
     def key(self, key: int, action: int, mods: int) -> None:
+        """GLFW key callback. The modifier bits are handed to the manipulator (the scroll
+        callback has none); for a modifier key itself the bits are corrected, because X11
+        reports the state from before the event (Ctrl's own press comes without Ctrl)."""
+        bit = keys.MODIFIER_KEYS.get(key)
+        if bit is not None:
+            mods = mods | bit if action in (keys.PRESS, keys.REPEAT) else mods & ~bit
         self.manipulator.set_modifiers(mods)
         if action not in (keys.PRESS, keys.REPEAT):
             return
         command = keys.command_for(key, mods)
+        if action == keys.PRESS and command != "tour" and bit is None:
+            self.stop_tour()  # any input stops the tour
         if command is not None:
-            if command not in ("tour",):
-                self.tour = None
             self.run_command(command)
 
+    def stop_tour(self) -> None:
+        if self.tour is not None:
+            self.tour = None
+            self.dirty = True
+
     def mouse_button(self, button: int, action: int, mods: int, now: float) -> None:
+        action_name = None
         if action == PRESS:
             self.interrupt_animation()
             if button == LEFT and self._is_double_click(now):
@@ -340,11 +431,15 @@ class Viewer:
                 return
             if button == LEFT:
                 self._last_click = (now, *self._cursor)
+            if button in _BUTTON_INPUTS:
+                self._drag_actions[button] = binding_for(_BUTTON_INPUTS[button], mods)
+        elif action == RELEASE:
+            action_name = self._drag_actions.pop(button, None)
         self.manipulator.mouse_button(button, action, mods, now)
         self.interacting = any(self.manipulator.button_state(b).name != "IDLE"
-                               for b in (0, 1, 2))
-        if action == RELEASE:
-            self._finish_move()
+                               for b in (LEFT, RIGHT, MIDDLE))
+        if action == RELEASE and action_name is not None:
+            self._finish_move(rotated=action_name is Action.ROTATE)
 
     def _is_double_click(self, now: float) -> bool:
         if self._last_click is None:
@@ -354,11 +449,11 @@ class Viewer:
                 and abs(x - self._cursor[0]) <= DOUBLE_CLICK_PIXELS
                 and abs(y - self._cursor[1]) <= DOUBLE_CLICK_PIXELS)
 
-    def _finish_move(self) -> None:
-        """A drag ended: snap onto a nearby standard view, and record it for undo."""
+    def _finish_move(self, rotated: bool = True) -> None:
+        """A drag (or its spin) ended: snap onto a nearby standard view, record for undo."""
         if self.manipulator.spinning:
-            return
-        if self.snap:
+            return  # recorded (and snapped) when the spin dies down
+        if self.snap and rotated:
             from orbitview.snapping import nearest_standard_view
 
             snapped = nearest_standard_view(self.camera.orientation, self.up)
@@ -371,9 +466,11 @@ class Viewer:
         self._cursor = (x, y)
         self.manipulator.cursor_pos(x, y, now)
 
-    def scroll(self, dx: float, dy: float) -> None:
+    def scroll(self, dx: float, dy: float, mods: int | None = None) -> None:
+        """GLFW scroll callback; `mods` are the held modifiers if the window knows them
+        (GLFW's callback has none), else the last ones the key callback saw."""
         self.interrupt_animation()
-        self.manipulator.scroll(dx, dy)
+        self.manipulator.scroll(dx, dy, mods)
         self.history.push(self.camera, merge=True)
 
     def resize(self, framebuffer_size: tuple[int, int], window_size: tuple[int, int]) -> None:
@@ -403,8 +500,10 @@ class Viewer:
         elif self.tour is not None:
             self.manipulator.camera = self.tour.advance(dt)
             self.dirty = True
-        elif self.manipulator.step(dt) and not self.manipulator.spinning:
-            self.history.push(self.camera)
+        elif self.manipulator.spinning:
+            self.manipulator.step(dt)
+            if not self.manipulator.spinning:  # the spin died down: like a release
+                self._finish_move()
         if self.manipulator.take_changed():
             self.dirty = True
         return self.dirty

@@ -23,6 +23,13 @@ from orbitview.viewer import Viewer
 
 DEFAULT_SIZE = (1280, 800)
 ANIMATION_TICK = 1.0 / 120.0  # how often to wake while something animates
+MAX_STEP = 0.25  # seconds: the most one frame moves an animation on (after a stall)
+_MODIFIER_KEYS = (
+    (glfw.KEY_LEFT_SHIFT, glfw.MOD_SHIFT), (glfw.KEY_RIGHT_SHIFT, glfw.MOD_SHIFT),
+    (glfw.KEY_LEFT_CONTROL, glfw.MOD_CONTROL), (glfw.KEY_RIGHT_CONTROL, glfw.MOD_CONTROL),
+    (glfw.KEY_LEFT_ALT, glfw.MOD_ALT), (glfw.KEY_RIGHT_ALT, glfw.MOD_ALT),
+    (glfw.KEY_LEFT_SUPER, glfw.MOD_SUPER), (glfw.KEY_RIGHT_SUPER, glfw.MOD_SUPER),
+)
 
 
 class _GlfwError(Exception):
@@ -100,11 +107,19 @@ class Window:
         glfw.set_mouse_button_callback(
             w, lambda _w, button, action, mods: viewer.mouse_button(button, action, mods,
                                                                     time.monotonic()))
-        glfw.set_scroll_callback(w, lambda _w, dx, dy: viewer.scroll(dx, dy))
+        glfw.set_scroll_callback(w, lambda _w, dx, dy: viewer.scroll(dx, dy, self._mods()))
         glfw.set_key_callback(w, lambda _w, key, _sc, action, mods: viewer.key(key, action, mods))
         glfw.set_framebuffer_size_callback(w, lambda _w, fw, fh: self._resized())
         glfw.set_window_refresh_callback(w, lambda _w: setattr(viewer, "dirty", True))
         glfw.set_drop_callback(w, lambda _w, paths: self._dropped(paths))
+
+    def _mods(self) -> int:
+        """The modifier bits held now (GLFW's scroll callback does not pass them)."""
+        mods = 0
+        for key, bit in _MODIFIER_KEYS:
+            if glfw.get_key(self.window, key) == glfw.PRESS:
+                mods |= bit
+        return mods
 
     def _resized(self) -> None:
         self.viewer.resize(glfw.get_framebuffer_size(self.window),
@@ -115,17 +130,26 @@ class Window:
 
     # --- loop --------------------------------------------------------------------------
     def run(self) -> int:
+        """Draw on demand until the window is closed; returns the exit status (0)."""
         last = time.monotonic()
         try:
             while not glfw.window_should_close(self.window):
-                if self.viewer.animating:
+                animating = self.viewer.animating
+                if animating:
                     glfw.wait_events_timeout(ANIMATION_TICK)
+                elif not self.viewer.dirty or self._minimised():
+                    glfw.wait_events()  # idle: sleep until an event comes
                 else:
-                    glfw.wait_events()
+                    glfw.poll_events()
                 now = time.monotonic()
-                dt, last = min(now - last, 0.25), now
+                # Time only flows for animations that were running while we waited: a
+                # move started by this batch of events begins at its first frame.
+                dt = min(now - last, MAX_STEP) if animating else 0.0
+                last = now
+                if glfw.window_should_close(self.window):
+                    break
                 if self.viewer.advance(dt) and not self._minimised():
-                    self.viewer.draw(self.ctx.detect_framebuffer())
+                    self.viewer.draw(self.ctx.screen)
                     glfw.swap_buffers(self.window)
                 self._update_title()
         finally:
@@ -164,6 +188,7 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
         "inertia": not getattr(args, "no_inertia", False),
         "transition": getattr(args, "transition_ms", 350) / 1000.0,
         "screenshot_dir": getattr(args, "screenshot_dir", None),
+        "views_file": getattr(args, "views", None),
     }
 
 

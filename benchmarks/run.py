@@ -1,0 +1,250 @@
+"""orbitview's benchmarks: printed tables, side by side with baselines measured in the same run.
+
+    python benchmarks/make_meshes.py          # once: writes benchmarks/data/
+    python benchmarks/run.py                  # everything, medians of 5 runs
+    python benchmarks/run.py --runs 3 --only whole
+    python benchmarks/run.py --peer-python /path/to/venv/bin/python   # f3d / pyrender there
+
+Sections:
+- phases: import, load, prepare, context, upload, first frame, PNG (one process, in order);
+- whole: `orbitview FILE --screenshot out.png --size 1280x720`, process start to file, with
+  peak memory; beside it the naive trimesh.load + moderngl path and, when their Python
+  packages are importable by --peer-python, f3d and pyrender doing the same job;
+- many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer.
+Timings on shared machines are noisy: compare the ratios within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+HERE = Path(__file__).parent
+DATA = HERE / "data"
+SIZE = "1280x720"
+
+NAIVE = textwrap.dedent("""
+    import sys, numpy as np, trimesh, moderngl
+    from PIL import Image
+    mesh = trimesh.load(sys.argv[1], force="mesh")
+    ctx = moderngl.create_standalone_context(backend="egl")
+    prog = ctx.program(vertex_shader='''#version 330
+    uniform float s; in vec3 p; in vec3 n; out vec3 v;
+    void main(){ v = n; gl_Position = vec4(p * s, 1.0); }''',
+    fragment_shader='''#version 330
+    in vec3 v; out vec4 c; void main(){ c = vec4(vec3(abs(normalize(v).z)), 1.0); }''')
+    v = (mesh.vertices - mesh.bounds.mean(axis=0)).astype("f4")
+    data = np.hstack([v, mesh.vertex_normals.astype("f4")])
+    vao = ctx.vertex_array(prog, [(ctx.buffer(data), "3f 3f", "p", "n")],
+                           index_buffer=ctx.buffer(mesh.faces.astype("u4")))
+    prog["s"] = 1.0 / float(np.abs(v).max())
+    fbo = ctx.simple_framebuffer((1280, 720)); fbo.use(); fbo.clear(); ctx.enable(moderngl.DEPTH_TEST)
+    vao.render()
+    Image.frombytes("RGB", fbo.size, fbo.read()).save(sys.argv[2])
+""")
+
+F3D = textwrap.dedent("""
+    import sys, f3d
+    engine = f3d.Engine.create_egl()
+    engine.window.size = 1280, 720
+    engine.scene.add(sys.argv[1])
+    engine.window.render_to_image().save(sys.argv[2])
+""")
+
+PYRENDER_SHOT = textwrap.dedent("""
+    import os, sys; os.environ["PYOPENGL_PLATFORM"] = "egl"
+    import numpy as np, trimesh, pyrender
+    from PIL import Image
+    mesh = trimesh.load(sys.argv[1], force="mesh")
+    scene = pyrender.Scene.from_trimesh_scene(trimesh.Scene(mesh))
+    pose = np.eye(4); pose[:3, 3] = mesh.bounds.mean(axis=0) + [0, 0, 2.5 * mesh.scale]
+    scene.add(pyrender.PerspectiveCamera(yfov=np.pi / 4), pose=pose)
+    scene.add(pyrender.DirectionalLight(intensity=3.0), pose=pose)
+    color, _ = pyrender.OffscreenRenderer(1280, 720).render(scene)
+    Image.fromarray(color).save(sys.argv[2])
+""")
+
+PYRENDER_MANY = textwrap.dedent("""
+    import os, sys, time; os.environ["PYOPENGL_PLATFORM"] = "egl"
+    import numpy as np, trimesh, pyrender
+    mesh = trimesh.load(sys.argv[1], force="mesh"); n = int(sys.argv[2])
+    scene = pyrender.Scene(); scene.add(pyrender.Mesh.from_trimesh(mesh))
+    node = scene.add(pyrender.PerspectiveCamera(yfov=np.pi / 4), pose=np.eye(4))
+    scene.add(pyrender.DirectionalLight(intensity=3.0), pose=np.eye(4))
+    r = pyrender.OffscreenRenderer(512, 512); r.render(scene)
+    t = time.perf_counter()
+    for k in range(n):
+        rot = trimesh.transformations.rotation_matrix(2 * np.pi * k / n, [0, 1, 0])
+        move = trimesh.transformations.translation_matrix(
+            mesh.bounds.mean(axis=0) + [0, 0, 2.5 * mesh.scale])
+        scene.set_pose(node, rot @ move); r.render(scene)
+    print(n / (time.perf_counter() - t))
+""")
+
+ORBITVIEW_MANY = textwrap.dedent("""
+    import sys, time, math
+    from pyglm import glm
+    from orbitview import Camera, OffscreenRenderer
+    r = OffscreenRenderer((512, 512)); model = r.set_model(sys.argv[1]); n = int(sys.argv[2])
+    base = Camera().fit(model.bounds); r.render(base)
+    t = time.perf_counter()
+    for k in range(n):
+        r.render(base.with_orientation(glm.angleAxis(2 * math.pi * k / n, glm.vec3(0, 1, 0))))
+    print(n / (time.perf_counter() - t))
+""")
+
+
+def timed_run(command: list[str]) -> tuple[float, float, bool]:
+    """(seconds, peak RSS MiB, ok) of one process, from start to exit."""
+    start = time.perf_counter()
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(process.pid, 0)
+    elapsed = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0:
+        sys.stderr.write(process.stderr.read().decode(errors="replace")[-400:])
+    return elapsed, usage.ru_maxrss / 1024.0, process.returncode == 0
+
+
+def median_run(command: list[str], runs: int) -> tuple[float, float] | None:
+    results = [timed_run(command) for _ in range(runs)]
+    if not all(ok for _, _, ok in results):
+        return None
+    return statistics.median(r[0] for r in results), max(r[1] for r in results)
+
+
+def has_modules(python: str, *modules: str) -> bool:
+    code = "import " + ", ".join(modules)
+    return subprocess.run([python, "-c", code], capture_output=True).returncode == 0
+
+
+def script(tmp: Path, name: str, text: str) -> str:
+    path = tmp / name
+    path.write_text(text)
+    return str(path)
+
+
+def print_table(title: str, header: list[str], rows: list[list[str]]) -> None:
+    print(f"\n### {title}\n")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    for row in rows:
+        print("| " + " | ".join(row) + " |")
+
+
+def fmt(result: tuple[float, float] | None, baseline: tuple[float, float] | None = None) -> str:
+    if result is None:
+        return "failed"
+    text = f"{result[0]:.2f} s, {result[1]:.0f} MiB"
+    if baseline is not None:
+        text += f" ({result[0] / baseline[0]:.2f}x time, {result[1] / baseline[1]:.2f}x mem)"
+    return text
+
+
+def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
+    out = str(tmp / "out.png")
+    have_f3d = has_modules(peer, "f3d")
+    have_pyrender = has_modules(peer, "pyrender", "trimesh")
+    header = ["mesh", "orbitview"]
+    if have_f3d:
+        header.append("f3d (python module)")
+    if have_pyrender:
+        header.append("pyrender")
+    header.append("trimesh.load + moderngl")
+    rows = []
+    for mesh in meshes:
+        ours = median_run([sys.executable, "-m", "orbitview", str(mesh), "--screenshot", out,
+                           "--size", SIZE], runs)
+        f3d = median_run([peer, script(tmp, "f3d.py", F3D), str(mesh), out], runs) \
+            if have_f3d else None
+        row = [mesh.name, fmt(ours, None)]
+        if have_f3d:
+            row[1] = fmt(ours, f3d) + " vs f3d"
+            row.append(fmt(f3d))
+        if have_pyrender:
+            row.append(fmt(median_run([peer, script(tmp, "pr.py", PYRENDER_SHOT), str(mesh),
+                                       out], runs)))
+        row.append(fmt(median_run([sys.executable, script(tmp, "naive.py", NAIVE), str(mesh),
+                                   out], runs)))
+        rows.append(row)
+    print_table(f"Whole runs: process start to {SIZE} PNG, median of {runs}", header, rows)
+
+
+def phases(mesh: Path) -> None:
+    timings = []
+    start = time.perf_counter()
+
+    def mark(label: str) -> None:
+        nonlocal start
+        now = time.perf_counter()
+        timings.append([label, f"{(now - start) * 1000:.0f} ms"])
+        start = now
+
+    import orbitview.headless as headless
+    from orbitview.loader import from_trimesh, read_file
+    mark("import orbitview.headless")
+    raw = read_file(mesh)
+    mark("read file")
+    model = from_trimesh(raw, name=mesh.name)
+    mark("prepare (normals, arrays)")
+    ctx = headless.create_context()
+    mark("EGL context")
+    offscreen = headless.OffscreenRenderer((1280, 720), ctx=ctx)
+    offscreen.set_model(model)
+    ctx.finish()
+    mark("upload")
+    image = offscreen.render()
+    mark("first frame + read-back")
+    headless.save_png(image, Path(tempfile.gettempdir()) / "orbitview-phases.png")
+    mark("PNG")
+    print_table(f"Phases for {mesh.name} (one process)", ["phase", "time"], timings)
+
+
+def render_many(mesh: Path, views: int, peer: str, tmp: Path) -> None:
+    ours = float(subprocess.check_output([sys.executable, script(tmp, "many.py", ORBITVIEW_MANY),
+                                          str(mesh), str(views)]))
+    rows = [["orbitview OffscreenRenderer", f"{ours:.1f}", "1.00x"]]
+    if has_modules(peer, "pyrender"):
+        theirs = float(subprocess.check_output([peer, script(tmp, "prm.py", PYRENDER_MANY),
+                                                str(mesh), str(views)]))
+        rows.append(["pyrender OffscreenRenderer", f"{theirs:.1f}", f"{theirs / ours:.2f}x"])
+        rows[0][2] = f"{ours / theirs:.2f}x pyrender"
+    print_table(f"Render many: {views} views of {mesh.name} at 512x512", ["renderer",
+                "views/s", "ratio"], rows)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--only", choices=("phases", "whole", "many"), action="append")
+    parser.add_argument("--peer-python", default=sys.executable,
+                        help="a Python with f3d / pyrender installed (optional)")
+    args = parser.parse_args()
+    sections = set(args.only or ("phases", "whole", "many"))
+    meshes = [p for p in (DATA / "torus_1m.stl", DATA / "torus_1m.obj", DATA / "torus_4m.stl")
+              if p.exists()]
+    if not meshes:
+        sys.exit("no benchmark meshes: run python benchmarks/make_meshes.py first")
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}")
+    with tempfile.TemporaryDirectory() as name:
+        tmp = Path(name)
+        if "phases" in sections:
+            for mesh in meshes:
+                phases(mesh)
+        if "whole" in sections:
+            whole_runs(meshes, args.runs, args.peer_python, tmp)
+        if "many" in sections:
+            render_many(HERE.parent / "tests" / "data" / "bunny.ply", 100, args.peer_python, tmp)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,547 @@
+"""The real window, end to end: `python -m orbitview` under Xvfb, driven by xdotool.
+
+Each test launches the app (--no-inertia --transition-ms 0, so every move is
+deterministic), waits for its first frame (the title names the model only once a frame
+was drawn), sends real X events, and takes screenshots with the app's own P key. The
+pictures are checked against headless EGL renders of the camera the manipulator promises
+for the same events. Every wait is a poll with a generous timeout; every launched process
+is killed in teardown.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from pyglm import glm
+
+from imagecompare import difference_fraction
+from orbitview.camera import Camera
+from orbitview.loader import load
+from orbitview.manipulator import LEFT, MOD_CONTROL, PRESS, RELEASE, CameraManipulator
+from orbitview.views import standard_orientation, up_rotation
+from xvfb import missing_tools, wait_for
+
+pytestmark = pytest.mark.display
+
+DATA = Path(__file__).parent / "data"
+SIZE = (800, 600)
+TIMEOUT = 60.0  # seconds for anything the app must do; the CI boxes are slow
+SAME = 0.002  # screenshot vs headless render of the same camera: the same pixels
+CLOSE = 0.01  # after real mouse events: allow a few edge pixels to differ
+
+
+class App:
+    """One running `orbitview` process and its window."""
+
+    def __init__(self, xserver, tmp_path: Path, files: list, *options: str,
+                 size: tuple[int, int] = SIZE, command: list[str] | None = None) -> None:
+        self.env = xserver.env()
+        self.shots = tmp_path / "shots"
+        self.shots.mkdir(exist_ok=True)
+        self.stdout_path = tmp_path / "stdout.txt"
+        self.stderr_path = tmp_path / "stderr.txt"
+        if command is None:
+            command = [sys.executable, "-m", "orbitview", *map(str, files),
+                       "--size", f"{size[0]}x{size[1]}", "--no-inertia",
+                       "--transition-ms", "0", "--screenshot-dir", str(self.shots), *options]
+        with open(self.stdout_path, "w") as out, open(self.stderr_path, "w") as err:
+            self.process = subprocess.Popen(command, cwd=tmp_path, env=self.env,
+                                            stdout=out, stderr=err)
+        self.window = ""
+        self._taken: set[str] = set()
+
+    # --- X helpers ------------------------------------------------------------------
+    def xdo(self, *args: object, check: bool = True) -> str:
+        result = subprocess.run(["xdotool", *map(str, args)], env=self.env, text=True,
+                                capture_output=True, timeout=TIMEOUT, check=False)
+        if check and result.returncode != 0:
+            raise AssertionError(f"xdotool {args} failed: {result.stderr}")
+        return result.stdout
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stderr(self) -> str:
+        return self.stderr_path.read_text()
+
+    def stdout(self) -> str:
+        return self.stdout_path.read_text()
+
+    def _check_alive(self) -> None:
+        if not self.alive():
+            raise AssertionError(f"orbitview exited with {self.process.returncode}:\n"
+                                 f"{self.stderr()}")
+
+    def wait_window(self, name: str) -> App:
+        """Wait until the app's window shows `name` in its title (its first frame)."""
+        def found() -> str:
+            self._check_alive()
+            ids = self.xdo("search", "--all", "--pid", self.process.pid, "--name",
+                           re.escape(name), check=False).split()
+            return ids[0] if ids else ""
+
+        self.window = wait_for(found, TIMEOUT, f"the window of {name}")
+        self.xdo("windowfocus", self.window, check=False)
+        self.xdo("mousemove", "--window", self.window, 5, 5)
+        return self
+
+    def title(self) -> str:
+        return self.xdo("getwindowname", self.window).strip()
+
+    def wait_title(self, pattern: str) -> str:
+        def matches() -> str:
+            self._check_alive()
+            title = self.title()
+            return title if re.search(pattern, title) else ""
+
+        return wait_for(matches, TIMEOUT, f"a title matching {pattern!r}")
+
+    def key(self, *names: str) -> None:
+        self.xdo("key", "--delay", 20, *names)
+
+    def drag(self, button: int, points: list[tuple[int, int]]) -> None:
+        """Press at points[0], move through the rest, release: one xdotool chain."""
+        chain: list[object] = ["mousemove", "--window", self.window, *points[0],
+                               "mousedown", button]
+        for x, y in points[1:]:
+            chain += ["mousemove", "--window", self.window, x, y]
+        chain += ["mouseup", button]
+        self.xdo(*chain)
+
+    def window_image(self) -> np.ndarray:
+        """What X shows in the window (ImageMagick's `import`)."""
+        result = subprocess.run(["import", "-window", self.window, "png:-"], env=self.env,
+                                capture_output=True, timeout=TIMEOUT, check=True)
+        from io import BytesIO
+
+        return np.asarray(Image.open(BytesIO(result.stdout)).convert("RGB"))
+
+    def screenshot(self, size: tuple[int, int] | None = None) -> np.ndarray:
+        """Press P and return the PNG the app writes (polled until complete)."""
+        self.key("p")
+        return self.wait_screenshot(size)
+
+    def wait_screenshot(self, size: tuple[int, int] | None = None) -> np.ndarray:
+        state: dict[str, object] = {}
+
+        def ready() -> list[np.ndarray] | None:
+            self._check_alive()
+            new = sorted(p for p in self.shots.glob("*.png") if p.name not in self._taken)
+            if not new:
+                return None
+            path = new[0]
+            length = path.stat().st_size
+            if length == 0 or state.get(path.name) != length:
+                state[path.name] = length  # wait for one more poll at the same size
+                return None
+            try:
+                image = np.asarray(Image.open(path).convert("RGB"))
+            except OSError:
+                return None
+            self._taken.add(path.name)
+            return [image]
+
+        (image,) = wait_for(ready, TIMEOUT, "the screenshot PNG", interval=0.1)
+        if size is not None:
+            assert image.shape == (size[1], size[0], 3)
+        return image
+
+    def cpu_seconds(self) -> float:
+        fields = Path(f"/proc/{self.process.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    def stop(self) -> None:
+        if self.alive():
+            self.process.kill()
+        self.process.wait(timeout=TIMEOUT)
+
+
+@pytest.fixture()
+def launch(xserver, tmp_path):
+    """launch(files, *options) -> a running App, killed at teardown."""
+    apps: list[App] = []
+
+    def start(files, *options, size=SIZE, name=None, command=None):
+        folder = tmp_path / f"app{len(apps)}"
+        folder.mkdir()
+        app = App(xserver, folder, files, *options, size=size, command=command)
+        apps.append(app)
+        return app.wait_window(name or Path(files[0]).name)
+
+    yield start
+    for app in apps:
+        app.stop()
+
+
+# --- the expected pictures: headless renders of the manipulator's cameras -----------------
+@pytest.fixture(scope="module")
+def headless(offscreen):
+    """An OffscreenRenderer of any size on the shared EGL context."""
+    from orbitview.headless import OffscreenRenderer
+
+    renderer = OffscreenRenderer(SIZE, ctx=offscreen.ctx)
+    models: dict[str, object] = {}
+
+    class Headless:
+        def model(self, path: Path):
+            key = str(path)
+            if key not in models:
+                models[key] = load(path)
+            return models[key]
+
+        def render(self, path: Path | None, camera: Camera, size=SIZE,
+                   style=None) -> np.ndarray:
+            from orbitview.renderer import RenderStyle
+
+            renderer.style = style if style is not None else RenderStyle()
+            renderer.resize(size)
+            renderer.renderer.set_model(None if path is None else self.model(path))
+            return renderer.render(camera)
+
+        def background(self, size=SIZE) -> np.ndarray:
+            return self.render(None, Camera(), size)
+
+        def depth_at(self, path: Path, camera: Camera, size, pixel) -> float | None:
+            renderer.renderer.set_model(self.model(path))
+            return renderer.renderer.depth_at(camera, size, pixel)
+
+        def clip_planes(self, path: Path, camera: Camera) -> tuple[float, float]:
+            renderer.renderer.set_model(self.model(path))
+            return renderer.renderer.clip_planes(camera)
+
+        def home(self, path: Path, size=SIZE, view: str = "front", up: str = "y") -> Camera:
+            camera = Camera(orientation=standard_orientation(view, up))
+            return camera.fit(self.model(path).bounds, aspect=size[0] / size[1])
+
+        def manipulator(self, path: Path, size=SIZE, up: str = "y") -> CameraManipulator:
+            return CameraManipulator(self.home(path, size, up=up), *size,
+                                     scene_radius=self.model(path).radius,
+                                     up_rotation=up_rotation(up))
+
+    yield Headless()
+    renderer.release()
+
+
+def foreground(image: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """Pixels that are not the background."""
+    return np.abs(image.astype(np.int16) - background.astype(np.int16)).max(axis=2) > 24
+
+
+def drag_path(start: tuple[int, int], end: tuple[int, int], steps: int = 12):
+    (x0, y0), (x1, y1) = start, end
+    return [(round(x0 + (x1 - x0) * i / steps), round(y0 + (y1 - y0) * i / steps))
+            for i in range(steps + 1)]
+
+
+def feed_drag(manipulator: CameraManipulator, button: int, points, mods: int = 0) -> Camera:
+    """The same events the X server sends for App.drag, into a CameraManipulator."""
+    t = 0.0
+    manipulator.cursor_pos(*points[0], t)
+    manipulator.mouse_button(button, PRESS, mods, t)
+    for x, y in points[1:]:
+        t += 0.01
+        manipulator.cursor_pos(x, y, t)
+    manipulator.mouse_button(button, RELEASE, mods, t + 1.0)
+    return manipulator.camera
+
+
+BUNNY = DATA / "bunny.ply"
+
+
+# --- tests --------------------------------------------------------------------------------
+def test_screenshot_key_writes_the_same_picture_as_a_headless_render(launch, headless):
+    app = launch([BUNNY])
+    title = app.title()
+    assert "bunny.ply" in title and "16,301 triangles" in title
+    shot = app.screenshot(SIZE)
+    expected = headless.render(BUNNY, headless.home(BUNNY))
+    assert difference_fraction(shot, expected) <= SAME
+    # and the window shows that picture too (the MSAA target is copied to the screen)
+    assert difference_fraction(app.window_image(), shot) <= SAME
+
+
+def test_left_drag_turns_the_model_as_the_manipulator_promises(launch, headless):
+    app = launch([BUNNY])
+    before = app.screenshot(SIZE)
+    points = drag_path((300, 300), (500, 340))
+    app.drag(1, points)
+    after = app.screenshot(SIZE)
+    camera = feed_drag(headless.manipulator(BUNNY), LEFT, points)
+    angle = math.degrees(glm.angle(camera.orientation))
+    assert 50 < angle < 80  # ~200 px of a 600 px high window: ~60 degrees
+    expected = headless.render(BUNNY, camera)
+    assert difference_fraction(after, expected) <= CLOSE
+    # the threshold means something: the unturned and the oppositely turned model fail it
+    assert difference_fraction(before, expected) > 10 * CLOSE
+    opposite = feed_drag(headless.manipulator(BUNNY), LEFT, points[::-1])
+    assert difference_fraction(after, headless.render(BUNNY, opposite)) > 10 * CLOSE
+    # Ctrl+Z goes back to the start (transitions are off: a jump)
+    app.key("ctrl+z")
+    assert difference_fraction(app.screenshot(SIZE), before) <= SAME
+    app.key("ctrl+y")
+    assert difference_fraction(app.screenshot(SIZE), after) <= SAME
+
+
+def test_right_drag_up_and_wheel_up_enlarge_the_model(launch, headless):
+    app = launch([BUNNY])
+    background = headless.background()
+    start = foreground(app.screenshot(SIZE), background).sum()
+    app.drag(3, drag_path((400, 450), (400, 300)))
+    zoomed = foreground(app.screenshot(SIZE), background).sum()
+    assert zoomed > 1.3 * start
+    app.xdo("mousemove", "--window", app.window, 400, 300, "click", 5, "click", 5)
+    unzoomed = foreground(app.screenshot(SIZE), background).sum()
+    assert unzoomed < 0.9 * zoomed
+    app.xdo("click", 4)
+    assert foreground(app.screenshot(SIZE), background).sum() > 1.1 * unzoomed
+
+
+def test_ctrl_wheel_zooms_toward_the_cursor(launch, headless):
+    app = launch([BUNNY])
+    cursor = (250, 200)
+    app.xdo("mousemove", "--window", app.window, *cursor)
+    app.xdo("keydown", "ctrl", "click", 4, "click", 4, "keyup", "ctrl")
+    shot = app.screenshot(SIZE)
+    manipulator = headless.manipulator(BUNNY)
+    manipulator.cursor_pos(*cursor)
+    manipulator.scroll(0, 1, MOD_CONTROL)
+    manipulator.scroll(0, 1, MOD_CONTROL)
+    to_cursor = manipulator.camera
+    plain = replace(headless.home(BUNNY), distance=to_cursor.distance)
+    assert glm.length(to_cursor.target - plain.target) > 0.01 * plain.distance
+    assert difference_fraction(shot, headless.render(BUNNY, to_cursor)) <= CLOSE
+    assert difference_fraction(shot, headless.render(BUNNY, plain)) > 10 * CLOSE
+    # without Ctrl the wheel zooms toward the centre again
+    app.xdo("click", 5, "click", 5, "click", 4, "click", 4)
+    manipulator.scroll(0, -1)
+    manipulator.scroll(0, -1)
+    manipulator.scroll(0, 1)
+    manipulator.scroll(0, 1)
+    shot = app.screenshot(SIZE)
+    assert difference_fraction(shot, headless.render(BUNNY, manipulator.camera)) <= CLOSE
+
+
+def test_resize_keeps_a_sphere_round(launch, headless, tmp_path):
+    import trimesh
+
+    sphere = tmp_path / "sphere.ply"
+    trimesh.creation.icosphere(subdivisions=4).export(sphere)
+    app = launch([sphere])
+    for size in ((900, 400), (400, 900), (640, 640)):
+        app.xdo("windowsize", app.window, *size)
+        shot = app.screenshot(size)
+        mask = foreground(shot, headless.background(size))
+        rows, cols = np.nonzero(mask)
+        assert len(rows), f"nothing drawn at {size}"
+        height = rows.max() - rows.min() + 1
+        width = cols.max() - cols.min() + 1
+        assert abs(width - height) <= 3, (size, width, height)
+        assert rows.min() > 0 and rows.max() < size[1] - 1  # the whole sphere is in view
+        assert cols.min() > 0 and cols.max() < size[0] - 1
+
+
+def test_resize_storm_and_minimise_restore_survive(launch, headless):
+    app = launch([BUNNY])
+    storm: list[object] = []
+    for size in ((1, 1), (300, 200), (2, 2), (1, 600), (1200, 1), (50, 50), (1500, 950),
+                 (1, 1), (333, 777), (10, 10), (800, 600), (1, 2)) * 3:
+        storm += ["windowsize", app.window, *size]
+    app.xdo(*storm)
+    app.xdo("windowminimize", app.window, check=False)  # a no-op without a window manager
+    app.xdo("windowunmap", app.window)
+    app.xdo("windowmap", app.window)
+    app.xdo("windowactivate", app.window, check=False)  # needs a window manager too
+    app.xdo("windowfocus", app.window, check=False)
+    app.xdo("windowsize", app.window, 640, 480)
+    assert app.alive()
+    shot = app.screenshot((640, 480))
+    # the camera is unchanged, and at 640x480 the picture is the 800x600 one scaled down
+    expected = headless.render(BUNNY, headless.home(BUNNY), (640, 480))
+    assert difference_fraction(shot, expected) <= SAME
+    assert difference_fraction(app.window_image(), shot) <= SAME
+
+
+def test_a_bad_next_file_is_reported_and_leaves_the_model_shown(launch, tmp_path):
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"solid nonsense\n this is not an STL file\n" * 3)
+    app = launch([BUNNY, bad])
+    before = app.screenshot(SIZE)
+    app.key("Right")
+    wait_for(lambda: "bad.stl" in app.stderr(), TIMEOUT, "the error about bad.stl")
+    assert "error" in app.stderr()
+    assert "bunny.ply" in app.title()
+    assert difference_fraction(app.screenshot(SIZE), before) <= SAME
+    app.key("Right")  # the bad file was dropped from the list: nothing else to step to
+    assert app.stderr().count("bad.stl") == 1
+    assert app.alive()
+
+
+def test_next_and_previous_skip_a_bad_file(launch, tmp_path):
+    missing = tmp_path / "missing.obj"
+    app = launch([BUNNY, missing, DATA / "box.obj"])
+    app.key("Right")
+    app.wait_title(r"^box\.obj")
+    assert "missing.obj" in app.stderr()
+    app.key("Right")
+    app.wait_title(r"^bunny\.ply")
+    app.key("Prior")  # PageUp: previous, wrapping round
+    app.wait_title(r"^box\.obj")
+    app.key("Left")
+    app.wait_title(r"^bunny\.ply")
+    assert app.stderr().count("missing.obj") == 1
+
+
+def test_double_click_sets_the_rotation_centre(launch, headless):
+    app = launch([BUNNY])
+    home = headless.home(BUNNY)
+    pixel = (330, 280)  # on the bunny, off the centre
+    depth = headless.depth_at(BUNNY, home, SIZE, (pixel[0], SIZE[1] - 1 - pixel[1]))
+    assert depth is not None and depth < 1.0
+    app.xdo("mousemove", "--window", app.window, *pixel, "click", "--repeat", 2,
+            "--delay", 60, 1)
+    shot = app.screenshot(SIZE)
+    near, far = headless.clip_planes(BUNNY, home)
+    projection = home.projection_matrix(SIZE[0] / SIZE[1], near, far)
+    ndc = glm.vec4(2 * (pixel[0] + 0.5) / SIZE[0] - 1,
+                   2 * (SIZE[1] - 1 - pixel[1] + 0.5) / SIZE[1] - 1, 2 * depth - 1, 1)
+    world = glm.inverse(projection * home.view_matrix()) * ndc
+    point = glm.vec3(world) / world.w
+    expected = replace(home, target=point, distance=glm.length(home.eye - point))
+    assert difference_fraction(shot, headless.render(BUNNY, expected)) <= CLOSE
+    assert difference_fraction(shot, headless.render(BUNNY, home)) > 10 * CLOSE
+    # double-click on the background: back to the model's centre, same distance
+    app.xdo("mousemove", "--window", app.window, 20, 20, "click", "--repeat", 2,
+            "--delay", 60, 1)
+    bounds = headless.model(BUNNY).bounds
+    centred = replace(expected, target=glm.vec3(*((bounds[0] + bounds[1]) / 2)))
+    assert difference_fraction(app.screenshot(SIZE), headless.render(BUNNY, centred)) <= CLOSE
+
+
+def test_keys_toggle_the_style_and_the_views(launch, headless):
+    from orbitview.renderer import RenderStyle
+
+    app = launch([BUNNY])
+    home = headless.home(BUNNY)
+    app.key("w")
+    shot = app.screenshot(SIZE)
+    wire = RenderStyle(wireframe=True)
+    assert difference_fraction(shot, headless.render(BUNNY, home, style=wire)) <= SAME
+    assert difference_fraction(shot, headless.render(BUNNY, home)) > 10 * SAME
+    app.key("w", "7")  # wireframe off, top view
+    top = replace(home, orientation=standard_orientation("top"))
+    assert difference_fraction(app.screenshot(SIZE), headless.render(BUNNY, top)) <= SAME
+    app.key("r")
+    assert difference_fraction(app.screenshot(SIZE), headless.render(BUNNY, home)) <= SAME
+
+
+def test_copy_and_paste_the_camera_through_the_x_clipboard(launch, headless):
+    if missing_tools("xclip"):
+        pytest.skip("needs xclip")
+    app = launch([BUNNY])
+    points = drag_path((300, 300), (420, 300))
+    app.drag(1, points)
+    app.key("ctrl+c")
+    env = app.env
+
+    def clipboard_camera() -> Camera | None:
+        result = subprocess.run(["xclip", "-o", "-selection", "clipboard"], env=env,
+                                capture_output=True, text=True, timeout=TIMEOUT, check=False)
+        try:
+            return Camera.from_dict(json.loads(result.stdout))
+        except (ValueError, TypeError):
+            return None
+
+    copied = wait_for(clipboard_camera, TIMEOUT, "the camera JSON on the clipboard", 0.2)
+    expected = feed_drag(headless.manipulator(BUNNY), LEFT, points)
+    assert abs(glm.dot(copied.orientation, expected.orientation)) > 1 - 1e-6
+    assert copied.distance == pytest.approx(expected.distance, rel=1e-6)
+    # paste a camera another program put on the clipboard
+    wanted = replace(headless.home(BUNNY), orientation=standard_orientation("iso"))
+    owner = subprocess.Popen(["xclip", "-quiet", "-i", "-selection", "clipboard"], env=env,
+                             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        owner.stdin.write(json.dumps(wanted.to_dict()).encode())
+        owner.stdin.close()
+        wait_for(lambda: clipboard_camera() == wanted or None, TIMEOUT, "xclip to own it", 0.2)
+        app.key("ctrl+v")
+        shot = app.screenshot(SIZE)
+    finally:
+        owner.kill()
+        owner.wait(timeout=TIMEOUT)
+    assert difference_fraction(shot, headless.render(BUNNY, wanted)) <= SAME
+
+
+def test_bookmarks_survive_a_restart(launch, headless, tmp_path):
+    views = tmp_path / "views.json"
+    app = launch([BUNNY], "--views", str(views))
+    app.key("3", "ctrl+F2")  # right view into slot 2
+    wait_for(lambda: views.exists() and views.read_text().strip().endswith("]"), TIMEOUT,
+             "the bookmarks file")
+    saved = json.loads(views.read_text())
+    assert saved[0] is None and len(saved) == 2
+    right = replace(headless.home(BUNNY), orientation=standard_orientation("right"))
+    assert Camera.from_dict(saved[1]) == right
+    app.key("q")
+    app.process.wait(timeout=TIMEOUT)
+    again = launch([BUNNY], "--views", str(views))
+    again.key("F2")
+    assert difference_fraction(again.screenshot(SIZE), headless.render(BUNNY, right)) <= SAME
+
+
+def test_q_quits_with_status_0_within_two_seconds(launch):
+    app = launch([BUNNY])
+    started = time.monotonic()
+    app.key("q")
+    app.process.wait(timeout=TIMEOUT)
+    elapsed = time.monotonic() - started
+    assert app.process.returncode == 0, app.stderr()
+    assert elapsed < 2.0, f"took {elapsed:.2f} s to quit"
+
+
+def test_escape_quits_too(launch):
+    app = launch([DATA / "box.obj"])
+    app.key("Escape")
+    assert app.process.wait(timeout=TIMEOUT) == 0
+
+
+def test_an_idle_window_uses_next_to_no_cpu(launch):
+    app = launch([BUNNY])
+    app.screenshot(SIZE)  # the app has drawn and answered an event: it is up and idle
+    before = app.cpu_seconds()
+    time.sleep(3.0)  # the measurement itself, not a wait for something
+    used = app.cpu_seconds() - before
+    assert used <= 0.5, f"{used:.2f} CPU seconds in 3 s of idling"
+    assert app.alive()
+
+
+def test_show_from_python_opens_the_window_and_returns_when_closed(launch, tmp_path):
+    script = ("import trimesh, orbitview\n"
+              "orbitview.show(trimesh.creation.annulus(0.5, 1.0, 0.5), size=(640, 480))\n"
+              "print('closed', flush=True)\n"
+              "box = trimesh.creation.box()\n"
+              "orbitview.show((box.vertices, box.faces), size=(320, 240))\n"
+              "print('closed again', flush=True)\n")
+    app = launch([], name="Trimesh", command=[sys.executable, "-c", script])
+    assert "triangles" in app.title()
+    app.key("q")
+    wait_for(lambda: "closed" in app.stdout(), TIMEOUT, "show() to return")
+    second = wait_for(lambda: [w for w in app.xdo("search", "--all", "--pid", app.process.pid,
+                                                  "--name", "triangles", check=False).split()
+                               if w != app.window], TIMEOUT, "the second window")
+    app.window = second[0]
+    app.xdo("windowfocus", app.window, check=False)
+    app.key("q")
+    assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
+    assert "closed again" in app.stdout()
