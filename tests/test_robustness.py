@@ -394,6 +394,7 @@ def _sphere_picture(renderer, scale: float, origin: float) -> np.ndarray:
     sphere = trimesh.creation.icosphere(subdivisions=2)
     model = load((sphere.vertices * scale + origin, sphere.faces))
     assert np.isfinite(model.primitives[0].positions).all()
+    renderer.resize((320, 240))  # the shared renderer may have been resized before
     renderer.style = RenderStyle().with_background((0.0, 0.0, 0.0))
     renderer.set_model(model)
     return renderer.render(Camera().fit(model.bounds, aspect=320 / 240)).astype(int)

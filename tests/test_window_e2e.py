@@ -338,8 +338,10 @@ def test_resize_keeps_a_sphere_round(launch, headless, tmp_path):
     sphere = tmp_path / "sphere.ply"
     trimesh.creation.icosphere(subdivisions=4).export(sphere)
     app = launch([sphere])
-    for size in ((900, 400), (400, 900), (640, 640)):
+    # wide: the camera is kept, the sphere stays round; tall and narrow: F refits it
+    for size, keys in (((900, 400), ()), ((400, 900), ("f",)), ((640, 640), ("f",))):
         app.xdo("windowsize", app.window, *size)
+        app.key(*keys) if keys else None
         shot = app.screenshot(size)
         mask = foreground(shot, headless.background(size))
         rows, cols = np.nonzero(mask)
@@ -537,11 +539,7 @@ def test_show_from_python_opens_the_window_and_returns_when_closed(launch, tmp_p
     assert "triangles" in app.title()
     app.key("q")
     wait_for(lambda: "closed" in app.stdout(), TIMEOUT, "show() to return")
-    second = wait_for(lambda: [w for w in app.xdo("search", "--all", "--pid", app.process.pid,
-                                                  "--name", "triangles", check=False).split()
-                               if w != app.window], TIMEOUT, "the second window")
-    app.window = second[0]
-    app.xdo("windowfocus", app.window, check=False)
+    app.wait_window("Trimesh")  # the first window is gone: this is the second one
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
     assert "closed again" in app.stdout()

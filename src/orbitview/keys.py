@@ -107,7 +107,7 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
 )
 
 _LOOKUP = {(b.key, b.mods): b.command for b in KEY_BINDINGS}
-_RELEVANT_MODS = MOD_SHIFT | MOD_CONTROL
+_RELEVANT_MODS = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # not caps/num lock
 
 
 def command_for(key: int, mods: int) -> str | None:

@@ -1,0 +1,160 @@
+"""Mesh files -> trimesh objects, with every failure explained in one line.
+
+`check_path` rejects paths that cannot be a mesh (missing, a folder, a pipe, unreadable,
+unknown type, empty); `read_file` runs trimesh and turns its many exception types into a
+`LoadError` that says what is wrong in words.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import re
+import struct
+import zipfile
+import zlib
+from pathlib import Path
+from typing import Any
+
+from orbitview.errors import LoadError
+
+#: Bytes read from the start of a file to sniff and check its header.
+HEAD_BYTES = 65536
+
+
+def supported_formats() -> list[str]:
+    """File extensions trimesh can read here (without the dot)."""
+    import trimesh
+
+    return sorted(trimesh.available_formats())
+
+
+def extension(path: Path) -> str:
+    name = path.name.lower()
+    for double in ("tar.gz", "tar.bz2", "tar.xz"):
+        if name.endswith("." + double):
+            return double
+    return path.suffix.lower().lstrip(".")
+
+
+def read_head(path: Path, n: int = HEAD_BYTES) -> bytes:
+    """The first `n` bytes of a file, as a `LoadError` if it cannot be read."""
+    try:
+        with open(path, "rb") as handle:
+            return handle.read(n)
+    except PermissionError:
+        raise LoadError("permission denied", path, "check the file's read permissions") from None
+    except OSError as exc:
+        raise LoadError(f"cannot be read: {exc.strerror or exc}", path,
+                        "check the disk, the network share or the file itself") from None
+
+
+def check_path(path: str | os.PathLike) -> Path:
+    """Fail early, with a useful line, for paths that cannot be a mesh file."""
+    p = Path(path)
+    if not p.exists():
+        raise LoadError("no such file", p, "check the path and the spelling")
+    if p.is_dir():
+        raise LoadError("is a directory, not a mesh file", p, "pass a file inside it")
+    if not p.is_file():  # a FIFO or a device would block or never end
+        raise LoadError("is not a regular file (a pipe, socket or device)", p,
+                        "save the data to a file first")
+    ext = extension(p)
+    formats = supported_formats()
+    if ext not in formats:
+        what = f"unknown file type '.{ext}'" if ext else "no file extension"
+        raise LoadError(what, p, "supported: " + ", ".join(formats))
+    if not os.access(p, os.R_OK):
+        raise LoadError("permission denied", p, "check the file's read permissions")
+    read_head(p, 1)  # permissions as the kernel sees them, and files whose read fails
+    if p.stat().st_size == 0:
+        raise LoadError("the file is empty", p, "it may not have finished downloading")
+    return p
+
+
+def read_file(path: Path, data: bytes | None = None) -> Any:
+    """trimesh.load with every failure turned into a `LoadError` naming the file.
+
+    `data`, when given, is read instead of the file (a repaired copy of it). Meshes are
+    loaded unprocessed: `from_trimesh` drops and reports what is broken, where trimesh
+    would drop it silently.
+    """
+    import trimesh
+
+    ext = extension(path)
+    try:
+        if data is not None:
+            return trimesh.load(io.BytesIO(data), file_type=ext, process=False)
+        return trimesh.load(str(path), process=False)
+    except MemoryError:
+        raise LoadError("too large to load into memory", path,
+                        "try a smaller or decimated copy") from None
+    except (ImportError, ModuleNotFoundError) as exc:
+        raise LoadError(f"reading .{ext} needs the Python package '{exc.name}'", path,
+                        f"pip install {exc.name}") from exc
+    except RecursionError:
+        raise LoadError(f"could not be read as .{ext}: it is nested too deeply", path,
+                        "the file is corrupt") from None
+    except Exception as exc:  # trimesh raises many kinds for corrupt input
+        detail, hint = _explain(exc, ext)
+        raise LoadError(f"could not be read as .{ext}: {detail}", path, hint) from exc
+
+
+_OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)")
+_RECORDS = "its numbers do not add up to whole records"
+#: Raw numpy / Python messages from parsing corrupt text, and what they mean.
+_PARSE_ERRORS = [
+    (re.compile(r"could not convert string to float: (.{0,40})"),
+     lambda m: f"expected a number, found {m.group(1)}"),
+    (re.compile(r"invalid literal for int\(\) with base 10: (.{0,40})"),
+     lambda m: f"expected a whole number, found {m.group(1)}"),
+    (re.compile(r"cannot reshape array of size (\d+) into shape"),
+     lambda m: f"{_RECORDS} ({int(m.group(1)):,} values)"),
+    (re.compile(r"could not be read to its end due to unmatched data|setting an array "
+                r"element with a sequence|inhomogeneous shape|not enough values to unpack"),
+     lambda m: _RECORDS),
+    (re.compile(r"PLY is unexpected length"),
+     lambda m: "the data after the PLY header does not have the length it describes"),
+]
+
+
+def first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0][:160] if text else ""
+
+
+def _explain(exc: Exception, ext: str) -> tuple[str, str]:
+    """What went wrong in trimesh, in words, and what to try."""
+    corrupt = f"the file may be truncated, corrupt or not really .{ext}"
+    match = _OUT_OF_BOUNDS.search(str(exc)) if isinstance(exc, IndexError) else None
+    if match:
+        index, size = int(match.group(1)), int(match.group(2))
+        what = "an entity refers to a point" if ext == "dxf" else "face indices point"
+        return (f"{what} past the {size:,} vertices (index {index:,}, counting from 0)",
+                "the file is corrupt or was cut short")
+    if isinstance(exc, UnicodeDecodeError):
+        return (f"not valid text: a byte that is not UTF-8 at offset {exc.start:,}", corrupt)
+    if isinstance(exc, zipfile.BadZipFile):
+        return f"not a valid zip archive ({first_line(exc)})", corrupt
+    if isinstance(exc, zlib.error):
+        return f"a compressed part of it is corrupt ({first_line(exc)})", corrupt
+    if isinstance(exc, json.JSONDecodeError):
+        return (f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
+                corrupt)
+    if isinstance(exc, KeyError):
+        key = exc.args[0] if exc.args else "?"
+        return f"an entry it needs is missing ({key!r})", corrupt
+    if isinstance(exc, struct.error):
+        return f"it ends in the middle of a record ({first_line(exc)})", corrupt
+    detail = first_line(exc)
+    for pattern, meaning in _PARSE_ERRORS:
+        found = pattern.search(detail)
+        if found:
+            return meaning(found), corrupt
+    if "XML" in detail or "xml" in type(exc).__module__:
+        detail = re.sub(r"\s*\(<string>, line \d+\)", "", detail.split("Error: ")[-1])
+        return f"not valid XML: {detail}", corrupt
+    if not detail or len(detail.split()) < 2:
+        detail = f"{type(exc).__name__}: {detail}" if detail else type(exc).__name__
+    return detail, corrupt

@@ -1,0 +1,121 @@
+"""The key bindings table: GLFW's own integer codes, one command each, one printed table."""
+
+from __future__ import annotations
+
+import glfw
+import pytest
+
+from orbitview import keys, manipulator
+
+
+def test_key_codes_are_glfws():
+    for name in dir(keys):
+        if name == "KEY_BINDINGS":
+            continue
+        if name.startswith(("KEY_", "MOD_")) or name in ("PRESS", "RELEASE", "REPEAT"):
+            assert getattr(keys, name) == getattr(glfw, name), name
+    for n in range(1, 13):
+        assert keys.fkey(n) == getattr(glfw, f"KEY_F{n}")
+    for n in range(10):
+        assert keys.KEY_KP_0 + n == getattr(glfw, f"KEY_KP_{n}")
+
+
+def test_letters_and_digits_are_their_ascii_codes_as_in_glfw():
+    for char in "ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789":
+        assert ord(char) == getattr(glfw, f"KEY_{char}")
+
+
+def test_modifier_keys_hold_their_glfw_bits():
+    expected = {
+        glfw.KEY_LEFT_SHIFT: glfw.MOD_SHIFT, glfw.KEY_RIGHT_SHIFT: glfw.MOD_SHIFT,
+        glfw.KEY_LEFT_CONTROL: glfw.MOD_CONTROL, glfw.KEY_RIGHT_CONTROL: glfw.MOD_CONTROL,
+        glfw.KEY_LEFT_ALT: glfw.MOD_ALT, glfw.KEY_RIGHT_ALT: glfw.MOD_ALT,
+        glfw.KEY_LEFT_SUPER: glfw.MOD_SUPER, glfw.KEY_RIGHT_SUPER: glfw.MOD_SUPER,
+    }
+    assert expected == keys.MODIFIER_KEYS
+
+
+def test_manipulator_codes_are_glfws():
+    assert manipulator.LEFT == glfw.MOUSE_BUTTON_LEFT
+    assert manipulator.RIGHT == glfw.MOUSE_BUTTON_RIGHT
+    assert manipulator.MIDDLE == glfw.MOUSE_BUTTON_MIDDLE
+    assert (manipulator.PRESS, manipulator.RELEASE) == (glfw.PRESS, glfw.RELEASE)
+    assert manipulator.MOD_SHIFT == glfw.MOD_SHIFT
+    assert manipulator.MOD_CONTROL == glfw.MOD_CONTROL
+    assert manipulator.MOD_ALT == glfw.MOD_ALT
+    assert manipulator.MOD_SUPER == glfw.MOD_SUPER
+
+
+@pytest.mark.parametrize(("key", "mods", "command"), [
+    (glfw.KEY_R, 0, "reset"),
+    (glfw.KEY_F, 0, "fit"),
+    (glfw.KEY_1, 0, "view front"),
+    (glfw.KEY_1, glfw.MOD_CONTROL, "view back"),
+    (glfw.KEY_KP_7, 0, "view top"),
+    (glfw.KEY_9, 0, "view iso"),
+    (glfw.KEY_O, 0, "projection"),
+    (glfw.KEY_M, 0, "mode"),
+    (glfw.KEY_W, 0, "wireframe"),
+    (glfw.KEY_S, 0, "shading"),
+    (glfw.KEY_C, 0, "culling"),
+    (glfw.KEY_C, glfw.MOD_CONTROL, "copy camera"),
+    (glfw.KEY_V, glfw.MOD_CONTROL, "paste camera"),
+    (glfw.KEY_Z, glfw.MOD_CONTROL, "undo"),
+    (glfw.KEY_Y, glfw.MOD_CONTROL, "redo"),
+    (glfw.KEY_Z, glfw.MOD_CONTROL | glfw.MOD_SHIFT, "redo"),
+    (glfw.KEY_F3, 0, "recall 3"),
+    (glfw.KEY_F3, glfw.MOD_CONTROL, "save 3"),
+    (glfw.KEY_P, 0, "screenshot"),
+    (glfw.KEY_T, 0, "tour"),
+    (glfw.KEY_N, 0, "snap"),
+    (glfw.KEY_I, 0, "inertia"),
+    (glfw.KEY_X, 0, "axes"),
+    (glfw.KEY_G, 0, "grid"),
+    (glfw.KEY_RIGHT, 0, "next"),
+    (glfw.KEY_PAGE_DOWN, 0, "next"),
+    (glfw.KEY_LEFT, 0, "previous"),
+    (glfw.KEY_PAGE_UP, 0, "previous"),
+    (glfw.KEY_H, 0, "help"),
+    (glfw.KEY_Q, 0, "quit"),
+    (glfw.KEY_ESCAPE, 0, "quit"),
+    # caps lock and num lock bits do not change what a key does
+    (glfw.KEY_R, glfw.MOD_CAPS_LOCK | glfw.MOD_NUM_LOCK, "reset"),
+])
+def test_glfw_keys_map_to_commands(key, mods, command):
+    assert keys.command_for(key, mods) == command
+
+
+def test_unbound_keys_do_nothing():
+    assert keys.command_for(glfw.KEY_LEFT_CONTROL, glfw.MOD_CONTROL) is None
+    assert keys.command_for(glfw.KEY_R, glfw.MOD_ALT) is None
+
+
+def test_no_key_is_bound_twice():
+    seen: dict[tuple[int, int], str] = {}
+    for binding in keys.KEY_BINDINGS:
+        previous = seen.setdefault((binding.key, binding.mods), binding.command)
+        assert previous == binding.command, binding
+
+
+@pytest.mark.egl
+def test_every_bound_command_exists(egl_viewer):
+    viewer = egl_viewer()
+    for binding in keys.KEY_BINDINGS:
+        assert binding.command in viewer.commands, binding
+
+
+def test_the_printed_table_has_every_binding():
+    text = keys.bindings_text()
+    markdown = keys.bindings_markdown()
+    for binding in keys.KEY_BINDINGS:
+        assert binding.label in text and binding.description in text
+        assert binding.description in markdown
+    for row in ("left drag", "right drag", "middle drag", "Shift+left drag", "Ctrl+wheel",
+                "double-click"):
+        assert row in text and row in markdown
+
+
+def test_help_prints_the_table():
+    from orbitview.cli import build_parser
+
+    assert keys.bindings_text() in build_parser().format_help()
