@@ -189,12 +189,10 @@ def phases(mesh: Path) -> None:
         start = now
 
     import orbitview.headless as headless
-    from orbitview.loader import from_trimesh, read_file
+    from orbitview.loader import load
     mark("import orbitview.headless")
-    raw = read_file(mesh)
-    mark("read file")
-    model = from_trimesh(raw, name=mesh.name)
-    mark("prepare (normals, arrays)")
+    model = load(mesh)
+    mark("load (read, normals, arrays)")
     ctx = headless.create_context()
     mark("EGL context")
     offscreen = headless.OffscreenRenderer((1280, 720), ctx=ctx)

@@ -8,7 +8,7 @@ import trimesh
 
 from orbitview.errors import LoadError
 from orbitview.loader import LINES, POINTS, TRIANGLES, load
-from orbitview.normals import corner_normals
+from orbitview.normals import _pairwise, crease_normals, face_normals, position_ids
 
 
 def test_cube_keeps_its_sharp_edges():
@@ -30,10 +30,26 @@ def test_sphere_is_smooth_and_keeps_one_vertex_per_position():
 
 def test_crease_angle_controls_splitting():
     box = trimesh.creation.box()
-    smooth = corner_normals(box.vertices, box.faces, crease_deg=180.0)
+    smooth, _ = crease_normals(box.vertices, box.faces, crease_deg=180.0)
     assert len(np.unique(np.round(smooth, 5), axis=0)) == 8  # one normal per corner
-    flat = corner_normals(box.vertices, box.faces, crease_deg=0.0)
+    flat, _ = crease_normals(box.vertices, box.faces, crease_deg=0.0)
     assert len(np.unique(np.round(flat, 5), axis=0)) == 6
+
+
+@pytest.mark.parametrize("name", ["fandisk.obj", "bunny.ply", "20mm-xyz-cube.stl",
+                                  "teapot.stl"])
+def test_fast_crease_normals_equal_the_exhaustive_pairwise_ones(data_dir, name):
+    mesh = trimesh.load(data_dir / name, process=False)
+    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    fast, sharp = crease_normals(vertices, faces, 35.0)
+    ids = position_ids(vertices)
+    weighted, unit = face_normals(vertices, faces)
+    every = np.arange(faces.size)
+    exact = _pairwise(every, ids[faces.ravel()], np.repeat(np.arange(len(faces)), 3),
+                      weighted, unit, 35.0)
+    np.testing.assert_allclose(fast, exact, atol=1e-5)
+    if name == "bunny.ply":
+        assert sharp.mean() < 0.5  # most of a scan takes the fast path
 
 
 def test_triangle_soup_is_smoothed_across_duplicate_vertices():
@@ -142,3 +158,24 @@ def test_single_point_is_an_error():
 def test_flat_plane_loads():
     model = load(([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]))
     assert model.count(TRIANGLES) == 1 and model.radius > 0
+
+
+def test_common_formats_are_all_really_supported_by_trimesh():
+    from orbitview.files import COMMON_FORMATS, supported_formats
+
+    assert COMMON_FORMATS <= set(supported_formats())
+
+
+@pytest.mark.parametrize("name", ["teapot.stl", "20mm-xyz-cube.stl"])
+def test_binary_stl_fast_path_matches_the_trimesh_path(data_dir, name):
+    from orbitview.loader import from_trimesh
+
+    fast = load(data_dir / name)
+    plain = from_trimesh(trimesh.load(data_dir / name, process=False), name=name)
+    np.testing.assert_allclose(fast.bounds, plain.bounds, atol=1e-5)
+    (a,), (b,) = fast.primitives, plain.primitives
+    assert len(a.positions) == len(b.positions) and a.element_count == b.element_count
+    np.testing.assert_allclose(np.sort(a.positions, axis=0), np.sort(b.positions, axis=0),
+                               atol=1e-5)
+    np.testing.assert_allclose(np.sort(a.normals, axis=0), np.sort(b.normals, axis=0),
+                               atol=1e-5)

@@ -359,7 +359,7 @@ def test_broken_geometry_is_a_load_error_not_a_crash(monkeypatch):
     def fail(*args, **kwargs):
         raise ValueError("operands could not be broadcast together")
 
-    monkeypatch.setattr(orbitview.loader, "corner_normals", fail)
+    monkeypatch.setattr(orbitview.loader, "crease_normals", fail)
     with pytest.raises(LoadError, match=r"model: its geometry could not be converted "
                                         r"\(ValueError: operands could not"):
         load(trimesh.creation.box(), name="model")

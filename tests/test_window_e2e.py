@@ -447,6 +447,50 @@ def test_keys_toggle_the_style_and_the_views(launch, headless):
     assert difference_fraction(app.screenshot(SIZE), headless.render(BUNNY, home)) <= SAME
 
 
+def _until_still(app: App, what: str) -> np.ndarray:
+    """Screenshots until two in a row are the same: the animation has stopped."""
+    state = {"last": app.screenshot(SIZE)}
+
+    def still() -> list[np.ndarray] | None:
+        shot = app.screenshot(SIZE)
+        same = np.array_equal(shot, state["last"])
+        state["last"] = shot
+        return [shot] if same else None
+
+    return wait_for(still, TIMEOUT, what, interval=0.2)[0]
+
+
+def test_tour_plays_through_the_bookmarks_until_a_key(launch, headless):
+    app = launch([BUNNY])
+    app.key("1", "ctrl+F1", "3", "ctrl+F2", "7", "ctrl+F3", "t")
+    first = app.screenshot(SIZE)
+    wait_for(lambda: not np.array_equal(app.screenshot(SIZE), first), TIMEOUT,
+             "the tour to move the camera", interval=0.2)
+    assert "ms/frame" in app.title()  # animating: the title shows the frame time
+    app.key("a")  # any input stops it
+    stopped = _until_still(app, "the tour to stop")
+    assert np.array_equal(app.screenshot(SIZE), stopped)
+    app.wait_title(r"orbitview$")
+
+
+def test_a_flick_keeps_spinning_and_slows_to_a_stop(launch, headless):
+    app = launch([BUNNY], "--transition-ms", "0")
+    app.process.kill()  # relaunch with inertia (the fixture's default turns it off)
+    app.process.wait(timeout=TIMEOUT)
+    app = launch([BUNNY], command=[sys.executable, "-m", "orbitview", str(BUNNY), "--size",
+                                   f"{SIZE[0]}x{SIZE[1]}", "--screenshot-dir", str(app.shots)])
+    points = drag_path((300, 300), (420, 300), steps=12)
+    chain: list[object] = ["mousemove", "--window", app.window, *points[0], "mousedown", 1]
+    for x, y in points[1:]:
+        chain += ["sleep", 0.01, "mousemove", "--window", app.window, x, y]
+    app.xdo(*chain, "mouseup", 1)
+    final = _until_still(app, "the spin to die down")
+    dragged = feed_drag(headless.manipulator(BUNNY), LEFT, points)
+    # it turned on after the release, further than the drag itself
+    assert difference_fraction(final, headless.render(BUNNY, dragged)) > 10 * CLOSE
+    assert difference_fraction(final, headless.render(BUNNY, headless.home(BUNNY))) > 0.05
+
+
 def test_copy_and_paste_the_camera_through_the_x_clipboard(launch, headless):
     if missing_tools("xclip"):
         pytest.skip("needs xclip")

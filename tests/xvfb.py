@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import tempfile
 import time
 from collections.abc import Callable
 from typing import TypeVar
@@ -43,15 +44,18 @@ class Xvfb:
     def __init__(self, screen: str = SCREEN) -> None:
         self.screen = screen
         self.process: subprocess.Popen | None = None
+        self.log = None
         self.display = ""
 
     def start(self, timeout: float = START_TIMEOUT) -> Xvfb:
         read_fd, write_fd = os.pipe()
+        # Its chatter goes to a file: an unread pipe could fill up and stall the server.
+        self.log = tempfile.TemporaryFile()
         try:
             self.process = subprocess.Popen(
                 ["Xvfb", "-displayfd", str(write_fd), "-screen", "0", self.screen,
                  "-nolisten", "tcp", "-noreset"],
-                pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=self.log)
         finally:
             os.close(write_fd)
         number = b""
@@ -60,7 +64,8 @@ class Xvfb:
         try:
             while not number.endswith(b"\n"):
                 if self.process.poll() is not None:
-                    raise RuntimeError(f"Xvfb exited: {self.process.stderr.read().decode()}")
+                    self.log.seek(0)
+                    raise RuntimeError(f"Xvfb exited: {self.log.read().decode(errors='replace')}")
                 if time.monotonic() > deadline:
                     raise TimeoutError("Xvfb did not report its display number")
                 try:
@@ -105,3 +110,6 @@ class Xvfb:
                 self.process.kill()
                 self.process.wait(timeout=10)
         self.process = None
+        if self.log is not None:
+            self.log.close()
+            self.log = None

@@ -23,11 +23,22 @@ from orbitview.errors import LoadError
 HEAD_BYTES = 65536
 
 
+#: Formats trimesh reads with orbitview's dependencies installed. Checking a name against
+#: this list costs nothing; asking trimesh costs its import (half a second), so that is
+#: only done for names not on it.
+COMMON_FORMATS = frozenset({"3dxml", "3mf", "dae", "dxf", "glb", "gltf", "obj", "off", "ply",
+                            "stl", "xaml", "xyz", "zae", "zip", "tar.gz", "tar.bz2", "bz2"})
+
+
 def supported_formats() -> list[str]:
     """File extensions trimesh can read here (without the dot)."""
     import trimesh
 
     return sorted(trimesh.available_formats())
+
+
+def is_supported(ext: str) -> bool:
+    return ext in COMMON_FORMATS or ext in supported_formats()
 
 
 def extension(path: Path) -> str:
@@ -61,8 +72,8 @@ def check_path(path: str | os.PathLike) -> Path:
         raise LoadError("is not a regular file (a pipe, socket or device)", p,
                         "save the data to a file first")
     ext = extension(p)
-    formats = supported_formats()
-    if ext not in formats:
+    if not is_supported(ext):
+        formats = supported_formats()
         what = f"unknown file type '.{ext}'" if ext else "no file extension"
         raise LoadError(what, p, "supported: " + ", ".join(formats))
     if not os.access(p, os.R_OK):

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
+from orbitview import stl
 from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.headers import check_header
 from orbitview.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
-from orbitview.normals import DEFAULT_CREASE_DEG, corner_normals, position_ids
+from orbitview.normals import DEFAULT_CREASE_DEG, crease_normals, position_ids
 
 
 def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
@@ -27,7 +28,11 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
     if isinstance(source, (str, os.PathLike)):
         path = check_path(source)
         notes, repaired = check_header(path)
-        model = from_trimesh(read_file(path, repaired), crease_deg, name or path.name, path)
+        if extension(path) == "stl" and stl.is_binary(path, repaired):
+            model = _from_binary_stl(path, repaired, crease_deg, name or path.name)
+        else:
+            model = from_trimesh(read_file(path, repaired), crease_deg, name or path.name,
+                                 path)
         model.warnings[:0] = notes
         return model
     if isinstance(source, tuple) and len(source) == 2:
@@ -36,6 +41,21 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
         vertices, faces = (np.asarray(a) for a in source)
         source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
     return from_trimesh(source, crease_deg, name or type(source).__name__)
+
+
+def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: str) -> Model:
+    """The fast path for the most common big file: numpy reads the triangles directly,
+    without importing trimesh (half a second) or building its mesh object."""
+    warnings: list[str] = []
+    try:
+        triangles = stl.read_binary(path, data)
+        vertices = triangles.reshape(-1, 3)
+        faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
+        part = _triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
+        return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
+    except MemoryError:
+        raise LoadError("too large to load into memory", path,
+                        "try a smaller or decimated copy") from None
 
 
 __all__ = ["DEFAULT_COLOR", "LINES", "POINTS", "TRIANGLES", "WHITE", "Model", "Primitive",
@@ -122,6 +142,12 @@ def _from_trimesh(obj: Any, crease_deg: float, name: str, path: Path | None,
         part = _raw_part(geom, matrix, warnings)
         if part is not None:
             parts.append(part)
+    return _centred_model(parts, warnings, crease_deg, name, path, where)
+
+
+def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, name: str,
+                   path: Path | None, where: Any) -> Model:
+    """Frame the world-space parts: centre them in float64, then build the primitives."""
     finite = [p["positions"] for p in parts if len(p["positions"])]
     if not finite and any("non-finite" in w for w in warnings):
         raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
@@ -217,6 +243,13 @@ def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict |
     vertices = _transform(_xyz(geom.vertices), matrix)
     faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
     visual = _visual(geom, len(vertices), len(faces), warnings)
+    mirrored = bool(np.linalg.det(matrix[:3, :3]) < 0)
+    return _triangle_part(vertices, faces, visual, mirrored, warnings)
+
+
+def _triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirrored: bool,
+                   warnings: list[str]) -> dict | None:
+    """World-space triangles with bad faces dropped (and reported)."""
     in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)
     if not in_range.all():
         warnings.append(f"{int((~in_range).sum())} faces with out-of-range vertex indices "
@@ -231,14 +264,14 @@ def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict |
         faces = faces[good]
         if visual.get("face_colors") is not None:
             visual["face_colors"] = visual["face_colors"][good]
-    if np.linalg.det(matrix[:3, :3]) < 0:
+    if mirrored:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     used = np.zeros(len(vertices), dtype=bool)
     used[faces.ravel()] = True
     if not used.any():
         return None
-    return {"mode": TRIANGLES, "positions": vertices[used], "vertices": vertices,
-            "faces": faces, **visual}
+    return {"mode": TRIANGLES, "positions": vertices if used.all() else vertices[used],
+            "vertices": vertices, "faces": faces, **visual}
 
 
 def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> dict:
@@ -291,37 +324,68 @@ def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive |
         colors = part.get("colors")
         return Primitive(part["mode"], positions, colors=colors,
                          base_color=DEFAULT_COLOR if colors is None else WHITE)
-    vertices = part["vertices"] - offset
+    # Centred in float64, then float32: all later arithmetic is near the origin.
+    vertices = (part["vertices"] - offset).astype(np.float32)
     faces = part["faces"]
     ids = position_ids(vertices)
-    normals = corner_normals(vertices, faces, crease_deg, ids)
+    # Normals do not depend on scale; a power-of-two rescale keeps areas in float32 range
+    # for parts measured in light years or in nanometres.
+    extent = float(np.abs(vertices).max()) or 1.0
+    normals, sharp = crease_normals(vertices * np.float32(2.0 ** -np.ceil(np.log2(extent))),
+                                    faces, crease_deg, ids)
     corner_vertex = faces.ravel()
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.
     has_own_attributes = part.get("uvs") is not None or part.get("vertex_colors") is not None
     weld = corner_vertex if has_own_attributes else ids[corner_vertex]
-    columns = [weld.astype(np.uint32)[:, None], normals.view(np.uint32)]
     face_colors = part.get("face_colors")
-    if face_colors is not None:
-        packed = np.repeat(face_colors.view(np.uint32).reshape(-1), 3)
-        columns.append(packed[:, None])
-    key = np.ascontiguousarray(np.hstack(columns))
-    rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
-    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    source = corner_vertex[first]
+    if face_colors is not None:  # a vertex between two colours is two vertices
+        sharp = np.ones(len(corner_vertex), dtype=bool)
+    representative, indices = _share_vertices(weld, normals, sharp, face_colors)
+    source = corner_vertex[representative]
     colors = None
     if part.get("vertex_colors") is not None:
         colors = part["vertex_colors"][source]
     elif face_colors is not None:
-        colors = np.repeat(face_colors, 3, axis=0)[first]
+        colors = face_colors[representative // 3]
     uvs = part.get("uvs")
     return Primitive(
         TRIANGLES,
-        positions=vertices[source].astype(np.float32),
-        indices=inverse.ravel().astype(np.uint32),
-        normals=normals[first],
+        positions=vertices[source],
+        indices=indices,
+        normals=normals[representative],
         colors=colors,
         uvs=None if uvs is None else uvs[source].astype(np.float32),
         texture=part.get("texture"),
         base_color=part["base_color"] if colors is None else WHITE,
     )
+
+
+def _share_vertices(weld: np.ndarray, normals: np.ndarray, sharp: np.ndarray,
+                    face_colors: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Merge corners into GPU vertices: (one corner index per vertex, index buffer).
+
+    Smooth corners share one vertex per `weld` key; split (sharp) corners share only with
+    corners of the same key, normal and face colour.
+    """
+    n = len(weld)
+    indices = np.empty(n, dtype=np.int64)
+    smooth = np.flatnonzero(~sharp)
+    used = np.zeros(int(weld.max()) + 1 if n else 0, dtype=bool)
+    used[weld[smooth]] = True
+    compact = np.cumsum(used) - 1
+    indices[smooth] = compact[weld[smooth]]
+    n_smooth = int(used.sum())
+    representative = np.empty(n_smooth, dtype=np.int64)
+    representative[compact[weld[smooth]]] = smooth
+    split = np.flatnonzero(sharp)
+    if len(split):
+        columns = [weld[split].astype(np.uint32)[:, None], normals[split].view(np.uint32)]
+        if face_colors is not None:
+            columns.append(face_colors.view(np.uint32).reshape(-1)[split // 3][:, None])
+        key = np.ascontiguousarray(np.hstack(columns))
+        rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
+        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        indices[split] = n_smooth + inverse.ravel()
+        representative = np.concatenate([representative, split[first]])
+    return representative, indices.astype(np.uint32)

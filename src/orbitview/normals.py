@@ -5,6 +5,12 @@ a crease angle: at each corner of each triangle, average the normals of the tria
 around that vertex that face within `crease_deg` of this triangle, and no others. Corners
 on either side of a sharp edge then get different normals, and the vertex is split.
 
+Comparing every pair of triangles around every vertex costs the degree squared, so it is
+done only where it can matter. If two faces at a vertex differ by more than the crease
+angle, at least one of them differs from the vertex's average normal by more than half
+of it; vertices where no face does are smooth, and take the average normal as it is.
+On a scan that is nearly every vertex; on a CAD part, only those along its edges.
+
 Vertices are matched by position, not by index, so that seams of UV maps or of files
 that store a triangle soup (STL) do not show up as dark lines.
 """
@@ -20,6 +26,8 @@ DEFAULT_CREASE_DEG = 35.0
 #: comparing every pair of their corners would cost their degree squared.
 MAX_GROUP = 48
 
+_MIX = np.uint64(0x9E3779B97F4A7C15)
+
 
 def face_normals(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Area-weighted face normals (cross products) and their unit versions."""
@@ -31,19 +39,44 @@ def face_normals(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, 
 
 
 def position_ids(positions: np.ndarray) -> np.ndarray:
-    """One id per distinct position: vertices at the same place share an id."""
-    rounded = np.ascontiguousarray(positions, dtype=np.float32)
-    rows = rounded.view(np.dtype((np.void, rounded.dtype.itemsize * 3))).ravel()
-    _, inverse = np.unique(rows, return_inverse=True)
-    return inverse.ravel()
+    """One id per distinct position (as float32): vertices at the same place share an id.
+
+    Sorts one 64-bit key per vertex (x and y bits, mixed with z) instead of whole rows;
+    rows with equal keys but different positions get different ids (at worst a missed
+    weld, never a wrong one).
+    """
+    exact = np.ascontiguousarray(positions, dtype=np.float32) + np.float32(0.0)  # -0 -> +0
+    bits = exact.view(np.uint32).reshape(-1, 3)
+    xy = np.ascontiguousarray(bits[:, :2]).view(np.uint64).ravel()
+    z = bits[:, 2]
+    with np.errstate(over="ignore"):
+        key = xy ^ (z.astype(np.uint64) * _MIX)
+    order = np.argsort(key)
+    sorted_key, sorted_xy, sorted_z = key[order], xy[order], z[order]
+    new = np.empty(len(key), dtype=bool)
+    new[:1] = True
+    np.not_equal(sorted_key[1:], sorted_key[:-1], out=new[1:])
+    new[1:] |= (sorted_xy[1:] != sorted_xy[:-1]) | (sorted_z[1:] != sorted_z[:-1])
+    ids = np.empty(len(key), dtype=np.int64)
+    ids[order] = np.cumsum(new) - 1
+    return ids
 
 
-def corner_normals(
+def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    if fallback is None:
+        fallback = np.broadcast_to(np.array([0.0, 0.0, 1.0]), vectors.shape)
+    return np.where(length > 1e-30, vectors / np.maximum(length, 1e-300), fallback)
+
+
+def crease_normals(
     positions: np.ndarray, faces: np.ndarray, crease_deg: float = DEFAULT_CREASE_DEG,
     ids: np.ndarray | None = None,
-) -> np.ndarray:
-    """Unit normals for every corner of every face, shape (len(faces) * 3, 3).
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals for every corner of every face, and which corners are split.
 
+    Returns (normals (len(faces) * 3, 3) float32, sharp (len(faces) * 3,) bool): corners
+    not marked sharp carry their vertex's smooth normal, so they can share one vertex.
     `crease_deg >= 180` gives fully smooth normals, `crease_deg <= 0` flat ones. `ids`
     are the `position_ids` of the vertices, if the caller has them already.
     """
@@ -51,42 +84,58 @@ def corner_normals(
     n_corners = faces.size
     corner_face = np.repeat(np.arange(len(faces)), 3)
     if crease_deg <= 0 or n_corners == 0:
-        return unit[corner_face].astype(np.float32)
+        flat = _unit_rows(unit[corner_face])
+        return flat.astype(np.float32), np.ones(n_corners, dtype=bool)
 
     pid = (position_ids(positions) if ids is None else ids)[faces.ravel()]
+    n_ids = int(pid.max()) + 1
+    summed = np.stack([np.bincount(pid, np.repeat(weighted[:, a], 3), n_ids)
+                       for a in range(3)], axis=1)
+    vertex_normal = _unit_rows(summed)
+    normals = vertex_normal[pid]
+    if crease_deg >= 180.0:
+        return normals.astype(np.float32), np.zeros(n_corners, dtype=bool)
+
+    deviation = np.einsum("ij,ij->i", unit[corner_face], normals)
+    has_area = np.repeat(np.linalg.norm(unit, axis=1) > 0, 3)
+    bent = has_area & (deviation < np.cos(np.radians(crease_deg) / 2.0) - 1e-7)
+    sharp_vertex = np.zeros(n_ids, dtype=bool)
+    sharp_vertex[pid[bent]] = True
+    sharp = sharp_vertex[pid]
+    if sharp.any():
+        corners = np.flatnonzero(sharp)
+        normals[corners] = _pairwise(corners, pid[corners], corner_face, weighted, unit,
+                                     crease_deg)
+    return normals.astype(np.float32), sharp
+
+
+def _pairwise(corners: np.ndarray, pid: np.ndarray, corner_face: np.ndarray,
+              weighted: np.ndarray, unit: np.ndarray, crease_deg: float) -> np.ndarray:
+    """Exact crease normals for `corners` (all corners of some vertices): for each, the sum
+    of the faces at its vertex within `crease_deg` of its own face."""
+    n = len(corners)
     order = np.argsort(pid, kind="stable")
     sorted_pid = pid[order]
     starts = np.flatnonzero(np.r_[True, sorted_pid[1:] != sorted_pid[:-1]])
-    sizes = np.diff(np.r_[starts, n_corners])
-    size_of = np.repeat(sizes, sizes)  # group size for each sorted corner
+    sizes = np.diff(np.r_[starts, n])
+    size_of = np.repeat(sizes, sizes)
     start_of = np.repeat(starts, sizes)
 
     small = size_of <= MAX_GROUP
-    corners = np.flatnonzero(small)  # indices into `order`
-    pair_counts = size_of[corners]
-    left = np.repeat(corners, pair_counts)
+    rows = np.flatnonzero(small)
+    pair_counts = size_of[rows]
+    left = np.repeat(rows, pair_counts)
     first_pair = np.cumsum(pair_counts) - pair_counts
-    rank = np.arange(left.size) - np.repeat(first_pair, pair_counts)
-    right = start_of[left] + rank
+    right = start_of[left] + np.arange(left.size) - np.repeat(first_pair, pair_counts)
 
-    left_face = corner_face[order[left]]
-    right_face = corner_face[order[right]]
-    cos_limit = np.cos(np.radians(min(crease_deg, 180.0)))
+    face = corner_face[corners[order]]
+    left_face, right_face = face[left], face[right]
+    cos_limit = np.cos(np.radians(crease_deg))
     keep = np.einsum("ij,ij->i", unit[left_face], unit[right_face]) >= cos_limit - 1e-9
-    if crease_deg >= 180.0:
-        keep[:] = True
     left, right_face = left[keep], right_face[keep]
-
-    summed = np.zeros((n_corners, 3), dtype=np.float64)
-    for axis in range(3):
-        summed[:, axis] = np.bincount(left, weights=weighted[right_face, axis],
-                                      minlength=n_corners)
-    result = np.empty((n_corners, 3), dtype=np.float64)
-    result[order] = summed
-    # Big groups, and corners whose sum cancelled out, fall back to the face normal.
-    result[order[~small]] = unit[corner_face[order[~small]]]
-    length = np.linalg.norm(result, axis=1, keepdims=True)
-    flat = unit[corner_face]
-    flat[np.linalg.norm(flat, axis=1) == 0] = (0.0, 0.0, 1.0)  # degenerate faces
-    result = np.where(length > 1e-30, result / np.maximum(length, 1e-300), flat)
-    return result.astype(np.float32)
+    summed = np.stack([np.bincount(left, weighted[right_face, a], n) for a in range(3)], 1)
+    own = unit[face]
+    summed[~small] = own[~small]  # big fans: flat
+    result = np.empty((n, 3))
+    result[order] = _unit_rows(summed, _unit_rows(own))
+    return result

@@ -13,6 +13,8 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
+import numpy as np
+
 from orbitview.errors import LoadError
 
 HEADER_BYTES = 84
@@ -76,3 +78,30 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
         data = bytearray(handle.read(expected_size(count)))
     struct.pack_into("<I", data, 80, count)
     return [warning], bytes(data)
+
+
+_RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def is_binary(path: Path, data: bytes | None = None) -> bool:
+    """True for a binary STL whose size agrees with its header (after `check`)."""
+    if data is not None:
+        return len(data) >= HEADER_BYTES and len(data) == expected_size(
+            struct.unpack_from("<I", data, 80)[0])
+    with open(path, "rb") as handle:
+        head = handle.read(HEADER_BYTES)
+    return len(head) == HEADER_BYTES and path.stat().st_size == expected_size(
+        struct.unpack_from("<I", head, 80)[0])
+
+
+def read_binary(path: Path, data: bytes | None = None) -> np.ndarray:
+    """The triangles of a binary STL as an (n, 3, 3) float32 array, read in one go."""
+    if data is not None:
+        count = struct.unpack_from("<I", data, 80)[0]
+        records = np.frombuffer(data, dtype=_RECORD, count=count, offset=HEADER_BYTES)
+    else:
+        with open(path, "rb") as handle:
+            handle.seek(80)
+            count = struct.unpack("<I", handle.read(4))[0]
+            records = np.fromfile(handle, dtype=_RECORD, count=count)
+    return np.ascontiguousarray(records["vertices"])
