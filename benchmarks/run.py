@@ -46,7 +46,8 @@ NAIVE = textwrap.dedent("""
     vao = ctx.vertex_array(prog, [(ctx.buffer(data), "3f 3f", "p", "n")],
                            index_buffer=ctx.buffer(mesh.faces.astype("u4")))
     prog["s"] = 1.0 / float(np.abs(v).max())
-    fbo = ctx.simple_framebuffer((1280, 720)); fbo.use(); fbo.clear(); ctx.enable(moderngl.DEPTH_TEST)
+    fbo = ctx.simple_framebuffer((1280, 720)); fbo.use(); fbo.clear()
+    ctx.enable(moderngl.DEPTH_TEST)
     vao.render()
     Image.frombytes("RGB", fbo.size, fbo.read()).save(sys.argv[2])
 """)

@@ -163,7 +163,7 @@ def test_flat_plane_loads():
 def test_common_formats_are_all_really_supported_by_trimesh():
     from orbitview.files import COMMON_FORMATS, supported_formats
 
-    assert COMMON_FORMATS <= set(supported_formats())
+    assert set(supported_formats()) >= COMMON_FORMATS
 
 
 @pytest.mark.parametrize("name", ["teapot.stl", "20mm-xyz-cube.stl"])

@@ -413,6 +413,8 @@ def test_tour_loops_through_the_bookmarks_until_any_input(egl_viewer, capsys):
     assert abs(glm.dot(viewer.tour.path.at(0.0).orientation, viewer.bookmarks[1].orientation)) \
         == pytest.approx(1.0)
     viewer.key(glfw.KEY_LEFT_SHIFT, glfw.PRESS, 0)  # a modifier alone does not stop it
+    press(viewer, glfw.KEY_P)  # nor does a screenshot of it
+    assert viewer.tour is not None
     assert viewer.tour is not None
     viewer.key(glfw.KEY_A, glfw.PRESS, 0)  # an unbound key does
     assert viewer.tour is None and not viewer.animating

@@ -45,7 +45,8 @@ class App:
     """One running `orbitview` process and its window."""
 
     def __init__(self, xserver, tmp_path: Path, files: list, *options: str,
-                 size: tuple[int, int] = SIZE, command: list[str] | None = None) -> None:
+                 size: tuple[int, int] = SIZE, command: list[str] | None = None,
+                 inertia: bool = False) -> None:
         self.env = xserver.env()
         self.shots = tmp_path / "shots"
         self.shots.mkdir(exist_ok=True)
@@ -53,8 +54,9 @@ class App:
         self.stderr_path = tmp_path / "stderr.txt"
         if command is None:
             command = [sys.executable, "-m", "orbitview", *map(str, files),
-                       "--size", f"{size[0]}x{size[1]}", "--no-inertia",
-                       "--transition-ms", "0", "--screenshot-dir", str(self.shots), *options]
+                       "--size", f"{size[0]}x{size[1]}", "--transition-ms", "0",
+                       "--screenshot-dir", str(self.shots), *options]
+            command += [] if inertia else ["--no-inertia"]
         with open(self.stdout_path, "w") as out, open(self.stderr_path, "w") as err:
             self.process = subprocess.Popen(command, cwd=tmp_path, env=self.env,
                                             stdout=out, stderr=err)
@@ -172,10 +174,11 @@ def launch(xserver, tmp_path):
     """launch(files, *options) -> a running App, killed at teardown."""
     apps: list[App] = []
 
-    def start(files, *options, size=SIZE, name=None, command=None):
+    def start(files, *options, size=SIZE, name=None, command=None, inertia=False):
         folder = tmp_path / f"app{len(apps)}"
         folder.mkdir()
-        app = App(xserver, folder, files, *options, size=size, command=command)
+        app = App(xserver, folder, files, *options, size=size, command=command,
+                  inertia=inertia)
         apps.append(app)
         return app.wait_window(name or Path(files[0]).name)
 
@@ -341,7 +344,8 @@ def test_resize_keeps_a_sphere_round(launch, headless, tmp_path):
     # wide: the camera is kept, the sphere stays round; tall and narrow: F refits it
     for size, keys in (((900, 400), ()), ((400, 900), ("f",)), ((640, 640), ("f",))):
         app.xdo("windowsize", app.window, *size)
-        app.key(*keys) if keys else None
+        if keys:
+            app.key(*keys)
         shot = app.screenshot(size)
         mask = foreground(shot, headless.background(size))
         rows, cols = np.nonzero(mask)
@@ -448,43 +452,43 @@ def test_keys_toggle_the_style_and_the_views(launch, headless):
 
 
 def _until_still(app: App, what: str) -> np.ndarray:
-    """Screenshots until two in a row are the same: the animation has stopped."""
-    state = {"last": app.screenshot(SIZE)}
+    """Grab the window (no input: that would stop a tour) until it stops changing."""
+    state = {"last": app.window_image()}
 
     def still() -> list[np.ndarray] | None:
-        shot = app.screenshot(SIZE)
+        shot = app.window_image()
         same = np.array_equal(shot, state["last"])
         state["last"] = shot
         return [shot] if same else None
 
-    return wait_for(still, TIMEOUT, what, interval=0.2)[0]
+    return wait_for(still, TIMEOUT, what, interval=0.3)[0]
 
 
 def test_tour_plays_through_the_bookmarks_until_a_key(launch, headless):
     app = launch([BUNNY])
     app.key("1", "ctrl+F1", "3", "ctrl+F2", "7", "ctrl+F3", "t")
-    first = app.screenshot(SIZE)
-    wait_for(lambda: not np.array_equal(app.screenshot(SIZE), first), TIMEOUT,
+    first = app.window_image()
+    wait_for(lambda: not np.array_equal(app.window_image(), first), TIMEOUT,
              "the tour to move the camera", interval=0.2)
     assert "ms/frame" in app.title()  # animating: the title shows the frame time
-    app.key("a")  # any input stops it
+    moving = app.screenshot(SIZE)  # P takes a picture of the tour and does not stop it
+    wait_for(lambda: not np.array_equal(app.window_image(), moving), TIMEOUT,
+             "the tour to go on after the screenshot", interval=0.2)
+    app.key("a")  # any other input stops it
     stopped = _until_still(app, "the tour to stop")
-    assert np.array_equal(app.screenshot(SIZE), stopped)
     app.wait_title(r"orbitview$")
+    assert difference_fraction(app.screenshot(SIZE), stopped) <= SAME
 
 
 def test_a_flick_keeps_spinning_and_slows_to_a_stop(launch, headless):
-    app = launch([BUNNY], "--transition-ms", "0")
-    app.process.kill()  # relaunch with inertia (the fixture's default turns it off)
-    app.process.wait(timeout=TIMEOUT)
-    app = launch([BUNNY], command=[sys.executable, "-m", "orbitview", str(BUNNY), "--size",
-                                   f"{SIZE[0]}x{SIZE[1]}", "--screenshot-dir", str(app.shots)])
+    app = launch([BUNNY], inertia=True)
     points = drag_path((300, 300), (420, 300), steps=12)
     chain: list[object] = ["mousemove", "--window", app.window, *points[0], "mousedown", 1]
     for x, y in points[1:]:
         chain += ["sleep", 0.01, "mousemove", "--window", app.window, x, y]
     app.xdo(*chain, "mouseup", 1)
     final = _until_still(app, "the spin to die down")
+    assert difference_fraction(app.screenshot(SIZE), final) <= SAME
     dragged = feed_drag(headless.manipulator(BUNNY), LEFT, points)
     # it turned on after the release, further than the drag itself
     assert difference_fraction(final, headless.render(BUNNY, dragged)) > 10 * CLOSE

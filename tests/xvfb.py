@@ -50,7 +50,7 @@ class Xvfb:
     def start(self, timeout: float = START_TIMEOUT) -> Xvfb:
         read_fd, write_fd = os.pipe()
         # Its chatter goes to a file: an unread pipe could fill up and stall the server.
-        self.log = tempfile.TemporaryFile()
+        self.log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in stop()
         try:
             self.process = subprocess.Popen(
                 ["Xvfb", "-displayfd", str(write_fd), "-screen", "0", self.screen,

@@ -1,4 +1,4 @@
-"""Rendering without a window: an EGL context, a 4x MSAA framebuffer, pixels as numpy.
+"""Rendering without a window: an EGL context, an anti-aliased target, pixels as numpy.
 
 `OffscreenRenderer` keeps its context, framebuffers and uploaded model between calls, so
 rendering many views of one mesh costs one draw and one read-back each.
@@ -17,9 +17,9 @@ from orbitview.camera import Camera
 from orbitview.errors import ContextError
 from orbitview.loader import Model, load
 from orbitview.renderer import Renderer, RenderStyle
+from orbitview.target import AUTO, OffscreenTarget
 
 DEFAULT_SIZE = (1280, 720)
-MSAA_SAMPLES = 4
 
 _EGL_HINT = ("install Mesa's EGL and DRI drivers, e.g. on Debian/Ubuntu: "
              "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri")
@@ -37,65 +37,15 @@ def create_context() -> moderngl.Context:
                            hint=hint) from exc
 
 
-class OffscreenTarget:
-    """A 4x MSAA colour+depth framebuffer and its single-sample resolve, in any context.
-
-    The headless renderer draws here, and so does the window (then copies to the screen),
-    so a window screenshot and a headless render of the same camera are the same pixels.
-    """
-
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int],
-                 samples: int = MSAA_SAMPLES) -> None:
-        self.ctx = ctx
-        self.samples = max(0, min(samples, ctx.max_samples))
-        self._objects: list[Any] = []
-        self.size = (0, 0)
-        self.resize(size)
-
-    def resize(self, size: tuple[int, int]) -> None:
-        """(Re)make the framebuffers for `size` = (width, height) pixels."""
-        width, height = (int(v) for v in size)
-        if width <= 0 or height <= 0:
-            raise ValueError(f"image size must be positive, got {width}x{height}")
-        if (width, height) == self.size:
-            return
-        self.release()
-        ctx = self.ctx
-        msaa_color = ctx.renderbuffer((width, height), 4, samples=self.samples)
-        msaa_depth = ctx.depth_renderbuffer((width, height), samples=self.samples)
-        resolved = ctx.renderbuffer((width, height), 4)
-        self.framebuffer = ctx.framebuffer([msaa_color], msaa_depth)
-        self.resolved = ctx.framebuffer([resolved])
-        self._objects = [self.framebuffer, self.resolved, msaa_color, msaa_depth, resolved]
-        self.size = (width, height)
-
-    def resolve(self) -> moderngl.Framebuffer:
-        """Average the samples into the single-sample framebuffer, and return it."""
-        self.ctx.copy_framebuffer(self.resolved, self.framebuffer)
-        return self.resolved
-
-    def read(self) -> np.ndarray:
-        """The resolved picture, shape (height, width, 3) uint8, first row at the top."""
-        data = self.resolve().read(components=3, alignment=1)
-        image = np.frombuffer(data, dtype=np.uint8).reshape(self.size[1], self.size[0], 3)
-        return np.ascontiguousarray(image[::-1])
-
-    def release(self) -> None:
-        for obj in self._objects:
-            obj.release()
-        self._objects = []
-        self.size = (0, 0)
-
-
 class OffscreenRenderer:
     """A reusable headless renderer: `set_model` once, `render(camera)` many times."""
 
     def __init__(self, size: tuple[int, int] = DEFAULT_SIZE,
-                 ctx: moderngl.Context | None = None, samples: int = MSAA_SAMPLES) -> None:
+                 ctx: moderngl.Context | None = None, antialias: str = AUTO) -> None:
         self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         self.renderer = Renderer(self.ctx)
-        self.target = OffscreenTarget(self.ctx, size, samples)
+        self.target = OffscreenTarget(self.ctx, size, antialias)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -133,11 +83,11 @@ class OffscreenRenderer:
     def render(self, camera: Camera | None = None) -> np.ndarray:
         """One picture, shape (height, width, 3) uint8, first row at the top."""
         camera = camera if camera is not None else self.default_camera()
-        self.renderer.render(camera, self.target.framebuffer, self.size)
+        self.target.draw(self.renderer, camera)
         return self.target.read()
 
     def release(self) -> None:
-        self.target.release()
+        self.target.close()
         self.renderer.release()
         if self._owns_context:
             self.ctx.release()

@@ -66,7 +66,9 @@ def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.nd
     length = np.linalg.norm(vectors, axis=1, keepdims=True)
     if fallback is None:
         fallback = np.broadcast_to(np.array([0.0, 0.0, 1.0]), vectors.shape)
-    return np.where(length > 1e-30, vectors / np.maximum(length, 1e-300), fallback)
+    with np.errstate(invalid="ignore", over="ignore"):
+        scaled = vectors / np.maximum(length, 1e-30)
+    return np.where(length > 1e-30, scaled, fallback)
 
 
 def crease_normals(

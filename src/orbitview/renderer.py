@@ -159,8 +159,12 @@ class Renderer:
         return camera.clip_planes(max(radius, 1e-30))
 
     def render(self, camera: Camera, framebuffer: moderngl.Framebuffer,
-               size: tuple[int, int] | None = None) -> None:
-        """Draw the background and the model into `framebuffer` (its whole viewport)."""
+               size: tuple[int, int] | None = None, pixel_scale: float = 1.0) -> None:
+        """Draw the background and the model into `framebuffer` (its whole viewport).
+
+        `pixel_scale` is framebuffer pixels per output pixel (2 when supersampling), so
+        points and the axes gizmo keep their size in the final picture.
+        """
         ctx = self.ctx
         width, height = size if size is not None else framebuffer.size
         framebuffer.use()
@@ -182,7 +186,7 @@ class Renderer:
             program["u_proj"].write(projection)
         self.mesh_program["u_orthographic"] = camera.projection == ORTHOGRAPHIC
         self.mesh_program["u_flat"] = self.style.flat_shading
-        self.unlit_program["u_point_size"] = float(self.style.point_size)
+        self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
         use_reduced = self.reduced_detail and self._gpu_reduced
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
             self._draw(gpu)
@@ -190,7 +194,8 @@ class Renderer:
         if self.style.show_grid and self.model is not None:
             self.overlays.draw_grid(self.model.bounds, self.style.up, view, projection)
         if self.style.show_axes:
-            self.overlays.draw_axes(camera.orientation, (width, height), self.style.ui_scale)
+            self.overlays.draw_axes(camera.orientation, (width, height),
+                                    self.style.ui_scale * pixel_scale)
 
     def depth_at(self, camera: Camera, size: tuple[int, int],
                  pixel: tuple[int, int]) -> float | None:

@@ -51,6 +51,8 @@ DOUBLE_CLICK_SECONDS = 0.35
 DOUBLE_CLICK_PIXELS = 5.0
 BOOKMARK_SLOTS = range(1, 10)
 _BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
+#: Keys that leave a playing tour alone (T itself toggles it); every other input stops it.
+_KEEP_TOUR = ("tour", "screenshot", "help", "copy camera")
 
 
 class Viewer:
@@ -411,7 +413,7 @@ class Viewer:
         if action not in (keys.PRESS, keys.REPEAT):
             return
         command = keys.command_for(key, mods)
-        if action == keys.PRESS and command != "tour" and bit is None:
+        if action == keys.PRESS and command not in _KEEP_TOUR and bit is None:
             self.stop_tour()  # any input stops the tour
         if command is not None:
             self.run_command(command)
@@ -511,7 +513,7 @@ class Viewer:
     def render_frame(self) -> None:
         """Draw into the offscreen MSAA target (the same path as headless renders)."""
         started = time.perf_counter()
-        self.renderer.render(self.camera, self.target.framebuffer, self.framebuffer_size)
+        self.target.draw(self.renderer, self.camera)
         self.last_frame_seconds = time.perf_counter() - started
 
     def draw(self, screen: moderngl.Framebuffer) -> None:
