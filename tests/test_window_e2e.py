@@ -94,6 +94,7 @@ class App:
             return ids[0] if ids else ""
 
         self.window = wait_for(found, TIMEOUT, f"the window of {name}")
+        self.wait_title(r"^(?!loading )")  # files load in the background: wait for the model
         self.xdo("windowfocus", self.window, check=False)
         self.xdo("mousemove", "--window", self.window, 5, 5)
         return self

@@ -18,7 +18,7 @@ from orbitview.loader import TRIANGLES, Model, Primitive
 #: Meshes with fewer triangles than this are drawn in full detail all the time.
 LOD_THRESHOLD = 150_000
 #: About how many triangles the reduced model keeps.
-LOD_TARGET = 100_000
+LOD_TARGET = 30_000
 
 
 def needs_lod(model: Model) -> bool:

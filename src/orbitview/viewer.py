@@ -3,16 +3,11 @@
 `Viewer` owns the renderer, the manipulator, the list of files and the toggles; the window
 module feeds it GLFW-shaped events and a clock and shows the frames it draws. Keeping this
 free of glfw lets the tests drive it with the same codes a real window sends.
-
-Bookmarks file (`--views FILE`): a JSON list whose entry i is bookmark slot i + 1 (F1 is
-the first entry, F9 the ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing
-empty slots are left out. It is read at start and rewritten whenever a bookmark is saved.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from collections.abc import Callable
@@ -26,11 +21,15 @@ from pyglm import glm
 
 from orbitview import keys
 from orbitview.animation import DEFAULT_DURATION, CameraTransition
+from orbitview.background import BackgroundWork
+from orbitview.bookmarks import BookmarkFile
 from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.errors import OrbitviewError, format_error, warn
-from orbitview.headless import OffscreenTarget, save_png
+from orbitview.errors import format_error, warn
+from orbitview.filelist import FileList
+from orbitview.headless import save_png
 from orbitview.history import CameraHistory
-from orbitview.loader import Model, load
+from orbitview.loader import Model
+from orbitview.lod import needs_lod, reduce_model
 from orbitview.manipulator import (
     LEFT,
     MIDDLE,
@@ -44,12 +43,14 @@ from orbitview.manipulator import (
 )
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.renderer import Renderer, RenderStyle
+from orbitview.target import OffscreenTarget
 from orbitview.views import default_up_for, standard_orientation, up_rotation
 
+#: Seconds a full-quality frame may take before moving frames are drawn the fast way.
+FAST_FRAME_BUDGET = 1.0 / 30.0
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 DOUBLE_CLICK_SECONDS = 0.35
 DOUBLE_CLICK_PIXELS = 5.0
-BOOKMARK_SLOTS = range(1, 10)
 _BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
 #: Keys that leave a playing tour alone (T itself toggles it); every other input stops it.
 _KEEP_TOUR = ("tour", "screenshot", "help", "copy camera")
@@ -65,7 +66,8 @@ class Viewer:
                  transition: float = DEFAULT_DURATION, screenshot_dir: Path | None = None,
                  clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None = None,
                  on_quit: Callable[[], None] | None = None,
-                 views_file: Path | None = None) -> None:
+                 views_file: Path | None = None, background: bool = False,
+                 wake: Callable[[], None] | None = None) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
         self.renderer.style = style or RenderStyle()
@@ -78,8 +80,8 @@ class Viewer:
         self.screenshot_dir = screenshot_dir or Path.cwd()
         self.clipboard = clipboard
         self.on_quit = on_quit or (lambda: None)
-        self.files: list[Path | Any] = []
-        self.index = -1
+        self.work = BackgroundWork(wake) if background else None
+        self.file_list = FileList(crease_deg, self.set_model, self.work)
         self.model: Model | None = None
         self.up = "y"
         self.manipulator = CameraManipulator(Camera(), *self.framebuffer_size,
@@ -87,14 +89,15 @@ class Viewer:
         self.history = CameraHistory(self.manipulator.camera)
         self.transition: CameraTransition | None = None
         self.transition_clock = 0.0
-        self.bookmarks: dict[int, Camera] = {}
-        self.views_file = Path(views_file) if views_file is not None else None
-        self._views_writable = True
-        self.load_bookmarks()
+        self.bookmark_file = BookmarkFile(views_file)
+        self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
         self.tour = None
         self.snap = False
         self.dirty = True
         self.last_frame_seconds = 0.0
+        self._full_frame_seconds = 0.0
+        self.frame_log: Any = None
+        self._last_frame_fast = False
         self.interacting = False
         self._last_click: tuple[float, float, float] | None = None
         self._drag_actions: dict[int, Action] = {}
@@ -106,52 +109,25 @@ class Viewer:
     def name(self) -> str:
         return self.model.name if self.model is not None else "no model"
 
-    def open_files(self, sources: list[Any]) -> bool:
-        """Add files (or meshes) to the list and show the first that loads.
+    @property
+    def files(self) -> list[Any]:
+        return self.file_list.files
 
-        Files that fail are reported on stderr and dropped from the list; the model on
-        screen stays when none of them loads (a bad file dropped onto the window)."""
-        index = len(self.files)
-        self.files.extend(sources)
-        while index < len(self.files):
-            if self.show_index(index):
-                return True
-        return False
+    @property
+    def index(self) -> int:
+        return self.file_list.index
+
+    def open_files(self, sources: list[Any]) -> bool:
+        """Add files (or meshes) and show the first that loads; bad ones are reported and
+        dropped, and the model on screen stays when none loads (a bad dropped file)."""
+        return self.file_list.open(sources)
 
     def step_file(self, direction: int) -> bool:
         """Show the next (+1) or previous (-1) file, skipping (and reporting) bad ones."""
-        while len(self.files) > 1:
-            candidate = (self.index + direction) % len(self.files)
-            if candidate == self.index:
-                return False
-            if self.show_index(candidate):
-                return True
-        return False
+        return self.file_list.step(direction)
 
     def show_index(self, index: int) -> bool:
-        """Load file `index`; on failure print the error, drop the file from the list and
-        keep the current model."""
-        if not self.files:
-            return False
-        index %= len(self.files)
-        source = self.files[index]
-        try:
-            model = load(source, crease_deg=self.crease_deg)
-        except Exception as error:  # never let a bad file take the window down
-            if isinstance(error, OrbitviewError):
-                print(format_error(error), file=sys.stderr)
-            else:
-                print(format_error(f"{source}: could not be shown: {type(error).__name__}: "
-                                   f"{error}"), file=sys.stderr)
-            del self.files[index]
-            if index < self.index:
-                self.index -= 1
-            return False
-        for message in model.warnings:
-            warn(message, source)
-        self.index = index
-        self.set_model(model, source)
-        return True
+        return self.file_list.show(index)
 
     def set_model(self, model: Model, source: Any = None) -> None:
         self.model = model
@@ -172,6 +148,25 @@ class Viewer:
         self.transition = None
         self.tour = None
         self.dirty = True
+        self._build_reduced_detail(model)
+
+    def _build_reduced_detail(self, model: Model) -> None:
+        """Big models get a simplified copy for moving frames, built in the background."""
+        if not needs_lod(model):
+            return
+
+        def ready(reduced: Model) -> None:
+            if self.model is model:
+                self.renderer.set_reduced_model(reduced)
+                self._log(f"reduced-detail {reduced.count('triangles')}")
+
+        def failed(error: BaseException) -> None:
+            warn(f"no reduced level of detail ({type(error).__name__}: {error})", model.name)
+
+        if self.work is None:
+            ready(reduce_model(model))
+        else:
+            self.work.submit(lambda: reduce_model(model), ready, failed)
 
     def fitted(self, camera: Camera) -> Camera:
         if self.model is None:
@@ -321,43 +316,7 @@ class Viewer:
     def save_bookmark(self, slot: int) -> None:
         self.bookmarks[slot] = self.camera
         print(f"orbitview: view saved as bookmark {slot}")
-        self.save_bookmarks()
-
-    def load_bookmarks(self) -> None:
-        """Read `views_file` (see the module docstring); a missing file is no bookmarks."""
-        if self.views_file is None or not self.views_file.exists():
-            return
-        try:
-            data = json.loads(self.views_file.read_text(encoding="utf-8"))
-            if not isinstance(data, list):
-                raise ValueError("expected a JSON list of cameras")
-            bookmarks = {slot: Camera.from_dict(entry)
-                         for slot, entry in zip(BOOKMARK_SLOTS, data) if entry is not None}
-        except (OSError, ValueError, TypeError, KeyError, AttributeError) as error:
-            self._views_writable = False  # never overwrite a file we could not read
-            print(format_error(f"{self.views_file}: cannot read the bookmarks: {error} "
-                               "(it is left as it is; saved views are not written)"),
-                  file=sys.stderr)
-            return
-        if len(data) > len(BOOKMARK_SLOTS):
-            warn(f"only the first {len(BOOKMARK_SLOTS)} views are bookmarks", self.views_file)
-        self.bookmarks = bookmarks
-
-    def save_bookmarks(self) -> None:
-        """Write the bookmarks to `views_file` (atomically), if there is one."""
-        if self.views_file is None or not self._views_writable:
-            return
-        last = max(self.bookmarks, default=0)
-        data = [self.bookmarks[slot].to_dict() if slot in self.bookmarks else None
-                for slot in range(1, last + 1)]
-        temporary = self.views_file.with_name(self.views_file.name + ".tmp")
-        try:
-            self.views_file.parent.mkdir(parents=True, exist_ok=True)
-            temporary.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-            os.replace(temporary, self.views_file)
-        except OSError as error:
-            print(format_error(f"{self.views_file}: cannot save the bookmarks: {error}"),
-                  file=sys.stderr)
+        self.bookmark_file.save(self.bookmarks)
 
     def recall_bookmark(self, slot: int) -> None:
         camera = self.bookmarks.get(slot)
@@ -385,7 +344,7 @@ class Viewer:
             stamp = time.strftime("%Y%m%d-%H%M%S")
             millis = int(time.time() * 1000) % 1000
             path = self.screenshot_dir / f"orbitview-{stamp}-{millis:03d}.png"
-        self.render_frame()
+        self.render_frame(full=True)
         try:
             save_png(self.target.read(), path)
         except OSError as error:
@@ -493,6 +452,10 @@ class Viewer:
 
     def advance(self, dt: float) -> bool:
         """Move animations on by dt seconds; True when a new frame is needed."""
+        if self.work is not None and self.work.collect():
+            self.dirty = True
+        if self._last_frame_fast and not self.moving:
+            self.dirty = True  # the camera came to rest: draw it in full quality
         if self.transition is not None:
             self.transition_clock += dt
             self.manipulator.camera = self.transition.at(self.transition_clock)
@@ -510,11 +473,34 @@ class Viewer:
             self.dirty = True
         return self.dirty
 
-    def render_frame(self) -> None:
-        """Draw into the offscreen MSAA target (the same path as headless renders)."""
+    @property
+    def moving(self) -> bool:
+        return self.interacting or self.animating
+
+    def render_frame(self, full: bool = False) -> None:
+        """Draw into the offscreen target (the same path as headless renders).
+
+        While the camera moves and a full frame is too slow for smooth motion, frames are
+        drawn without anti-aliasing and with the reduced level of detail (as ParaView
+        does); at rest, and for screenshots, always in full.
+        """
+        fast = not full and self.moving and self._full_frame_seconds > FAST_FRAME_BUDGET
+        self.renderer.reduced_detail = fast
         started = time.perf_counter()
-        self.target.draw(self.renderer, self.camera)
+        self.target.draw(self.renderer, self.camera, fast=fast)
+        self.ctx.finish()
         self.last_frame_seconds = time.perf_counter() - started
+        if not fast:
+            self._full_frame_seconds = self.last_frame_seconds
+        self._last_frame_fast = fast
+        self._log(f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
+                  f"{self.last_frame_seconds:.4f}")
+
+    def _log(self, line: str) -> None:
+        """One line to the frame log (ORBITVIEW_FRAME_LOG), for the benchmarks."""
+        if self.frame_log is not None:
+            self.frame_log.write(f"{time.monotonic():.4f} {line}\n")
+            self.frame_log.flush()
 
     def draw(self, screen: moderngl.Framebuffer) -> None:
         """Render a frame and copy it to the window's framebuffer."""
@@ -523,6 +509,9 @@ class Viewer:
         self.dirty = False
 
     def title(self) -> str:
+        if self.file_list.loading is not None:
+            name = getattr(self.file_list.loading, "name", None) or "model"
+            return f"loading {name}... - orbitview"
         base = f"{self.name} - {self.model.summary() if self.model else ''} - orbitview"
         if self.interacting or self.animating:
             return f"{base} - {self.last_frame_seconds * 1000:.0f} ms/frame"
@@ -530,11 +519,13 @@ class Viewer:
 
     def image(self) -> np.ndarray:
         """The current frame as (h, w, 3) uint8 (for tests and `show`)."""
-        self.render_frame()
+        self.render_frame(full=True)
         return self.target.read()
 
     def release(self) -> None:
-        self.target.release()
+        if self.work is not None:
+            self.work.shutdown()
+        self.target.close()
         self.renderer.release()
 
 

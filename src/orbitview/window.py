@@ -18,7 +18,7 @@ from typing import Any
 import glfw
 import moderngl
 
-from orbitview.errors import ContextError, OrbitviewError
+from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
 from orbitview.viewer import Viewer
 
 DEFAULT_SIZE = (1280, 800)
@@ -75,7 +75,9 @@ class Window:
             self.ctx, glfw.get_framebuffer_size(self.window), glfw.get_window_size(self.window),
             clipboard=(self._get_clipboard, self._set_clipboard),
             on_quit=lambda: glfw.set_window_should_close(self.window, True),
-            **viewer_options)
+            background=True, wake=glfw.post_empty_event, **viewer_options)
+        log = os.environ.get("ORBITVIEW_FRAME_LOG")
+        self.viewer.frame_log = open(log, "a", encoding="utf-8") if log else None  # noqa: SIM115
         self._install_callbacks()
         self._shown_title = ""
         if not self.viewer.open_files(sources):
@@ -130,7 +132,8 @@ class Window:
 
     # --- loop --------------------------------------------------------------------------
     def run(self) -> int:
-        """Draw on demand until the window is closed; returns the exit status (0)."""
+        """Draw on demand until the window is closed; returns the exit status: 0, or 2
+        when every file failed to load (each was reported on stderr)."""
         last = time.monotonic()
         try:
             while not glfw.window_should_close(self.window):
@@ -149,8 +152,12 @@ class Window:
                 if glfw.window_should_close(self.window):
                     break
                 if self.viewer.advance(dt) and not self._minimised():
+                    started = time.perf_counter()
                     self.viewer.draw(self.ctx.screen)
                     glfw.swap_buffers(self.window)
+                    self.viewer._log(f"present {time.perf_counter() - started:.4f}")
+                if self.viewer.file_list.nothing_loaded:
+                    return EXIT_BAD_INPUT
                 self._update_title()
         finally:
             self.close()
@@ -168,6 +175,10 @@ class Window:
             self._shown_title = title
 
     def close(self) -> None:
+        log = getattr(getattr(self, "viewer", None), "frame_log", None)
+        if log is not None:
+            log.close()
+            self.viewer.frame_log = None
         if self.window is not None:
             self.viewer.release() if hasattr(self, "viewer") else None
             glfw.destroy_window(self.window)

@@ -1,0 +1,111 @@
+"""The files a window steps through, each loaded now or on a background thread.
+
+A file that fails is reported (one line on stderr) and dropped from the list, and the
+next one in the same direction is tried; the model on screen stays until another loads.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from orbitview.background import BackgroundWork
+from orbitview.errors import OrbitviewError, format_error, warn
+from orbitview.loader import Model, load
+
+
+def report(source: Any, error: BaseException) -> None:
+    if isinstance(error, OrbitviewError):
+        print(format_error(error), file=sys.stderr)
+    else:
+        print(format_error(f"{source}: could not be shown: {type(error).__name__}: {error}"),
+              file=sys.stderr)
+
+
+class FileList:
+    """`files`, the one shown (`index`), and which is loading (`loading`)."""
+
+    def __init__(self, crease_deg: float, on_loaded: Callable[[Model, Any], None],
+                 work: BackgroundWork | None = None) -> None:
+        self.crease_deg = crease_deg
+        self.on_loaded = on_loaded
+        self.work = work
+        self.files: list[Any] = []
+        self.index = -1
+        self.loading: Any = None
+        #: Set when every file failed before any model was shown.
+        self.nothing_loaded = False
+
+    def open(self, sources: list[Any]) -> bool:
+        """Add files and show the first of them that loads."""
+        start = len(self.files)
+        self.files.extend(sources)
+        return self._attempt(start, +1, stop=lambda i: i >= len(self.files))
+
+    def step(self, direction: int) -> bool:
+        """Show the next (+1) or previous (-1) file, skipping bad ones."""
+        if len(self.files) < 2 or self.index < 0:
+            return False
+        current = self.files[self.index]
+        return self._attempt((self.index + direction) % len(self.files), direction,
+                             stop=lambda i: self.files[i % len(self.files)] is current)
+
+    def show(self, index: int) -> bool:
+        """Load file `index` (only it; a failure drops it)."""
+        if not self.files:
+            return False
+        return self._attempt(index % len(self.files), +1, stop=lambda i: True, chain=False)
+
+    def _position(self, source: Any) -> int | None:
+        """Where `source` is in the list (by identity: meshes need not compare)."""
+        return next((i for i, item in enumerate(self.files) if item is source), None)
+
+    def _attempt(self, index: int, direction: int, stop: Callable[[int], bool],
+                 chain: bool = True) -> bool:
+        """Load files[index]; on failure drop it and go on in `direction` until `stop`."""
+        if not self.files or (chain and stop(index)):
+            if self.index < 0:
+                self.nothing_loaded = True
+            return False
+        index %= len(self.files)
+        source = self.files[index]
+        outcome: list[bool] = []
+
+        def done(model: Model) -> None:
+            self.loading = None
+            for message in model.warnings:
+                warn(message, source)
+            position = self._position(source)
+            self.index = index if position is None else position
+            self.on_loaded(model, source)
+            outcome.append(True)
+
+        def failed(error: BaseException) -> None:
+            self.loading = None
+            report(source, error)
+            position = self._position(source)
+            if position is None:
+                return
+            del self.files[position]
+            if position < self.index:
+                self.index -= 1
+            if chain:
+                following = position if direction > 0 else position - 1
+                outcome.append(self._attempt(following, direction, stop))
+            elif self.index < 0 and not self.files:
+                self.nothing_loaded = True
+
+        self.loading = source
+        job = lambda: load(source, crease_deg=self.crease_deg)  # noqa: E731
+        if self.work is None:
+            try:
+                model = job()
+            except Exception as error:  # never let a bad file take the window down
+                failed(error)
+            else:
+                done(model)
+            return any(outcome)
+        self.work.cancel_all()
+        self.work.submit(job, done, failed)
+        return True
