@@ -5,12 +5,13 @@
     python benchmarks/run.py --runs 3 --only whole
     python benchmarks/run.py --peer-python /path/to/venv/bin/python   # f3d / pyrender there
 
-Sections:
-- phases: import, load, prepare, context, upload, first frame, PNG (one process, in order);
+Sections, in the order they run:
 - whole: `orbitview FILE --screenshot out.png --size 1280x720`, process start to file, with
   peak memory; beside it the naive trimesh.load + moderngl path and, when their Python
   packages are importable by --peer-python, f3d and pyrender doing the same job;
-- many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer.
+- window: frame times of the real window under Xvfb during an xdotool drag, and at rest;
+- many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer;
+- phases: import, load, EGL context, upload, first frame, PNG, in one process.
 Timings on shared machines are noisy: compare the ratios within one run.
 """
 
@@ -164,16 +165,17 @@ def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
     for mesh in meshes:
         ours = median_run([sys.executable, "-m", "orbitview", str(mesh), "--screenshot", out,
                            "--size", SIZE], runs)
-        f3d = median_run([peer, script(tmp, "f3d.py", F3D), str(mesh), out], runs) \
+        f3d = median_run([peer, script(tmp, "shot_with_f3d.py", F3D), str(mesh), out],
+                         runs) \
             if have_f3d else None
         row = [mesh.name, fmt(ours, None)]
         if have_f3d:
             row[1] = fmt(ours, f3d) + " vs f3d"
             row.append(fmt(f3d))
         if have_pyrender:
-            row.append(fmt(median_run([peer, script(tmp, "pr.py", PYRENDER_SHOT), str(mesh),
-                                       out], runs)))
-        row.append(fmt(median_run([sys.executable, script(tmp, "naive.py", NAIVE), str(mesh),
+            pyrender_script = script(tmp, "shot_with_pyrender.py", PYRENDER_SHOT)
+            row.append(fmt(median_run([peer, pyrender_script, str(mesh), out], runs)))
+        row.append(fmt(median_run([sys.executable, script(tmp, "shot_naive.py", NAIVE), str(mesh),
                                    out], runs)))
         rows.append(row)
     print_table(f"Whole runs: process start to {SIZE} PNG, median of {runs}", header, rows)
@@ -208,12 +210,12 @@ def phases(mesh: Path) -> None:
 
 
 def render_many(mesh: Path, views: int, peer: str, tmp: Path) -> None:
-    ours = float(subprocess.check_output([sys.executable, script(tmp, "many.py", ORBITVIEW_MANY),
-                                          str(mesh), str(views)]))
+    ours_script = script(tmp, "many_with_orbitview.py", ORBITVIEW_MANY)
+    ours = float(subprocess.check_output([sys.executable, ours_script, str(mesh), str(views)]))
     rows = [["orbitview OffscreenRenderer", f"{ours:.1f}", "1.00x"]]
     if has_modules(peer, "pyrender"):
-        theirs = float(subprocess.check_output([peer, script(tmp, "prm.py", PYRENDER_MANY),
-                                                str(mesh), str(views)]))
+        theirs_script = script(tmp, "many_with_pyrender.py", PYRENDER_MANY)
+        theirs = float(subprocess.check_output([peer, theirs_script, str(mesh), str(views)]))
         rows.append(["pyrender OffscreenRenderer", f"{theirs:.1f}", f"{theirs / ours:.2f}x"])
         rows[0][2] = f"{ours / theirs:.2f}x pyrender"
     print_table(f"Render many: {views} views of {mesh.name} at 512x512", ["renderer",
@@ -308,15 +310,17 @@ def main() -> None:
           f"Python {platform.python_version()}")
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
-        if "phases" in sections:
-            for mesh in meshes:
-                phases(mesh)
         if "whole" in sections:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
         if "window" in sections:
             window_frames([m for m in meshes if m.suffix == ".stl"], tmp)
         if "many" in sections:
             render_many(HERE.parent / "tests" / "data" / "bunny.ply", 100, args.peer_python, tmp)
+        # Last: it loads the meshes into this process, and a child forked after that would
+        # report this process's peak memory as its own (Linux keeps ru_maxrss across exec).
+        if "phases" in sections:
+            for mesh in meshes:
+                phases(mesh)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,8 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
     try:
         triangles = stl.read_binary(path, data)
         vertices = triangles.reshape(-1, 3)
-        faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
+        faces = np.arange(len(vertices), dtype=np.int32 if len(vertices) < 2**31 else
+                          np.int64).reshape(-1, 3)
         part = _triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
         return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
     except MemoryError:
@@ -155,8 +156,8 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
         ext = extension(path) if path is not None else ""
         raise LoadError("contains no geometry to draw", where, _NO_GEOMETRY_HINTS.get(
             ext, "the file is empty or holds only materials, cameras or metadata"))
-    lo = np.min([p.min(axis=0) for p in finite], axis=0)
-    hi = np.max([p.max(axis=0) for p in finite], axis=0)
+    lo = np.min([[p[:, a].min() for a in range(3)] for p in finite], axis=0)
+    hi = np.max([[p[:, a].max() for a in range(3)] for p in finite], axis=0)
     with np.errstate(over="ignore", invalid="ignore"):
         extent = hi - lo
     if not np.isfinite(extent).all() or extent.max() > 1e37:
@@ -250,6 +251,9 @@ def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict |
 def _triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirrored: bool,
                    warnings: list[str]) -> dict | None:
     """World-space triangles with bad faces dropped (and reported)."""
+    all_in_range = faces.size == 0 or (faces.min() >= 0 and faces.max() < len(vertices))
+    if all_in_range and np.isfinite(vertices).all():  # the usual case: two flat passes
+        return _used_part(vertices, faces, visual, mirrored)
     in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)
     if not in_range.all():
         warnings.append(f"{int((~in_range).sum())} faces with out-of-range vertex indices "
@@ -264,6 +268,11 @@ def _triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirror
         faces = faces[good]
         if visual.get("face_colors") is not None:
             visual["face_colors"] = visual["face_colors"][good]
+    return _used_part(vertices, faces, visual, mirrored)
+
+
+def _used_part(vertices: np.ndarray, faces: np.ndarray, visual: dict,
+               mirrored: bool) -> dict | None:
     if mirrored:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     used = np.zeros(len(vertices), dtype=bool)
@@ -324,8 +333,7 @@ def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive |
         colors = part.get("colors")
         return Primitive(part["mode"], positions, colors=colors,
                          base_color=DEFAULT_COLOR if colors is None else WHITE)
-    # Centred in float64, then float32: all later arithmetic is near the origin.
-    vertices = (part["vertices"] - offset).astype(np.float32)
+    vertices = _centred_float32(part["vertices"], offset)
     faces = part["faces"]
     ids = position_ids(vertices)
     # Normals do not depend on scale; a power-of-two rescale keeps areas in float32 range
@@ -359,6 +367,17 @@ def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive |
         texture=part.get("texture"),
         base_color=part["base_color"] if colors is None else WHITE,
     )
+
+
+def _centred_float32(vertices: np.ndarray, offset: np.ndarray,
+                     chunk: int = 1 << 20) -> np.ndarray:
+    """vertices - offset, computed in float64 and stored as float32, a chunk at a time
+    (no full-size float64 copy of a big mesh): all later arithmetic is near the origin."""
+    out = np.empty(vertices.shape, dtype=np.float32)
+    for start in range(0, len(vertices), chunk):
+        np.subtract(vertices[start:start + chunk], offset, out=out[start:start + chunk],
+                    casting="unsafe", dtype=np.float64)
+    return out
 
 
 def _share_vertices(weld: np.ndarray, normals: np.ndarray, sharp: np.ndarray,

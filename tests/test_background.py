@@ -1,0 +1,83 @@
+"""Files load and big models simplify on a background thread; the window never waits."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import pytest
+import trimesh
+
+from orbitview.background import BackgroundWork
+from orbitview.filelist import FileList
+
+DATA = Path(__file__).parent / "data"
+
+
+def wait_collect(work: BackgroundWork, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while work.busy and time.monotonic() < deadline:
+        work.collect()
+        time.sleep(0.01)
+    assert not work.busy, "background work did not finish"
+
+
+def test_background_work_runs_off_thread_and_reports_on_collect():
+    woken = threading.Event()
+    work = BackgroundWork(wake=woken.set)
+    results, errors, threads = [], [], []
+    work.submit(lambda: threads.append(threading.current_thread()) or 42, results.append,
+                errors.append)
+    work.submit(lambda: 1 / 0, results.append, errors.append)
+    assert woken.wait(30)
+    wait_collect(work)
+    assert results == [42] and isinstance(errors[0], ZeroDivisionError)
+    assert threads[0] is not threading.main_thread()
+    work.shutdown()
+
+
+def test_file_list_loads_in_the_background_and_skips_bad_files(tmp_path, capsys):
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"not a mesh at all")
+    shown = []
+    work = BackgroundWork()
+    files = FileList(35.0, lambda model, source: shown.append(Path(source).name), work)
+    assert files.open([bad, DATA / "teapot.stl"])  # accepted at once
+    wait_collect(work)
+    assert shown == ["teapot.stl"] and files.files == [DATA / "teapot.stl"]
+    assert "bad.stl" in capsys.readouterr().err
+    work.shutdown()
+
+
+def test_file_list_reports_when_nothing_loads(tmp_path):
+    work = BackgroundWork()
+    files = FileList(35.0, lambda *_: None, work)
+    files.open([tmp_path / "missing.stl"])
+    wait_collect(work)
+    assert files.nothing_loaded
+    work.shutdown()
+
+
+@pytest.mark.egl
+def test_viewer_shows_a_big_model_reduced_while_moving_and_full_at_rest(egl_viewer):
+    from orbitview.viewer import Viewer
+
+    big = trimesh.creation.icosphere(subdivisions=7)  # 327,680 triangles
+    viewer: Viewer = egl_viewer(files=(), background=True)
+    viewer.open_files([big])
+    wait_collect(viewer.work)
+    viewer.advance(0.0)
+    assert viewer.model is not None and viewer.renderer.has_reduced_detail
+    viewer.render_frame()  # at rest: full detail (and it records how long that takes)
+    assert not viewer.renderer.reduced_detail
+    viewer._full_frame_seconds = 1.0  # as if full frames were slow
+    viewer.interacting = True
+    viewer.render_frame()
+    assert viewer.renderer.reduced_detail  # moving: the reduced copy, no anti-aliasing
+    viewer.interacting = False
+    assert viewer.advance(0.0)  # came to rest: one more frame, in full
+    viewer.render_frame()
+    assert not viewer.renderer.reduced_detail
+    viewer.screenshot(viewer.screenshot_dir / "still.png")
+    assert not viewer.renderer.reduced_detail  # screenshots are always full quality
