@@ -81,3 +81,19 @@ def test_viewer_shows_a_big_model_reduced_while_moving_and_full_at_rest(egl_view
     assert not viewer.renderer.reduced_detail
     viewer.screenshot(viewer.screenshot_dir / "still.png")
     assert not viewer.renderer.reduced_detail  # screenshots are always full quality
+
+
+@pytest.mark.egl
+def test_events_during_a_background_load_are_safe(egl_viewer):
+    viewer = egl_viewer(background=True)  # bunny, loading
+    for k in range(50):  # drags, wheel and resizes while the file loads
+        viewer.cursor_pos(100 + k, 100 + k, k * 0.01)
+        viewer.mouse_button(k % 3, k % 2, 0, k * 0.01)
+        viewer.scroll(0, 1 if k % 2 else -1)
+        viewer.resize((0, 0) if k % 7 == 0 else (300 + k, 200 + k), (300, 200))
+        viewer.advance(0.01)
+        viewer.render_frame()
+    wait_collect(viewer.work)
+    viewer.advance(0.0)
+    assert viewer.model is not None and viewer.model.name == "bunny.ply"
+    assert viewer.image().std() > 5

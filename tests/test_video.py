@@ -122,7 +122,7 @@ def test_mp4_decodes_with_the_expected_frames_and_size(tmp_path):
 
 
 @pytest.mark.egl
-def test_gif_has_the_frames_and_its_last_frame_turns_into_the_first(tmp_path):
+def test_gif_decodes_with_the_expected_frames_and_size(tmp_path):
     out = tmp_path / "spin.gif"
     result = orbitview(str(DATA / "fandisk.obj"), "--turntable", "--frames", "12", "--output",
                        str(out), "--size", "96x72", "--view", "iso")
@@ -203,3 +203,13 @@ def test_python_render_api_returns_an_image(data_dir):
 
     image = orbitview.render(data_dir / "teapot.stl", size=(64, 48))
     assert image.shape == (48, 64, 3) and image.dtype == np.uint8 and image.std() > 5
+
+
+def test_mp4_without_its_writer_says_what_to_install(monkeypatch):
+    from orbitview.errors import OrbitviewError
+    from orbitview.video import check_writer
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
+    with pytest.raises(OrbitviewError, match=r"needs the packages imageio and imageio-ffmpeg"):
+        check_writer(Path("spin.mp4"))
+    assert check_writer(Path("spin.gif")) == "gif"  # Pillow writes GIFs, always there

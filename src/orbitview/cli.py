@@ -107,8 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "1280x720 image)")
     parser.add_argument("--background", type=parse_color, metavar="COLOR",
                         help="solid background: a name, #rrggbb or r,g,b (default: gradient)")
-    parser.add_argument("--view", choices=VIEW_NAMES, default="front",
-                        help="the starting standard view (default front)")
+    parser.add_argument("--view", choices=VIEW_NAMES, default=None,
+                        help="the starting standard view (default front; iso for the "
+                             "bundled model)")
     parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
                         help="the model's up axis (default auto: z for STL/3MF, else y)")
     parser.add_argument("--crease", type=float, default=None, metavar="DEG",
@@ -198,7 +199,7 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     if args.output is None:
         raise OrbitviewError("--turntable and --tour need --output FILE",
                              hint="e.g. --output spin.mp4")
-    video.output_kind(args.output)  # reject a bad name before any work
+    video.check_writer(args.output)  # reject a bad name or a missing writer before any work
     frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
     fps = video.DEFAULT_FPS if args.fps is None else args.fps
     if frames < 1 or not fps > 0:
@@ -254,6 +255,8 @@ def _run(args: argparse.Namespace) -> int:
     from orbitview.resources import default_model_path
 
     paths = [Path(f) for f in args.files] or [default_model_path()]
+    if args.view is None:
+        args.view = "front" if args.files else "iso"
     headless = args.screenshot is not None or args.turntable or args.tour is not None
     if headless and len(paths) > 1:
         raise OrbitviewError("headless output takes one file",

@@ -88,6 +88,20 @@ def output_kind(output: Path) -> str:
                          "use .mp4, .gif or a %04d.png pattern")
 
 
+def check_writer(output: Path) -> str:
+    """The output kind, after checking that what writes it is installed."""
+    kind = output_kind(output)
+    if kind == "mp4":
+        try:
+            import imageio  # noqa: F401
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise OrbitviewError("writing .mp4 needs the packages imageio and imageio-ffmpeg",
+                                 output, "pip install 'orbitview[video]', or write .gif or "
+                                 "a %04d.png pattern") from None
+    return kind
+
+
 def _temporary(output: Path) -> Path:
     return output.with_name(f".{output.stem}.partial{output.suffix}")
 
