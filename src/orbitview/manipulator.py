@@ -4,9 +4,10 @@ Conventions (the same as `orbitview.camera` and `orbitview.trackball`):
 - window pixels, origin top-left, y down; times in seconds; angles in radians;
 - w-first `glm.quat`; rotations from drags are applied in view space
   (orientation = normalize(delta * orientation)); right-handed, world +y is up;
-- GLFW integer codes, without importing glfw: buttons LEFT 0, RIGHT 1, MIDDLE 2; actions
-  RELEASE 0, PRESS 1; modifier bits SHIFT 1, CONTROL 2, ALT 4, SUPER 8. A GLFW app passes
-  its callback arguments straight through (dropping the window argument).
+- GLFW integer codes, without importing glfw (defined in `orbitview.bindings`, re-exported
+  here): buttons LEFT 0, RIGHT 1, MIDDLE 2; actions RELEASE 0, PRESS 1; modifier bits
+  SHIFT 1, CONTROL 2, ALT 4, SUPER 8. A GLFW app passes its callback arguments straight
+  through (dropping the window argument).
 
 Rates: a left drag across the window height turns 180 degrees (trackball, turntable);
 a right drag across the height scales the distance by `ZOOM_DRAG_RATE` = 4; one wheel
@@ -18,7 +19,8 @@ orientation, and a switch re-anchors a drag in progress at the current pose):
 - TRACKBALL: each cursor event composes a small view-space turn (`trackball.drag_rotation`);
 - ARCBALL: Shoemake's arcball on Bell's sphere + hyperbolic sheet, always computed from the
   orientation saved when the drag started, so dragging out and back restores it exactly;
-- TURNTABLE: yaw about world +y and pitch about the screen's horizontal axis, clamped to
+- TURNTABLE: yaw about the model's up axis (world +y, or z with `up_rotation`) and pitch
+  about the screen's horizontal axis, clamped to
   +-90 degrees. Yaw/pitch/roll are read from the current orientation when a turntable drag
   starts, so entering turntable from a rolled pose never jumps; the roll is then levelled
   lazily, shrinking by exp(-LEVEL_RATE * dragged_pixels / height). A level pose never rolls.
@@ -38,10 +40,28 @@ import math
 import time as _time
 from collections import deque
 from enum import Enum
-from typing import NamedTuple
 
 from pyglm import glm
 
+from orbitview.bindings import (  # noqa: F401  (re-exported: the manipulator's codes)
+    _BUTTON_INPUTS,
+    _MOD_MASK,
+    BINDINGS,
+    LEFT,
+    MIDDLE,
+    MOD_ALT,
+    MOD_CONTROL,
+    MOD_SHIFT,
+    MOD_SUPER,
+    PRESS,
+    RELEASE,
+    RIGHT,
+    Action,
+    Binding,
+    binding_for,
+    bindings_markdown,
+    mods_label,
+)
 from orbitview.camera import Camera
 from orbitview.trackball import (
     RADIANS_PER_HEIGHT,
@@ -51,11 +71,6 @@ from orbitview.trackball import (
     turntable_angles,
     turntable_quat,
 )
-
-LEFT, RIGHT, MIDDLE = 0, 1, 2
-RELEASE, PRESS = 0, 1
-MOD_SHIFT, MOD_CONTROL, MOD_ALT, MOD_SUPER = 1, 2, 4, 8
-_MOD_MASK = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # caps/num lock bits ignored
 
 ZOOM_DRAG_RATE = math.log(4.0)  #: distance *= exp(rate * dy / height)
 WHEEL_STEP = 1.2  #: distance /= WHEEL_STEP ** notches
@@ -77,7 +92,7 @@ class Mode(Enum):
 
     TRACKBALL = "trackball"  # small view-space rotations composed per cursor event
     ARCBALL = "arcball"  # Shoemake/Bell arcball from the drag-start pose: path independent
-    TURNTABLE = "turntable"  # yaw about world +y, pitch clamped to +-90 degrees, roll eased out
+    TURNTABLE = "turntable"  # yaw about the up axis, pitch clamped to +-90 deg, roll eased out
 
     @classmethod
     def _missing_(cls, value: object) -> Mode | None:
@@ -87,59 +102,10 @@ class Mode(Enum):
         return None
 
 
-class Action(Enum):
-    ROTATE = "rotate"
-    PAN = "pan"
-    ZOOM = "zoom"
-    ZOOM_TO_CURSOR = "zoom to cursor"
-    NONE = "none"
-
-
 class ButtonState(Enum):
     IDLE = "idle"
     PRESSED = "pressed"
     TRACKING = "tracking"
-
-
-class Binding(NamedTuple):
-    input: str
-    mods: int
-    action: Action
-    description: str
-
-
-#: The mouse bindings, as data: the window's help and the README print this table.
-BINDINGS: tuple[Binding, ...] = (
-    Binding("left drag", 0, Action.ROTATE, "rotate (trackball, arcball or turntable mode)"),
-    Binding("left drag", MOD_SHIFT, Action.PAN, "pan: the point under the cursor follows it"),
-    Binding("middle drag", 0, Action.PAN, "pan: the point under the cursor follows it"),
-    Binding("right drag", 0, Action.ZOOM, "zoom: drag up moves closer, down moves away"),
-    Binding("wheel", 0, Action.ZOOM, "zoom: one step per notch, up moves closer"),
-    Binding("wheel", MOD_CONTROL, Action.ZOOM_TO_CURSOR, "zoom toward the point under the cursor"),
-)
-_BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
-_MOD_NAMES = ((MOD_SHIFT, "Shift"), (MOD_CONTROL, "Ctrl"), (MOD_ALT, "Alt"), (MOD_SUPER, "Super"))
-
-
-def binding_for(input_name: str, mods: int, bindings: tuple[Binding, ...] = BINDINGS) -> Action:
-    """The action for an input under modifier bits: an exact match, else the plain binding."""
-    table = {(b.input, b.mods): b.action for b in bindings}
-    mods &= _MOD_MASK
-    return table.get((input_name, mods), table.get((input_name, 0), Action.NONE))
-
-
-def mods_label(mods: int) -> str:
-    """'Shift+Ctrl' style label for modifier bits; '' for none."""
-    return "+".join(name for bit, name in _MOD_NAMES if mods & bit)
-
-
-def bindings_markdown(bindings: tuple[Binding, ...] = BINDINGS) -> str:
-    """The binding table as a markdown table (for `--help`, the README and the help overlay)."""
-    rows = ["| Input | Action |", "| --- | --- |"]
-    for b in bindings:
-        key = f"{mods_label(b.mods)}+{b.input}" if b.mods else b.input
-        rows.append(f"| {key} | {b.description} |")
-    return "\n".join(rows) + "\n"
 
 
 def _finite(*values: float) -> bool:

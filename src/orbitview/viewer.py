@@ -7,7 +7,6 @@ free of glfw lets the tests drive it with the same codes a real window sends.
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from collections.abc import Callable
@@ -23,7 +22,8 @@ from orbitview import keys
 from orbitview.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.background import BackgroundWork
 from orbitview.bookmarks import BookmarkFile
-from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera import Camera
+from orbitview.commands import ViewerCommands
 from orbitview.errors import format_error, warn
 from orbitview.filelist import FileList
 from orbitview.headless import save_png
@@ -38,7 +38,6 @@ from orbitview.manipulator import (
     RIGHT,
     Action,
     CameraManipulator,
-    Mode,
     binding_for,
 )
 from orbitview.normals import DEFAULT_CREASE_DEG
@@ -48,7 +47,6 @@ from orbitview.views import default_up_for, standard_orientation, up_rotation
 
 #: Seconds a full-quality frame may take before moving frames are drawn the fast way.
 FAST_FRAME_BUDGET = 1.0 / 30.0
-MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 DOUBLE_CLICK_SECONDS = 0.35
 DOUBLE_CLICK_PIXELS = 5.0
 _BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
@@ -56,7 +54,7 @@ _BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
 _KEEP_TOUR = ("tour", "screenshot", "help", "copy camera")
 
 
-class Viewer:
+class Viewer(ViewerCommands):
     """The viewer's state and behaviour; `draw` renders into the caller's framebuffer."""
 
     def __init__(self, ctx: moderngl.Context, framebuffer_size: tuple[int, int],
@@ -228,115 +226,6 @@ class Viewer:
         if world.w == 0:
             return None
         return glm.vec3(world) / world.w
-
-    # --- commands (keys) ---------------------------------------------------------------
-    def _command_table(self) -> dict[str, Callable[[], None]]:
-        table: dict[str, Callable[[], None]] = {
-            "reset": lambda: self.animate_to(self.manipulator.home),
-            "fit": lambda: self.animate_to(self.fitted(self.camera)),
-            "projection": self.toggle_projection,
-            "mode": self.cycle_mode,
-            "wireframe": lambda: self._toggle_style("wireframe"),
-            "shading": lambda: self._toggle_style("flat_shading"),
-            "culling": lambda: self._toggle_style("cull_backfaces"),
-            "axes": lambda: self._toggle_style("show_axes"),
-            "grid": lambda: self._toggle_style("show_grid"),
-            "inertia": self.toggle_inertia,
-            "screenshot": self.screenshot,
-            "copy camera": self.copy_camera,
-            "paste camera": self.paste_camera,
-            "undo": lambda: self._history_step(self.history.undo()),
-            "redo": lambda: self._history_step(self.history.redo()),
-            "tour": self.toggle_tour,
-            "snap": self.toggle_snap,
-            "next": lambda: self.step_file(+1),
-            "previous": lambda: self.step_file(-1),
-            "help": lambda: print(f"orbitview controls:\n{keys.bindings_text()}", flush=True),
-            "quit": self.on_quit,
-        }
-        for name in ("front", "back", "left", "right", "top", "bottom", "iso"):
-            table[f"view {name}"] = lambda n=name: self.view(n)
-        for n in range(1, 10):
-            table[f"save {n}"] = lambda n=n: self.save_bookmark(n)
-            table[f"recall {n}"] = lambda n=n: self.recall_bookmark(n)
-        return table
-
-    def run_command(self, name: str) -> None:
-        command = self.commands.get(name)
-        if command is not None:
-            command()
-            self.dirty = True
-
-    def _toggle_style(self, field_name: str) -> None:
-        style = self.renderer.style
-        setattr(style, field_name, not getattr(style, field_name))
-        print(f"orbitview: {field_name.replace('_', ' ')} "
-              f"{'on' if getattr(style, field_name) else 'off'}")
-
-    def toggle_projection(self) -> None:
-        projection = ORTHOGRAPHIC if self.camera.projection == PERSPECTIVE else PERSPECTIVE
-        self.manipulator.camera = replace(self.camera, projection=projection)
-        self.history.push(self.camera)
-        print(f"orbitview: {projection} projection")
-
-    def cycle_mode(self) -> None:
-        mode = MODES[(MODES.index(self.manipulator.mode) + 1) % len(MODES)]
-        self.manipulator.set_mode(mode)
-        print(f"orbitview: {mode.name.lower()} rotation")
-
-    def toggle_inertia(self) -> None:
-        self.manipulator.inertia_enabled = not self.manipulator.inertia_enabled
-        self.manipulator.stop_inertia()
-        print(f"orbitview: inertia {'on' if self.manipulator.inertia_enabled else 'off'}")
-
-    def toggle_snap(self) -> None:
-        self.snap = not self.snap
-        print(f"orbitview: snap to standard views {'on' if self.snap else 'off'}")
-
-    def _history_step(self, camera: Camera | None) -> None:
-        if camera is not None:
-            self.animate_to(camera, record=False)
-
-    def copy_camera(self) -> None:
-        if self.clipboard is not None:
-            self.clipboard[1](json.dumps(self.camera.to_dict()))
-            print("orbitview: camera copied to the clipboard")
-
-    def paste_camera(self) -> None:
-        if self.clipboard is None:
-            return
-        text = self.clipboard[0]() or ""
-        try:
-            camera = Camera.from_dict(json.loads(text))
-        except (ValueError, TypeError, KeyError) as error:
-            print(format_error(f"the clipboard holds no camera: {error}"), file=sys.stderr)
-            return
-        self.animate_to(camera)
-
-    def save_bookmark(self, slot: int) -> None:
-        self.bookmarks[slot] = self.camera
-        print(f"orbitview: view saved as bookmark {slot}")
-        self.bookmark_file.save(self.bookmarks)
-
-    def recall_bookmark(self, slot: int) -> None:
-        camera = self.bookmarks.get(slot)
-        if camera is not None:
-            self.animate_to(camera)
-
-    def toggle_tour(self) -> None:
-        """Bookmarks tour: implemented in orbitview.tour; here a no-op without bookmarks."""
-        from orbitview.tour import LoopedTour
-
-        if self.tour is not None:
-            self.tour = None
-            return
-        cameras = [self.bookmarks[k] for k in sorted(self.bookmarks)]
-        if len(cameras) < 2:
-            print("orbitview: a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
-            return
-        self.manipulator.stop_inertia()
-        self.transition = None
-        self.tour = LoopedTour(cameras)
 
     def screenshot(self, path: Path | None = None) -> Path | None:
         """Write the current view as a PNG (by default named by the time)."""
