@@ -157,3 +157,19 @@ def test_camera_is_immutable_and_normalises():
     with pytest.raises(dataclasses.FrozenInstanceError):
         cam.distance = 2.0  # type: ignore[misc]
     assert cam.projection == PERSPECTIVE
+
+
+@pytest.mark.parametrize("changes", [
+    {"target": (float("nan"), 0.0, 0.0)},
+    {"target": (0.0, float("inf"), 0.0)},
+    {"orientation": (float("nan"), 0.0, 0.0, 0.0)},
+    {"orientation": (0.0, 0.0, 0.0, 0.0)},
+])
+def test_camera_rejects_non_finite_or_zero_values(changes):
+    with pytest.raises(ValueError):
+        Camera(**changes)
+
+
+def test_from_dict_rejects_what_is_not_an_object():
+    with pytest.raises(TypeError):
+        Camera.from_dict([1, 2, 3])

@@ -74,6 +74,13 @@ def test_screenshot_from_a_zip_archive(tmp_path):
     ([str(DATA), "--screenshot", "x.png"], "is a directory"),
     (["--size", "12", "--screenshot", "x.png"], "size must look like 1280x720"),
     (["--background", "nocolour", "--screenshot", "x.png"], "colour must be"),
+    ([str(DATA / "teapot.stl"), "--screenshot", "x.xyz"], "cannot write an image as '.xyz'"),
+    ([str(DATA / "teapot.stl"), "--crease", "nan"], "expected a finite number"),
+    ([str(DATA / "teapot.stl"), "--transition-ms", "nan"], "expected a finite number"),
+    ([str(DATA / "teapot.stl"), "--turntable", "--fps", "inf", "--output", "x.gif"],
+     "expected a finite number"),
+    (["render", str(DATA / "teapot.stl"), "--out", str(DATA / "teapot.stl") + "/x"],
+     "cannot make the output folder"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
     result = subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,

@@ -213,3 +213,27 @@ def test_mp4_without_its_writer_says_what_to_install(monkeypatch):
     with pytest.raises(OrbitviewError, match=r"needs the packages imageio and imageio-ffmpeg"):
         check_writer(Path("spin.mp4"))
     assert check_writer(Path("spin.gif")) == "gif"  # Pillow writes GIFs, always there
+
+
+@pytest.mark.egl
+def test_tour_skips_the_empty_slots_the_window_writes(tmp_path):
+    import json
+
+    views = tmp_path / "views.json"
+    cameras = [v.to_dict() for v in tour_views()[:2]]
+    views.write_text(json.dumps([None, cameras[0], None, cameras[1]]))
+    result = orbitview(str(DATA / "teapot.stl"), "--tour", str(views), "--frames", "3",
+                       "--output", str(tmp_path / "t_%d.png"), "--size", "48x32")
+    assert result.returncode == 0, result.stderr
+    views.write_text("[null, null]")
+    result = orbitview(str(DATA / "teapot.stl"), "--tour", str(views), "--frames", "3",
+                       "--output", str(tmp_path / "t_%d.png"), "--size", "48x32")
+    assert result.returncode == 2 and "only empty slots" in result.stderr
+
+
+def test_batch_output_names_never_collide():
+    from orbitview.batch import unique_labels
+
+    labels = unique_labels([Path("a/part.stl"), Path("a/part.obj"), Path("b/x.ply"),
+                            Path("c/x.ply"), Path("y.off"), Path("y.off"), Path("z.glb")])
+    assert len(set(labels)) == len(labels) and labels[-1] == "z"

@@ -589,3 +589,13 @@ def test_set_model_keeps_mode_and_inertia_and_resets_camera(egl_viewer):
     assert not viewer.manipulator.inertia_enabled
     assert viewer.camera.orientation == standard_orientation("front")
     assert viewer.history.undo() is None
+
+
+def test_pasting_a_non_finite_camera_is_an_error_not_a_crash(egl_viewer, capsys):
+    clipboard = {"text": '{"target": [NaN, 0, 0], "distance": 2}'}
+    viewer = egl_viewer(clipboard=(lambda: clipboard["text"], lambda t: None))
+    before = viewer.camera
+    press(viewer, glfw.KEY_V, glfw.MOD_CONTROL)
+    viewer.advance(0.1)
+    assert viewer.camera == before
+    assert "the clipboard holds no camera" in capsys.readouterr().err

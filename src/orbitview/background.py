@@ -32,8 +32,10 @@ class BackgroundWork:
 
     def collect(self) -> bool:
         """Run the callbacks of finished jobs, in order; True if any finished."""
-        finished = [job for job in self._jobs if job[0].done()]
-        self._jobs = [job for job in self._jobs if not job[0].done()]
+        finished, pending = [], []
+        for job in self._jobs:  # one pass: a job finishing meanwhile stays for next time
+            (finished if job[0].done() else pending).append(job)
+        self._jobs = pending
         for future, on_done, on_error in finished:
             error = future.exception()
             if error is None:

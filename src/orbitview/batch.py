@@ -18,6 +18,7 @@ from pyglm import glm
 
 from orbitview.camera import Camera
 from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, OrbitviewError, format_error
+from orbitview.views import UP_AXES
 
 DEFAULT_ELEVATION_DEG = 25.0
 
@@ -35,6 +36,7 @@ def ring_orientations(count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG,
 @dataclass
 class Job:
     source: Path
+    label: str  # unique among the batch's files: names its PNGs
     out_dir: Path
     views: int
     size: tuple[int, int]
@@ -77,7 +79,7 @@ def render_job(job: Job) -> Result:
         written = []
         for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up)):
             camera = Camera(orientation=orientation).fit(model.bounds, aspect=aspect)
-            path = job.out_dir / f"{job.source.stem}_{k:03d}.png"
+            path = job.out_dir / f"{job.label}_{k:03d}.png"
             save_png(offscreen.render(camera), path)
             written.append(path)
         return Result(job.source, written)
@@ -102,8 +104,27 @@ def collect_sources(inputs: Iterable[Path]) -> list[Path]:
     return sources
 
 
+def unique_labels(sources: list[Path]) -> list[str]:
+    """Output names: the file's stem, or stem plus extension and folders where two
+    files would otherwise write the same PNGs (part.stl and part.obj, a/x.ply and b/x.ply)."""
+    stems = [s.stem for s in sources]
+    labels = []
+    for source, stem in zip(sources, stems):
+        if stems.count(stem) == 1:
+            labels.append(stem)
+            continue
+        parts = [*source.parent.parts[-2:], source.name]
+        labels.append("_".join(p for p in parts if p not in ("/", ".", "")).replace(".", "_"))
+    seen: dict[str, int] = {}
+    for i, label in enumerate(labels):  # still the same (the same file twice): number them
+        seen[label] = seen.get(label, 0) + 1
+        if seen[label] > 1:
+            labels[i] = f"{label}_{seen[label]}"
+    return labels
+
+
 def build_parser() -> argparse.ArgumentParser:
-    from orbitview.cli import _Parser, parse_size
+    from orbitview.cli import _Parser, finite_number, parse_size
 
     parser = _Parser(prog="orbitview render",
                      description="Render N views around each mesh into a folder of PNGs.")
@@ -113,8 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH",
                         help="image size (default 512x512)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
-    parser.add_argument("--up", choices=("auto", "y", "z"), default="auto")
-    parser.add_argument("--elevation", type=float, default=DEFAULT_ELEVATION_DEG,
+    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto")
+    parser.add_argument("--elevation", type=finite_number, default=DEFAULT_ELEVATION_DEG,
                         metavar="DEG", help="camera height above the equator (default 25)")
     return parser
 
@@ -131,8 +152,13 @@ def main(argv: list[str]) -> int:
     if not sources:
         print(format_error("no mesh files found in the inputs"), file=sys.stderr)
         return EXIT_BAD_INPUT
-    args.out.mkdir(parents=True, exist_ok=True)
-    jobs = [Job(s, args.out, args.views, args.size, args.up, args.elevation) for s in sources]
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OrbitviewError(f"cannot make the output folder: {exc.strerror or exc}", args.out,
+                             "give a folder that can be created or written") from None
+    jobs = [Job(s, label, args.out, args.views, args.size, args.up, args.elevation)
+            for s, label in zip(sources, unique_labels(sources))]
     if args.jobs == 1:
         results = map(render_job, jobs)
         pool = None

@@ -42,6 +42,9 @@ def _quat(value: Any) -> glm.quat:
     else:
         w, x, y, z = (float(v) for v in value)
         q = glm.quat(w, x, y, z)
+    length = glm.length(q)
+    if not (math.isfinite(length) and length > 1e-12):
+        raise ValueError(f"camera orientation must be a finite, non-zero quaternion, got {q}")
     # float32 normalize is not idempotent: keep an already-unit quaternion bit for bit, so
     # `replace(camera, distance=...)` does not nudge the orientation.
     return q if abs(glm.length(q) - 1.0) <= 5e-7 else glm.normalize(q)
@@ -62,6 +65,8 @@ class Camera:
         object.__setattr__(self, "orientation", _quat(self.orientation))
         object.__setattr__(self, "distance", float(self.distance))
         object.__setattr__(self, "fov_y", float(self.fov_y))
+        if not all(math.isfinite(c) for c in self.target):
+            raise ValueError(f"camera target must be finite, got {self.target}")
         if not (math.isfinite(self.distance) and self.distance > 0.0):
             raise ValueError(f"camera distance must be finite and > 0, got {self.distance}")
         if not 0.0 < self.fov_y < 180.0:
@@ -154,6 +159,8 @@ class Camera:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Camera:
         """The inverse of `to_dict`; missing keys take the defaults."""
+        if not isinstance(data, dict):
+            raise TypeError(f"a camera is a JSON object, got {type(data).__name__}")
         known = {k: data[k] for k in ("target", "distance", "orientation", "fov_y", "projection")
                  if k in data}
         return cls(**known)

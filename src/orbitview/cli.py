@@ -8,6 +8,7 @@ exit status 2; internal errors exit 1; `--debug` shows the traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import traceback
 from collections.abc import Callable
@@ -70,6 +71,34 @@ def parse_size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def finite_number(text: str) -> float:
+    """A float that is not NaN or infinite (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_number(text: str) -> float:
+    value = finite_number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number above 0, got {text!r}")
+    return value
+
+
+def non_negative_number(text: str) -> float:
+    value = finite_number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected 0 or more, got {text!r}")
+    return value
+
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+
+
 def parse_color(text: str) -> tuple[float, float, float]:
     """'white', '#202830' or '0.1,0.2,0.3' -> an sRGB triple in 0..1."""
     value = text.strip().lower()
@@ -112,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "bundled model)")
     parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
                         help="the model's up axis (default auto: z for STL/3MF, else y)")
-    parser.add_argument("--crease", type=float, default=None, metavar="DEG",
+    parser.add_argument("--crease", type=finite_number, default=None, metavar="DEG",
                         help="edges sharper than this stay sharp (default 35; 180 = smooth)")
     parser.add_argument("--flat", action="store_true", help="flat shading")
     parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
@@ -125,13 +154,14 @@ def build_parser() -> argparse.ArgumentParser:
                        help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png")
     video.add_argument("--frames", type=int, default=None, metavar="N",
                        help="number of frames (default 120)")
-    video.add_argument("--fps", type=float, default=None, help="frames per second (default 30)")
+    video.add_argument("--fps", type=positive_number, default=None,
+                       help="frames per second (default 30)")
     video.add_argument("--loop", action="store_true",
                        help="close the tour: its end runs back into its first view")
     window = parser.add_argument_group("window")
     window.add_argument("--no-inertia", action="store_true",
                         help="no spinning on after a flick of the mouse")
-    window.add_argument("--transition-ms", type=float, default=350.0, metavar="MS",
+    window.add_argument("--transition-ms", type=non_negative_number, default=350.0, metavar="MS",
                         help="length of animated view changes (default 350, 0 = jump)")
     window.add_argument("--screenshot-dir", type=Path, metavar="DIR",
                         help="where the screenshot key writes (default: current folder)")
@@ -177,11 +207,18 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     from orbitview.headless import DEFAULT_SIZE, OffscreenRenderer, save_png
 
     size = args.size or DEFAULT_SIZE
+    if args.screenshot.suffix.lower() not in IMAGE_SUFFIXES:
+        kind = args.screenshot.suffix or "no extension"
+        raise OrbitviewError(f"cannot write an image as '{kind}'", args.screenshot,
+                             "use .png (or .jpg, .webp)")
     model = load_model(path, args)
     offscreen = OffscreenRenderer(size)
-    offscreen.style = make_style(args)
-    offscreen.set_model(model)
-    image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
+    try:
+        offscreen.style = make_style(args)
+        offscreen.set_model(model)
+        image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
+    finally:
+        offscreen.release()
     try:
         save_png(image, args.screenshot)
     except OSError as exc:
@@ -202,8 +239,8 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     video.check_writer(args.output)  # reject a bad name or a missing writer before any work
     frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
     fps = video.DEFAULT_FPS if args.fps is None else args.fps
-    if frames < 1 or not fps > 0:
-        raise OrbitviewError("--frames and --fps must be positive")
+    if frames < 1:
+        raise OrbitviewError("--frames must be at least 1")
     size = args.size or DEFAULT_SIZE
     views = video.load_views(args.tour) if args.tour is not None else None
     model = load_model(path, args)
@@ -222,6 +259,8 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     except OSError as exc:
         raise OrbitviewError(f"cannot write the video: {exc.strerror or exc}", args.output,
                              "check the folder exists and is writable") from exc
+    finally:
+        offscreen.release()
     print(f"orbitview: wrote {frames} frames to {written}", file=sys.stderr)
     return EXIT_OK
 

@@ -15,9 +15,9 @@ from orbitview import keys
 from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.errors import format_error
 from orbitview.manipulator import Mode
+from orbitview.views import VIEW_NAMES
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
-VIEW_NAMES = ("front", "back", "left", "right", "top", "bottom", "iso")
 
 
 class ViewerCommands:
@@ -117,7 +117,7 @@ class ViewerCommands:
             self.animate_to(camera)
 
     def toggle_tour(self) -> None:
-        """Bookmarks tour: implemented in orbitview.tour; here a no-op without bookmarks."""
+        """Play (or stop) a looped SQUAD tour through the bookmarks; it needs two or more."""
         from orbitview.tour import LoopedTour
 
         if self.tour is not None:

@@ -44,8 +44,13 @@ class OffscreenRenderer:
                  ctx: moderngl.Context | None = None, antialias: str = AUTO) -> None:
         self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
-        self.renderer = Renderer(self.ctx)
-        self.target = OffscreenTarget(self.ctx, size, antialias)
+        try:
+            self.renderer = Renderer(self.ctx)
+            self.target = OffscreenTarget(self.ctx, size, antialias)
+        except BaseException:
+            if self._owns_context:
+                self.ctx.release()
+            raise
 
     @property
     def size(self) -> tuple[int, int]:
@@ -91,6 +96,12 @@ class OffscreenRenderer:
         self.renderer.release()
         if self._owns_context:
             self.ctx.release()
+
+    def __enter__(self) -> OffscreenRenderer:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.release()
 
 
 _shared: OffscreenRenderer | None = None

@@ -98,6 +98,7 @@ class Renderer:
         self._gpu, self._gpu_reduced = [], []
         self.model = model
         if model is not None:
+            self._sphere = (glm.vec3(*((model.bounds[0] + model.bounds[1]) / 2.0)), model.radius)
             self._gpu = [self._upload(p) for p in model.primitives if len(p.positions)]
 
     def set_reduced_model(self, reduced: Model | None) -> None:
@@ -154,8 +155,8 @@ class Renderer:
         """Near/far around the model's bounding sphere, wherever the target has moved."""
         if self.model is None:
             return camera.clip_planes(camera.distance)
-        centre = glm.vec3(*((self.model.bounds[0] + self.model.bounds[1]) / 2.0))
-        radius = self.model.radius + glm.length(camera.target - centre)
+        centre, model_radius = self._sphere
+        radius = model_radius + glm.length(camera.target - centre)
         return camera.clip_planes(max(radius, 1e-30))
 
     def render(self, camera: Camera, framebuffer: moderngl.Framebuffer,

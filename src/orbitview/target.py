@@ -5,9 +5,10 @@ Two ways to smooth edges, chosen per context:
 - "ssaa": 2x2 supersampling, resolved by a box-filter pass; on software OpenGL (Mesa
   llvmpipe) it is faster than multisampling (a 1M-triangle frame at 1280x720: 0.31 s vs
   0.55 s here), because llvmpipe's cost is per triangle, and it smooths shading too.
-The window draws moving frames straight into the output-size framebuffer (`fast=True`)
-and the still frame anti-aliased, like the headless path, so a screenshot of the window
-and a headless render of the same camera are the same pixels.
+When a full frame is too slow for smooth motion, the window draws moving frames straight
+into the output-size framebuffer (`fast=True`); still frames are always anti-aliased, like
+the headless path, so a screenshot of the window and a headless render of the same camera
+are the same pixels.
 """
 
 from __future__ import annotations

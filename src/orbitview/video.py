@@ -52,10 +52,14 @@ def load_views(path: Path) -> list[Camera]:
         raise OrbitviewError("the views file must hold a non-empty JSON list of cameras", path,
                              "save bookmarks in the window with --views FILE to make one")
     try:
-        return [Camera.from_dict(item) for item in data]
+        views = [Camera.from_dict(item) for item in data if item is not None]  # null: empty
     except (TypeError, ValueError, AttributeError) as exc:
         raise OrbitviewError(f"a view in the file is not a camera: {exc}", path,
                              "each entry needs target, distance and orientation") from exc
+    if not views:
+        raise OrbitviewError("the views file holds only empty slots", path,
+                             "save bookmarks in the window with Ctrl+F1-F9 first")
+    return views
 
 
 def save_views(path: Path, cameras: Sequence[Camera]) -> None:

@@ -21,6 +21,7 @@ from pyglm import glm
 from orbitview import keys
 from orbitview.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.background import BackgroundWork
+from orbitview.bindings import _BUTTON_INPUTS
 from orbitview.bookmarks import BookmarkFile
 from orbitview.camera import Camera
 from orbitview.commands import ViewerCommands
@@ -49,7 +50,6 @@ from orbitview.views import default_up_for, standard_orientation, up_rotation
 FAST_FRAME_BUDGET = 1.0 / 30.0
 DOUBLE_CLICK_SECONDS = 0.35
 DOUBLE_CLICK_PIXELS = 5.0
-_BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
 #: Keys that leave a playing tour alone (T itself toggles it); every other input stops it.
 _KEEP_TOUR = ("tour", "screenshot", "help", "copy camera")
 
@@ -72,6 +72,7 @@ class Viewer(ViewerCommands):
         self.target = OffscreenTarget(ctx, _at_least_one(framebuffer_size))
         self.framebuffer_size = _at_least_one(framebuffer_size)
         self.window_size = _at_least_one(window_size or framebuffer_size)
+        self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
         self.start_view, self.up_option = view, up
         self.crease_deg = crease_deg
         self.transition_seconds = transition
@@ -81,6 +82,7 @@ class Viewer(ViewerCommands):
         self.work = BackgroundWork(wake) if background else None
         self.file_list = FileList(crease_deg, self.set_model, self.work)
         self.model: Model | None = None
+        self._summary = ""
         self.up = "y"
         self.manipulator = CameraManipulator(Camera(), *self.framebuffer_size,
                                              inertia_enabled=inertia)
@@ -129,6 +131,7 @@ class Viewer(ViewerCommands):
 
     def set_model(self, model: Model, source: Any = None) -> None:
         self.model = model
+        self._summary = model.summary()
         self.renderer.set_model(model)
         if self.up_option == "auto":
             self.up = default_up_for(str(source)) if isinstance(source, (str, Path)) else "y"
@@ -382,8 +385,9 @@ class Viewer(ViewerCommands):
         if not fast:
             self._full_frame_seconds = self.last_frame_seconds
         self._last_frame_fast = fast
-        self._log(f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
-                  f"{self.last_frame_seconds:.4f}")
+        if self.frame_log is not None:
+            self._log(f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
+                      f"{self.last_frame_seconds:.4f}")
 
     def _log(self, line: str) -> None:
         """One line to the frame log (ORBITVIEW_FRAME_LOG), for the benchmarks."""
@@ -401,7 +405,7 @@ class Viewer(ViewerCommands):
         if self.file_list.loading is not None:
             name = getattr(self.file_list.loading, "name", None) or "model"
             return f"loading {name}... - orbitview"
-        base = f"{self.name} - {self.model.summary() if self.model else ''} - orbitview"
+        base = f"{self.name} - {self._summary} - orbitview"
         if self.interacting or self.animating:
             return f"{base} - {self.last_frame_seconds * 1000:.0f} ms/frame"
         return base

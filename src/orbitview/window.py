@@ -19,17 +19,12 @@ import glfw
 import moderngl
 
 from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
+from orbitview.keys import MODIFIER_KEYS
 from orbitview.viewer import Viewer
 
 DEFAULT_SIZE = (1280, 800)
 ANIMATION_TICK = 1.0 / 120.0  # how often to wake while something animates
 MAX_STEP = 0.25  # seconds: the most one frame moves an animation on (after a stall)
-_MODIFIER_KEYS = (
-    (glfw.KEY_LEFT_SHIFT, glfw.MOD_SHIFT), (glfw.KEY_RIGHT_SHIFT, glfw.MOD_SHIFT),
-    (glfw.KEY_LEFT_CONTROL, glfw.MOD_CONTROL), (glfw.KEY_RIGHT_CONTROL, glfw.MOD_CONTROL),
-    (glfw.KEY_LEFT_ALT, glfw.MOD_ALT), (glfw.KEY_RIGHT_ALT, glfw.MOD_ALT),
-    (glfw.KEY_LEFT_SUPER, glfw.MOD_SUPER), (glfw.KEY_RIGHT_SUPER, glfw.MOD_SUPER),
-)
 
 
 class _GlfwError(Exception):
@@ -70,12 +65,23 @@ class Window:
                  title: str = "orbitview", **viewer_options: Any) -> None:
         glfw.ERROR_REPORTING = "ignore"
         self.window = _create_window(size, title)
-        self.ctx = moderngl.create_context(require=330)
-        self.viewer = Viewer(
+        try:
+            self.ctx = moderngl.create_context(require=330)
+            self.viewer = self._make_viewer(viewer_options)
+        except BaseException:
+            glfw.destroy_window(self.window)
+            glfw.terminate()
+            raise
+        self._finish_setup(sources)
+
+    def _make_viewer(self, viewer_options: dict[str, Any]) -> Viewer:
+        return Viewer(
             self.ctx, glfw.get_framebuffer_size(self.window), glfw.get_window_size(self.window),
             clipboard=(self._get_clipboard, self._set_clipboard),
             on_quit=lambda: glfw.set_window_should_close(self.window, True),
             background=True, wake=glfw.post_empty_event, **viewer_options)
+
+    def _finish_setup(self, sources: list[Any]) -> None:
         log = os.environ.get("ORBITVIEW_FRAME_LOG")
         self.viewer.frame_log = open(log, "a", encoding="utf-8") if log else None  # noqa: SIM115
         self._install_callbacks()
@@ -93,16 +99,19 @@ class Window:
         glfw.set_clipboard_string(self.window, text)
 
     # --- callbacks: translate and pass on ---------------------------------------------
-    def _scale(self) -> tuple[float, float]:
+    def _measure_scale(self) -> None:
+        """Framebuffer pixels per window pixel (2 on HiDPI screens), kept for cursor events."""
         fw, fh = glfw.get_framebuffer_size(self.window)
         ww, wh = glfw.get_window_size(self.window)
-        return (fw / ww if ww else 1.0), (fh / wh if wh else 1.0)
+        self._cursor_scale = (fw / ww if ww else 1.0), (fh / wh if wh else 1.0)
 
     def _install_callbacks(self) -> None:
         w, viewer = self.window, self.viewer
 
+        self._measure_scale()
+
         def on_cursor(_w: Any, x: float, y: float) -> None:
-            sx, sy = self._scale()
+            sx, sy = self._cursor_scale
             viewer.cursor_pos(x * sx, y * sy, time.monotonic())
 
         glfw.set_cursor_pos_callback(w, on_cursor)
@@ -112,18 +121,20 @@ class Window:
         glfw.set_scroll_callback(w, lambda _w, dx, dy: viewer.scroll(dx, dy, self._mods()))
         glfw.set_key_callback(w, lambda _w, key, _sc, action, mods: viewer.key(key, action, mods))
         glfw.set_framebuffer_size_callback(w, lambda _w, fw, fh: self._resized())
+        glfw.set_window_size_callback(w, lambda _w, ww, wh: self._resized())
         glfw.set_window_refresh_callback(w, lambda _w: setattr(viewer, "dirty", True))
         glfw.set_drop_callback(w, lambda _w, paths: self._dropped(paths))
 
     def _mods(self) -> int:
         """The modifier bits held now (GLFW's scroll callback does not pass them)."""
         mods = 0
-        for key, bit in _MODIFIER_KEYS:
+        for key, bit in MODIFIER_KEYS.items():
             if glfw.get_key(self.window, key) == glfw.PRESS:
                 mods |= bit
         return mods
 
     def _resized(self) -> None:
+        self._measure_scale()
         self.viewer.resize(glfw.get_framebuffer_size(self.window),
                            glfw.get_window_size(self.window))
 
