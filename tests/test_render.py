@@ -128,3 +128,14 @@ def test_msaa_smooths_silhouette_edges(fresh):
     image = fresh.render(Camera(distance=3.0))
     levels = np.unique(image[:, :, 0])
     assert len(levels) > 20  # in-between shades along the edges, not just two colours
+
+
+def test_open_mesh_is_lit_from_behind_too(fresh):
+    fresh.resize((200, 200))
+    triangle = trimesh.Trimesh([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
+    model = fresh.set_model(triangle)
+    front = fresh.render(Camera().fit(model.bounds))
+    back = fresh.render(Camera(orientation=glm.angleAxis(math.pi, glm.vec3(0, 1, 0)))
+                        .fit(model.bounds))
+    centre_front, centre_back = front[110, 100].astype(int), back[110, 100].astype(int)
+    assert centre_back.mean() > 0.8 * centre_front.mean() > 60  # not a black back side
