@@ -387,7 +387,8 @@ def test_a_bad_next_file_is_reported_and_leaves_the_model_shown(launch, tmp_path
     app.key("Right")
     wait_for(lambda: "bad.stl" in app.stderr(), TIMEOUT, "the error about bad.stl")
     assert "error" in app.stderr()
-    assert "bunny.ply" in app.title()
+    app.wait_title(r"^bunny\.ply")  # files load in the background: the title follows
+
     assert difference_fraction(app.screenshot(SIZE), before) <= SAME
     app.key("Right")  # the bad file was dropped from the list: nothing else to step to
     assert app.stderr().count("bad.stl") == 1
@@ -471,7 +472,7 @@ def test_tour_plays_through_the_bookmarks_until_a_key(launch, headless):
     first = app.window_image()
     wait_for(lambda: not np.array_equal(app.window_image(), first), TIMEOUT,
              "the tour to move the camera", interval=0.2)
-    assert "ms/frame" in app.title()  # animating: the title shows the frame time
+    app.wait_title("ms/frame")  # animating: the title shows the frame time
     moving = app.screenshot(SIZE)  # P takes a picture of the tour and does not stop it
     wait_for(lambda: not np.array_equal(app.window_image(), moving), TIMEOUT,
              "the tour to go on after the screenshot", interval=0.2)
