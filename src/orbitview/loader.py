@@ -53,6 +53,7 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
         faces = np.arange(len(vertices), dtype=np.int32 if len(vertices) < 2**31 else
                           np.int64).reshape(-1, 3)
         part = _triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
+        del triangles, vertices, faces  # the part holds them; it frees them when converted
         return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
     except MemoryError:
         raise LoadError("too large to load into memory", path,
@@ -167,6 +168,7 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
         raise LoadError("all geometry is at a single point, there is nothing to frame", where,
                         "check the file's units and contents")
     offset = lo / 2.0 + hi / 2.0
+    del finite  # let each part's world-space arrays go as soon as it is converted
     primitives = [_primitive(part, offset, crease_deg) for part in parts]
     bounds = np.array([lo - offset, hi - offset])
     return Model([p for p in primitives if p is not None], bounds, offset, name, warnings)
@@ -333,14 +335,18 @@ def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive |
         colors = part.get("colors")
         return Primitive(part["mode"], positions, colors=colors,
                          base_color=DEFAULT_COLOR if colors is None else WHITE)
-    vertices = _centred_float32(part["vertices"], offset)
+    vertices = _centred_float32(part.pop("vertices"), offset)
+    part.pop("positions", None)  # the world-space copy is not needed any more: free it
     faces = part["faces"]
-    ids = position_ids(vertices)
-    # Normals do not depend on scale; a power-of-two rescale keeps areas in float32 range
-    # for parts measured in light years or in nanometres.
+    vertices += np.float32(0.0)  # -0.0 -> +0.0, so equal positions have equal bits
+    ids = position_ids(vertices, copy=False)
+    # Normals do not depend on scale; a power-of-two rescale (exact, and undone below)
+    # keeps areas in float32 range for parts measured in light years or in nanometres.
     extent = float(np.abs(vertices).max()) or 1.0
-    normals, sharp = crease_normals(vertices * np.float32(2.0 ** -np.ceil(np.log2(extent))),
-                                    faces, crease_deg, ids)
+    scale = np.float32(2.0 ** -np.ceil(np.log2(extent)))
+    vertices *= scale
+    normals, sharp = crease_normals(vertices, faces, crease_deg, ids)
+    vertices /= scale
     corner_vertex = faces.ravel()
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.

@@ -46,24 +46,31 @@ def _mix(h: np.ndarray) -> np.ndarray:
     return h ^ (h >> np.uint64(31))
 
 
-def position_ids(positions: np.ndarray) -> np.ndarray:
+def position_ids(positions: np.ndarray, copy: bool = True) -> np.ndarray:
     """One id per distinct position (as float32): vertices at the same place share an id.
 
     Sorts one 64-bit hash of each position's 96 bits instead of whole rows (a third of
     the time of `np.unique(axis=0)`). Two different positions share a hash with odds of
-    about n^2 / 2^65: one in ten million for a 2-million-vertex mesh.
+    about n^2 / 2^65: one in ten million for a 2-million-vertex mesh. `copy=False` says
+    the caller's float32 array has no -0.0 in it (saving a copy of a big mesh).
     """
-    exact = np.ascontiguousarray(positions, dtype=np.float32) + np.float32(0.0)  # -0 -> +0
+    exact = np.ascontiguousarray(positions, dtype=np.float32)
+    if copy:
+        exact = exact + np.float32(0.0)  # -0.0 -> +0.0
     bits = exact.view(np.uint32).reshape(-1, 3)
     xy = np.ascontiguousarray(bits[:, :2]).view(np.uint64).ravel()
     with np.errstate(over="ignore"):
         key = _mix(_mix(xy) ^ bits[:, 2].astype(np.uint64))
+    del xy
     order = np.argsort(key)
     sorted_key = key[order]
-    new = np.empty(len(key), dtype=np.int32)
+    del key
+    n = len(sorted_key)
+    new = np.empty(n, dtype=np.int32)
     new[:1] = 0
     np.not_equal(sorted_key[1:], sorted_key[:-1], out=new[1:], casting="unsafe")
-    ids = np.empty(len(key), dtype=np.int64)
+    del sorted_key
+    ids = np.empty(n, dtype=np.int64)
     ids[order] = np.cumsum(new, dtype=np.int64)
     return ids
 
@@ -90,7 +97,8 @@ def crease_normals(
     """
     weighted, unit = face_normals(positions, faces)
     n_corners = faces.size
-    corner_face = np.repeat(np.arange(len(faces), dtype=np.int64), 3)
+    corner_face = np.repeat(np.arange(len(faces), dtype=np.int32 if len(faces) < 2**31
+                                      else np.int64), 3)
     if crease_deg <= 0 or n_corners == 0:
         flat = _unit_rows(unit[corner_face])
         return flat.astype(np.float32), np.ones(n_corners, dtype=bool)
