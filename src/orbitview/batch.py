@@ -68,13 +68,13 @@ def render_job(job: Job) -> Result:
     """Render one mesh's views; errors come back as text, never as an exception."""
     from orbitview.headless import save_png
     from orbitview.loader import load
-    from orbitview.views import default_up_for
+    from orbitview.views import resolve_up
 
     try:
         model = load(job.source)
         offscreen = _renderer(job.size)
         offscreen.set_model(model)
-        up = default_up_for(job.source.name) if job.up == "auto" else job.up
+        up = resolve_up(job.up, job.source)
         aspect = job.size[0] / job.size[1]
         written = []
         for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up)):

@@ -182,12 +182,9 @@ def make_style(args: argparse.Namespace) -> Any:
 
 
 def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Path) -> Any:
-    from orbitview.camera import Camera
-    from orbitview.views import default_up_for, standard_orientation
+    from orbitview.views import resolve_up, start_camera
 
-    up = default_up_for(path.name) if args.up == "auto" else args.up
-    camera = Camera(orientation=standard_orientation(args.view, up))
-    return camera.fit(model.bounds, aspect=aspect)
+    return start_camera(model.bounds, args.view, resolve_up(args.up, path), aspect)
 
 
 def load_model(path: Path, args: argparse.Namespace) -> Any:
@@ -231,7 +228,7 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     """Headless turntable or tour to a video file or PNG frames."""
     from orbitview import video
     from orbitview.headless import DEFAULT_SIZE, OffscreenRenderer
-    from orbitview.views import default_up_for
+    from orbitview.views import resolve_up
 
     if args.output is None:
         raise OrbitviewError("--turntable and --tour need --output FILE",
@@ -250,9 +247,8 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     if views is not None:
         camera_path = video.CameraPath(views, loop=args.loop)
     else:
-        up = default_up_for(path.name) if args.up == "auto" else args.up
         start = _start_camera(model, args, size[0] / size[1], path)
-        camera_path = video.turntable_path(start, up)
+        camera_path = video.turntable_path(start, resolve_up(args.up, path))
     try:
         written = video.write_frames(video.render_path(offscreen, camera_path, frames),
                                      args.output, fps, frames)

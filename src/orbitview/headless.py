@@ -18,6 +18,7 @@ from orbitview.errors import ContextError
 from orbitview.loader import Model, load
 from orbitview.renderer import Renderer, RenderStyle
 from orbitview.target import AUTO, OffscreenTarget
+from orbitview.views import start_camera
 
 DEFAULT_SIZE = (1280, 720)
 
@@ -80,10 +81,9 @@ class OffscreenRenderer:
 
     def default_camera(self) -> Camera:
         """The camera that frames the current model, looking along -z."""
-        camera = Camera()
         if self.model is None:
-            return camera
-        return camera.fit(self.model.bounds, aspect=self.size[0] / self.size[1])
+            return Camera()
+        return start_camera(self.model.bounds, aspect=self.size[0] / self.size[1])
 
     def render(self, camera: Camera | None = None) -> np.ndarray:
         """One picture, shape (height, width, 3) uint8, first row at the top."""

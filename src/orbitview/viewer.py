@@ -44,7 +44,7 @@ from orbitview.manipulator import (
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.renderer import Renderer, RenderStyle
 from orbitview.target import OffscreenTarget
-from orbitview.views import default_up_for, standard_orientation, up_rotation
+from orbitview.views import resolve_up, standard_orientation, up_rotation
 
 #: Seconds a full-quality frame may take before moving frames are drawn the fast way.
 FAST_FRAME_BUDGET = 1.0 / 30.0
@@ -133,10 +133,7 @@ class Viewer(ViewerCommands):
         self.model = model
         self._summary = model.summary()
         self.renderer.set_model(model)
-        if self.up_option == "auto":
-            self.up = default_up_for(str(source)) if isinstance(source, (str, Path)) else "y"
-        else:
-            self.up = self.up_option
+        self.up = resolve_up(self.up_option, source)
         self.renderer.style.up = self.up
         home = self.fitted(Camera(orientation=standard_orientation(self.start_view, self.up)))
         inertia = self.manipulator.inertia_enabled

@@ -8,8 +8,12 @@ CAD tools) world +z is drawn upwards and the front view looks along +y.
 from __future__ import annotations
 
 import math
+import os
+from typing import Any
 
 from pyglm import glm
+
+from orbitview.camera import Camera
 
 _X = glm.vec3(1.0, 0.0, 0.0)
 _Y = glm.vec3(0.0, 1.0, 0.0)
@@ -52,3 +56,15 @@ def default_up_for(filename: str) -> str:
     """STL and 3MF files are z-up by convention (3D printing, CAD); the rest y-up."""
     lower = filename.lower()
     return "z" if lower.endswith((".stl", ".3mf")) else "y"
+
+
+def resolve_up(option: str, source: Any = None) -> str:
+    """The up axis for `--up OPTION`: "auto" follows the file's convention, else as given."""
+    if option != "auto":
+        return option
+    return default_up_for(os.fspath(source)) if isinstance(source, (str, os.PathLike)) else "y"
+
+
+def start_camera(bounds: Any, view: str = "front", up: str = "y", aspect: float = 1.0) -> Camera:
+    """A standard view that frames `bounds` (the first camera of every window and render)."""
+    return Camera(orientation=standard_orientation(view, up)).fit(bounds, aspect=aspect)
