@@ -179,3 +179,44 @@ def test_binary_stl_fast_path_matches_the_trimesh_path(data_dir, name):
                                atol=1e-5)
     np.testing.assert_allclose(np.sort(a.normals, axis=0), np.sort(b.normals, axis=0),
                                atol=1e-5)
+
+
+def _write_obj(path, vertices, faces, header="# made by a test\no sphere\ns off\n"):
+    with open(path, "w") as handle:
+        handle.write(header)
+        np.savetxt(handle, vertices, fmt="v %.6f %.6f %.6f")
+        handle.write("g surface\n")
+        np.savetxt(handle, faces + 1, fmt="f %d %d %d")
+
+
+def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
+    from orbitview import objfast
+    from orbitview.loader import from_trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    path = tmp_path / "sphere.obj"
+    _write_obj(path, sphere.vertices, sphere.faces)
+    vertices, faces = objfast.read_simple(path)
+    plain = trimesh.load(path, process=False)
+    np.testing.assert_allclose(vertices, plain.vertices, atol=1e-6)
+    np.testing.assert_array_equal(faces, plain.faces)
+    fast_model, plain_model = load(path), from_trimesh(plain, name="sphere.obj")
+    (a,), (b,) = fast_model.primitives, plain_model.primitives
+    assert a.element_count == b.element_count and len(a.positions) == len(b.positions)
+    np.testing.assert_allclose(a.normals, b.normals, atol=1e-5)
+
+
+@pytest.mark.parametrize("text", [
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",            # a quad
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",               # UVs
+    "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n",     # vertex colours
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",                    # relative indices
+    "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",  # materials
+    "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",                        # faces before vertices
+])
+def test_other_objs_take_the_trimesh_path(tmp_path, text):
+    from orbitview import objfast
+
+    path = tmp_path / "odd.obj"
+    path.write_text(text)
+    assert objfast.read_simple(path) is None

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from orbitview import stl
+from orbitview import objfast, stl
 from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.headers import check_header
@@ -28,8 +28,11 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
     if isinstance(source, (str, os.PathLike)):
         path = check_path(source)
         notes, repaired = check_header(path)
+        simple = objfast.read_simple(path) if extension(path) == "obj" else None
         if extension(path) == "stl" and stl.is_binary(path, repaired):
             model = _from_binary_stl(path, repaired, crease_deg, name or path.name)
+        elif simple is not None:
+            model = _from_arrays(*simple, crease_deg, name or path.name, path)
         else:
             model = from_trimesh(read_file(path, repaired), crease_deg, name or path.name,
                                  path)
@@ -41,6 +44,15 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
         vertices, faces = (np.asarray(a) for a in source)
         source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
     return from_trimesh(source, crease_deg, name or type(source).__name__)
+
+
+def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, name: str,
+                 path: Path) -> Model:
+    """A model from plain vertex and face arrays read by a fast path (no trimesh)."""
+    warnings: list[str] = []
+    part = _triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
+    del vertices, faces
+    return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
 
 def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: str) -> Model:
