@@ -25,7 +25,8 @@ orientation, and a switch re-anchors a drag in progress at the current pose):
   starts, so entering turntable from a rolled pose never jumps; the roll is then levelled
   lazily, shrinking by exp(-LEVEL_RATE * dragged_pixels / height). A level pose never rolls.
 Inertia (`step(dt)`) replays the release velocity (pixels/second over the last
-INERTIA_WINDOW) as a decaying drag in the current mode (arcball spins like the trackball).
+INERTIA_WINDOW, see `orbitview.inertia`) as a decaying drag in the current mode (arcball
+spins like the trackball).
 
 Each button runs idle -> pressed (press) -> tracking (first cursor event: records the start
 point, moves nothing) -> idle (release). The action of a drag is fixed at its press from
@@ -63,6 +64,11 @@ from orbitview.bindings import (  # noqa: F401  (re-exported: the manipulator's 
     mods_label,
 )
 from orbitview.camera import Camera
+from orbitview.inertia import (  # noqa: F401  (INERTIA_TAU re-exported for callers)
+    INERTIA_TAU,
+    decay_step,
+    release_velocity,
+)
 from orbitview.trackball import (
     RADIANS_PER_HEIGHT,
     arcball_point,
@@ -81,10 +87,6 @@ MAX_COORD = 1e6  #: cursor coordinates are clamped to +-this many pixels
 MAX_SIZE = 1e5  #: larger window sizes are taken for garbage and ignored
 MAX_SCROLL = 20.0  #: notches per scroll event, at most
 LEVEL_RATE = 3.0  #: turntable: roll *= exp(-rate * dragged_pixels / height)
-INERTIA_TAU = 0.3  #: seconds for the spin speed to fall by 1/e
-INERTIA_WINDOW = 0.1  #: seconds of drag history the release velocity is measured over
-INERTIA_STILL = 0.05  #: no spin when the cursor rested this long before the release
-INERTIA_STOP = 0.005  #: spin stops below this speed, in window heights per second
 
 
 class Mode(Enum):
@@ -239,7 +241,7 @@ class CameraManipulator:
         if drag is None or drag.state is not ButtonState.TRACKING:
             return
         if drag.action is Action.ROTATE and self.inertia_enabled:
-            self._spin = self._release_velocity(drag, self._now(time))
+            self._spin = release_velocity(drag.history, self._now(time), self.height)
 
     def cursor_pos(self, x: float, y: float, time: float | None = None) -> None:
         """GLFW cursor callback (window pixels, top-left origin; outside the window is fine)."""
@@ -301,14 +303,9 @@ class CameraManipulator:
         """
         if self._spin is None or not _finite(dt) or dt <= 0.0:
             return False
-        vx, vy = self._spin
-        decay = math.exp(-dt / INERTIA_TAU)
-        moved = INERTIA_TAU * (1.0 - decay)
+        (dx, dy), self._spin = decay_step(self._spin, dt, self.height)
         before = self._camera
-        self._rotate_by(vx * moved, vy * moved)
-        vx, vy = vx * decay, vy * decay
-        stopped = math.hypot(vx, vy) < INERTIA_STOP * self.height
-        self._spin = None if stopped else (vx, vy)
+        self._rotate_by(dx, dy)
         return self._camera is not before
 
     # --- internals ---------------------------------------------------------------------
@@ -353,24 +350,6 @@ class CameraManipulator:
             drag.history.clear()
             return
         drag.history.append((now, x, y))
-
-    def _release_velocity(self, drag: _Drag, now: float) -> tuple[float, float] | None:
-        """Pixels/second over the last INERTIA_WINDOW of the drag, or None if it was still."""
-        hist = drag.history
-        if len(hist) < 2 or not math.isfinite(now) or now - hist[-1][0] > INERTIA_STILL:
-            return None
-        t1, x1, y1 = hist[-1]
-        t0, x0, y0 = next(h for h in hist if h[0] >= t1 - INERTIA_WINDOW)
-        if t1 - t0 < 1e-3:
-            return None
-        vx, vy = (x1 - x0) / (t1 - t0), (y1 - y0) / (t1 - t0)
-        limit = 10.0 * self.height  # at most ten window heights per second
-        speed = math.hypot(vx, vy)
-        if speed < INERTIA_STOP * self.height:
-            return None
-        if speed > limit:
-            vx, vy = vx * limit / speed, vy * limit / speed
-        return vx, vy
 
     def _drag_to(self, drag: _Drag, x: float, y: float) -> None:
         step = 2.0 * max(self.width, self.height)  # one event moves at most this far
