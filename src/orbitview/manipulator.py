@@ -194,6 +194,11 @@ class CameraManipulator:
         drag = self._drags.get(button)
         return drag.state if drag else ButtonState.IDLE
 
+    def drag_action(self, button: int) -> Action | None:
+        """What the drag of `button` does (fixed at its press), or None when it is up."""
+        drag = self._drags.get(button)
+        return drag.action if drag else None
+
     def take_changed(self) -> bool:
         """True once after any change of the camera (events, inertia, reset)."""
         changed, self._changed = self._changed, False

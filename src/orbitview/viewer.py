@@ -21,7 +21,6 @@ from pyglm import glm
 from orbitview import keys
 from orbitview.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.background import BackgroundWork
-from orbitview.bindings import _BUTTON_INPUTS
 from orbitview.bookmarks import BookmarkFile
 from orbitview.camera import Camera
 from orbitview.commands import ViewerCommands
@@ -39,7 +38,6 @@ from orbitview.manipulator import (
     RIGHT,
     Action,
     CameraManipulator,
-    binding_for,
 )
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.renderer import Renderer, RenderStyle
@@ -100,7 +98,6 @@ class Viewer(ViewerCommands):
         self._last_frame_fast = False
         self.interacting = False
         self._last_click: tuple[float, float, float] | None = None
-        self._drag_actions: dict[int, Action] = {}
         self._cursor = (0.0, 0.0)
         self.commands: dict[str, Callable[[], None]] = self._command_table()
 
@@ -281,10 +278,8 @@ class Viewer(ViewerCommands):
                 return
             if button == LEFT:
                 self._last_click = (now, *self._cursor)
-            if button in _BUTTON_INPUTS:
-                self._drag_actions[button] = binding_for(_BUTTON_INPUTS[button], mods)
         elif action == RELEASE:
-            action_name = self._drag_actions.pop(button, None)
+            action_name = self.manipulator.drag_action(button)
         self.manipulator.mouse_button(button, action, mods, now)
         self.interacting = any(self.manipulator.button_state(b).name != "IDLE"
                                for b in (LEFT, RIGHT, MIDDLE))
