@@ -142,10 +142,10 @@ def test_png_pattern_writes_numbered_frames(tmp_path):
 
 @pytest.mark.egl
 def test_tour_from_a_views_file(tmp_path):
-    from orbitview.video import save_views
+    from orbitview.bookmarks import write_views
 
     views = tmp_path / "views.json"
-    save_views(views, tour_views())
+    write_views(views, tour_views())
     out = tmp_path / "tour_%02d.png"
     result = orbitview(str(DATA / "bunny.ply"), "--tour", str(views), "--frames", "7",
                        "--output", str(out), "--size", "64x48", "--loop")

@@ -1,9 +1,10 @@
-"""The bookmarks file (`--views FILE`): saved views that survive a restart.
+"""The views file (`--views FILE`, `--tour FILE`): saved cameras that survive a restart.
 
 Format: a JSON list whose entry i is bookmark slot i + 1 (F1 is the first entry, F9 the
 ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing empty slots are left
-out. The same file feeds `--tour` (empty slots skipped). It is read at start and rewritten
-(atomically) whenever a bookmark is saved; a file that cannot be read is never overwritten.
+out. The window reads it at start and rewrites it (atomically) whenever a bookmark is
+saved, and never overwrites a file it could not read; `--tour` plays its views in order,
+empty slots skipped. `read_views` and `write_views` are the one reader and writer.
 """
 
 from __future__ import annotations
@@ -11,16 +12,47 @@ from __future__ import annotations
 import json
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from orbitview.camera import Camera
-from orbitview.errors import format_error, warn
+from orbitview.errors import OrbitviewError, format_error, warn
 
 SLOTS = range(1, 10)
 
 
+def read_views(path: Path) -> list[Camera | None]:
+    """The cameras of a views file, None for empty slots; `OrbitviewError` if it is bad."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise OrbitviewError(f"cannot read the views file: {exc.strerror or exc}", path,
+                             "check the path") from exc
+    except ValueError as exc:
+        raise OrbitviewError(f"the views file is not valid JSON: {exc}", path,
+                             "it must be a list of camera objects") from exc
+    if not isinstance(data, list):
+        raise OrbitviewError("the views file must hold a JSON list of cameras", path,
+                             "save bookmarks in the window with --views FILE to make one")
+    try:
+        return [None if item is None else Camera.from_dict(item) for item in data]
+    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+        raise OrbitviewError(f"a view in the file is not a camera: {exc}", path,
+                             "each entry needs target, distance and orientation") from exc
+
+
+def write_views(path: Path, views: Sequence[Camera | None]) -> None:
+    """Write a views file atomically: a reader never sees half of it."""
+    path = Path(path)
+    text = json.dumps([None if v is None else v.to_dict() for v in views], indent=2)
+    temporary = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary.write_text(text + "\n", encoding="utf-8")
+    os.replace(temporary, path)
+
+
 class BookmarkFile:
-    """Reads and writes one bookmarks file; `None` as path means bookmarks in memory only."""
+    """The window's bookmarks file; `None` as path means bookmarks in memory only."""
 
     def __init__(self, path: Path | None) -> None:
         self.path = Path(path) if path is not None else None
@@ -31,32 +63,23 @@ class BookmarkFile:
         if self.path is None or not self.path.exists():
             return {}
         try:
-            data = json.loads(self.path.read_text(encoding="utf-8"))
-            if not isinstance(data, list):
-                raise ValueError("expected a JSON list of cameras")
-            bookmarks = {slot: Camera.from_dict(entry)
-                         for slot, entry in zip(SLOTS, data) if entry is not None}
-        except (OSError, ValueError, TypeError, KeyError, AttributeError) as error:
+            views = read_views(self.path)
+        except OrbitviewError as error:
             self.writable = False
-            print(format_error(f"{self.path}: cannot read the bookmarks: {error} "
+            print(format_error(f"{self.path}: cannot read the bookmarks: {error.message} "
                                "(it is left as it is; saved views are not written)"),
                   file=sys.stderr)
             return {}
-        if len(data) > len(SLOTS):
+        if len(views) > len(SLOTS):
             warn(f"only the first {len(SLOTS)} views are bookmarks", self.path)
-        return bookmarks
+        return {slot: camera for slot, camera in zip(SLOTS, views) if camera is not None}
 
     def save(self, bookmarks: dict[int, Camera]) -> None:
         if self.path is None or not self.writable:
             return
         last = max(bookmarks, default=0)
-        data = [bookmarks[slot].to_dict() if slot in bookmarks else None
-                for slot in range(1, last + 1)]
-        temporary = self.path.with_name(self.path.name + ".tmp")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            temporary.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-            os.replace(temporary, self.path)
+            write_views(self.path, [bookmarks.get(slot) for slot in range(1, last + 1)])
         except OSError as error:
             print(format_error(f"{self.path}: cannot save the bookmarks: {error}"),
                   file=sys.stderr)

@@ -7,11 +7,10 @@ when complete, so Ctrl-C leaves no file; numbered PNGs are each written whole.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ from typing import Any
 import numpy as np
 from pyglm import glm
 
+from orbitview.bookmarks import read_views
 from orbitview.camera import Camera
 from orbitview.errors import OrbitviewError
 from orbitview.tour import CameraPath
@@ -39,35 +39,12 @@ def turntable_path(start: Camera, up: str = "y") -> CameraPath:
 
 
 def load_views(path: Path) -> list[Camera]:
-    """Cameras from a views file: a JSON list of `Camera.to_dict()` objects."""
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise OrbitviewError(f"cannot read the views file: {exc.strerror or exc}", path,
-                             "check the path") from exc
-    except ValueError as exc:
-        raise OrbitviewError(f"the views file is not valid JSON: {exc}", path,
-                             "it must be a list of camera objects") from exc
-    if not isinstance(data, list) or not data:
-        raise OrbitviewError("the views file must hold a non-empty JSON list of cameras", path,
-                             "save bookmarks in the window with --views FILE to make one")
-    try:
-        views = [Camera.from_dict(item) for item in data if item is not None]  # null: empty
-    except (TypeError, ValueError, AttributeError) as exc:
-        raise OrbitviewError(f"a view in the file is not a camera: {exc}", path,
-                             "each entry needs target, distance and orientation") from exc
+    """The views of a views file (see bookmarks.py) in order, empty slots skipped."""
+    views = [v for v in read_views(path) if v is not None]
     if not views:
         raise OrbitviewError("the views file holds only empty slots", path,
                              "save bookmarks in the window with Ctrl+F1-F9 first")
     return views
-
-
-def save_views(path: Path, cameras: Sequence[Camera]) -> None:
-    """Write cameras as a views file (the format `load_views` and `--tour` read)."""
-    text = json.dumps([c.to_dict() for c in cameras], indent=2)
-    tmp = Path(path).with_name(Path(path).name + ".tmp")
-    tmp.write_text(text + "\n", encoding="utf-8")
-    os.replace(tmp, path)
 
 
 # --- writers -------------------------------------------------------------------------
