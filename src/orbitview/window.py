@@ -221,7 +221,8 @@ def run(paths: list[Path], args: argparse.Namespace) -> int:
         raise _no_display_error("no display (DISPLAY is not set)")
     from orbitview.loader import check_path
 
-    check_path(paths[0]) if len(paths) == 1 else None
+    if len(paths) == 1:  # a lone missing or unreadable file fails before a window opens
+        check_path(paths[0])
     window = Window(list(paths), size=args.size or DEFAULT_SIZE, **_options(args))
     return window.run()
 
