@@ -30,9 +30,10 @@ def test_sphere_is_smooth_and_keeps_one_vertex_per_position():
 
 def test_crease_angle_controls_splitting():
     box = trimesh.creation.box()
-    smooth, _ = crease_normals(box.vertices, box.faces, crease_deg=180.0)
+    pid = position_ids(box.vertices)[box.faces.ravel()]
+    smooth = crease_normals(box.vertices, box.faces, crease_deg=180.0).per_corner(pid)
     assert len(np.unique(np.round(smooth, 5), axis=0)) == 8  # one normal per corner
-    flat, _ = crease_normals(box.vertices, box.faces, crease_deg=0.0)
+    flat = crease_normals(box.vertices, box.faces, crease_deg=0.0).per_corner(pid)
     assert len(np.unique(np.round(flat, 5), axis=0)) == 6
 
 
@@ -41,15 +42,13 @@ def test_crease_angle_controls_splitting():
 def test_fast_crease_normals_equal_the_exhaustive_pairwise_ones(data_dir, name):
     mesh = trimesh.load(data_dir / name, process=False)
     vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    fast, sharp = crease_normals(vertices, faces, 35.0)
-    ids = position_ids(vertices)
+    pid = position_ids(vertices)[faces.ravel()]
+    normals = crease_normals(vertices, faces, 35.0)
     weighted, unit = face_normals(vertices, faces)
-    every = np.arange(faces.size)
-    exact = _pairwise(every, ids[faces.ravel()], np.repeat(np.arange(len(faces)), 3),
-                      weighted, unit, 35.0)
-    np.testing.assert_allclose(fast, exact, atol=1e-5)
+    exact = _pairwise(np.arange(faces.size), pid, weighted, unit, 35.0)
+    np.testing.assert_allclose(normals.per_corner(pid), exact, atol=1e-5)
     if name == "bunny.ply":
-        assert sharp.mean() < 0.5  # most of a scan takes the fast path
+        assert len(normals.sharp) < 0.5 * faces.size  # most of a scan takes the fast path
 
 
 def test_triangle_soup_is_smoothed_across_duplicate_vertices():
@@ -220,3 +219,19 @@ def test_other_objs_take_the_trimesh_path(tmp_path, text):
     path = tmp_path / "odd.obj"
     path.write_text(text)
     assert objfast.read_simple(path) is None
+
+
+@pytest.mark.parametrize("index_bits", [None, 60, 63])
+def test_position_ids_group_exactly_equal_positions(index_bits):
+    """Same grouping as np.unique, also when few hash bits are left beside the index
+    (many runs of one hash holding several positions)."""
+    rng = np.random.default_rng(7)
+    distinct = rng.normal(size=(700, 3)).astype(np.float32)
+    distinct[1] = distinct[0] * [1, 1, -1]  # differs from row 0 in one sign bit only
+    distinct[2] = [0.0, 0.0, 0.0]
+    positions = distinct[rng.integers(0, len(distinct), 6000)]
+    positions[:5] = [-0.0, 0.0, -0.0]  # the same place as row 2
+    ids = position_ids(positions, index_bits=index_bits)
+    _, expected = np.unique(positions + np.float32(0.0), axis=0, return_inverse=True)
+    assert ids.min() == 0 and ids.max() == expected.max()  # dense
+    assert len(set(zip(ids.tolist(), expected.ravel().tolist()))) == expected.max() + 1

@@ -20,7 +20,7 @@ from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.headers import check_header
 from orbitview.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
-from orbitview.normals import DEFAULT_CREASE_DEG, crease_normals, position_ids
+from orbitview.normals import DEFAULT_CREASE_DEG, CreaseNormals, crease_normals, position_ids
 
 
 def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
@@ -57,19 +57,38 @@ def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, nam
 
 def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: str) -> Model:
     """The fast path for the most common big file: numpy reads the triangles directly,
-    without importing trimesh (half a second) or building its mesh object."""
-    warnings: list[str] = []
+    without importing trimesh (half a second) or building its mesh object, and they are
+    centred and welded in place: no second copy of a big mesh."""
     try:
-        triangles = stl.read_binary(path, data)
-        vertices = triangles.reshape(-1, 3)
-        faces = np.arange(len(vertices), dtype=np.int32 if len(vertices) < 2**31 else
-                          np.int64).reshape(-1, 3)
-        part = _triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
-        del triangles, vertices, faces  # the part holds them; it frees them when converted
-        return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
+        vertices = stl.read_binary(path, data).reshape(-1, 3)
+        lo, hi = _column_bounds(vertices)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
+            faces = np.arange(len(vertices)).reshape(-1, 3)
+            return _from_arrays(vertices, faces, crease_deg, name, path)
+        # A float32 offset makes the float32 subtraction exact-rounded, as float64 would be.
+        offset = _frame(lo.astype(np.float64), hi.astype(np.float64), path, path)
+        offset = offset.astype(np.float32)
+        vertices -= offset
+        for axis in np.flatnonzero(offset == 0):
+            vertices[:, axis] += np.float32(0.0)  # -0.0 -> +0.0, so equal positions weld
+        surface = _surface(vertices, None, {"base_color": DEFAULT_COLOR}, crease_deg)
+        bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
+        return Model([surface], bounds, offset.astype(np.float64), name, [])
     except MemoryError:
         raise LoadError("too large to load into memory", path,
                         "try a smaller or decimated copy") from None
+
+
+def _column_bounds(vertices: np.ndarray, fold: int = 1024) -> tuple[np.ndarray, np.ndarray]:
+    """Per-axis minimum and maximum of (n, 3) rows (NaN if any is NaN; inf if empty).
+
+    numpy reduces rows of 3 slowly, so `fold` rows are first laid side by side.
+    """
+    whole = len(vertices) - len(vertices) % fold
+    parts = [vertices[:whole].reshape(-1, 3 * fold), vertices[whole:]]
+    lo = np.min([p.min(axis=0, initial=np.inf).reshape(-1, 3).min(axis=0) for p in parts], 0)
+    hi = np.max([p.max(axis=0, initial=-np.inf).reshape(-1, 3).max(axis=0) for p in parts], 0)
+    return lo, hi
 
 
 __all__ = ["DEFAULT_COLOR", "LINES", "POINTS", "TRIANGLES", "WHITE", "Model", "Primitive",
@@ -165,12 +184,21 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
     finite = [p["positions"] for p in parts if len(p["positions"])]
     if not finite and any("non-finite" in w for w in warnings):
         raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
-    if not finite:
+    lo = np.min([[p[:, a].min() for a in range(3)] for p in finite] or [[np.inf] * 3], axis=0)
+    hi = np.max([[p[:, a].max() for a in range(3)] for p in finite] or [[-np.inf] * 3], axis=0)
+    offset = _frame(lo, hi, path, where)
+    del finite  # let each part's world-space arrays go as soon as it is converted
+    primitives = [_primitive(part, offset, crease_deg) for part in parts]
+    bounds = np.array([lo - offset, hi - offset])
+    return Model([p for p in primitives if p is not None], bounds, offset, name, warnings)
+
+
+def _frame(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> np.ndarray:
+    """The centre to subtract, once the bounds show there is something drawable."""
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         ext = extension(path) if path is not None else ""
         raise LoadError("contains no geometry to draw", where, _NO_GEOMETRY_HINTS.get(
             ext, "the file is empty or holds only materials, cameras or metadata"))
-    lo = np.min([[p[:, a].min() for a in range(3)] for p in finite], axis=0)
-    hi = np.max([[p[:, a].max() for a in range(3)] for p in finite], axis=0)
     with np.errstate(over="ignore", invalid="ignore"):
         extent = hi - lo
     if not np.isfinite(extent).all() or extent.max() > 1e37:
@@ -179,11 +207,7 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
     if np.all(extent <= np.maximum(np.abs(lo), np.abs(hi)) * 1e-12):
         raise LoadError("all geometry is at a single point, there is nothing to frame", where,
                         "check the file's units and contents")
-    offset = lo / 2.0 + hi / 2.0
-    del finite  # let each part's world-space arrays go as soon as it is converted
-    primitives = [_primitive(part, offset, crease_deg) for part in parts]
-    bounds = np.array([lo - offset, hi - offset])
-    return Model([p for p in primitives if p is not None], bounds, offset, name, warnings)
+    return lo / 2.0 + hi / 2.0
 
 
 def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
@@ -349,26 +373,29 @@ def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive |
                          base_color=DEFAULT_COLOR if colors is None else WHITE)
     vertices = _centred_float32(part.pop("vertices"), offset)
     part.pop("positions", None)  # the world-space copy is not needed any more: free it
-    faces = part["faces"]
     vertices += np.float32(0.0)  # -0.0 -> +0.0, so equal positions have equal bits
+    return _surface(vertices, part["faces"], part, crease_deg)
+
+
+def _surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
+             crease_deg: float) -> Primitive:
+    """The triangles primitive: crease normals, and vertices shared wherever they can be.
+
+    `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
+    """
     ids = position_ids(vertices, copy=False)
-    # Normals do not depend on scale; a power-of-two rescale (exact, and undone below)
-    # keeps areas in float32 range for parts measured in light years or in nanometres.
-    extent = float(np.abs(vertices).max()) or 1.0
-    scale = np.float32(2.0 ** -np.ceil(np.log2(extent)))
-    vertices *= scale
-    normals, sharp = crease_normals(vertices, faces, crease_deg, ids)
-    vertices /= scale
-    corner_vertex = faces.ravel()
+    normals = crease_normals(vertices, faces, crease_deg, ids)
+    pid = ids if faces is None else ids[faces.ravel()]
+    del ids
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.
     has_own_attributes = part.get("uvs") is not None or part.get("vertex_colors") is not None
-    weld = corner_vertex if has_own_attributes else ids[corner_vertex]
+    corner_vertex = faces.ravel() if faces is not None else None
+    weld = corner_vertex if has_own_attributes else pid
     face_colors = part.get("face_colors")
-    if face_colors is not None:  # a vertex between two colours is two vertices
-        sharp = np.ones(len(corner_vertex), dtype=bool)
-    representative, indices = _share_vertices(weld, normals, sharp, face_colors)
-    source = corner_vertex[representative]
+    representative, indices, gpu_normals = _share_vertices(weld, pid, normals, face_colors)
+    del pid, weld, normals
+    source = representative if corner_vertex is None else corner_vertex[representative]
     colors = None
     if part.get("vertex_colors") is not None:
         colors = part["vertex_colors"][source]
@@ -379,7 +406,7 @@ def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive |
         TRIANGLES,
         positions=vertices[source],
         indices=indices,
-        normals=normals[representative],
+        normals=gpu_normals,
         colors=colors,
         uvs=None if uvs is None else uvs[source].astype(np.float32),
         texture=part.get("texture"),
@@ -398,26 +425,41 @@ def _centred_float32(vertices: np.ndarray, offset: np.ndarray,
     return out
 
 
-def _share_vertices(weld: np.ndarray, normals: np.ndarray, sharp: np.ndarray,
-                    face_colors: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """Merge corners into GPU vertices: (one corner index per vertex, index buffer).
+def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
+                    face_colors: np.ndarray | None,
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge corners into GPU vertices: (one corner per vertex, index buffer, normals).
 
     Smooth corners share one vertex per `weld` key; split (sharp) corners share only with
     corners of the same key, normal and face colour.
     """
     n = len(weld)
-    indices = np.empty(n, dtype=np.int64)
-    smooth = np.flatnonzero(~sharp)
-    used = np.zeros(int(weld.max()) + 1 if n else 0, dtype=bool)
-    used[weld[smooth]] = True
-    compact = np.cumsum(used) - 1
-    indices[smooth] = compact[weld[smooth]]
-    n_smooth = int(used.sum())
-    representative = np.empty(n_smooth, dtype=np.int64)
-    representative[compact[weld[smooth]]] = smooth
-    split = np.flatnonzero(sharp)
+    split, split_normals = normals.sharp, normals.sharp_normals
+    if face_colors is not None:  # a vertex between two colours is two vertices
+        split, split_normals = np.arange(n), normals.per_corner(pid)
+    smooth_corners, smooth_weld = None, weld
     if len(split):
-        columns = [weld[split].astype(np.uint32)[:, None], normals[split].view(np.uint32)]
+        smooth = np.ones(n, dtype=bool)
+        smooth[split] = False
+        smooth_corners = np.flatnonzero(smooth)
+        smooth_weld = weld[smooth_corners]
+    used = np.zeros(int(weld.max()) + 1 if n else 0, dtype=bool)
+    used[smooth_weld] = True
+    n_smooth = int(np.count_nonzero(used))
+    if n_smooth < len(used):  # number the used keys 0, 1, 2, ...
+        smooth_weld = (np.cumsum(used, dtype=np.int64) - 1)[smooth_weld]
+    del used
+    indices = np.empty(n, dtype=np.uint32)
+    representative = np.empty(n_smooth, dtype=np.int64)
+    if smooth_corners is None:  # every corner is smooth: the usual case for big meshes
+        indices[:] = smooth_weld
+        representative[smooth_weld] = np.arange(n)
+    else:
+        indices[smooth_corners] = smooth_weld
+        representative[smooth_weld] = smooth_corners
+    gpu_normals = normals.vertex[pid[representative]] if n_smooth else np.zeros((0, 3), "f4")
+    if len(split):
+        columns = [weld[split].astype(np.uint32)[:, None], split_normals.view(np.uint32)]
         if face_colors is not None:
             columns.append(face_colors.view(np.uint32).reshape(-1)[split // 3][:, None])
         key = np.ascontiguousarray(np.hstack(columns))
@@ -425,4 +467,5 @@ def _share_vertices(weld: np.ndarray, normals: np.ndarray, sharp: np.ndarray,
         _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
         indices[split] = n_smooth + inverse.ravel()
         representative = np.concatenate([representative, split[first]])
-    return representative, indices.astype(np.uint32)
+        gpu_normals = np.concatenate([gpu_normals, split_normals[first]])
+    return representative, indices, gpu_normals

@@ -1,4 +1,4 @@
-"""Vertex normals with a crease angle, vectorised with numpy.
+"""Welding by position and vertex normals with a crease angle, vectorised with numpy.
 
 Scans want smooth normals, CAD parts want their sharp edges kept. The usual answer is
 a crease angle: at each corner of each triangle, average the normals of the triangles
@@ -13,9 +13,15 @@ On a scan that is nearly every vertex; on a CAD part, only those along its edges
 
 Vertices are matched by position, not by index, so that seams of UV maps or of files
 that store a triangle soup (STL) do not show up as dark lines.
+
+Big meshes are the reason for the style: every pass works in place or on one face-sized
+column at a time, because on the virtual machines these run on, touching fresh memory
+costs more than the arithmetic done in it.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,107 +32,277 @@ DEFAULT_CREASE_DEG = 35.0
 #: comparing every pair of their corners would cost their degree squared.
 MAX_GROUP = 48
 
+_U64 = np.uint64
+#: Elements per chunk for passes that need not see a whole big array at once.
+CHUNK = 1 << 18
+#: A position's three coordinates as one record: gathering records (`np.take`) is several
+#: times faster than fancy-indexing rows of an (n, 3) array.
+_XYZ_BITS = np.dtype([("x", "<u4"), ("y", "<u4"), ("z", "<u4")])
+_XYZ = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
 
 
-def face_normals(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Area-weighted face normals (cross products) and their unit versions."""
-    tri = positions[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    length = np.sqrt(np.einsum("ij,ij->i", cross, cross))[:, None]
-    unit = np.divide(cross, length, out=np.zeros_like(cross), where=length > 0)
-    return cross, unit
+@dataclass
+class CreaseNormals:
+    """Normals for every corner of a mesh, stored the compact way.
+
+    A corner takes its vertex's smooth normal, `vertex[pid[corner]]`, unless it is one of
+    the `sharp` corners, whose own normals are `sharp_normals` (same order).
+    """
+
+    vertex: np.ndarray  # (number of position ids, 3) float32
+    sharp: np.ndarray  # (k,) int64 corner indices, increasing
+    sharp_normals: np.ndarray  # (k, 3) float32
+
+    def per_corner(self, pid: np.ndarray) -> np.ndarray:
+        """(corners, 3) float32: every corner's normal spelled out (for small meshes)."""
+        if len(self.sharp) == len(pid):  # flat: every corner has its own
+            return self.sharp_normals.copy()
+        normals = self.vertex[pid]
+        normals[self.sharp] = self.sharp_normals
+        return normals
 
 
-def _mix(h: np.ndarray) -> np.ndarray:
-    """splitmix64's finaliser: every input bit reaches every output bit."""
-    h = h ^ (h >> np.uint64(30))
-    h *= np.uint64(0xBF58476D1CE4E5B9)
-    h ^= h >> np.uint64(27)
-    h *= np.uint64(0x94D049BB133111EB)
-    return h ^ (h >> np.uint64(31))
+def _corner_ids(ids: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
+    """Position id of every corner; `faces=None` means the vertices are a triangle soup."""
+    return ids if faces is None else ids[faces.ravel()]
 
 
-def position_ids(positions: np.ndarray, copy: bool = True) -> np.ndarray:
+def face_normals(positions: np.ndarray, faces: np.ndarray | None,
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Area-weighted face normals (cross products, float32) and their unit versions.
+
+    The coordinates are first scaled by a power of two (exact) so that parts measured in
+    light years or in nanometres keep their cross products inside float32's range.
+    """
+    n_faces = len(positions) // 3 if faces is None else len(faces)
+    extent = max(float(np.max(positions, initial=0.0)), -float(np.min(positions, initial=0.0)))
+    scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
+    weighted = np.empty((n_faces, 3), dtype=np.float32)
+    unit = np.empty((n_faces, 3), dtype=np.float32)
+    soup = positions.reshape(-1, 3, 3) if faces is None else None
+    for part in _chunks(n_faces, 1 << 16):
+        tri = soup[part] if soup is not None else positions[faces[part]]
+        # (corner, axis, face): each coordinate a contiguous row, for fast arithmetic
+        tri = np.ascontiguousarray(tri.transpose(1, 2, 0), dtype=np.float32)
+        tri *= scale
+        edge1, edge2 = tri[1] - tri[0], tri[2] - tri[0]
+        cross = np.empty_like(edge1)
+        for axis in range(3):
+            a, b = (axis + 1) % 3, (axis + 2) % 3
+            np.multiply(edge1[a], edge2[b], out=cross[axis])
+            cross[axis] -= edge1[b] * edge2[a]
+        length = np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
+        weighted[part] = cross.T
+        unit[part] = np.divide(cross, length, out=np.zeros_like(cross), where=length > 0).T
+    return weighted, unit
+
+
+def _mix(h: np.ndarray, scratch: np.ndarray) -> None:
+    """splitmix64's finaliser, in place: every input bit reaches every output bit."""
+    for shift, multiplier in ((30, 0xBF58476D1CE4E5B9), (27, 0x94D049BB133111EB)):
+        np.right_shift(h, _U64(shift), out=scratch)
+        h ^= scratch
+        h *= _U64(multiplier)
+    np.right_shift(h, _U64(31), out=scratch)
+    h ^= scratch
+
+
+def _chunks(n: int, size: int = CHUNK) -> list[slice]:
+    return [slice(start, min(start + size, n)) for start in range(0, n, size)]
+
+
+def position_ids(positions: np.ndarray, copy: bool = True, *,
+                 index_bits: int | None = None) -> np.ndarray:
     """One id per distinct position (as float32): vertices at the same place share an id.
 
-    Sorts one 64-bit hash of each position's 96 bits instead of whole rows (a third of
-    the time of `np.unique(axis=0)`). Two different positions share a hash with odds of
-    about n^2 / 2^65: one in ten million for a 2-million-vertex mesh. `copy=False` says
-    the caller's float32 array has no -0.0 in it (saving a copy of a big mesh).
+    Ids are dense (0 to distinct positions - 1), numbered in order of first use, and
+    exact: equal ids mean equal bits.
+    The grouping sorts a 64-bit hash of each position with the vertex's index packed into
+    its low bits: a plain integer sort (vectorised, about 8x faster than the argsort it
+    replaces). Neighbours in that order are then compared bit for bit. The few runs where
+    different positions share the hash's top bits are sorted out one by one.
+    `copy=False` says the caller's float32 array has no -0.0 in it (saving a copy of a big
+    mesh). `index_bits` is for tests: more of them leave fewer hash bits, and more such runs.
     """
-    exact = np.ascontiguousarray(positions, dtype=np.float32)
+    exact = np.ascontiguousarray(positions, dtype=np.float32).reshape(-1, 3)
     if copy:
         exact = exact + np.float32(0.0)  # -0.0 -> +0.0
-    bits = exact.view(np.uint32).reshape(-1, 3)
-    xy = np.ascontiguousarray(bits[:, :2]).view(np.uint64).ravel()
-    with np.errstate(over="ignore"):
-        key = _mix(_mix(xy) ^ bits[:, 2].astype(np.uint64))
-    del xy
-    order = np.argsort(key)
-    sorted_key = key[order]
-    del key
-    n = len(sorted_key)
-    new = np.empty(n, dtype=np.int32)
-    new[:1] = 0
-    np.not_equal(sorted_key[1:], sorted_key[:-1], out=new[1:], casting="unsafe")
-    del sorted_key
-    ids = np.empty(n, dtype=np.int64)
-    ids[order] = np.cumsum(new, dtype=np.int64)
+    bits = exact.view(np.uint32)
+    n = len(bits)
+    id_type = np.int32 if n < 2**31 else np.int64
+    if n == 0:
+        return np.zeros(0, dtype=id_type)
+    shift = index_bits or max((n - 1).bit_length(), 1)
+    key = _hash_with_index(bits, shift)
+    key.sort()
+    run_starts = _run_starts(key, shift)
+    key &= _U64((1 << shift) - 1)
+    order = key.view(np.int64)
+    new = _position_changes(bits, order, run_starts)
+    mixed = np.flatnonzero(new & ~run_starts)
+    if len(mixed):
+        _sort_mixed_runs(order, new, np.flatnonzero(run_starts), mixed, bits)
+    del run_starts
+    numbers = _first_use_numbers(order[new], id_type)
+    ids = np.empty(n, dtype=id_type)
+    count = 0
+    for part in _chunks(n):  # ids[order] = each entry's number, a chunk at a time
+        rank = np.cumsum(new[part], dtype=id_type)
+        rank += count - 1
+        count = int(rank[-1]) + 1
+        ids[order[part]] = numbers[rank]
     return ids
 
 
+def _hash_with_index(bits: np.ndarray, shift: int) -> np.ndarray:
+    """For each (x, y, z) bits row, the top 64 - `shift` bits of its hash, then its index.
+
+    Computed a cache-sized chunk at a time, so the mixing passes stay in cache and only
+    the result touches fresh memory.
+    """
+    n = len(bits)
+    xy = np.ndarray((n,), dtype=_U64, buffer=bits, strides=(12,))  # x and y bits as one
+    key = np.empty(n, dtype=_U64)
+    scratch = np.empty(min(n, CHUNK), dtype=_U64)
+    index = np.arange(min(n, CHUNK), dtype=_U64)
+    with np.errstate(over="ignore"):
+        for part in _chunks(n):
+            h, tmp = key[part], scratch[:part.stop - part.start]
+            h[:] = xy[part]
+            _mix(h, tmp)
+            tmp[:] = bits[part, 2]
+            h ^= tmp
+            _mix(h, tmp)
+            h >>= _U64(shift)
+            h <<= _U64(shift)
+            np.add(index[:len(h)], _U64(part.start), out=tmp)
+            h |= tmp
+    return key
+
+
+def _run_starts(key: np.ndarray, shift: int) -> np.ndarray:
+    """Where the top bits of the sorted `key` change (True for the first entry)."""
+    starts = np.empty(len(key), dtype=bool)
+    starts[0] = True
+    for part in _chunks(len(key) - 1):
+        changed = np.bitwise_xor(key[part.start + 1:part.stop + 1], key[part])
+        np.greater_equal(changed, _U64(1 << shift), out=starts[part.start + 1:part.stop + 1])
+    return starts
+
+
+def _position_changes(bits: np.ndarray, order: np.ndarray, run_starts: np.ndarray,
+                      ) -> np.ndarray:
+    """True where the position in `order` differs from the one before it, bit for bit."""
+    records = bits.view(_XYZ_BITS).ravel()
+    new = run_starts.copy()
+    for part in _chunks(len(order)):
+        window = slice(max(part.start - 1, 0), part.stop)  # one row of overlap
+        rows = np.take(records, order[window])
+        changed = new[part.start + 1 if part.start == 0 else part.start:part.stop]
+        for axis in "xyz":
+            column = rows[axis]
+            changed |= column[1:] != column[:-1]
+    return new
+
+
+def _first_use_numbers(first_use: np.ndarray, id_type: type) -> np.ndarray:
+    """New numbers for positions whose first vertices are `first_use`: 0 for the position
+    used first, and so on. Hash order scatters neighbours all over the vertex buffer;
+    first-use order keeps them near, and llvmpipe draws a 4M-triangle soup 35% faster."""
+    count = len(first_use)
+    rank_bits = max((count - 1).bit_length(), 1)
+    if int(first_use.max()).bit_length() + rank_bits > 64:
+        by_first_use = np.argsort(first_use)
+    else:  # pack each rank beside its first use, and sort plain integers (fast)
+        packed = first_use.astype(_U64) << _U64(rank_bits)
+        packed |= np.arange(count, dtype=_U64)
+        packed.sort()
+        by_first_use = (packed & _U64((1 << rank_bits) - 1)).astype(np.intp)
+    numbers = np.empty(count, dtype=id_type)
+    numbers[by_first_use] = np.arange(count, dtype=id_type)
+    return numbers
+
+
+def _sort_mixed_runs(order: np.ndarray, new: np.ndarray, run_starts: np.ndarray,
+                     mixed: np.ndarray, bits: np.ndarray) -> None:
+    """Within each run of equal top hash bits that holds several positions, sort the
+    vertices by position so that equal positions are neighbours (in place)."""
+    bounds = np.r_[run_starts, len(order)]
+    for run in np.unique(np.searchsorted(run_starts, mixed, side="right") - 1):
+        start, stop = bounds[run], bounds[run + 1]
+        members = order[start:stop]
+        rows = bits[members]
+        by_position = np.lexsort(rows.T[::-1])
+        order[start:stop] = members[by_position]
+        rows = rows[by_position]
+        new[start + 1:stop] = (rows[1:] != rows[:-1]).any(axis=1)
+
+
 def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
-    length = np.linalg.norm(vectors, axis=1, keepdims=True)
-    if fallback is None:
-        fallback = np.broadcast_to(np.array([0.0, 0.0, 1.0]), vectors.shape)
+    """Rows scaled to length 1; rows of length 0 become `fallback`'s (default +z)."""
     with np.errstate(invalid="ignore", over="ignore"):
-        scaled = vectors / np.maximum(length, 1e-30)
-    return np.where(length > 1e-30, scaled, fallback)
+        length = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))[:, None]
+        good = length > 1e-30
+        unit = np.divide(vectors, length, out=np.empty_like(vectors), where=good)
+    bad = np.flatnonzero(~good[:, 0])
+    if len(bad):
+        unit[bad] = (0.0, 0.0, 1.0) if fallback is None else fallback[bad]
+    return unit
 
 
 def crease_normals(
-    positions: np.ndarray, faces: np.ndarray, crease_deg: float = DEFAULT_CREASE_DEG,
+    positions: np.ndarray, faces: np.ndarray | None, crease_deg: float = DEFAULT_CREASE_DEG,
     ids: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals for every corner of every face, and which corners are split.
+) -> CreaseNormals:
+    """Unit normals for every corner of every face (see `CreaseNormals`).
 
-    Returns (normals (len(faces) * 3, 3) float32, sharp (len(faces) * 3,) bool): corners
-    not marked sharp carry their vertex's smooth normal, so they can share one vertex.
+    `faces=None` means `positions` is a triangle soup: corner i is vertex i.
     `crease_deg >= 180` gives fully smooth normals, `crease_deg <= 0` flat ones. `ids`
     are the `position_ids` of the vertices, if the caller has them already.
     """
     weighted, unit = face_normals(positions, faces)
-    n_corners = faces.size
-    corner_face = np.repeat(np.arange(len(faces), dtype=np.int32 if len(faces) < 2**31
-                                      else np.int64), 3)
-    if crease_deg <= 0 or n_corners == 0:
-        flat = _unit_rows(unit[corner_face])
-        return flat.astype(np.float32), np.ones(n_corners, dtype=bool)
+    n_faces = len(unit)
+    if crease_deg <= 0 or n_faces == 0:
+        flat = _unit_rows(np.repeat(unit, 3, axis=0)).astype(np.float32)
+        return CreaseNormals(np.zeros((0, 3), np.float32), np.arange(3 * n_faces), flat)
 
-    pid = (position_ids(positions) if ids is None else ids)[faces.ravel()]
+    pid = _corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
-    summed = np.stack([np.bincount(pid, np.repeat(weighted[:, a], 3), n_ids)
-                       for a in range(3)], axis=1)
+    corner_pids = [pid[k::3].astype(np.intp) for k in range(3)]  # one face-sized column each
+    summed = np.zeros((n_ids, 3))
+    weights = np.empty(n_faces)
+    for axis in range(3):
+        np.copyto(weights, weighted[:, axis])
+        for column in corner_pids:
+            summed[:, axis] += np.bincount(column, weights, n_ids)
+    del weights
     vertex_normal = _unit_rows(summed).astype(np.float32)
-    normals = vertex_normal[pid]
+    del summed
+    no_sharp = CreaseNormals(vertex_normal, np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
     if crease_deg >= 180.0:
-        return normals, np.zeros(n_corners, dtype=bool)
+        return no_sharp
 
-    deviation = np.einsum("fkj,fj->fk", normals.reshape(-1, 3, 3), unit).ravel()
-    has_area = np.repeat(np.einsum("ij,ij->i", unit, unit) > 0, 3)
-    bent = has_area & (deviation < np.cos(np.radians(crease_deg) / 2.0) - 1e-7)
+    limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
     sharp_vertex = np.zeros(n_ids, dtype=bool)
-    sharp_vertex[pid[bent]] = True
-    sharp = sharp_vertex[pid]
-    if sharp.any():
-        corners = np.flatnonzero(sharp)
-        normals[corners] = _pairwise(corners, pid[corners], corner_face, weighted, unit,
-                                     crease_deg)
-    return normals, sharp
+    records = vertex_normal.view(_XYZ).ravel()
+    for part in _chunks(n_faces):
+        face_unit = unit[part]
+        has_area = np.einsum("ij,ij->i", face_unit, face_unit) > 0
+        for column in corner_pids:
+            corner_pid = column[part]
+            normal = np.take(records, corner_pid).view(np.float32).reshape(-1, 3)
+            bent = has_area & (np.einsum("ij,ij->i", normal, face_unit) < limit)
+            sharp_vertex[corner_pid[bent]] = True
+    del corner_pids
+    if not sharp_vertex.any():
+        return no_sharp
+    corners = np.flatnonzero(sharp_vertex[pid])
+    sharp_normals = _pairwise(corners, pid[corners], weighted, unit, crease_deg)
+    return CreaseNormals(vertex_normal, corners, sharp_normals.astype(np.float32))
 
 
-def _pairwise(corners: np.ndarray, pid: np.ndarray, corner_face: np.ndarray,
-              weighted: np.ndarray, unit: np.ndarray, crease_deg: float) -> np.ndarray:
+def _pairwise(corners: np.ndarray, pid: np.ndarray, weighted: np.ndarray, unit: np.ndarray,
+              crease_deg: float) -> np.ndarray:
     """Exact crease normals for `corners` (all corners of some vertices): for each, the sum
     of the faces at its vertex within `crease_deg` of its own face."""
     n = len(corners)
@@ -144,7 +320,7 @@ def _pairwise(corners: np.ndarray, pid: np.ndarray, corner_face: np.ndarray,
     first_pair = np.cumsum(pair_counts) - pair_counts
     right = start_of[left] + np.arange(left.size) - np.repeat(first_pair, pair_counts)
 
-    face = corner_face[corners[order]]
+    face = corners[order] // 3
     left_face, right_face = face[left], face[right]
     cos_limit = np.cos(np.radians(crease_deg))
     keep = np.einsum("ij,ij->i", unit[left_face], unit[right_face]) >= cos_limit - 1e-9

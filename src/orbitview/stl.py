@@ -94,14 +94,24 @@ def is_binary(path: Path, data: bytes | None = None) -> bool:
         struct.unpack_from("<I", head, 80)[0])
 
 
-def read_binary(path: Path, data: bytes | None = None) -> np.ndarray:
-    """The triangles of a binary STL as an (n, 3, 3) float32 array, read in one go."""
+def read_binary(path: Path, data: bytes | None = None,
+                chunk: int = 1 << 18) -> np.ndarray:
+    """The triangles of a binary STL as an (n, 3, 3) float32 array.
+
+    Read `chunk` records at a time, so that the 50-byte records (a third bigger than the
+    vertices) are never all in memory beside the vertices.
+    """
     if data is not None:
         count = struct.unpack_from("<I", data, 80)[0]
         records = np.frombuffer(data, dtype=_RECORD, count=count, offset=HEADER_BYTES)
-    else:
-        with open(path, "rb") as handle:
-            handle.seek(80)
-            count = struct.unpack("<I", handle.read(4))[0]
-            records = np.fromfile(handle, dtype=_RECORD, count=count)
-    return np.ascontiguousarray(records["vertices"])
+        return np.ascontiguousarray(records["vertices"])
+    with open(path, "rb") as handle:
+        handle.seek(80)
+        count = struct.unpack("<I", handle.read(4))[0]
+        triangles = np.empty((count, 3, 3), dtype=np.float32)
+        for start in range(0, count, chunk):
+            records = np.fromfile(handle, dtype=_RECORD, count=min(chunk, count - start))
+            triangles[start:start + len(records)] = records["vertices"]
+            if len(records) < min(chunk, count - start):
+                return triangles[:start + len(records)]  # the file shrank while reading
+    return triangles
