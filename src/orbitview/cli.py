@@ -271,9 +271,27 @@ def run_window(paths: list[Path], args: argparse.Namespace) -> int:
     return window.run(paths, args)
 
 
+def use_one_malloc_arena() -> None:
+    """Have glibc serve every thread from one malloc arena (M_ARENA_MAX = 1).
+
+    The loader splits big meshes into chunks for two threads; with an arena per thread,
+    each thread's scratch memory is fresh memory, and on virtual machines touching fresh
+    pages costs more than the work done in them (a 4M-triangle STL: 2.57 s against 2.17 s
+    and 591 against 526 MiB). Only the CLI does this: it owns its process. No-op off glibc.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import contextlib
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None).mallopt(-8, 1)  # M_ARENA_MAX from <malloc.h>
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `orbitview`; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    use_one_malloc_arena()
     if argv[:1] == ["render"] and not Path("render").exists():
         return _guarded(lambda: _batch(argv[1:]), debug="--debug" in argv)
     args = build_parser().parse_args(argv)

@@ -21,6 +21,9 @@ costs more than the arithmetic done in it.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +38,8 @@ MAX_GROUP = 48
 _U64 = np.uint64
 #: Elements per chunk for passes that need not see a whole big array at once.
 CHUNK = 1 << 18
+#: Threads for chunked passes over big meshes.
+THREADS = min(4, os.cpu_count() or 1)
 #: A position's three coordinates as one record: gathering records (`np.take`) is several
 #: times faster than fancy-indexing rows of an (n, 3) array.
 _XYZ_BITS = np.dtype([("x", "<u4"), ("y", "<u4"), ("z", "<u4")])
@@ -80,7 +85,8 @@ def face_normals(positions: np.ndarray, faces: np.ndarray | None,
     weighted = np.empty((n_faces, 3), dtype=np.float32)
     unit = np.empty((n_faces, 3), dtype=np.float32)
     soup = positions.reshape(-1, 3, 3) if faces is None else None
-    for part in _chunks(n_faces, 1 << 16):
+
+    def normals_of(part: slice) -> None:
         tri = soup[part] if soup is not None else positions[faces[part]]
         # (corner, axis, face): each coordinate a contiguous row, for fast arithmetic
         tri = np.ascontiguousarray(tri.transpose(1, 2, 0), dtype=np.float32)
@@ -93,7 +99,10 @@ def face_normals(positions: np.ndarray, faces: np.ndarray | None,
             cross[axis] -= edge1[b] * edge2[a]
         length = np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
         weighted[part] = cross.T
-        unit[part] = np.divide(cross, length, out=np.zeros_like(cross), where=length > 0).T
+        length[length == 0] = 1.0  # a degenerate face's cross product is 0: its unit too
+        unit[part] = (cross / length).T
+
+    _each_chunk(normals_of, n_faces, 1 << 16)
     return weighted, unit
 
 
@@ -109,6 +118,22 @@ def _mix(h: np.ndarray, scratch: np.ndarray) -> None:
 
 def _chunks(n: int, size: int = CHUNK) -> list[slice]:
     return [slice(start, min(start + size, n)) for start in range(0, n, size)]
+
+
+def _each_chunk(work: Callable[[slice], None], n: int, size: int = CHUNK) -> None:
+    """`work(part)` for every chunk of range(n), on two threads when there are many.
+
+    numpy lets go of the GIL inside its loops, so chunks of independent work (the writes
+    of two chunks never overlap) run on both cores of a small machine at once.
+    """
+    parts = _chunks(n, size)
+    if len(parts) < 4:
+        for part in parts:
+            work(part)
+        return
+    with ThreadPoolExecutor(THREADS) as pool:
+        for _ in pool.map(work, parts):
+            pass
 
 
 def position_ids(positions: np.ndarray, copy: bool = True, *,
@@ -145,12 +170,15 @@ def position_ids(positions: np.ndarray, copy: bool = True, *,
     del run_starts
     numbers = _first_use_numbers(order[new], id_type)
     ids = np.empty(n, dtype=id_type)
-    count = 0
-    for part in _chunks(n):  # ids[order] = each entry's number, a chunk at a time
+    parts = _chunks(n)
+    before = np.cumsum([0] + [np.count_nonzero(new[part]) for part in parts])
+
+    def number(part: slice) -> None:  # ids[order] = each entry's number
         rank = np.cumsum(new[part], dtype=id_type)
-        rank += count - 1
-        count = int(rank[-1]) + 1
+        rank += id_type(before[part.start // CHUNK] - 1)
         ids[order[part]] = numbers[rank]
+
+    _each_chunk(number, n)
     return ids
 
 
@@ -163,20 +191,22 @@ def _hash_with_index(bits: np.ndarray, shift: int) -> np.ndarray:
     n = len(bits)
     xy = np.ndarray((n,), dtype=_U64, buffer=bits, strides=(12,))  # x and y bits as one
     key = np.empty(n, dtype=_U64)
-    scratch = np.empty(min(n, CHUNK), dtype=_U64)
     index = np.arange(min(n, CHUNK), dtype=_U64)
-    with np.errstate(over="ignore"):
-        for part in _chunks(n):
-            h, tmp = key[part], scratch[:part.stop - part.start]
+
+    def hash_of(part: slice) -> None:
+        h, tmp = key[part], np.empty(part.stop - part.start, dtype=_U64)
+        with np.errstate(over="ignore"):
             h[:] = xy[part]
             _mix(h, tmp)
             tmp[:] = bits[part, 2]
             h ^= tmp
             _mix(h, tmp)
-            h >>= _U64(shift)
-            h <<= _U64(shift)
-            np.add(index[:len(h)], _U64(part.start), out=tmp)
-            h |= tmp
+        h >>= _U64(shift)
+        h <<= _U64(shift)
+        np.add(index[:len(h)], _U64(part.start), out=tmp)
+        h |= tmp
+
+    _each_chunk(hash_of, n)
     return key
 
 
@@ -184,9 +214,12 @@ def _run_starts(key: np.ndarray, shift: int) -> np.ndarray:
     """Where the top bits of the sorted `key` change (True for the first entry)."""
     starts = np.empty(len(key), dtype=bool)
     starts[0] = True
-    for part in _chunks(len(key) - 1):
+
+    def starts_in(part: slice) -> None:
         changed = np.bitwise_xor(key[part.start + 1:part.stop + 1], key[part])
         np.greater_equal(changed, _U64(1 << shift), out=starts[part.start + 1:part.stop + 1])
+
+    _each_chunk(starts_in, len(key) - 1)
     return starts
 
 
@@ -195,13 +228,16 @@ def _position_changes(bits: np.ndarray, order: np.ndarray, run_starts: np.ndarra
     """True where the position in `order` differs from the one before it, bit for bit."""
     records = bits.view(_XYZ_BITS).ravel()
     new = run_starts.copy()
-    for part in _chunks(len(order)):
+
+    def changes_in(part: slice) -> None:
         window = slice(max(part.start - 1, 0), part.stop)  # one row of overlap
         rows = np.take(records, order[window])
         changed = new[part.start + 1 if part.start == 0 else part.start:part.stop]
         for axis in "xyz":
             column = rows[axis]
             changed |= column[1:] != column[:-1]
+
+    _each_chunk(changes_in, len(order))
     return new
 
 
@@ -241,10 +277,11 @@ def _sort_mixed_runs(order: np.ndarray, new: np.ndarray, run_starts: np.ndarray,
 def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     """Rows scaled to length 1; rows of length 0 become `fallback`'s (default +z)."""
     with np.errstate(invalid="ignore", over="ignore"):
-        length = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))[:, None]
-        good = length > 1e-30
-        unit = np.divide(vectors, length, out=np.empty_like(vectors), where=good)
-    bad = np.flatnonzero(~good[:, 0])
+        length = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
+    bad = np.flatnonzero(~(length > 1e-30))
+    length[bad] = 1.0
+    unit = np.empty(vectors.shape)
+    np.divide(vectors, length[:, None], out=unit)
     if len(bad):
         unit[bad] = (0.0, 0.0, 1.0) if fallback is None else fallback[bad]
     return unit
@@ -269,15 +306,17 @@ def crease_normals(
     pid = _corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
     corner_pids = [pid[k::3].astype(np.intp) for k in range(3)]  # one face-sized column each
-    summed = np.zeros((n_ids, 3))
-    weights = np.empty(n_faces)
-    for axis in range(3):
-        np.copyto(weights, weighted[:, axis])
+    sums = np.zeros((3, n_ids))
+
+    def sum_axis(axis: int) -> None:
+        weights = weighted[:, axis].astype(np.float64)
         for column in corner_pids:
-            summed[:, axis] += np.bincount(column, weights, n_ids)
-    del weights
-    vertex_normal = _unit_rows(summed).astype(np.float32)
-    del summed
+            sums[axis] += np.bincount(column, weights, n_ids)
+
+    with ThreadPoolExecutor(THREADS) as pool:
+        list(pool.map(sum_axis, range(3)))
+    vertex_normal = _unit_rows(sums.T).astype(np.float32)
+
     no_sharp = CreaseNormals(vertex_normal, np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
     if crease_deg >= 180.0:
         return no_sharp
@@ -285,7 +324,8 @@ def crease_normals(
     limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
     sharp_vertex = np.zeros(n_ids, dtype=bool)
     records = vertex_normal.view(_XYZ).ravel()
-    for part in _chunks(n_faces):
+
+    def find_bent(part: slice) -> None:  # threads only ever write True: no lost updates
         face_unit = unit[part]
         has_area = np.einsum("ij,ij->i", face_unit, face_unit) > 0
         for column in corner_pids:
@@ -293,7 +333,9 @@ def crease_normals(
             normal = np.take(records, corner_pid).view(np.float32).reshape(-1, 3)
             bent = has_area & (np.einsum("ij,ij->i", normal, face_unit) < limit)
             sharp_vertex[corner_pid[bent]] = True
-    del corner_pids
+
+    _each_chunk(find_bent, n_faces)
+    corner_pids.clear()
     if not sharp_vertex.any():
         return no_sharp
     corners = np.flatnonzero(sharp_vertex[pid])
