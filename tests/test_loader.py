@@ -235,3 +235,11 @@ def test_position_ids_group_exactly_equal_positions(index_bits):
     _, expected = np.unique(positions + np.float32(0.0), axis=0, return_inverse=True)
     assert ids.min() == 0 and ids.max() == expected.max()  # dense
     assert len(set(zip(ids.tolist(), expected.ravel().tolist()))) == expected.max() + 1
+
+
+def test_obj_fast_path_leaves_unparsable_numbers_to_trimesh(tmp_path):
+    path = tmp_path / "stray_sign.obj"
+    path.write_bytes(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 +")
+    from orbitview import objfast
+
+    assert objfast.read_simple(path) is None

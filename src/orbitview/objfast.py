@@ -9,6 +9,7 @@ goes through trimesh as usual, so the fast path never reads a file differently.
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +30,12 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     n_vertices, n_faces = body.count(b"v"), body.count(b"f")
     if n_vertices == 0 or n_faces == 0 or body.rfind(b"v") > body.find(b"f"):
         return None  # the fast path needs every vertex before the first face
-    numbers = np.fromstring(body.translate(_KEYWORDS_TO_SPACES), sep=" ")
+    try:
+        with warnings.catch_warnings():  # older numpy warns where newer raises
+            warnings.simplefilter("error", DeprecationWarning)
+            numbers = np.fromstring(body.translate(_KEYWORDS_TO_SPACES), sep=" ")
+    except (ValueError, DeprecationWarning):
+        return None  # a stray sign or dot: trimesh reads (or explains) the file
     if len(numbers) != 3 * (n_vertices + n_faces):
         return None  # a vertex with colours, or a face that is not a triangle
     vertices = numbers[: 3 * n_vertices].reshape(-1, 3)
