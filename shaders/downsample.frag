@@ -1,17 +1,10 @@
 #version 330 core
-// Supersampling resolve: each output pixel is the mean of a factor x factor block.
+// Supersampling resolve (2x2): a bilinear fetch at the corner the four source pixels under
+// an output pixel share weighs each by exactly 1/4, so one fetch gives their mean.
 uniform sampler2D u_source;
-uniform int u_factor;
 
 out vec4 frag_color;
 
 void main() {
-    ivec2 base = ivec2(gl_FragCoord.xy) * u_factor;
-    vec4 sum = vec4(0.0);
-    for (int y = 0; y < u_factor; ++y) {
-        for (int x = 0; x < u_factor; ++x) {
-            sum += texelFetch(u_source, base + ivec2(x, y), 0);
-        }
-    }
-    frag_color = sum / float(u_factor * u_factor);
+    frag_color = texture(u_source, gl_FragCoord.xy * 2.0 / vec2(textureSize(u_source, 0)));
 }

@@ -2,18 +2,20 @@
 // Blinn-Phong with a headlight, a fill light and a sky/ground ambient, computed in
 // linear light and written gamma-encoded. Normals that face away from the eye are
 // flipped, so open meshes and files with inconsistent winding are lit on both sides.
-uniform vec4 u_base_color;      // sRGB, 0..1
-uniform bool u_use_vertex_color;
-uniform bool u_use_texture;
+uniform vec3 u_albedo;          // the base colour, linear (converted once on the CPU)
 uniform bool u_flat;            // facet normals from screen-space derivatives
 uniform bool u_orthographic;
-uniform sampler2D u_texture;
 uniform vec4 u_override_color;  // a > 0: draw this colour unlit (wireframe overlay)
 
 in vec3 v_eye_pos;
 in vec3 v_normal;
+#ifdef VERTEX_COLOR
 in vec4 v_color;
+#endif
+#ifdef TEXTURE
+uniform sampler2D u_texture;
 in vec2 v_uv;
+#endif
 
 out vec4 frag_color;
 
@@ -21,10 +23,23 @@ vec3 to_linear(vec3 srgb) {
     return mix(srgb / 12.92, pow((srgb + 0.055) / 1.055, vec3(2.4)), step(0.04045, srgb));
 }
 
+// The sRGB curve from three square roots instead of a pow (cheap on software GL; at most
+// 0.25/255 off the exact curve).
 vec3 to_srgb(vec3 linear) {
     linear = clamp(linear, 0.0, 1.0);
-    return mix(linear * 12.92, 1.055 * pow(linear, vec3(1.0 / 2.4)) - 0.055,
-               step(0.0031308, linear));
+    vec3 s1 = sqrt(linear);
+    vec3 s2 = sqrt(s1);
+    vec3 s3 = sqrt(s2);
+    vec3 curve = 0.662002687 * s1 + 0.684122060 * s2 - 0.323583601 * s3 - 0.0225411470 * linear;
+    return mix(linear * 12.92, curve, step(0.0031308, linear));
+}
+
+float pow48(float x) {  // x^48 by squaring: the specular lobe without a pow
+    float x4 = x * x;
+    x4 *= x4;
+    float x16 = x4 * x4;
+    x16 *= x16;
+    return x16 * x16 * x16;
 }
 
 void main() {
@@ -32,9 +47,13 @@ void main() {
         frag_color = vec4(u_override_color.rgb, 1.0);
         return;
     }
-    vec3 albedo = to_linear(u_base_color.rgb);
-    if (u_use_vertex_color) albedo *= to_linear(v_color.rgb);
-    if (u_use_texture) albedo *= to_linear(texture(u_texture, v_uv).rgb);
+    vec3 albedo = u_albedo;
+#ifdef VERTEX_COLOR
+    albedo *= to_linear(v_color.rgb);
+#endif
+#ifdef TEXTURE
+    albedo *= to_linear(texture(u_texture, v_uv).rgb);
+#endif
 
     vec3 n = u_flat ? cross(dFdx(v_eye_pos), dFdy(v_eye_pos)) : v_normal;
     n = length(n) > 0.0 ? normalize(n) : vec3(0.0, 0.0, 1.0);
@@ -46,7 +65,7 @@ void main() {
     float key = max(dot(n, key_dir), 0.0);
     float fill = max(dot(n, fill_dir), 0.0);
     vec3 half_vec = normalize(key_dir + to_eye);
-    float spec = key > 0.0 ? pow(max(dot(n, half_vec), 0.0), 48.0) : 0.0;
+    float spec = key > 0.0 ? pow48(max(dot(n, half_vec), 0.0)) : 0.0;
     float sky = 0.5 + 0.5 * n.y;
     vec3 ambient = mix(vec3(0.06, 0.055, 0.05), vec3(0.13, 0.14, 0.16), sky);
 

@@ -4,21 +4,30 @@
 uniform mat4 u_view;
 uniform mat4 u_proj;
 
+// Compiled once per kind of surface (renderer.py adds the #defines): on software GL a
+// branch not taken costs as much as one taken, so what a surface lacks is left out.
 in vec3 in_position;
 in vec3 in_normal;   // packed as unsigned bytes: 0..1 maps to -1..1
-in vec4 in_color;
-in vec2 in_uv;
-
 out vec3 v_eye_pos;
 out vec3 v_normal;
+#ifdef VERTEX_COLOR
+in vec4 in_color;
 out vec4 v_color;
+#endif
+#ifdef TEXTURE
+in vec2 in_uv;
 out vec2 v_uv;
+#endif
 
 void main() {
     vec4 eye = u_view * vec4(in_position, 1.0);
     v_eye_pos = eye.xyz;
     v_normal = mat3(u_view) * (in_normal * 2.0 - 1.0);
+#ifdef VERTEX_COLOR
     v_color = in_color;
+#endif
+#ifdef TEXTURE
     v_uv = in_uv;
+#endif
     gl_Position = u_proj * eye;
 }

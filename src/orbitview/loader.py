@@ -425,6 +425,13 @@ def _centred_float32(vertices: np.ndarray, offset: np.ndarray,
     return out
 
 
+def _as_indices(numbers: np.ndarray) -> np.ndarray:
+    """An index buffer (uint32) of non-negative `numbers`, without a copy when int32."""
+    if numbers.dtype == np.int32:
+        return numbers.view(np.uint32)
+    return numbers.astype(np.uint32)
+
+
 def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
                     face_colors: np.ndarray | None,
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -449,12 +456,14 @@ def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
     if n_smooth < len(used):  # number the used keys 0, 1, 2, ...
         smooth_weld = (np.cumsum(used, dtype=np.int64) - 1)[smooth_weld]
     del used
-    indices = np.empty(n, dtype=np.uint32)
     representative = np.empty(n_smooth, dtype=np.int64)
     if smooth_corners is None:  # every corner is smooth: the usual case for big meshes
-        indices[:] = smooth_weld
-        representative[smooth_weld] = np.arange(n)
+        indices = _as_indices(smooth_weld)
+        for start in range(0, n, 1 << 20):  # a chunk at a time: no corner-sized arange
+            stop = min(start + (1 << 20), n)
+            representative[smooth_weld[start:stop]] = np.arange(start, stop)
     else:
+        indices = np.empty(n, dtype=np.uint32)
         indices[smooth_corners] = smooth_weld
         representative[smooth_weld] = smooth_corners
     gpu_normals = normals.vertex[pid[representative]] if n_smooth else np.zeros((0, 3), "f4")

@@ -287,6 +287,19 @@ def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.nd
     return unit
 
 
+def _unit_columns(sums: np.ndarray) -> np.ndarray:
+    """(3, n) sums of normals -> (n, 3) float32 unit rows (+z where a sum is 0), written
+    straight into the result: no full-size temporaries for a big mesh."""
+    length = np.sqrt(sums[0] * sums[0] + sums[1] * sums[1] + sums[2] * sums[2])
+    bad = np.flatnonzero(~(length > 1e-30))
+    length[bad] = 1.0
+    unit = np.empty((sums.shape[1], 3), dtype=np.float32)
+    for axis in range(3):
+        np.divide(sums[axis], length, out=unit[:, axis], casting="same_kind")
+    unit[bad] = (0.0, 0.0, 1.0)
+    return unit
+
+
 def crease_normals(
     positions: np.ndarray, faces: np.ndarray | None, crease_deg: float = DEFAULT_CREASE_DEG,
     ids: np.ndarray | None = None,
@@ -315,7 +328,7 @@ def crease_normals(
 
     with ThreadPoolExecutor(THREADS) as pool:
         list(pool.map(sum_axis, range(3)))
-    vertex_normal = _unit_rows(sums.T).astype(np.float32)
+    vertex_normal = _unit_columns(sums)
 
     no_sharp = CreaseNormals(vertex_normal, np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
     if crease_deg >= 180.0:

@@ -45,6 +45,19 @@ class RenderStyle:
         return replace(self, background_top=color, background_bottom=color)
 
 
+def with_defines(source: str, defines: tuple[str, ...]) -> str:
+    """GLSL `source` with `#define NAME` lines after its #version line."""
+    if not defines:
+        return source
+    version, _, rest = source.partition("\n")
+    return "\n".join([version, *(f"#define {name}" for name in defines), rest])
+
+
+def srgb_to_linear(value: float) -> float:
+    """One sRGB channel (0..1) in linear light, as the shaders light in."""
+    return value / 12.92 if value <= 0.04045 else ((value + 0.055) / 1.055) ** 2.4
+
+
 def pack_normals(normals: np.ndarray) -> np.ndarray:
     """Unit normals -> 4 unsigned bytes each (x, y, z, pad): 4 bytes instead of 12."""
     packed = np.empty((len(normals), 4), dtype=np.uint8)
@@ -58,11 +71,17 @@ class _GpuPrimitive:
     """The GPU side of one `Primitive`: its vertex array and what the shader needs."""
 
     mode: str
+    program: moderngl.Program
     vao: moderngl.VertexArray
     resources: list[Any] = field(default_factory=list)
     texture: moderngl.Texture | None = None
-    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  # sRGB
     vertex_colors: bool = False
+
+    @property
+    def albedo(self) -> tuple[float, float, float]:
+        """The base colour in linear light, for the lit surface shader."""
+        return tuple(srgb_to_linear(c) for c in self.base_color[:3])  # type: ignore
 
     def release(self) -> None:
         for resource in [self.vao, *self.resources]:
@@ -74,7 +93,7 @@ class Renderer:
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
-        self.mesh_program = self._program("mesh")
+        self._mesh_programs: dict[tuple[bool, bool], moderngl.Program] = {}
         self.unlit_program = self._program("unlit")
         self.background_program = self._program("background")
         self.background_vao = ctx.vertex_array(self.background_program, [])
@@ -86,9 +105,21 @@ class Renderer:
         #: Draw the reduced level of detail (set by the window while the camera moves).
         self.reduced_detail = False
 
-    def _program(self, name: str) -> moderngl.Program:
-        return self.ctx.program(vertex_shader=shader_source(f"{name}.vert"),
-                                fragment_shader=shader_source(f"{name}.frag"))
+    def _program(self, name: str, defines: tuple[str, ...] = ()) -> moderngl.Program:
+        return self.ctx.program(vertex_shader=with_defines(shader_source(f"{name}.vert"), defines),
+                                fragment_shader=with_defines(shader_source(f"{name}.frag"),
+                                                             defines))
+
+    def mesh_program(self, vertex_colors: bool = False, texture: bool = False,
+                     ) -> moderngl.Program:
+        """The surface shader for a primitive with (or without) vertex colours and a
+        texture, compiled on first use: untaken branches cost time on software GL."""
+        key = (vertex_colors, texture)
+        if key not in self._mesh_programs:
+            defines = tuple(name for name, wanted in zip(("VERTEX_COLOR", "TEXTURE"), key)
+                            if wanted)
+            self._mesh_programs[key] = self._program("mesh", defines)
+        return self._mesh_programs[key]
 
     # --- uploading ------------------------------------------------------------------
     def set_model(self, model: Model | None) -> None:
@@ -115,7 +146,9 @@ class Renderer:
     def _upload(self, primitive: Primitive) -> _GpuPrimitive:
         ctx = self.ctx
         is_surface = primitive.mode == TRIANGLES
-        program = self.mesh_program if is_surface else self.unlit_program
+        textured = is_surface and primitive.texture is not None and primitive.uvs is not None
+        program = (self.mesh_program(primitive.colors is not None, textured) if is_surface
+                   else self.unlit_program)
         buffers = [(ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
                     "3f4", "in_position")]
         if is_surface:
@@ -127,7 +160,7 @@ class Renderer:
             buffers.append((ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")),
                             "4f1", "in_color"))
         texture = None
-        if is_surface and primitive.texture is not None and primitive.uvs is not None:
+        if textured:
             buffers.append((ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")),
                             "2f4", "in_uv"))
             image = primitive.texture
@@ -146,7 +179,7 @@ class Renderer:
             resources.append(index_buffer)
         if texture is not None:
             resources.append(texture)
-        return _GpuPrimitive(primitive.mode, vao, resources, texture,
+        return _GpuPrimitive(primitive.mode, program, vao, resources, texture,
                              tuple(c / 255.0 for c in primitive.base_color),
                              primitive.colors is not None)
 
@@ -182,11 +215,12 @@ class Renderer:
             ctx.enable(moderngl.CULL_FACE)
         else:
             ctx.disable(moderngl.CULL_FACE)
-        for program in (self.mesh_program, self.unlit_program):
+        for program in (*self._mesh_programs.values(), self.unlit_program):
             program["u_view"].write(view)
             program["u_proj"].write(projection)
-        self.mesh_program["u_orthographic"] = camera.projection == ORTHOGRAPHIC
-        self.mesh_program["u_flat"] = self.style.flat_shading
+        for program in self._mesh_programs.values():
+            program["u_orthographic"] = camera.projection == ORTHOGRAPHIC
+            program["u_flat"] = self.style.flat_shading
         self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
         use_reduced = self.reduced_detail and self._gpu_reduced
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
@@ -226,10 +260,8 @@ class Renderer:
 
     def _draw(self, gpu: _GpuPrimitive) -> None:
         if gpu.mode == TRIANGLES:
-            program = self.mesh_program
-            program["u_base_color"] = gpu.base_color
-            program["u_use_vertex_color"] = gpu.vertex_colors
-            program["u_use_texture"] = gpu.texture is not None
+            program = gpu.program
+            program["u_albedo"] = gpu.albedo
             program["u_override_color"] = (0.0, 0.0, 0.0, 0.0)
             if gpu.texture is not None:
                 gpu.texture.use(0)
@@ -254,9 +286,10 @@ class Renderer:
         """Free every GPU object this renderer made (the context stays the caller's)."""
         self.set_model(None)
         self.overlays.release()
-        for obj in (self.background_vao, self.mesh_program, self.unlit_program,
+        for obj in (self.background_vao, *self._mesh_programs.values(), self.unlit_program,
                     self.background_program):
             obj.release()
+        self._mesh_programs.clear()
 
 
 __all__ = ["LINES", "POINTS", "TRIANGLES", "RenderStyle", "Renderer"]

@@ -22,7 +22,7 @@ from orbitview.resources import shader_source
 
 AUTO, MULTISAMPLE, SUPERSAMPLE, NONE = "auto", "msaa", "ssaa", "none"
 MSAA_SAMPLES = 4
-SSAA_FACTOR = 2
+SSAA_FACTOR = 2  # shaders/downsample.frag resolves exactly this factor
 _SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swiftshader", "software")
 
 
@@ -78,6 +78,7 @@ class OffscreenTarget:
             self._objects += [self.framebuffer, color, depth]
         elif mode == SUPERSAMPLE:
             self._texture = ctx.texture(self.render_size, 4)
+            self._texture.filter = (moderngl.LINEAR, moderngl.LINEAR)  # the resolve needs it
             depth = ctx.depth_renderbuffer(self.render_size)
             self.framebuffer = ctx.framebuffer([self._texture], depth)
             self._objects += [self.framebuffer, self._texture, depth]
@@ -116,7 +117,6 @@ class OffscreenTarget:
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         self._texture.use(0)
         self._program["u_source"] = 0
-        self._program["u_factor"] = self.pixel_scale
         self._vao.render(moderngl.TRIANGLES, vertices=3)
 
     def read(self) -> np.ndarray:
