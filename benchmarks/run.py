@@ -95,7 +95,8 @@ ORBITVIEW_MANY = textwrap.dedent("""
     import sys, time, math
     from pyglm import glm
     from orbitview import Camera, OffscreenRenderer
-    r = OffscreenRenderer((512, 512)); model = r.set_model(sys.argv[1]); n = int(sys.argv[2])
+    r = OffscreenRenderer((512, 512), antialias=sys.argv[3])
+    model = r.set_model(sys.argv[1]); n = int(sys.argv[2])
     base = Camera().fit(model.bounds); r.render(base)
     t = time.perf_counter()
     for k in range(n):
@@ -211,13 +212,19 @@ def phases(mesh: Path) -> None:
 
 def render_many(mesh: Path, views: int, peer: str, tmp: Path) -> None:
     ours_script = script(tmp, "many_with_orbitview.py", ORBITVIEW_MANY)
-    ours = float(subprocess.check_output([sys.executable, ours_script, str(mesh), str(views)]))
-    rows = [["orbitview OffscreenRenderer", f"{ours:.1f}", "1.00x"]]
+    rows = []
+    for antialias, label in (("auto", "orbitview OffscreenRenderer (2x2 supersampling)"),
+                             ("none", "orbitview OffscreenRenderer, antialias='none'")):
+        rate = float(subprocess.check_output([sys.executable, ours_script, str(mesh),
+                                              str(views), antialias]))
+        rows.append([label, rate])
     if has_modules(peer, "pyrender"):
         theirs_script = script(tmp, "many_with_pyrender.py", PYRENDER_MANY)
         theirs = float(subprocess.check_output([peer, theirs_script, str(mesh), str(views)]))
-        rows.append(["pyrender OffscreenRenderer", f"{theirs:.1f}", f"{theirs / ours:.2f}x"])
-        rows[0][2] = f"{ours / theirs:.2f}x pyrender"
+        rows = [[label, f"{rate:.1f}", f"{rate / theirs:.2f}x pyrender"] for label, rate in rows]
+        rows.append(["pyrender OffscreenRenderer (4x MSAA)", f"{theirs:.1f}", "1.00x"])
+    else:
+        rows = [[label, f"{rate:.1f}", ""] for label, rate in rows]
     print_table(f"Render many: {views} views of {mesh.name} at 512x512", ["renderer",
                 "views/s", "ratio"], rows)
 

@@ -139,3 +139,41 @@ def test_open_mesh_is_lit_from_behind_too(fresh):
                         .fit(model.bounds))
     centre_front, centre_back = front[110, 100].astype(int), back[110, 100].astype(int)
     assert centre_back.mean() > 0.8 * centre_front.mean() > 60  # not a black back side
+
+
+def _binary_stl(path, triangles: np.ndarray) -> None:
+    records = np.zeros(len(triangles), dtype=[("normal", "<f4", (3,)),
+                                              ("vertices", "<f4", (3, 3)),
+                                              ("attribute", "<u2")])
+    records["vertices"] = triangles
+    with open(path, "wb") as handle:
+        handle.write(b"\0" * 80 + np.uint32(len(triangles)).tobytes() + records.tobytes())
+
+
+@pytest.mark.parametrize("shift", [0.0, 1e6])
+def test_binary_stl_fast_path_renders_the_trimesh_picture(fresh, data_dir, tmp_path, shift):
+    """The numpy STL reader, in-place centring and the chunked weld draw what the plain
+    trimesh path draws: the same pixels, near the origin and far from it."""
+    from orbitview.loader import from_trimesh
+
+    bunny = trimesh.load(data_dir / "bunny.ply")
+    soup = bunny.vertices[bunny.faces].astype(np.float32) + np.float32(shift)
+    path = tmp_path / "bunny.stl"
+    _binary_stl(path, soup)
+    fresh.resize((320, 240))
+    images = []
+    for model in (load(path), from_trimesh(trimesh.load(path, process=False), name="b.stl")):
+        fresh.set_model(model)
+        images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
+    assert foreground(fresh, images[0]).mean() > 0.1  # the bunny is there
+    diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
+    assert (diff > 24).mean() < 0.001
+
+
+def test_gpu_buffers_hold_16_bytes_a_vertex_and_4_an_index(fresh, data_dir):
+    fresh.set_model(data_dir / "bunny.ply")
+    (gpu,) = fresh.renderer._gpu
+    (primitive,) = fresh.model.primitives
+    sizes = sorted(buffer.size for buffer in gpu.resources)
+    vertices, corners = len(primitive.positions), len(primitive.indices)
+    assert sizes == sorted([12 * vertices, 4 * vertices, 4 * corners])
