@@ -235,8 +235,9 @@ def test_position_ids_group_exactly_equal_positions(index_bits):
     _, expected = np.unique(positions + np.float32(0.0), axis=0, return_inverse=True)
     assert ids.min() == 0 and ids.max() == expected.max()  # dense
     assert len(set(zip(ids.tolist(), expected.ravel().tolist()))) == expected.max() + 1
-    _, first_use = np.unique(ids, return_index=True)
-    assert (np.diff(first_use) > 0).all()  # numbered in order of first use
+    if index_bits is None:  # no hash collisions here: numbered in order of first use
+        _, first_use = np.unique(ids, return_index=True)
+        assert (np.diff(first_use) > 0).all()
 
 
 def test_obj_fast_path_leaves_unparsable_numbers_to_trimesh(tmp_path):

@@ -140,14 +140,15 @@ def position_ids(positions: np.ndarray, copy: bool = True, *,
                  index_bits: int | None = None) -> np.ndarray:
     """One id per distinct position (as float32): vertices at the same place share an id.
 
-    Ids are dense (0 to distinct positions - 1), numbered in order of first use, and
-    exact: equal ids mean equal bits.
+    Ids are dense (0 to distinct positions - 1), numbered in order of first use (but for
+    the few split off below), and exact: equal ids mean equal bits.
     The grouping sorts a 64-bit hash of each position with the vertex's index packed into
     its low bits: a plain integer sort (vectorised, about 8x faster than the argsort it
-    replaces). Neighbours in that order are then compared bit for bit. The few runs where
-    different positions share the hash's top bits are sorted out one by one.
+    replaces). Each run of equal top bits is taken for one position, then every vertex is
+    checked bit for bit against the first vertex of its run; the few that differ (another
+    position whose hash shares those bits) get ids of their own.
     `copy=False` says the caller's float32 array has no -0.0 in it (saving a copy of a big
-    mesh). `index_bits` is for tests: more of them leave fewer hash bits, and more such runs.
+    mesh). `index_bits` is for tests: more of them leave fewer hash bits, more such runs.
     """
     exact = np.ascontiguousarray(positions, dtype=np.float32).reshape(-1, 3)
     if copy:
@@ -163,23 +164,54 @@ def position_ids(positions: np.ndarray, copy: bool = True, *,
     run_starts = _run_starts(key, shift)
     key &= _U64((1 << shift) - 1)
     order = key.view(np.int64)
-    new = _position_changes(bits, order, run_starts)
-    mixed = np.flatnonzero(new & ~run_starts)
-    if len(mixed):
-        _sort_mixed_runs(order, new, np.flatnonzero(run_starts), mixed, bits)
-    del run_starts
-    numbers = _first_use_numbers(order[new], id_type)
-    ids = np.empty(n, dtype=id_type)
-    parts = _chunks(n)
-    before = np.cumsum([0] + [np.count_nonzero(new[part]) for part in parts])
+    first_use = order[run_starts]
+    numbers = _first_use_numbers(first_use, id_type)
+    ids = _number_runs(order, run_starts, numbers)
+    del key, order, run_starts
+    first_vertex = np.empty(len(numbers), dtype=np.int64)
+    first_vertex[numbers] = first_use
+    _split_off_other_positions(ids, bits, first_vertex)
+    return ids
 
-    def number(part: slice) -> None:  # ids[order] = each entry's number
-        rank = np.cumsum(new[part], dtype=id_type)
-        rank += id_type(before[part.start // CHUNK] - 1)
+
+def _number_runs(order: np.ndarray, run_starts: np.ndarray, numbers: np.ndarray,
+                 ) -> np.ndarray:
+    """ids[order[i]] = the number of the run that sorted entry i is in."""
+    ids = np.empty(len(order), dtype=numbers.dtype)
+    parts = _chunks(len(order))
+    before = np.cumsum([0] + [np.count_nonzero(run_starts[part]) for part in parts])
+
+    def number(part: slice) -> None:
+        rank = np.cumsum(run_starts[part], dtype=numbers.dtype)
+        rank += numbers.dtype.type(before[part.start // CHUNK] - 1)
         ids[order[part]] = numbers[rank]
 
-    _each_chunk(number, n)
+    _each_chunk(number, len(order))
     return ids
+
+
+def _split_off_other_positions(ids: np.ndarray, bits: np.ndarray,
+                               first_vertex: np.ndarray) -> None:
+    """Give new ids (in place) to the vertices whose position differs from that of their
+    id's first vertex: distinct positions whose hashes share the sorted top bits.
+
+    Ids are in order of first use, so each vertex's first vertex is usually near it: the
+    check reads memory almost in order.
+    """
+    records = bits.view(_XYZ_BITS).ravel()
+    odd: list[np.ndarray] = []
+
+    def check(part: slice) -> None:
+        own, first = records[part], np.take(records, first_vertex[ids[part]])
+        differs = (own["x"] != first["x"]) | (own["y"] != first["y"]) | (own["z"] != first["z"])
+        if differs.any():
+            odd.append(np.flatnonzero(differs) + part.start)
+
+    _each_chunk(check, len(ids))
+    if odd:
+        vertices = np.concatenate(odd)
+        _, group = np.unique(bits[vertices], axis=0, return_inverse=True)
+        ids[vertices] = len(first_vertex) + group.ravel()
 
 
 def _hash_with_index(bits: np.ndarray, shift: int) -> np.ndarray:
@@ -196,10 +228,9 @@ def _hash_with_index(bits: np.ndarray, shift: int) -> np.ndarray:
     def hash_of(part: slice) -> None:
         h, tmp = key[part], np.empty(part.stop - part.start, dtype=_U64)
         with np.errstate(over="ignore"):
-            h[:] = xy[part]
-            _mix(h, tmp)
             tmp[:] = bits[part, 2]
-            h ^= tmp
+            tmp *= _U64(0x9E3779B97F4A7C15)  # z's bits spread over all 64
+            np.bitwise_xor(xy[part], tmp, out=h)
             _mix(h, tmp)
         h >>= _U64(shift)
         h <<= _U64(shift)
@@ -223,24 +254,6 @@ def _run_starts(key: np.ndarray, shift: int) -> np.ndarray:
     return starts
 
 
-def _position_changes(bits: np.ndarray, order: np.ndarray, run_starts: np.ndarray,
-                      ) -> np.ndarray:
-    """True where the position in `order` differs from the one before it, bit for bit."""
-    records = bits.view(_XYZ_BITS).ravel()
-    new = run_starts.copy()
-
-    def changes_in(part: slice) -> None:
-        window = slice(max(part.start - 1, 0), part.stop)  # one row of overlap
-        rows = np.take(records, order[window])
-        changed = new[part.start + 1 if part.start == 0 else part.start:part.stop]
-        for axis in "xyz":
-            column = rows[axis]
-            changed |= column[1:] != column[:-1]
-
-    _each_chunk(changes_in, len(order))
-    return new
-
-
 def _first_use_numbers(first_use: np.ndarray, id_type: type) -> np.ndarray:
     """New numbers for positions whose first vertices are `first_use`: 0 for the position
     used first, and so on. Hash order scatters neighbours all over the vertex buffer;
@@ -257,21 +270,6 @@ def _first_use_numbers(first_use: np.ndarray, id_type: type) -> np.ndarray:
     numbers = np.empty(count, dtype=id_type)
     numbers[by_first_use] = np.arange(count, dtype=id_type)
     return numbers
-
-
-def _sort_mixed_runs(order: np.ndarray, new: np.ndarray, run_starts: np.ndarray,
-                     mixed: np.ndarray, bits: np.ndarray) -> None:
-    """Within each run of equal top hash bits that holds several positions, sort the
-    vertices by position so that equal positions are neighbours (in place)."""
-    bounds = np.r_[run_starts, len(order)]
-    for run in np.unique(np.searchsorted(run_starts, mixed, side="right") - 1):
-        start, stop = bounds[run], bounds[run + 1]
-        members = order[start:stop]
-        rows = bits[members]
-        by_position = np.lexsort(rows.T[::-1])
-        order[start:stop] = members[by_position]
-        rows = rows[by_position]
-        new[start + 1:stop] = (rows[1:] != rows[:-1]).any(axis=1)
 
 
 def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
