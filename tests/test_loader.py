@@ -8,7 +8,8 @@ import trimesh
 
 from orbitview.errors import LoadError
 from orbitview.loader import LINES, POINTS, TRIANGLES, load
-from orbitview.normals import _pairwise, crease_normals, face_normals, position_ids
+from orbitview.normals import _pairwise, crease_normals, face_normals
+from orbitview.weld import position_ids
 
 
 def test_cube_keeps_its_sharp_edges():

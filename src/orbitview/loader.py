@@ -20,7 +20,8 @@ from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.headers import check_header
 from orbitview.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
-from orbitview.normals import DEFAULT_CREASE_DEG, CreaseNormals, crease_normals, position_ids
+from orbitview.normals import DEFAULT_CREASE_DEG, CreaseNormals, crease_normals
+from orbitview.weld import position_ids
 
 
 def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
