@@ -116,7 +116,10 @@ def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.nd
 def _unit_columns(sums: np.ndarray) -> np.ndarray:
     """(3, n) sums of normals -> (n, 3) float32 unit rows (+z where a sum is 0), written
     straight into the result: no full-size temporaries for a big mesh."""
-    length = np.sqrt(sums[0] * sums[0] + sums[1] * sums[1] + sums[2] * sums[2])
+    length = np.square(sums[0])
+    for axis in (1, 2):
+        length += np.square(sums[axis])
+    np.sqrt(length, out=length)
     bad = np.flatnonzero(~(length > 1e-30))
     length[bad] = 1.0
     unit = np.empty((sums.shape[1], 3), dtype=np.float32)

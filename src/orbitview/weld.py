@@ -153,11 +153,13 @@ def _first_use_numbers(first_use: np.ndarray, id_type: type) -> np.ndarray:
     rank_bits = max((count - 1).bit_length(), 1)
     if int(first_use.max()).bit_length() + rank_bits > 64:
         by_first_use = np.argsort(first_use)
-    else:  # pack each rank beside its first use, and sort plain integers (fast)
-        packed = first_use.astype(_U64) << _U64(rank_bits)
+    else:  # pack each rank beside its first use, and sort plain integers (fast), in place
+        packed = first_use.astype(_U64)
+        packed <<= _U64(rank_bits)
         packed |= np.arange(count, dtype=_U64)
         packed.sort()
-        by_first_use = (packed & _U64((1 << rank_bits) - 1)).astype(np.intp)
+        packed &= _U64((1 << rank_bits) - 1)
+        by_first_use = packed.view(np.int64)
     numbers = np.empty(count, dtype=id_type)
     numbers[by_first_use] = np.arange(count, dtype=id_type)
     return numbers
