@@ -247,3 +247,12 @@ def test_obj_fast_path_leaves_unparsable_numbers_to_trimesh(tmp_path):
     from orbitview import objfast
 
     assert objfast.read_simple(path) is None
+
+
+def test_an_unused_infinite_vertex_leaves_a_huge_part_its_normals():
+    box = trimesh.creation.box()
+    box.apply_scale(1e30)  # cross products of its edges overflow float32 unless rescaled
+    vertices = np.vstack([box.vertices, [[np.inf, 0.0, 0.0]]])
+    (prim,) = load((vertices, box.faces)).primitives
+    assert set(np.round(np.abs(prim.normals).max(axis=1), 5)) == {1.0}
+    assert len(prim.positions) == 24  # still a cube with sharp edges

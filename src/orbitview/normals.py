@@ -75,6 +75,8 @@ def face_normals(positions: np.ndarray, faces: np.ndarray | None,
     """
     n_faces = len(positions) // 3 if faces is None else len(faces)
     extent = max(float(np.max(positions, initial=0.0)), -float(np.min(positions, initial=0.0)))
+    if not np.isfinite(extent):  # unused non-finite vertices (their faces were dropped)
+        extent = float(np.abs(positions[np.isfinite(positions)]).max(initial=0.0))
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
     weighted = np.empty((n_faces, 3), dtype=np.float32)
     unit = np.empty((n_faces, 3), dtype=np.float32)
