@@ -193,10 +193,16 @@ def phases(mesh: Path) -> None:
         start = now
 
     import orbitview.headless as headless
-    from orbitview.loader import load
+    from orbitview import loader, objfast, stl
     mark("import orbitview.headless")
-    model = load(mesh)
-    mark("load (read, normals, arrays)")
+    reading = _timing(stl, "read_binary") if mesh.suffix == ".stl" else \
+        _timing(objfast, "read_simple")
+    model = loader.load(mesh)
+    read_s = reading.pop()
+    timings.append(["read the file", f"{read_s * 1000:.0f} ms"])
+    timings.append(["prepare (weld, normals, GPU arrays)",
+                    f"{(time.perf_counter() - start - read_s) * 1000:.0f} ms"])
+    start = time.perf_counter()
     ctx = headless.create_context()
     mark("EGL context")
     offscreen = headless.OffscreenRenderer((1280, 720), ctx=ctx)
@@ -208,6 +214,22 @@ def phases(mesh: Path) -> None:
     headless.save_png(image, Path(tempfile.gettempdir()) / "orbitview-phases.png")
     mark("PNG")
     print_table(f"Phases for {mesh.name} (one process)", ["phase", "time"], timings)
+
+
+def _timing(module: object, name: str) -> list[float]:
+    """Wrap module.name so that each call appends its duration (s) to the returned list."""
+    function, durations = getattr(module, name), []
+
+    def timed(*args: object, **kwargs: object) -> object:
+        begin = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            durations.append(time.perf_counter() - begin)
+            setattr(module, name, function)
+
+    setattr(module, name, timed)
+    return durations
 
 
 def render_many(mesh: Path, views: int, peer: str, tmp: Path) -> None:

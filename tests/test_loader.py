@@ -256,3 +256,13 @@ def test_an_unused_infinite_vertex_leaves_a_huge_part_its_normals():
     (prim,) = load((vertices, box.faces)).primitives
     assert set(np.round(np.abs(prim.normals).max(axis=1), 5)) == {1.0}
     assert len(prim.positions) == 24  # still a cube with sharp edges
+
+
+def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path):
+    from orbitview import objfast
+
+    path = tmp_path / "bare_o.obj"
+    path.write_bytes(b"# comment\no\nv 0 0 0\ng\nv 1 0 0\ns 1\nv 0 1 0\nf 1 2 3\n")
+    vertices, faces = objfast.read_simple(path)
+    np.testing.assert_array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_array_equal(faces, [[0, 1, 2]])
