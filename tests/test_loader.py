@@ -9,7 +9,7 @@ import trimesh
 from orbitview.errors import LoadError
 from orbitview.loader import LINES, POINTS, TRIANGLES, load
 from orbitview.normals import _pairwise, crease_normals, face_normals
-from orbitview.weld import position_ids
+from orbitview.weld import position_ids, weld
 
 
 def test_cube_keeps_its_sharp_edges():
@@ -232,10 +232,13 @@ def test_position_ids_group_exactly_equal_positions(index_bits):
     distinct[2] = [0.0, 0.0, 0.0]
     positions = distinct[rng.integers(0, len(distinct), 6000)]
     positions[:5] = [-0.0, 0.0, -0.0]  # the same place as row 2
-    ids = position_ids(positions, index_bits=index_bits)
+    ids, first = weld(positions, index_bits=index_bits)
+    np.testing.assert_array_equal(ids, position_ids(positions, index_bits=index_bits))
     _, expected = np.unique(positions + np.float32(0.0), axis=0, return_inverse=True)
     assert ids.min() == 0 and ids.max() == expected.max()  # dense
     assert len(set(zip(ids.tolist(), expected.ravel().tolist()))) == expected.max() + 1
+    _, lowest = np.unique(ids, return_index=True)
+    np.testing.assert_array_equal(first, lowest)  # each id's first vertex
     if index_bits is None:  # no hash collisions here: numbered in order of first use
         _, first_use = np.unique(ids, return_index=True)
         assert (np.diff(first_use) > 0).all()

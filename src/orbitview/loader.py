@@ -21,7 +21,7 @@ from orbitview.files import check_path, extension, first_line, read_file, suppor
 from orbitview.headers import check_header
 from orbitview.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
 from orbitview.normals import DEFAULT_CREASE_DEG, CreaseNormals, crease_normals
-from orbitview.weld import position_ids
+from orbitview.weld import weld
 
 
 def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
@@ -384,7 +384,7 @@ def _surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
 
     `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
     """
-    ids = position_ids(vertices, copy=False)
+    ids, first_vertex = weld(vertices, copy=False)
     normals = crease_normals(vertices, faces, crease_deg, ids)
     pid = ids if faces is None else ids[faces.ravel()]
     del ids
@@ -392,10 +392,13 @@ def _surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
     # triangle soup of STL files. With UVs or colours, seams must stay split.
     has_own_attributes = part.get("uvs") is not None or part.get("vertex_colors") is not None
     corner_vertex = faces.ravel() if faces is not None else None
-    weld = corner_vertex if has_own_attributes else pid
+    welded = corner_vertex if has_own_attributes else pid
     face_colors = part.get("face_colors")
-    representative, indices, gpu_normals = _share_vertices(weld, pid, normals, face_colors)
-    del pid, weld, normals
+    # A soup's every vertex is a corner: each id is used, and its first vertex stands for it.
+    first = first_vertex if faces is None and not has_own_attributes else None
+    representative, indices, gpu_normals = _share_vertices(welded, pid, normals, face_colors,
+                                                           first)
+    del pid, welded, normals
     source = representative if corner_vertex is None else corner_vertex[representative]
     colors = None
     if part.get("vertex_colors") is not None:
@@ -434,17 +437,20 @@ def _as_indices(numbers: np.ndarray) -> np.ndarray:
 
 
 def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
-                    face_colors: np.ndarray | None,
+                    face_colors: np.ndarray | None, first: np.ndarray | None = None,
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Merge corners into GPU vertices: (one corner per vertex, index buffer, normals).
 
     Smooth corners share one vertex per `weld` key; split (sharp) corners share only with
-    corners of the same key, normal and face colour.
+    corners of the same key, normal and face colour. `first`, when given, says that the
+    keys are dense (0 to len(first) - 1, each used) and which corner has each key first.
     """
     n = len(weld)
     split, split_normals = normals.sharp, normals.sharp_normals
     if face_colors is not None:  # a vertex between two colours is two vertices
         split, split_normals = np.arange(n), normals.per_corner(pid)
+    if first is not None and not len(split):  # the usual case for big meshes: no work
+        return first, _as_indices(weld), normals.vertex[pid[first]]
     smooth_corners, smooth_weld = None, weld
     if len(split):
         smooth = np.ones(n, dtype=bool)
@@ -458,7 +464,7 @@ def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
         smooth_weld = (np.cumsum(used, dtype=np.int64) - 1)[smooth_weld]
     del used
     representative = np.empty(n_smooth, dtype=np.int64)
-    if smooth_corners is None:  # every corner is smooth: the usual case for big meshes
+    if smooth_corners is None:  # every corner smooth
         indices = _as_indices(smooth_weld)
         for start in range(0, n, 1 << 20):  # a chunk at a time: no corner-sized arange
             stop = min(start + (1 << 20), n)

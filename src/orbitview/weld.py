@@ -29,7 +29,14 @@ def _mix(h: np.ndarray, scratch: np.ndarray) -> None:
 
 def position_ids(positions: np.ndarray, copy: bool = True, *,
                  index_bits: int | None = None) -> np.ndarray:
-    """One id per distinct position (as float32): vertices at the same place share an id.
+    """See `weld`: the ids alone."""
+    return weld(positions, copy, index_bits=index_bits)[0]
+
+
+def weld(positions: np.ndarray, copy: bool = True, *,
+         index_bits: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(ids, first): one id per distinct position (as float32), so that vertices at the
+    same place share an id, and for each id the first vertex that has it.
 
     Ids are dense (0 to distinct positions - 1), numbered in order of first use (but for
     the few split off below), and exact: equal ids mean equal bits.
@@ -48,7 +55,7 @@ def position_ids(positions: np.ndarray, copy: bool = True, *,
     n = len(bits)
     id_type = np.int32 if n < 2**31 else np.int64
     if n == 0:
-        return np.zeros(0, dtype=id_type)
+        return np.zeros(0, dtype=id_type), np.zeros(0, dtype=np.int64)
     shift = index_bits or max((n - 1).bit_length(), 1)
     key = _hash_with_index(bits, shift)
     key.sort()
@@ -61,8 +68,7 @@ def position_ids(positions: np.ndarray, copy: bool = True, *,
     del key, order, run_starts
     first_vertex = np.empty(len(numbers), dtype=np.int64)
     first_vertex[numbers] = first_use
-    _split_off_other_positions(ids, bits, first_vertex)
-    return ids
+    return ids, _split_off_other_positions(ids, bits, first_vertex)
 
 
 def _number_runs(order: np.ndarray, run_starts: np.ndarray, numbers: np.ndarray,
@@ -82,9 +88,10 @@ def _number_runs(order: np.ndarray, run_starts: np.ndarray, numbers: np.ndarray,
 
 
 def _split_off_other_positions(ids: np.ndarray, bits: np.ndarray,
-                               first_vertex: np.ndarray) -> None:
+                               first_vertex: np.ndarray) -> np.ndarray:
     """Give new ids (in place) to the vertices whose position differs from that of their
-    id's first vertex: distinct positions whose hashes share the sorted top bits.
+    id's first vertex: distinct positions whose hashes share the sorted top bits. Returns
+    `first_vertex` with the new ids' first vertices added.
 
     Ids are in order of first use, so each vertex's first vertex is usually near it: the
     check reads memory almost in order.
@@ -99,10 +106,13 @@ def _split_off_other_positions(ids: np.ndarray, bits: np.ndarray,
             odd.append(np.flatnonzero(differs) + part.start)
 
     each_chunk(check, len(ids))
-    if odd:
-        vertices = np.concatenate(odd)
-        _, group = np.unique(bits[vertices], axis=0, return_inverse=True)
-        ids[vertices] = len(first_vertex) + group.ravel()
+    if not odd:
+        return first_vertex
+    vertices = np.sort(np.concatenate(odd))
+    _, first, group = np.unique(bits[vertices], axis=0, return_index=True,
+                                return_inverse=True)
+    ids[vertices] = len(first_vertex) + group.ravel()
+    return np.concatenate([first_vertex, vertices[first]])
 
 
 def _hash_with_index(bits: np.ndarray, shift: int) -> np.ndarray:
