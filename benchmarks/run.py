@@ -8,7 +8,8 @@
 Sections, in the order they run:
 - whole: `orbitview FILE --screenshot out.png --size 1280x720`, process start to file, with
   peak memory; beside it the naive trimesh.load + moderngl path and, when their Python
-  packages are importable by --peer-python, f3d and pyrender doing the same job;
+  packages are importable by --peer-python, f3d and pyrender doing the same job (the
+  programs take turns run by run, so a machine that drifts weighs on all alike);
 - window: frame times of the real window under Xvfb during an xdotool drag, and at rest;
 - many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer;
 - phases: import, load, EGL context, upload, first frame, PNG, in one process.
@@ -117,11 +118,22 @@ def timed_run(command: list[str]) -> tuple[float, float, bool]:
     return elapsed, usage.ru_maxrss / 1024.0, process.returncode == 0
 
 
-def median_run(command: list[str], runs: int) -> tuple[float, float] | None:
-    results = [timed_run(command) for _ in range(runs)]
-    if not all(ok for _, _, ok in results):
-        return None
-    return statistics.median(r[0] for r in results), max(r[1] for r in results)
+def interleaved_runs(commands: dict[str, list[str]], runs: int,
+                     ) -> dict[str, tuple[float, float] | None]:
+    """Median seconds and peak MiB of each command, the commands taking turns run by run
+    (in alternating order), so that a machine that slows down or warms up during the
+    benchmark weighs on all of them alike."""
+    results: dict[str, list] = {name: [] for name in commands}
+    names = list(commands)
+    for run in range(runs):
+        for name in names if run % 2 == 0 else names[::-1]:
+            results[name].append(timed_run(commands[name]))
+    summary: dict[str, tuple[float, float] | None] = {}
+    for name, values in results.items():
+        ok = all(good for _, _, good in values)
+        summary[name] = (statistics.median(v[0] for v in values),
+                         max(v[1] for v in values)) if ok else None
+    return summary
 
 
 def has_modules(python: str, *modules: str) -> bool:
@@ -164,22 +176,25 @@ def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
     header.append("trimesh.load + moderngl")
     rows = []
     for mesh in meshes:
-        ours = median_run([sys.executable, "-m", "orbitview", str(mesh), "--screenshot", out,
-                           "--size", SIZE], runs)
-        f3d = median_run([peer, script(tmp, "shot_with_f3d.py", F3D), str(mesh), out],
-                         runs) \
-            if have_f3d else None
-        row = [mesh.name, fmt(ours, None)]
+        commands = {"ours": [sys.executable, "-m", "orbitview", str(mesh), "--screenshot", out,
+                             "--size", SIZE]}
         if have_f3d:
-            row[1] = fmt(ours, f3d) + " vs f3d"
-            row.append(fmt(f3d))
+            commands["f3d"] = [peer, script(tmp, "shot_with_f3d.py", F3D), str(mesh), out]
         if have_pyrender:
-            pyrender_script = script(tmp, "shot_with_pyrender.py", PYRENDER_SHOT)
-            row.append(fmt(median_run([peer, pyrender_script, str(mesh), out], runs)))
-        row.append(fmt(median_run([sys.executable, script(tmp, "shot_naive.py", NAIVE), str(mesh),
-                                   out], runs)))
+            commands["pyrender"] = [peer, script(tmp, "shot_with_pyrender.py", PYRENDER_SHOT),
+                                    str(mesh), out]
+        commands["naive"] = [sys.executable, script(tmp, "shot_naive.py", NAIVE), str(mesh), out]
+        result = interleaved_runs(commands, runs)
+        row = [mesh.name, fmt(result["ours"], result.get("f3d"))]
+        if have_f3d:
+            row[1] += " vs f3d"
+            row.append(fmt(result["f3d"]))
+        if have_pyrender:
+            row.append(fmt(result["pyrender"]))
+        row.append(fmt(result["naive"]))
         rows.append(row)
-    print_table(f"Whole runs: process start to {SIZE} PNG, median of {runs}", header, rows)
+    print_table(f"Whole runs: process start to {SIZE} PNG, median of {runs}, the programs "
+                "taking turns", header, rows)
 
 
 def phases(mesh: Path) -> None:
