@@ -15,6 +15,7 @@ import numpy as np
 from pyglm import glm
 
 from orbitview.camera import ORTHOGRAPHIC, Camera
+from orbitview.chunks import each_chunk
 from orbitview.loader import LINES, POINTS, TRIANGLES, Model, Primitive
 from orbitview.overlays import Overlays
 from orbitview.resources import shader_source
@@ -60,9 +61,12 @@ def srgb_to_linear(value: float) -> float:
 
 def pack_normals(normals: np.ndarray) -> np.ndarray:
     """Unit normals -> 4 unsigned bytes each (x, y, z, pad): 4 bytes instead of 12."""
-    packed = np.empty((len(normals), 4), dtype=np.uint8)
-    packed[:, :3] = np.clip(np.rint((normals + 1.0) * 127.5), 0, 255)
-    packed[:, 3] = 0
+    packed = np.zeros((len(normals), 4), dtype=np.uint8)
+
+    def pack(part: slice) -> None:  # a chunk at a time: no full-size float temporaries
+        packed[part, :3] = np.clip(np.rint((normals[part] + 1.0) * 127.5), 0, 255)
+
+    each_chunk(pack, len(normals))
     return packed
 
 
