@@ -177,3 +177,40 @@ def test_gpu_buffers_hold_16_bytes_a_vertex_and_4_an_index(fresh, data_dir):
     sizes = sorted(buffer.size for buffer in gpu.resources)
     vertices, corners = len(primitive.positions), len(primitive.indices)
     assert sizes == sorted([12 * vertices, 4 * vertices, 4 * corners])
+
+
+def test_plain_obj_fast_path_renders_the_trimesh_picture(fresh, data_dir, tmp_path):
+    from orbitview.loader import from_trimesh
+
+    bunny = trimesh.load(data_dir / "bunny.ply")
+    path = tmp_path / "bunny.obj"
+    with open(path, "w") as handle:
+        np.savetxt(handle, bunny.vertices, fmt="v %.7g %.7g %.7g")
+        np.savetxt(handle, bunny.faces + 1, fmt="f %d %d %d")
+    fresh.resize((320, 240))
+    images = []
+    for model in (load(path), from_trimesh(trimesh.load(path, process=False), name="b.obj")):
+        fresh.set_model(model)
+        images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
+    assert foreground(fresh, images[0]).mean() > 0.1
+    diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
+    assert (diff > 24).mean() < 0.001
+
+
+def test_vertex_colour_shader_variant_matches_the_plain_one(fresh, data_dir):
+    """Vertex colours equal to the default surface colour give the plain surface's
+    picture: the shader compiled with VERTEX_COLOR lights exactly like the plain one."""
+    from orbitview.model import DEFAULT_COLOR
+
+    bunny = trimesh.load(data_dir / "bunny.ply")
+    fresh.resize((320, 240))
+    images = []
+    for coloured in (False, True):
+        mesh = bunny.copy()
+        if coloured:
+            mesh.visual.vertex_colors = np.tile(DEFAULT_COLOR, (len(mesh.vertices), 1))
+        model = fresh.set_model(mesh)
+        assert (model.primitives[0].colors is not None) == coloured
+        images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
+    diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
+    assert (diff > 3).mean() < 0.001
