@@ -13,7 +13,7 @@ from typing import NamedTuple
 LEFT, RIGHT, MIDDLE = 0, 1, 2
 RELEASE, PRESS = 0, 1
 MOD_SHIFT, MOD_CONTROL, MOD_ALT, MOD_SUPER = 1, 2, 4, 8
-_MOD_MASK = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # caps/num lock bits ignored
+MOD_MASK = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # caps/num lock bits ignored
 
 
 class Action(Enum):
@@ -47,12 +47,11 @@ _MOD_NAMES = ((MOD_SHIFT, "Shift"), (MOD_CONTROL, "Ctrl"), (MOD_ALT, "Alt"), (MO
 _DEFAULT_TABLE = {(b.input, b.mods): b.action for b in BINDINGS}
 
 
-def binding_for(input_name: str, mods: int, bindings: tuple[Binding, ...] = BINDINGS) -> Action:
+def binding_for(input_name: str, mods: int) -> Action:
     """The action for an input under modifier bits: an exact match, else the plain binding."""
-    table = _DEFAULT_TABLE if bindings is BINDINGS else {(b.input, b.mods): b.action
-                                                         for b in bindings}
-    mods &= _MOD_MASK
-    return table.get((input_name, mods), table.get((input_name, 0), Action.NONE))
+    mods &= MOD_MASK
+    return _DEFAULT_TABLE.get((input_name, mods),
+                              _DEFAULT_TABLE.get((input_name, 0), Action.NONE))
 
 
 def mods_label(mods: int) -> str:
@@ -60,10 +59,14 @@ def mods_label(mods: int) -> str:
     return "+".join(name for bit, name in _MOD_NAMES if mods & bit)
 
 
+def binding_label(binding: Binding) -> str:
+    """'Shift+left drag' style label of one binding."""
+    return f"{mods_label(binding.mods)}+{binding.input}" if binding.mods else binding.input
+
+
 def bindings_markdown(bindings: tuple[Binding, ...] = BINDINGS) -> str:
-    """The binding table as a markdown table (for `--help`, the README and the help overlay)."""
+    """The mouse bindings alone as a markdown table (`keys.bindings_markdown` is the whole
+    table that `--help` and the README print)."""
     rows = ["| Input | Action |", "| --- | --- |"]
-    for b in bindings:
-        key = f"{mods_label(b.mods)}+{b.input}" if b.mods else b.input
-        rows.append(f"| {key} | {b.description} |")
+    rows += [f"| {binding_label(b)} | {b.description} |" for b in bindings]
     return "\n".join(rows) + "\n"

@@ -9,8 +9,19 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-MOD_SHIFT, MOD_CONTROL, MOD_ALT, MOD_SUPER = 1, 2, 4, 8
-RELEASE, PRESS, REPEAT = 0, 1, 2
+from orbitview.bindings import (  # noqa: F401  (RELEASE, PRESS: the window's codes too)
+    BINDINGS,
+    MOD_ALT,
+    MOD_CONTROL,
+    MOD_SHIFT,
+    MOD_SUPER,
+    PRESS,
+    RELEASE,
+    binding_label,
+)
+from orbitview.bindings import MOD_MASK as _MODS  # not caps/num lock
+
+REPEAT = 2
 
 KEY_ESCAPE, KEY_ENTER = 256, 257
 KEY_RIGHT, KEY_LEFT, KEY_DOWN, KEY_UP = 262, 263, 264, 265
@@ -107,12 +118,11 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
 )
 
 _LOOKUP = {(b.key, b.mods): b.command for b in KEY_BINDINGS}
-_RELEVANT_MODS = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # not caps/num lock
 
 
 def command_for(key: int, mods: int) -> str | None:
     """The command bound to a key with these GLFW modifier bits, if any."""
-    return _LOOKUP.get((key, mods & _RELEVANT_MODS))
+    return _LOOKUP.get((key, mods & _MODS))
 
 
 def bindings_rows() -> list[tuple[str, str]]:
@@ -127,10 +137,7 @@ def bindings_rows() -> list[tuple[str, str]]:
 
 def mouse_rows() -> list[tuple[str, str]]:
     """The manipulator's mouse bindings plus the window's double-click."""
-    from orbitview.manipulator import BINDINGS, mods_label
-
-    rows = [(f"{mods_label(b.mods)}+{b.input}" if b.mods else b.input, b.description)
-            for b in BINDINGS]
+    rows = [(binding_label(b), b.description) for b in BINDINGS]
     rows.append(("double-click", "rotate about the clicked point (background: the model)"))
     return rows
 

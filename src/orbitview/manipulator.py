@@ -46,12 +46,12 @@ from pyglm import glm
 
 from orbitview.bindings import (  # noqa: F401  (re-exported: the manipulator's codes)
     _BUTTON_INPUTS,
-    _MOD_MASK,
     BINDINGS,
     LEFT,
     MIDDLE,
     MOD_ALT,
     MOD_CONTROL,
+    MOD_MASK,
     MOD_SHIFT,
     MOD_SUPER,
     PRESS,
@@ -224,7 +224,7 @@ class CameraManipulator:
 
     def set_modifiers(self, mods: int) -> None:
         """Modifier bits from the window's key callback (GLFW's scroll callback has none)."""
-        self.modifiers = int(mods) & _MOD_MASK
+        self.modifiers = int(mods) & MOD_MASK
 
     # --- GLFW-shaped callbacks -----------------------------------------------------------
     def mouse_button(
@@ -234,7 +234,7 @@ class CameraManipulator:
         if button not in _BUTTON_INPUTS or action not in (PRESS, RELEASE):
             return
         try:
-            self.modifiers = int(mods) & _MOD_MASK
+            self.modifiers = int(mods) & MOD_MASK
         except (TypeError, ValueError):
             self.modifiers = 0
         if action == PRESS:
@@ -279,7 +279,7 @@ class CameraManipulator:
             return
         notches = min(max(notches, -MAX_SCROLL), MAX_SCROLL)
         try:
-            held = self.modifiers if mods is None else int(mods) & _MOD_MASK
+            held = self.modifiers if mods is None else int(mods) & MOD_MASK
         except (TypeError, ValueError):
             held = 0
         action = binding_for("wheel", held)
@@ -412,10 +412,7 @@ class CameraManipulator:
 
     def _units_per_pixel(self) -> float:
         """World units per pixel in the plane through the target, facing the eye."""
-        cam = self._camera
-        if cam.projection == "orthographic":
-            return 2.0 * cam.ortho_half_height() / self.height
-        return 2.0 * cam.distance * math.tan(math.radians(cam.fov_y) / 2.0) / self.height
+        return 2.0 * self._camera.ortho_half_height() / self.height
 
     def _screen_axes(self) -> tuple[glm.vec3, glm.vec3]:
         inv = glm.inverse(self._camera.orientation)

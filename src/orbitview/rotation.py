@@ -43,15 +43,11 @@ def _as_dquat(value: Any) -> glm.dquat:
 def slerp(q1: Quat, q2: Quat, t: float) -> Quat:
     """Constant-speed interpolation along the shortest arc from q1 (t=0) to q2 (t=1).
 
-    q and -q are the same rotation; q2 is negated when the two lie on opposite hemispheres
-    so the turn is never the long way round. Nearly equal keys are lerped and normalised,
-    where the sine weights would divide by almost zero.
+    q and -q are the same rotation; GLM's `slerp` negates q2 when the two lie on opposite
+    hemispheres, so the turn is never the long way round, and lerps nearly equal keys,
+    where the sine weights would divide by almost zero. The result is renormalised.
     """
-    if glm.dot(q1, q2) < 0.0:
-        q2 = -q2
-    if glm.dot(q1, q2) > 1.0 - LERP_THRESHOLD:
-        return glm.normalize(q1 * (1.0 - t) + q2 * t)
-    return glm.normalize(glm.mix(q1, q2, t))
+    return glm.normalize(glm.slerp(q1, q2, t))
 
 
 def _plain_slerp(q1: Quat, q2: Quat, t: float) -> Quat:
@@ -144,10 +140,6 @@ def quat_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 # --- the path ------------------------------------------------------------------------
-def _to_dquat(row: np.ndarray) -> glm.dquat:
-    return glm.dquat(float(row[0]), float(row[1]), float(row[2]), float(row[3]))
-
-
 def _to_array(q: Quat) -> np.ndarray:
     return np.array([q.w, q.x, q.y, q.z], dtype=np.float64)
 
