@@ -17,7 +17,7 @@ from pathlib import Path
 from pyglm import glm
 
 from orbitview.camera import Camera
-from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, OrbitviewError, format_error
+from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, OrbitviewError, format_error, print_error
 from orbitview.views import UP_AXES
 
 DEFAULT_ELEVATION_DEG = 25.0
@@ -146,11 +146,11 @@ def main(argv: list[str]) -> int:
 
     args = build_parser().parse_args(argv)
     if args.views < 1 or args.jobs < 1:
-        print(format_error("--views and --jobs must be at least 1"), file=sys.stderr)
+        print_error("--views and --jobs must be at least 1")
         return EXIT_BAD_INPUT
     sources = collect_sources(args.inputs)
     if not sources:
-        print(format_error("no mesh files found in the inputs"), file=sys.stderr)
+        print_error("no mesh files found in the inputs")
         return EXIT_BAD_INPUT
     try:
         args.out.mkdir(parents=True, exist_ok=True)

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import json
 import os
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from orbitview.camera import Camera
-from orbitview.errors import OrbitviewError, format_error, warn
+from orbitview.errors import OrbitviewError, print_error, warn
 
 SLOTS = range(1, 10)
 
@@ -66,9 +65,8 @@ class BookmarkFile:
             views = read_views(self.path)
         except OrbitviewError as error:
             self.writable = False
-            print(format_error(f"{self.path}: cannot read the bookmarks: {error.message} "
-                               "(it is left as it is; saved views are not written)"),
-                  file=sys.stderr)
+            print_error(f"{self.path}: cannot read the bookmarks: {error.message} "
+                               "(it is left as it is; saved views are not written)")
             return {}
         if len(views) > len(SLOTS):
             warn(f"only the first {len(SLOTS)} views are bookmarks", self.path)
@@ -81,5 +79,4 @@ class BookmarkFile:
         try:
             write_views(self.path, [bookmarks.get(slot) for slot in range(1, last + 1)])
         except OSError as error:
-            print(format_error(f"{self.path}: cannot save the bookmarks: {error}"),
-                  file=sys.stderr)
+            print_error(f"{self.path}: cannot save the bookmarks: {error}")

@@ -21,7 +21,7 @@ from orbitview.errors import (
     EXIT_INTERNAL,
     EXIT_OK,
     OrbitviewError,
-    format_error,
+    print_error,
     warn,
 )
 
@@ -328,7 +328,7 @@ def _guarded(action: Callable[[], int], debug: bool) -> int:
     except OrbitviewError as error:
         if debug:
             traceback.print_exc()
-        print(format_error(error), file=sys.stderr)
+        print_error(error)
         return error.exit_code
     except KeyboardInterrupt:
         print("orbitview: interrupted", file=sys.stderr)
@@ -336,9 +336,8 @@ def _guarded(action: Callable[[], int], debug: bool) -> int:
     except Exception as error:
         if debug:
             traceback.print_exc()
-        print(format_error(f"internal error: {type(error).__name__}: {error} "
-                           "(run with --debug for the traceback, and please report it)"),
-              file=sys.stderr)
+        print_error(f"internal error: {type(error).__name__}: {error} "
+                           "(run with --debug for the traceback, and please report it)")
         return EXIT_INTERNAL
 
 

@@ -7,13 +7,12 @@ the events and the drawing; every command here is named in `keys.KEY_BINDINGS`.
 from __future__ import annotations
 
 import json
-import sys
 from collections.abc import Callable
 from dataclasses import replace
 
 from orbitview import keys
 from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.errors import format_error
+from orbitview.errors import print_error
 from orbitview.manipulator import Mode
 from orbitview.views import VIEW_NAMES
 
@@ -102,7 +101,7 @@ class ViewerCommands:
         try:
             camera = Camera.from_dict(json.loads(text))
         except (ValueError, TypeError, KeyError) as error:
-            print(format_error(f"the clipboard holds no camera: {error}"), file=sys.stderr)
+            print_error(f"the clipboard holds no camera: {error}")
             return
         self.animate_to(camera)
 

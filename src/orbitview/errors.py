@@ -45,6 +45,11 @@ def warn(message: str, path: str | Path | None = None) -> None:
     print(f"orbitview: warning: {text}", file=sys.stderr)
 
 
-def format_error(error: BaseException) -> str:
+def format_error(error: BaseException | str) -> str:
     """The one line the user sees for `error`."""
     return f"orbitview: error: {error}"
+
+
+def print_error(error: BaseException | str) -> None:
+    """Print `format_error(error)` on stderr: an error the program survives or exits on."""
+    print(format_error(error), file=sys.stderr)

@@ -6,21 +6,19 @@ next one in the same direction is tried; the model on screen stays until another
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable
 from typing import Any
 
 from orbitview.background import BackgroundWork
-from orbitview.errors import OrbitviewError, format_error, warn
+from orbitview.errors import OrbitviewError, print_error, warn
 from orbitview.loader import Model, load
 
 
 def report(source: Any, error: BaseException) -> None:
     if isinstance(error, OrbitviewError):
-        print(format_error(error), file=sys.stderr)
+        print_error(error)
     else:
-        print(format_error(f"{source}: could not be shown: {type(error).__name__}: {error}"),
-              file=sys.stderr)
+        print_error(f"{source}: could not be shown: {type(error).__name__}: {error}")
 
 
 class FileList:
@@ -51,20 +49,13 @@ class FileList:
         return self._attempt((self.index + direction) % len(self.files), direction,
                              stop=lambda i: self.files[i % len(self.files)] is current)
 
-    def show(self, index: int) -> bool:
-        """Load file `index` (only it; a failure drops it)."""
-        if not self.files:
-            return False
-        return self._attempt(index % len(self.files), +1, stop=lambda i: True, chain=False)
-
     def _position(self, source: Any) -> int | None:
         """Where `source` is in the list (by identity: meshes need not compare)."""
         return next((i for i, item in enumerate(self.files) if item is source), None)
 
-    def _attempt(self, index: int, direction: int, stop: Callable[[int], bool],
-                 chain: bool = True) -> bool:
+    def _attempt(self, index: int, direction: int, stop: Callable[[int], bool]) -> bool:
         """Load files[index]; on failure drop it and go on in `direction` until `stop`."""
-        if not self.files or (chain and stop(index)):
+        if not self.files or stop(index):
             if self.index < 0:
                 self.nothing_loaded = True
             return False
@@ -90,11 +81,8 @@ class FileList:
             del self.files[position]
             if position < self.index:
                 self.index -= 1
-            if chain:
-                following = position if direction > 0 else position - 1
-                outcome.append(self._attempt(following, direction, stop))
-            elif self.index < 0 and not self.files:
-                self.nothing_loaded = True
+            following = position if direction > 0 else position - 1
+            outcome.append(self._attempt(following, direction, stop))
 
         self.loading = source
         job = lambda: load(source, crease_deg=self.crease_deg)  # noqa: E731

@@ -7,7 +7,6 @@ free of glfw lets the tests drive it with the same codes a real window sends.
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -24,7 +23,7 @@ from orbitview.background import BackgroundWork
 from orbitview.bookmarks import BookmarkFile
 from orbitview.camera import Camera
 from orbitview.commands import ViewerCommands
-from orbitview.errors import format_error, warn
+from orbitview.errors import print_error, warn
 from orbitview.filelist import FileList
 from orbitview.headless import save_png
 from orbitview.history import CameraHistory
@@ -42,7 +41,7 @@ from orbitview.manipulator import (
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.renderer import Renderer, RenderStyle
 from orbitview.target import OffscreenTarget
-from orbitview.views import resolve_up, standard_orientation, up_rotation
+from orbitview.views import resolve_up, standard_orientation, start_camera, up_rotation
 
 #: Seconds a full-quality frame may take before moving frames are drawn the fast way.
 FAST_FRAME_BUDGET = 1.0 / 30.0
@@ -67,10 +66,10 @@ class Viewer(ViewerCommands):
         self.ctx = ctx
         self.renderer = Renderer(ctx)
         self.renderer.style = style or RenderStyle()
-        self.target = OffscreenTarget(ctx, _at_least_one(framebuffer_size))
         self.framebuffer_size = _at_least_one(framebuffer_size)
+        self.target = OffscreenTarget(ctx, self.framebuffer_size)
         self.window_size = _at_least_one(window_size or framebuffer_size)
-        self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
+        self._update_ui_scale()
         self.start_view, self.up_option = view, up
         self.crease_deg = crease_deg
         self.transition_seconds = transition
@@ -123,16 +122,14 @@ class Viewer(ViewerCommands):
         """Show the next (+1) or previous (-1) file, skipping (and reporting) bad ones."""
         return self.file_list.step(direction)
 
-    def show_index(self, index: int) -> bool:
-        return self.file_list.show(index)
-
     def set_model(self, model: Model, source: Any = None) -> None:
         self.model = model
         self._summary = model.summary()
         self.renderer.set_model(model)
         self.up = resolve_up(self.up_option, source)
         self.renderer.style.up = self.up
-        home = self.fitted(Camera(orientation=standard_orientation(self.start_view, self.up)))
+        width, height = self.framebuffer_size
+        home = start_camera(model.bounds, self.start_view, self.up, width / height)
         inertia = self.manipulator.inertia_enabled
         mode = self.manipulator.mode
         self.manipulator = CameraManipulator(home, *self.framebuffer_size,
@@ -230,11 +227,10 @@ class Viewer(ViewerCommands):
             stamp = time.strftime("%Y%m%d-%H%M%S")
             millis = int(time.time() * 1000) % 1000
             path = self.screenshot_dir / f"orbitview-{stamp}-{millis:03d}.png"
-        self.render_frame(full=True)
         try:
-            save_png(self.target.read(), path)
+            save_png(self.image(), path)
         except OSError as error:
-            print(format_error(f"{path}: cannot write the screenshot: {error}"), file=sys.stderr)
+            print_error(f"{path}: cannot write the screenshot: {error}")
             return None
         print(f"orbitview: screenshot saved to {path}")
         return path
@@ -326,8 +322,12 @@ class Viewer(ViewerCommands):
         self.window_size = _at_least_one(window_size)
         self.manipulator.resize(*self.framebuffer_size)
         self.target.resize(self.framebuffer_size)
-        self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
+        self._update_ui_scale()
         self.dirty = True
+
+    def _update_ui_scale(self) -> None:
+        """Framebuffer pixels per window unit (2 on HiDPI screens), for overlay sizes."""
+        self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
 
     # --- time and drawing --------------------------------------------------------------
     @property
@@ -398,7 +398,7 @@ class Viewer(ViewerCommands):
             name = getattr(self.file_list.loading, "name", None) or "model"
             return f"loading {name}... - orbitview"
         base = f"{self.name} - {self._summary} - orbitview"
-        if self.interacting or self.animating:
+        if self.moving:
             return f"{base} - {self.last_frame_seconds * 1000:.0f} ms/frame"
         return base
 
