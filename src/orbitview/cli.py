@@ -187,35 +187,50 @@ def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Pat
     return start_camera(model.bounds, args.view, resolve_up(args.up, path), aspect)
 
 
+def crease_deg(args: argparse.Namespace) -> float:
+    """The crease angle `--crease` asks for, or the default."""
+    from orbitview.normals import DEFAULT_CREASE_DEG
+
+    return DEFAULT_CREASE_DEG if args.crease is None else args.crease
+
+
 def load_model(path: Path, args: argparse.Namespace) -> Any:
     """Load one file, printing its warnings; raises `LoadError` for bad input."""
     from orbitview.loader import load
-    from orbitview.normals import DEFAULT_CREASE_DEG
 
-    crease = DEFAULT_CREASE_DEG if args.crease is None else args.crease
-    model = load(path, crease_deg=crease)
+    model = load(path, crease_deg=crease_deg(args))
     for message in model.warnings:
         warn(message, path)
     return model
 
 
+def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tuple[Any, Any]:
+    """(headless renderer holding the loaded file in the command line's style, model)."""
+    from orbitview.headless import OffscreenRenderer
+
+    model = load_model(path, args)
+    offscreen = OffscreenRenderer(size)
+    try:
+        offscreen.style = make_style(args)
+        offscreen.set_model(model)
+    except BaseException:
+        offscreen.release()
+        raise
+    return offscreen, model
+
+
 def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     """Headless: load, render once through EGL, write the PNG."""
-    from orbitview.headless import DEFAULT_SIZE, OffscreenRenderer, save_png
+    from orbitview.headless import DEFAULT_SIZE, save_png
 
     size = args.size or DEFAULT_SIZE
     if args.screenshot.suffix.lower() not in IMAGE_SUFFIXES:
         kind = args.screenshot.suffix or "no extension"
         raise OrbitviewError(f"cannot write an image as '{kind}'", args.screenshot,
                              "use .png (or .jpg, .webp)")
-    model = load_model(path, args)
-    offscreen = OffscreenRenderer(size)
-    try:
-        offscreen.style = make_style(args)
-        offscreen.set_model(model)
+    offscreen, model = _uploaded(path, args, size)
+    with offscreen:
         image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
-    finally:
-        offscreen.release()
     try:
         save_png(image, args.screenshot)
     except OSError as exc:
@@ -227,7 +242,7 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
 def run_video(path: Path, args: argparse.Namespace) -> int:
     """Headless turntable or tour to a video file or PNG frames."""
     from orbitview import video
-    from orbitview.headless import DEFAULT_SIZE, OffscreenRenderer
+    from orbitview.headless import DEFAULT_SIZE
     from orbitview.views import resolve_up
 
     if args.output is None:
@@ -240,23 +255,19 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
         raise OrbitviewError("--frames must be at least 1")
     size = args.size or DEFAULT_SIZE
     views = video.load_views(args.tour) if args.tour is not None else None
-    model = load_model(path, args)
-    offscreen = OffscreenRenderer(size)
-    offscreen.style = make_style(args)
-    offscreen.set_model(model)
+    offscreen, model = _uploaded(path, args, size)
     if views is not None:
         camera_path = video.CameraPath(views, loop=args.loop)
     else:
         start = _start_camera(model, args, size[0] / size[1], path)
         camera_path = video.turntable_path(start, resolve_up(args.up, path))
-    try:
-        written = video.write_frames(video.render_path(offscreen, camera_path, frames),
-                                     args.output, fps, frames)
-    except OSError as exc:
-        raise OrbitviewError(f"cannot write the video: {exc.strerror or exc}", args.output,
-                             "check the folder exists and is writable") from exc
-    finally:
-        offscreen.release()
+    with offscreen:
+        try:
+            written = video.write_frames(video.render_path(offscreen, camera_path, frames),
+                                         args.output, fps, frames)
+        except OSError as exc:
+            raise OrbitviewError(f"cannot write the video: {exc.strerror or exc}",
+                                 args.output, "check the folder exists and is writable") from exc
     print(f"orbitview: wrote {frames} frames to {written}", file=sys.stderr)
     return EXIT_OK
 

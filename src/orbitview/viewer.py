@@ -378,10 +378,10 @@ class Viewer(ViewerCommands):
             self._full_frame_seconds = self.last_frame_seconds
         self._last_frame_fast = fast
         if self.frame_log is not None:
-            self._log(f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
+            self.log(f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
                       f"{self.last_frame_seconds:.4f}")
 
-    def _log(self, line: str) -> None:
+    def log(self, line: str) -> None:
         """One line to the frame log (ORBITVIEW_FRAME_LOG), for the benchmarks."""
         if self.frame_log is not None:
             self.frame_log.write(f"{time.monotonic():.4f} {line}\n")

@@ -166,7 +166,8 @@ class Window:
                     started = time.perf_counter()
                     self.viewer.draw(self.ctx.screen)
                     glfw.swap_buffers(self.window)
-                    self.viewer._log(f"present {time.perf_counter() - started:.4f}")
+                    if self.viewer.frame_log is not None:
+                        self.viewer.log(f"present {time.perf_counter() - started:.4f}")
                 if self.viewer.file_list.nothing_loaded:
                     return EXIT_BAD_INPUT
                 self._update_title()
@@ -199,18 +200,17 @@ class Window:
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
     """Viewer options from the command line."""
-    from orbitview.cli import make_style
-    from orbitview.normals import DEFAULT_CREASE_DEG
+    from orbitview.cli import crease_deg, make_style
 
     return {
         "style": make_style(args),
         "view": args.view,
         "up": args.up,
-        "crease_deg": DEFAULT_CREASE_DEG if args.crease is None else args.crease,
-        "inertia": not getattr(args, "no_inertia", False),
-        "transition": getattr(args, "transition_ms", 350) / 1000.0,
-        "screenshot_dir": getattr(args, "screenshot_dir", None),
-        "views_file": getattr(args, "views", None),
+        "crease_deg": crease_deg(args),
+        "inertia": not args.no_inertia,
+        "transition": args.transition_ms / 1000.0,
+        "screenshot_dir": args.screenshot_dir,
+        "views_file": args.views,
     }
 
 
