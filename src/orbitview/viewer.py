@@ -150,7 +150,7 @@ class Viewer(ViewerCommands):
         def ready(reduced: Model) -> None:
             if self.model is model:
                 self.renderer.set_reduced_model(reduced)
-                self._log(f"reduced-detail {reduced.count('triangles')}")
+                self.log(f"reduced-detail {reduced.count('triangles')}")
 
         def failed(error: BaseException) -> None:
             warn(f"no reduced level of detail ({type(error).__name__}: {error})", model.name)
