@@ -15,6 +15,7 @@ import numpy as np
 
 from orbitview.camera import Camera
 from orbitview.errors import ContextError
+from orbitview.files import first_line
 from orbitview.loader import Model, load
 from orbitview.renderer import Renderer, RenderStyle
 from orbitview.target import AUTO, OffscreenTarget
@@ -32,7 +33,7 @@ def create_context() -> moderngl.Context:
     try:
         return moderngl.create_standalone_context(require=330, **backend)
     except Exception as exc:
-        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        detail = first_line(exc) or type(exc).__name__
         hint = _EGL_HINT if backend else "update the graphics driver (OpenGL 3.3 is needed)"
         raise ContextError(f"no headless OpenGL context could be created: {detail}",
                            hint=hint) from exc

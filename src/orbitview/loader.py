@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from orbitview import objfast, stl
+from orbitview.chunks import chunks
 from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.headers import check_header
@@ -185,8 +186,8 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
     finite = [p["positions"] for p in parts if len(p["positions"])]
     if not finite and any("non-finite" in w for w in warnings):
         raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
-    lo = np.min([[p[:, a].min() for a in range(3)] for p in finite] or [[np.inf] * 3], axis=0)
-    hi = np.max([[p[:, a].max() for a in range(3)] for p in finite] or [[-np.inf] * 3], axis=0)
+    bounds = [_column_bounds(p) for p in finite] or [(np.full(3, np.inf), np.full(3, -np.inf))]
+    lo, hi = np.min([b[0] for b in bounds], axis=0), np.max([b[1] for b in bounds], axis=0)
     offset = _frame(lo, hi, path, where)
     del finite  # let each part's world-space arrays go as soon as it is converted
     primitives = [_primitive(part, offset, crease_deg) for part in parts]
@@ -423,9 +424,8 @@ def _centred_float32(vertices: np.ndarray, offset: np.ndarray,
     """vertices - offset, computed in float64 and stored as float32, a chunk at a time
     (no full-size float64 copy of a big mesh): all later arithmetic is near the origin."""
     out = np.empty(vertices.shape, dtype=np.float32)
-    for start in range(0, len(vertices), chunk):
-        np.subtract(vertices[start:start + chunk], offset, out=out[start:start + chunk],
-                    casting="unsafe", dtype=np.float64)
+    for part in chunks(len(vertices), chunk):
+        np.subtract(vertices[part], offset, out=out[part], casting="unsafe", dtype=np.float64)
     return out
 
 
@@ -466,9 +466,8 @@ def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
     representative = np.empty(n_smooth, dtype=np.int64)
     if smooth_corners is None:  # every corner smooth
         indices = _as_indices(smooth_weld)
-        for start in range(0, n, 1 << 20):  # a chunk at a time: no corner-sized arange
-            stop = min(start + (1 << 20), n)
-            representative[smooth_weld[start:stop]] = np.arange(start, stop)
+        for part in chunks(n, 1 << 20):  # in order (later corners win): no corner-sized arange
+            representative[smooth_weld[part]] = np.arange(part.start, part.stop)
     else:
         indices = np.empty(n, dtype=np.uint32)
         indices[smooth_corners] = smooth_weld

@@ -13,7 +13,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from orbitview.loader import TRIANGLES, Model, Primitive
+from orbitview.model import TRIANGLES, Model, Primitive
+from orbitview.normals import crease_normals
 
 #: Meshes with fewer triangles than this are drawn in full detail all the time.
 LOD_THRESHOLD = 150_000
@@ -50,14 +51,9 @@ def cluster(primitive: Primitive, cells: int) -> Primitive:
     _, first = np.unique(packed, return_index=True)
     faces = faces[np.sort(first)]
 
-    tri = centres[faces]
-    face_normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals = np.zeros_like(centres)
-    for corner in range(3):
-        for axis in range(3):
-            normals[:, axis] += np.bincount(faces[:, corner], face_normals[:, axis], n_cells)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    normals = np.where(length > 0, normals / np.maximum(length, 1e-300), [0.0, 0.0, 1.0])
+    normals = np.tile(np.float32([0.0, 0.0, 1.0]), (n_cells, 1))  # for cells left faceless
+    smooth = crease_normals(centres, faces, 180.0, ids=np.arange(n_cells)).vertex
+    normals[:len(smooth)] = smooth
 
     colors = None
     if primitive.colors is not None:
@@ -65,7 +61,7 @@ def cluster(primitive: Primitive, cells: int) -> Primitive:
                                      n_cells) for c in range(4)], 1)
         colors = np.clip(np.rint(sums / counts), 0, 255).astype(np.uint8)
     return replace(primitive, positions=centres.astype(np.float32),
-                   indices=faces.astype(np.uint32).ravel(), normals=normals.astype(np.float32),
+                   indices=faces.astype(np.uint32).ravel(), normals=normals,
                    colors=colors, uvs=None, texture=None)
 
 

@@ -16,7 +16,7 @@ from pyglm import glm
 
 from orbitview.camera import ORTHOGRAPHIC, Camera
 from orbitview.chunks import each_chunk
-from orbitview.loader import LINES, POINTS, TRIANGLES, Model, Primitive
+from orbitview.model import LINES, POINTS, TRIANGLES, Model, Primitive
 from orbitview.overlays import Overlays
 from orbitview.resources import shader_source
 
@@ -81,11 +81,11 @@ class _GpuPrimitive:
     texture: moderngl.Texture | None = None
     base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  # sRGB
     vertex_colors: bool = False
+    #: The base colour in linear light, for the lit surface shader.
+    albedo: tuple[float, float, float] = field(init=False)
 
-    @property
-    def albedo(self) -> tuple[float, float, float]:
-        """The base colour in linear light, for the lit surface shader."""
-        return tuple(srgb_to_linear(c) for c in self.base_color[:3])  # type: ignore
+    def __post_init__(self) -> None:
+        self.albedo = tuple(srgb_to_linear(c) for c in self.base_color[:3])  # type: ignore
 
     def release(self) -> None:
         for resource in [self.vao, *self.resources]:
