@@ -354,12 +354,12 @@ def test_broken_visual_falls_back_to_the_default_colour():
 
 def test_broken_geometry_is_a_load_error_not_a_crash(monkeypatch):
     """Any failure while converting trimesh's objects becomes a LoadError."""
-    import orbitview.loader
+    import orbitview.surface
 
     def fail(*args, **kwargs):
         raise ValueError("operands could not be broadcast together")
 
-    monkeypatch.setattr(orbitview.loader, "crease_normals", fail)
+    monkeypatch.setattr(orbitview.surface, "crease_normals", fail)
     with pytest.raises(LoadError, match=r"model: its geometry could not be converted "
                                         r"\(ValueError: operands could not"):
         load(trimesh.creation.box(), name="model")
