@@ -55,7 +55,6 @@ def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, nam
     """A model from plain vertex and face arrays read by a fast path (no trimesh)."""
     warnings: list[str] = []
     part = triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
-    del vertices, faces
     return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
 

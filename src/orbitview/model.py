@@ -49,6 +49,11 @@ class Model:
     warnings: list[str] = field(default_factory=list)
 
     @property
+    def centre(self) -> np.ndarray:
+        """The bounding-box centre (scene-local): where the camera looks at first."""
+        return (self.bounds[0] + self.bounds[1]) / 2.0
+
+    @property
     def radius(self) -> float:
         """Half the bounding-box diagonal: the bounding sphere the camera frames."""
         return float(np.linalg.norm(self.bounds[1] - self.bounds[0]) / 2.0)

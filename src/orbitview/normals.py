@@ -61,7 +61,7 @@ class CreaseNormals:
         return normals
 
 
-def _corner_ids(ids: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
+def corner_ids(ids: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
     """Position id of every corner; `faces=None` means the vertices are a triangle soup."""
     return ids if faces is None else ids[faces.ravel()]
 
@@ -147,7 +147,7 @@ def crease_normals(
         flat = _unit_rows(np.repeat(unit, 3, axis=0)).astype(np.float32)
         return CreaseNormals(np.zeros((0, 3), np.float32), np.arange(3 * n_faces), flat)
 
-    pid = _corner_ids(position_ids(positions) if ids is None else ids, faces)
+    pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
     corner_pids = [pid[k::3].astype(np.intp) for k in range(3)]  # one face-sized column each
     sums = np.zeros((3, n_ids))

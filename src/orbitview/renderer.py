@@ -133,7 +133,7 @@ class Renderer:
         self._gpu, self._gpu_reduced = [], []
         self.model = model
         if model is not None:
-            self._sphere = (glm.vec3(*((model.bounds[0] + model.bounds[1]) / 2.0)), model.radius)
+            self._sphere = (glm.vec3(*model.centre), model.radius)
             self._gpu = [self._upload(p) for p in model.primitives if len(p.positions)]
 
     def set_reduced_model(self, reduced: Model | None) -> None:

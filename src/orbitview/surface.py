@@ -8,7 +8,7 @@ import numpy as np
 
 from orbitview.chunks import chunks
 from orbitview.model import TRIANGLES, WHITE, Primitive
-from orbitview.normals import CreaseNormals, crease_normals
+from orbitview.normals import CreaseNormals, corner_ids, crease_normals
 from orbitview.weld import weld
 
 
@@ -20,7 +20,7 @@ def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
     """
     ids, first_vertex = weld(vertices, copy=False)
     normals = crease_normals(vertices, faces, crease_deg, ids)
-    pid = ids if faces is None else ids[faces.ravel()]
+    pid = corner_ids(ids, faces)
     del ids
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.

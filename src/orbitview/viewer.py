@@ -195,7 +195,7 @@ class Viewer(ViewerCommands):
         if point is None:  # background: back to the model's centre
             if self.model is None:
                 return
-            centre = glm.vec3(*((self.model.bounds[0] + self.model.bounds[1]) / 2.0))
+            centre = glm.vec3(*self.model.centre)
             self.animate_to(replace(self.camera, target=centre))
             return
         distance = glm.length(self.camera.eye - point)
