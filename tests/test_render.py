@@ -150,23 +150,29 @@ def _binary_stl(path, triangles: np.ndarray) -> None:
         handle.write(b"\0" * 80 + np.uint32(len(triangles)).tobytes() + records.tobytes())
 
 
+def fast_and_plain_pictures(fresh, path) -> tuple[np.ndarray, np.ndarray]:
+    """The picture of `path` through orbitview's fast reader and through plain trimesh."""
+    from orbitview.loader import from_trimesh
+
+    fresh.resize((320, 240))
+    images = []
+    for model in (load(path), from_trimesh(trimesh.load(path, process=False), name="plain")):
+        fresh.set_model(model)
+        images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
+    return images[0], images[1]
+
+
 @pytest.mark.parametrize("shift", [0.0, 1e6])
 def test_binary_stl_fast_path_renders_the_trimesh_picture(fresh, data_dir, tmp_path, shift):
     """The numpy STL reader, in-place centring and the chunked weld draw what the plain
     trimesh path draws: the same pixels, near the origin and far from it."""
-    from orbitview.loader import from_trimesh
-
     bunny = trimesh.load(data_dir / "bunny.ply")
     soup = bunny.vertices[bunny.faces].astype(np.float32) + np.float32(shift)
     path = tmp_path / "bunny.stl"
     _binary_stl(path, soup)
-    fresh.resize((320, 240))
-    images = []
-    for model in (load(path), from_trimesh(trimesh.load(path, process=False), name="b.stl")):
-        fresh.set_model(model)
-        images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
-    assert foreground(fresh, images[0]).mean() > 0.1  # the bunny is there
-    diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
+    fast, plain = fast_and_plain_pictures(fresh, path)
+    assert foreground(fresh, fast).mean() > 0.1  # the bunny is there
+    diff = np.abs(fast.astype(int) - plain.astype(int)).max(axis=2)
     assert (diff > 24).mean() < 0.001
 
 
@@ -180,20 +186,14 @@ def test_gpu_buffers_hold_16_bytes_a_vertex_and_4_an_index(fresh, data_dir):
 
 
 def test_plain_obj_fast_path_renders_the_trimesh_picture(fresh, data_dir, tmp_path):
-    from orbitview.loader import from_trimesh
-
     bunny = trimesh.load(data_dir / "bunny.ply")
     path = tmp_path / "bunny.obj"
     with open(path, "w") as handle:
         np.savetxt(handle, bunny.vertices, fmt="v %.7g %.7g %.7g")
         np.savetxt(handle, bunny.faces + 1, fmt="f %d %d %d")
-    fresh.resize((320, 240))
-    images = []
-    for model in (load(path), from_trimesh(trimesh.load(path, process=False), name="b.obj")):
-        fresh.set_model(model)
-        images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
-    assert foreground(fresh, images[0]).mean() > 0.1
-    diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
+    fast, plain = fast_and_plain_pictures(fresh, path)
+    assert foreground(fresh, fast).mean() > 0.1
+    diff = np.abs(fast.astype(int) - plain.astype(int)).max(axis=2)
     assert (diff > 24).mean() < 0.001
 
 
