@@ -286,7 +286,8 @@ def window_frames(meshes: list[Path], tmp: Path) -> None:
         xvfb.terminate()
     print_table("Window at 1280x800 under Xvfb: a 3 s left drag, then rest",
                 ["mesh", "reduced detail", "moving: frames/s (render + present)",
-                 "rest: full frame"], rows)
+                 "first full frame", "full frame at rest (back faces culled if closed)"],
+                rows)
 
 
 def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
@@ -301,8 +302,10 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
 
     try:
         deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and not any(r[1] == "reduced-detail"
-                                                      for r in lines()):
+        # The drag starts when the background work is done: the reduced level of detail,
+        # then the check for closed solids (whose back faces are culled from then on).
+        while time.monotonic() < deadline and not {"reduced-detail", "solids"} <= {
+                r[1] for r in lines()}:
             time.sleep(0.2)
         window = subprocess.check_output(["xdotool", "search", "--sync", "--pid",
                                           str(app.pid)], env=env, text=True).split()[0]
@@ -321,6 +324,8 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
     # Each drawn frame logs its render ("moving"/"rest") then its present (render, copy to
     # the window, swap): pair them up.
     moving_present, rest_render = [], []
+    shown = next((k for k, r in enumerate(rows) if r[1] == "model"), 0)
+    rows = rows[shown:]  # from the first frame of the model on
     for previous, row in zip(rows, rows[1:]):
         if row[1] == "present" and previous[1] == "moving":
             moving_present.append(float(row[2]))
@@ -334,6 +339,7 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
         drawn = 1.0 / statistics.median(gaps)
         moving = f"{1.0 / cost:.0f} ({cost * 1000:.0f} ms a frame; {drawn:.0f} drawn/s)"
     return [f"{int(reduced):,} triangles" if reduced != "none" else reduced, moving,
+            f"{rest_render[0] * 1000:.0f} ms" if rest_render else "n/a",
             f"{rest_render[-1] * 1000:.0f} ms" if rest_render else "n/a"]
 
 
@@ -359,7 +365,9 @@ def main() -> None:
         if "window" in sections:
             window_frames([m for m in meshes if m.suffix == ".stl"], tmp)
         if "many" in sections:
-            render_many(HERE.parent / "tests" / "data" / "bunny.ply", 100, args.peer_python, tmp)
+            # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
+            for name in ("bunny.ply", "fandisk.obj"):
+                render_many(HERE.parent / "tests" / "data" / name, 100, args.peer_python, tmp)
         # Last: it loads the meshes into this process, and a child forked after that would
         # report this process's peak memory as its own (Linux keeps ru_maxrss across exec).
         if "phases" in sections:

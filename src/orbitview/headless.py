@@ -1,7 +1,9 @@
 """Rendering without a window: an EGL context, an anti-aliased target, pixels as numpy.
 
 `OffscreenRenderer` keeps its context, framebuffers and uploaded model between calls, so
-rendering many views of one mesh costs one draw and one read-back each.
+rendering many views of one mesh costs one draw and one read-back each. From the second
+view of a model on, closed meshes are drawn without their hidden back faces (a check that
+costs more than it saves for a single picture of a big mesh).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import moderngl
 import numpy as np
 
 from orbitview.camera import Camera
+from orbitview.closed import find_solids
 from orbitview.errors import ContextError
 from orbitview.files import first_line
 from orbitview.loader import Model, load
@@ -53,6 +56,7 @@ class OffscreenRenderer:
             if self._owns_context:
                 self.ctx.release()
             raise
+        self._model_seen = (0, 0)  # (id of the model last drawn, views drawn of it)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -89,8 +93,17 @@ class OffscreenRenderer:
     def render(self, camera: Camera | None = None) -> np.ndarray:
         """One picture, shape (height, width, 3) uint8, first row at the top."""
         camera = camera if camera is not None else self.default_camera()
+        self._look_for_solids()
         self.target.draw(self.renderer, camera)
         return self.target.read()
+
+    def _look_for_solids(self) -> None:
+        """On the second view of a model, find its closed meshes (see closed.py)."""
+        model_id, views = self._model_seen
+        views = views + 1 if model_id == id(self.model) else 1
+        self._model_seen = (id(self.model), views)
+        if views == 2 and self.model is not None:
+            find_solids(self.model)
 
     def release(self) -> None:
         self.target.close()

@@ -30,6 +30,9 @@ class Primitive:
     uvs: np.ndarray | None = None  # (n, 2) float32, OpenGL convention (v up)
     texture: np.ndarray | None = None  # (h, w, 4) uint8 sRGB, first row = bottom
     base_color: tuple[int, int, int, int] = DEFAULT_COLOR
+    #: For surfaces: closed.OUTWARD / INWARD when it bounds solids (so back faces may be
+    #: skipped), closed.NOT_SOLID when not, None until `closed.find_solids` has looked.
+    solid: int | None = None
 
     @property
     def element_count(self) -> int:

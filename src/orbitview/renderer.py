@@ -16,6 +16,7 @@ from pyglm import glm
 
 from orbitview.camera import ORTHOGRAPHIC, Camera
 from orbitview.chunks import each_chunk
+from orbitview.closed import INWARD, OUTWARD
 from orbitview.model import LINES, POINTS, TRIANGLES, Model, Primitive
 from orbitview.overlays import Overlays
 from orbitview.resources import shader_source
@@ -81,6 +82,8 @@ class _GpuPrimitive:
     texture: moderngl.Texture | None = None
     base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  # sRGB
     vertex_colors: bool = False
+    #: What it was made from (the model holds it anyway): its `solid` is filled in later.
+    source: Primitive | None = None
     #: The base colour in linear light, for the lit surface shader.
     albedo: tuple[float, float, float] = field(init=False)
 
@@ -185,7 +188,7 @@ class Renderer:
             resources.append(texture)
         return _GpuPrimitive(primitive.mode, program, vao, resources, texture,
                              tuple(c / 255.0 for c in primitive.base_color),
-                             primitive.colors is not None)
+                             primitive.colors is not None, primitive)
 
     # --- drawing --------------------------------------------------------------------
     def clip_planes(self, camera: Camera) -> tuple[float, float]:
@@ -197,11 +200,13 @@ class Renderer:
         return camera.clip_planes(max(radius, 1e-30))
 
     def render(self, camera: Camera, framebuffer: moderngl.Framebuffer,
-               size: tuple[int, int] | None = None, pixel_scale: float = 1.0) -> None:
+               size: tuple[int, int] | None = None, pixel_scale: float = 1.0,
+               background: bool = True) -> None:
         """Draw the background and the model into `framebuffer` (its whole viewport).
 
         `pixel_scale` is framebuffer pixels per output pixel (2 when supersampling), so
-        points and the axes gizmo keep their size in the final picture.
+        points and the axes gizmo keep their size in the final picture. `background=False`
+        leaves it transparent where nothing is drawn, for a resolve pass that adds it.
         """
         ctx = self.ctx
         width, height = size if size is not None else framebuffer.size
@@ -210,15 +215,13 @@ class Renderer:
         framebuffer.clear(depth=1.0)
         if width <= 0 or height <= 0:
             return
-        self._draw_background()
+        if background:
+            self._draw_background()
         near, far = self.clip_planes(camera)
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height, near, far)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
-        if self.style.cull_backfaces:
-            ctx.enable(moderngl.CULL_FACE)
-        else:
-            ctx.disable(moderngl.CULL_FACE)
+        outside = self._sphere_in_front(view, near)
         for program in (*self._mesh_programs.values(), self.unlit_program):
             program["u_view"].write(view)
             program["u_proj"].write(projection)
@@ -228,6 +231,7 @@ class Renderer:
         self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
         use_reduced = self.reduced_detail and self._gpu_reduced
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
+            self._set_culling(gpu, outside)
             self._draw(gpu)
         ctx.disable(moderngl.CULL_FACE)
         if self.style.show_grid and self.model is not None:
@@ -256,6 +260,28 @@ class Renderer:
             depth.release()
         return float(np.frombuffer(data, dtype="f4")[0])
 
+    def _sphere_in_front(self, view: glm.mat4, near: float) -> bool:
+        """Whether the model's bounding sphere lies wholly beyond the near plane: then the
+        eye is outside every solid and none is cut open, so no back face can show."""
+        if self.model is None:
+            return False
+        centre, radius = self._sphere
+        depth = -(view * glm.vec4(centre, 1.0)).z
+        return depth - radius > near + 1e-6 * abs(depth)
+
+    def _set_culling(self, gpu: _GpuPrimitive, sphere_in_front: bool) -> None:
+        """Skip back faces where the user asked for it, or where it changes no pixel: a
+        closed solid seen from outside (about a third of a frame saved on software GL)."""
+        solid = gpu.source.solid if gpu.source is not None else None
+        if self.style.cull_backfaces or (sphere_in_front and solid == OUTWARD):
+            self.ctx.cull_face = "back"
+        elif sphere_in_front and solid == INWARD:
+            self.ctx.cull_face = "front"
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
+            return
+        self.ctx.enable(moderngl.CULL_FACE)
+
     def _draw_background(self) -> None:
         self.ctx.disable(moderngl.DEPTH_TEST)
         self.background_program["u_top"] = self.style.background_top
@@ -275,6 +301,8 @@ class Renderer:
             gpu.vao.render(moderngl.TRIANGLES)
             if self.style.wireframe:
                 self.ctx.polygon_offset = (0.0, 0.0)
+                if not self.style.cull_backfaces:  # hidden edges stay as they were drawn
+                    self.ctx.disable(moderngl.CULL_FACE)
                 self.ctx.wireframe = True
                 program["u_override_color"] = (*WIREFRAME_COLOR, 1.0)
                 gpu.vao.render(moderngl.TRIANGLES)

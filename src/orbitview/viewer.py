@@ -22,6 +22,7 @@ from orbitview.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.background import BackgroundWork
 from orbitview.bookmarks import BookmarkFile
 from orbitview.camera import Camera
+from orbitview.closed import INWARD, OUTWARD, find_solids
 from orbitview.commands import ViewerCommands
 from orbitview.errors import print_error, warn
 from orbitview.filelist import FileList
@@ -140,7 +141,9 @@ class Viewer(ViewerCommands):
         self.transition = None
         self.tour = None
         self.dirty = True
+        self.log(f"model {model.triangle_count}")
         self._build_reduced_detail(model)
+        self._look_for_solids(model)
 
     def _build_reduced_detail(self, model: Model) -> None:
         """Big models get a simplified copy for moving frames, built in the background."""
@@ -155,10 +158,30 @@ class Viewer(ViewerCommands):
         def failed(error: BaseException) -> None:
             warn(f"no reduced level of detail ({type(error).__name__}: {error})", model.name)
 
+        def build() -> Model:
+            reduced = reduce_model(model)
+            find_solids(reduced)
+            return reduced
+
         if self.work is None:
-            ready(reduce_model(model))
+            ready(build())
         else:
-            self.work.submit(lambda: reduce_model(model), ready, failed)
+            self.work.submit(build, ready, failed)
+
+    def _look_for_solids(self, model: Model) -> None:
+        """Closed meshes are drawn without their hidden back faces once this check, slow
+        for big meshes, is done; the frames before it are the same pixels, only slower."""
+        def failed(error: BaseException) -> None:
+            warn(f"back faces stay drawn ({type(error).__name__}: {error})", model.name)
+
+        def found(_: object) -> None:
+            solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
+            self.log(f"solids {solids}")
+
+        if self.work is None:
+            found(find_solids(model))
+        else:
+            self.work.submit(lambda: find_solids(model), found, failed)
 
     def fitted(self, camera: Camera) -> Camera:
         if self.model is None:

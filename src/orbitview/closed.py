@@ -1,0 +1,135 @@
+"""Is a surface the boundary of a solid, and which way does it face?
+
+A closed surface seen from outside hides its own back faces, so skipping them (back-face
+culling) changes no pixel and, on software OpenGL, saves a third of a frame. Which meshes
+that holds for must be known exactly: an open mesh, or a shell wound the other way round
+from its neighbours, would show holes where the back faces were.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from orbitview.chunks import each_chunk
+from orbitview.model import TRIANGLES, Model
+from orbitview.weld import position_ids
+
+OUTWARD, NOT_SOLID, INWARD = 1, 0, -1
+#: Below this fraction of the bounding box's volume a component counts as flat (a
+#: two-sided sheet): its orientation says nothing, so it is not culled.
+_FLAT_VOLUME = 1e-9
+
+
+def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
+                      faces: np.ndarray | None) -> int:
+    """OUTWARD when every connected piece is closed and wound counter-clockwise seen from
+    outside, INWARD when all are wound the other way, else NOT_SOLID.
+
+    `corner_ids` are the position ids of the triangle corners (3 per face, vertices at the
+    same place sharing an id); `vertices[faces]` are the corners (`faces=None`: a soup).
+    Closed means every directed edge a->b has exactly one partner b->a, so each edge joins
+    two faces that agree on their winding; degenerate triangles, which draw nothing, are
+    left out. Every piece must face the same way, found from the sign of its volume.
+    """
+    corners = np.asarray(corner_ids).reshape(-1, 3)
+    proper = ((corners[:, 0] != corners[:, 1]) & (corners[:, 1] != corners[:, 2])
+              & (corners[:, 2] != corners[:, 0]))
+    all_proper = bool(proper.all())
+    if not all_proper:
+        corners = corners[proper]
+    if len(corners) == 0 or not _edges_pair_up(corners):
+        return NOT_SOLID
+    piece = _components(corners)[corners[:, 0]]
+    volumes = _signed_volumes(vertices, faces)
+    if not all_proper:
+        volumes = volumes[proper]
+    piece_volume = np.bincount(piece, weights=volumes)[np.unique(piece)]
+    extent = vertices.max(axis=0) - vertices.min(axis=0)
+    flat = _FLAT_VOLUME * float(np.prod(extent.astype(np.float64)))
+    if (piece_volume > flat).all():
+        return OUTWARD
+    if (piece_volume < -flat).all():
+        return INWARD
+    return NOT_SOLID
+
+
+def find_solids(model: Model) -> None:
+    """Set `solid` on each surface of `model` that has not been looked at yet.
+
+    Slow for big meshes (0.3 to 0.6 s at 1M triangles here), so callers run it where it pays:
+    after the first picture, before the next ones.
+    """
+    for primitive in model.primitives:
+        if primitive.mode == TRIANGLES and primitive.solid is None:
+            primitive.solid = primitive_orientation(primitive.positions, primitive.indices)
+
+
+def primitive_orientation(positions: np.ndarray, indices: np.ndarray | None) -> int:
+    """`solid_orientation` of a triangles primitive's buffers (welding them first)."""
+    ids = position_ids(positions)
+    if indices is None:
+        return solid_orientation(ids, positions, None)
+    faces = np.asarray(indices).reshape(-1, 3)
+    return solid_orientation(ids[faces], positions, faces)
+
+
+def _edges_pair_up(corners: np.ndarray) -> bool:
+    """Whether every edge joins exactly two faces that run along it in opposite directions
+    (each directed edge a->b, corner k -> k+1 of a face, has exactly one reverse b->a).
+
+    One plain sort of a 64-bit key per directed edge: its smaller id in the high half, the
+    larger one and a bit for the direction in the low half. A paired edge sorts into two
+    neighbouring keys, direction bit 0 then 1.
+    """
+    if corners.size % 2:
+        return False  # edges come in pairs
+    start = corners.ravel()
+    end = corners[:, [1, 2, 0]].ravel()
+    halves = np.empty((len(start), 2), dtype=np.uint32)  # little-endian: (low, high)
+    np.minimum(start, end, out=halves[:, 1], casting="unsafe")
+    np.maximum(start, end, out=halves[:, 0], casting="unsafe")
+    halves[:, 0] <<= np.uint32(1)
+    halves[:, 0] |= start > end
+    key = halves.view(np.uint64).ravel()
+    key.sort()
+    pairs = key.reshape(-1, 2)
+    if (pairs[:, 0] & 1).any() or not (pairs[:, 1] & 1).all():
+        return False
+    edge = pairs >> np.uint64(1)
+    return bool((edge[:, 0] == edge[:, 1]).all() and (edge[1:, 0] != edge[:-1, 1]).all())
+
+
+def _signed_volumes(vertices: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
+    """Each triangle's signed volume (times 6) with the origin, v0 . (v1 x v2): in float32,
+    plenty for the sign of a piece's sum, and a chunk of triangles at a time, so that the
+    corners are never all gathered at once."""
+    count = len(vertices) // 3 if faces is None else len(faces)
+    volumes = np.empty(count, dtype=np.float32)
+
+    def volumes_of(part: slice) -> None:
+        points = vertices.reshape(-1, 3, 3)[part] if faces is None else vertices[faces[part]]
+        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = (points[:, k].T for k in range(3))
+        volumes[part] = (x0 * (y1 * z2 - z1 * y2) + y0 * (z1 * x2 - x1 * z2)
+                         + z0 * (x1 * y2 - y1 * x2))
+
+    each_chunk(volumes_of, count)
+    return volumes
+
+
+def _components(corners: np.ndarray) -> np.ndarray:
+    """A label per position id (the smallest id in its connected piece): each face pulls
+    its corners' labels down to their smallest, then labels jump to their root, until
+    nothing changes (a few rounds for a mesh, each a handful of numpy passes)."""
+    label = np.arange(int(corners.max()) + 1, dtype=corners.dtype)
+    while True:
+        corner_labels = label[corners]
+        lowered = label.copy()
+        np.minimum.at(lowered, corner_labels.ravel(), np.repeat(corner_labels.min(axis=1), 3))
+        if np.array_equal(lowered, label):
+            return label
+        label = lowered
+        while True:  # point every id at its root
+            jumped = label[label]
+            if np.array_equal(jumped, label):
+                break
+            label = jumped
