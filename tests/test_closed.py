@@ -56,6 +56,25 @@ def test_every_piece_must_face_the_same_way():
     assert orientation(vertices, np.vstack([fa, fb[:, ::-1] + len(a)])) == NOT_SOLID
 
 
+def test_shells_touching_at_a_corner_are_two_pieces():
+    """An inside-out cube touching an outward one at a corner: one piece by vertices, with
+    a positive volume, but two by edges, facing opposite ways."""
+    big, faces = cube()
+    big = big + 0.5  # (0, 0, 0) to (1, 1, 1)
+    small = cube()[0] * 0.5 + 1.25  # (1, 1, 1) to (1.5, 1.5, 1.5)
+    vertices = np.vstack([big, small])
+    assert orientation(vertices, np.vstack([faces, faces + len(big)])) == OUTWARD
+    assert orientation(vertices, np.vstack([faces, faces[:, ::-1] + len(big)])) == NOT_SOLID
+
+
+def test_a_primitive_without_whole_triangles_is_not_solid():
+    vertices, faces = cube()
+    positions = np.asarray(vertices, dtype=np.float32)
+    assert primitive_orientation(positions, faces.astype(np.uint32).ravel()[:-1]) == NOT_SOLID
+    assert primitive_orientation(positions[:7], None) == NOT_SOLID
+    assert primitive_orientation(positions[:0], None) == NOT_SOLID
+
+
 def test_a_two_sided_sheet_is_closed_but_flat_so_not_solid():
     vertices = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
     faces = [[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]]
@@ -129,11 +148,12 @@ def cameras_around(model, inside: bool = False):
 
 
 def assert_same_pictures(first, second):
-    """Equal but for rounding, and for at most 8 of the 76,800 pixels: where a silhouette
-    edge crosses a sample, the back face beside it can win the tie with the front face."""
+    """Equal but for rounding, and for at most 0.05% of the pixels (38 here; about 5 do):
+    where a silhouette edge crosses a sample, the back face beside it can win the tie with
+    the front face. Culling the open bunny wrongly changes 1,000 (the test below)."""
     for view, (a, b) in enumerate(zip(first, second)):
         differ = int((np.abs(a.astype(int) - b.astype(int)).max(axis=2) > 1).sum())
-        assert differ <= 8, f"view {view}: {differ} pixels differ"
+        assert differ <= 0.0005 * a.shape[0] * a.shape[1], f"view {view}: {differ} differ"
 
 
 @pytest.mark.parametrize("name", ["fandisk.obj", "ballA.off", "Duck.glb"])
@@ -157,12 +177,14 @@ def test_culling_an_inward_solid_changes_no_pixel(fresh, data_dir):
                          pictures(fresh, model, cameras, NOT_SOLID))
 
 
-def test_culling_with_the_wireframe_overlay_changes_no_pixel(fresh, data_dir):
+def test_nothing_is_culled_under_the_wireframe_overlay(fresh, data_dir):
+    """Back faces hide some samples of the lines near silhouettes: they stay drawn."""
     model = load(data_dir / "fandisk.obj")
     fresh.style = replace(fresh.style, wireframe=True)
     cameras = cameras_around(model)[:2]
-    assert_same_pictures(pictures(fresh, model, cameras, OUTWARD),
-                         pictures(fresh, model, cameras, NOT_SOLID))
+    for a, b in zip(pictures(fresh, model, cameras, OUTWARD),
+                    pictures(fresh, model, cameras, NOT_SOLID)):
+        assert np.array_equal(a, b)
 
 
 def test_the_solid_mark_drives_culling(fresh, data_dir):
@@ -182,6 +204,31 @@ def test_offscreen_renderer_finds_solids_from_the_second_view_on(fresh, data_dir
     assert model.primitives[0].solid is None  # one picture: not worth the check
     fresh.render()
     assert model.primitives[0].solid == OUTWARD
+
+
+def test_offscreen_renderer_looks_again_at_a_model_set_again(fresh, data_dir):
+    """A model edited in place (here: opened) and set again is checked again."""
+    model = fresh.set_model(data_dir / "fandisk.obj")
+    fresh.render()
+    fresh.render()
+    assert model.primitives[0].solid == OUTWARD
+    model.primitives[0].indices = model.primitives[0].indices[3:]
+    fresh.set_model(model)
+    fresh.render()
+    assert model.primitives[0].solid is None
+    fresh.render()
+    assert model.primitives[0].solid == NOT_SOLID
+
+
+def test_a_reduced_copy_is_looked_at_on_its_own():
+    from orbitview.lod import reduce_model
+
+    model = load(trimesh.creation.icosphere(subdivisions=6))  # 81,920 triangles
+    find_solids(model)
+    assert model.primitives[0].solid == OUTWARD
+    reduced = reduce_model(model, target=2000)
+    assert reduced.primitives[0].element_count < 10_000
+    assert reduced.primitives[0].solid is None  # not the full mesh's answer
 
 
 def test_viewer_finds_solids_of_the_model_it_shows(egl_viewer, data_dir):

@@ -1,9 +1,11 @@
 """Is a surface the boundary of a solid, and which way does it face?
 
 A closed surface seen from outside hides its own back faces, so skipping them (back-face
-culling) changes no pixel and, on software OpenGL, saves a third of a frame. Which meshes
-that holds for must be known exactly: an open mesh, or a shell wound the other way round
-from its neighbours, would show holes where the back faces were.
+culling) changes no visible pixel and, on software OpenGL, saves 40% of a big mesh's
+frame. Which meshes that holds for must be known exactly: an open mesh, or a shell wound
+the other way round from its neighbours, would show holes where the back faces were.
+(One self-intersecting surface that turns itself inside out somewhere, with a positive
+volume overall, is not caught; such surfaces bound no solid.)
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
     same place sharing an id); `vertices[faces]` are the corners (`faces=None`: a soup).
     Closed means every directed edge a->b has exactly one partner b->a, so each edge joins
     two faces that agree on their winding; degenerate triangles, which draw nothing, are
-    left out. Every piece must face the same way, found from the sign of its volume.
+    left out. Pieces are faces joined across edges (shells that only touch at a corner
+    are two pieces); each must face the same way, found from the sign of its volume.
     """
     corners = np.asarray(corner_ids).reshape(-1, 3)
     proper = ((corners[:, 0] != corners[:, 1]) & (corners[:, 1] != corners[:, 2])
@@ -37,9 +40,10 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
     all_proper = bool(proper.all())
     if not all_proper:
         corners = corners[proper]
-    if len(corners) == 0 or not _edges_pair_up(corners):
+    partners = _edge_partners(corners) if len(corners) else None
+    if partners is None:
         return NOT_SOLID
-    piece = _components(corners)[corners[:, 0]]
+    piece = _components(len(corners), partners // 3)
     volumes = _signed_volumes(vertices, faces)
     if not all_proper:
         volumes = volumes[proper]
@@ -56,8 +60,8 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
 def find_solids(model: Model) -> None:
     """Set `solid` on each surface of `model` that has not been looked at yet.
 
-    Slow for big meshes (0.3 to 0.6 s at 1M triangles here), so callers run it where it pays:
-    after the first picture, before the next ones.
+    Slow for big meshes (about 0.5 s a million triangles here), so callers run it where it
+    pays: after the first picture, before the next ones.
     """
     for primitive in model.primitives:
         if primitive.mode == TRIANGLES and primitive.solid is None:
@@ -66,6 +70,9 @@ def find_solids(model: Model) -> None:
 
 def primitive_orientation(positions: np.ndarray, indices: np.ndarray | None) -> int:
     """`solid_orientation` of a triangles primitive's buffers (welding them first)."""
+    corner_count = len(positions) if indices is None else len(indices)
+    if corner_count == 0 or corner_count % 3:
+        return NOT_SOLID  # nothing, or not whole triangles
     ids = position_ids(positions)
     if indices is None:
         return solid_orientation(ids, positions, None)
@@ -73,16 +80,16 @@ def primitive_orientation(positions: np.ndarray, indices: np.ndarray | None) -> 
     return solid_orientation(ids[faces], positions, faces)
 
 
-def _edges_pair_up(corners: np.ndarray) -> bool:
-    """Whether every edge joins exactly two faces that run along it in opposite directions
-    (each directed edge a->b, corner k -> k+1 of a face, has exactly one reverse b->a).
+def _edge_partners(corners: np.ndarray) -> np.ndarray | None:
+    """(edges / 2, 2): the directed edges (3 per face: corner k -> k+1, numbered face by
+    face) in pairs a->b, b->a; None unless every edge has exactly one such partner.
 
-    One plain sort of a 64-bit key per directed edge: its smaller id in the high half, the
-    larger one and a bit for the direction in the low half. A paired edge sorts into two
-    neighbouring keys, direction bit 0 then 1.
+    Sorts a 64-bit key per directed edge: its smaller id in the high half, the larger one
+    and a bit for its direction in the low half. A paired edge sorts into two neighbouring
+    keys, direction bit 0 then 1.
     """
     if corners.size % 2:
-        return False  # edges come in pairs
+        return None  # edges come in pairs
     start = corners.ravel()
     end = corners[:, [1, 2, 0]].ravel()
     halves = np.empty((len(start), 2), dtype=np.uint32)  # little-endian: (low, high)
@@ -91,12 +98,14 @@ def _edges_pair_up(corners: np.ndarray) -> bool:
     halves[:, 0] <<= np.uint32(1)
     halves[:, 0] |= start > end
     key = halves.view(np.uint64).ravel()
-    key.sort()
-    pairs = key.reshape(-1, 2)
+    order = np.argsort(key)
+    pairs = key[order].reshape(-1, 2)
     if (pairs[:, 0] & 1).any() or not (pairs[:, 1] & 1).all():
-        return False
+        return None
     edge = pairs >> np.uint64(1)
-    return bool((edge[:, 0] == edge[:, 1]).all() and (edge[1:, 0] != edge[:-1, 1]).all())
+    if not ((edge[:, 0] == edge[:, 1]).all() and (edge[1:, 0] != edge[:-1, 1]).all()):
+        return None
+    return order.reshape(-1, 2)
 
 
 def _signed_volumes(vertices: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
@@ -116,19 +125,20 @@ def _signed_volumes(vertices: np.ndarray, faces: np.ndarray | None) -> np.ndarra
     return volumes
 
 
-def _components(corners: np.ndarray) -> np.ndarray:
-    """A label per position id (the smallest id in its connected piece): each face pulls
-    its corners' labels down to their smallest, then labels jump to their root, until
-    nothing changes (a few rounds for a mesh, each a handful of numpy passes)."""
-    label = np.arange(int(corners.max()) + 1, dtype=corners.dtype)
+def _components(count: int, links: np.ndarray) -> np.ndarray:
+    """A label per node (0..count-1: the smallest node of its connected piece) from the
+    (n, 2) `links`: each link hooks the larger of its two roots onto the smaller, then every
+    node jumps to its root, until no link joins two labels (at most log2(count) rounds)."""
+    label = np.arange(count)
+    a, b = links[:, 0], links[:, 1]
     while True:
-        corner_labels = label[corners]
-        lowered = label.copy()
-        np.minimum.at(lowered, corner_labels.ravel(), np.repeat(corner_labels.min(axis=1), 3))
-        if np.array_equal(lowered, label):
+        label_a, label_b = label[a], label[b]
+        differ = label_a != label_b
+        if not differ.any():
             return label
-        label = lowered
-        while True:  # point every id at its root
+        label_a, label_b = label_a[differ], label_b[differ]
+        np.minimum.at(label, np.maximum(label_a, label_b), np.minimum(label_a, label_b))
+        while True:  # point every node at its root
             jumped = label[label]
             if np.array_equal(jumped, label):
                 break

@@ -81,7 +81,10 @@ class OffscreenRenderer:
         """Upload a `Model` (or anything `load` takes); returns the Model."""
         if not isinstance(model, Model):
             model = load(model)
+        for primitive in model.primitives:
+            primitive.solid = None  # it may have been edited since it was last looked at
         self.renderer.set_model(model)
+        self._model_seen = (id(model), 0)
         return model
 
     def default_camera(self) -> Camera:

@@ -60,7 +60,7 @@ def cluster(primitive: Primitive, cells: int) -> Primitive:
         sums = np.stack([np.bincount(cell_of, primitive.colors[:, c].astype(np.float64),
                                      n_cells) for c in range(4)], 1)
         colors = np.clip(np.rint(sums / counts), 0, 255).astype(np.uint8)
-    return replace(primitive, positions=centres.astype(np.float32),
+    return replace(primitive, solid=None, positions=centres.astype(np.float32),
                    indices=faces.astype(np.uint32).ravel(), normals=normals,
                    colors=colors, uvs=None, texture=None)
 

@@ -273,9 +273,11 @@ class Renderer:
         """Skip back faces where the user asked for it, or where it changes no pixel: a
         closed solid seen from outside (about a third of a frame saved on software GL)."""
         solid = gpu.source.solid if gpu.source is not None else None
-        if self.style.cull_backfaces or (sphere_in_front and solid == OUTWARD):
+        # Not under the wireframe overlay: there back faces hide some samples of the lines.
+        automatic = sphere_in_front and not self.style.wireframe
+        if self.style.cull_backfaces or (automatic and solid == OUTWARD):
             self.ctx.cull_face = "back"
-        elif sphere_in_front and solid == INWARD:
+        elif automatic and solid == INWARD:
             self.ctx.cull_face = "front"
         else:
             self.ctx.disable(moderngl.CULL_FACE)
@@ -301,8 +303,6 @@ class Renderer:
             gpu.vao.render(moderngl.TRIANGLES)
             if self.style.wireframe:
                 self.ctx.polygon_offset = (0.0, 0.0)
-                if not self.style.cull_backfaces:  # hidden edges stay as they were drawn
-                    self.ctx.disable(moderngl.CULL_FACE)
                 self.ctx.wireframe = True
                 program["u_override_color"] = (*WIREFRAME_COLOR, 1.0)
                 gpu.vao.render(moderngl.TRIANGLES)
