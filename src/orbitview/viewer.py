@@ -150,15 +150,17 @@ class Viewer(ViewerCommands):
         if not needs_lod(model):
             return
 
-        def ready(reduced: Model) -> None:
-            if self.model is model:
+        def ready(reduced: Model | None) -> None:
+            if reduced is not None and self.model is model:
                 self.renderer.set_reduced_model(reduced)
                 self.log(f"reduced-detail {reduced.count('triangles')}")
 
         def failed(error: BaseException) -> None:
             warn(f"no reduced level of detail ({type(error).__name__}: {error})", model.name)
 
-        def build() -> Model:
+        def build() -> Model | None:
+            if self.model is not model:
+                return None  # another file came first: the worker moves on to it
             reduced = reduce_model(model)
             find_solids(reduced)
             return reduced
@@ -174,14 +176,21 @@ class Viewer(ViewerCommands):
         def failed(error: BaseException) -> None:
             warn(f"back faces stay drawn ({type(error).__name__}: {error})", model.name)
 
-        def found(_: object) -> None:
-            solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
-            self.log(f"solids {solids}")
+        def look() -> bool:
+            if self.model is not model:
+                return False  # another file came first: the worker moves on to it
+            find_solids(model)
+            return True
+
+        def found(looked: bool) -> None:
+            if looked:
+                solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
+                self.log(f"solids {solids}")
 
         if self.work is None:
-            found(find_solids(model))
+            found(look())
         else:
-            self.work.submit(lambda: find_solids(model), found, failed)
+            self.work.submit(look, found, failed)
 
     def fitted(self, camera: Camera) -> Camera:
         if self.model is None:
