@@ -156,25 +156,25 @@ def assert_same_pictures(first, second):
         assert differ <= 0.0005 * a.shape[0] * a.shape[1], f"view {view}: {differ} differ"
 
 
+def assert_culling_changes_nothing(fresh, model, expected: int) -> None:
+    """`model` is found to be an `expected` solid, and culled it looks as drawn in full,
+    from outside and from inside (the near plane cutting it open)."""
+    find_solids(model)
+    assert model.primitives[0].solid == expected
+    cameras = cameras_around(model, inside=True)
+    assert_same_pictures(pictures(fresh, model, cameras, expected),
+                         pictures(fresh, model, cameras, NOT_SOLID))
+
+
 @pytest.mark.parametrize("name", ["fandisk.obj", "ballA.off", "Duck.glb"])
 def test_culling_a_closed_solid_changes_no_pixel(fresh, data_dir, name):
-    model = load(data_dir / name)
-    find_solids(model)
-    assert model.primitives[0].solid == OUTWARD
-    cameras = cameras_around(model, inside=True)
-    assert_same_pictures(pictures(fresh, model, cameras, OUTWARD),
-                         pictures(fresh, model, cameras, NOT_SOLID))
+    assert_culling_changes_nothing(fresh, load(data_dir / name), OUTWARD)
 
 
 def test_culling_an_inward_solid_changes_no_pixel(fresh, data_dir):
     mesh = trimesh.load(data_dir / "fandisk.obj", process=False)
     mesh.faces = mesh.faces[:, ::-1]
-    model = load(mesh)
-    find_solids(model)
-    assert model.primitives[0].solid == INWARD
-    cameras = cameras_around(model, inside=True)
-    assert_same_pictures(pictures(fresh, model, cameras, INWARD),
-                         pictures(fresh, model, cameras, NOT_SOLID))
+    assert_culling_changes_nothing(fresh, load(mesh), INWARD)
 
 
 def test_nothing_is_culled_under_the_wireframe_overlay(fresh, data_dir):
