@@ -10,8 +10,10 @@ Sections, in the order they run:
   peak memory; beside it the naive trimesh.load + moderngl path and, when their Python
   packages are importable by --peer-python, f3d and pyrender doing the same job (the
   programs take turns run by run, so a machine that drifts weighs on all alike);
-- window: frame times of the real window under Xvfb during an xdotool drag, and at rest;
-- many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer;
+- window: frame times of the real window under Xvfb during an xdotool drag (started once
+  the background work is done), the first full frame, and full frames at rest;
+- many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer, of
+  an open mesh and of a closed one (culled), taking turns round by round;
 - phases: import, load, EGL context, upload, first frame, PNG, in one process.
 Timings on shared machines are noisy: compare the ratios within one run.
 """
@@ -247,23 +249,28 @@ def _timing(module: object, name: str) -> list[float]:
     return durations
 
 
-def render_many(mesh: Path, views: int, peer: str, tmp: Path) -> None:
-    ours_script = script(tmp, "many_with_orbitview.py", ORBITVIEW_MANY)
-    rows = []
-    for antialias, label in (("auto", "orbitview OffscreenRenderer (2x2 supersampling)"),
-                             ("none", "orbitview OffscreenRenderer, antialias='none'")):
-        rate = float(subprocess.check_output([sys.executable, ours_script, str(mesh),
-                                              str(views), antialias]))
-        rows.append([label, rate])
+def render_many(mesh: Path, views: int, peer: str, tmp: Path, rounds: int = 3) -> None:
+    """Views per second, median of `rounds`, the renderers taking turns round by round
+    (this machine's speed drifts by 30% within minutes)."""
+    ours = script(tmp, "many_with_orbitview.py", ORBITVIEW_MANY)
+    commands = {"orbitview OffscreenRenderer (2x2 supersampling)":
+                [sys.executable, ours, str(mesh), str(views), "auto"],
+                "orbitview OffscreenRenderer, antialias='none'":
+                [sys.executable, ours, str(mesh), str(views), "none"]}
+    baseline = "pyrender OffscreenRenderer (4x MSAA)"
     if has_modules(peer, "pyrender"):
-        theirs_script = script(tmp, "many_with_pyrender.py", PYRENDER_MANY)
-        theirs = float(subprocess.check_output([peer, theirs_script, str(mesh), str(views)]))
-        rows = [[label, f"{rate:.1f}", f"{rate / theirs:.2f}x pyrender"] for label, rate in rows]
-        rows.append(["pyrender OffscreenRenderer (4x MSAA)", f"{theirs:.1f}", "1.00x"])
-    else:
-        rows = [[label, f"{rate:.1f}", ""] for label, rate in rows]
-    print_table(f"Render many: {views} views of {mesh.name} at 512x512", ["renderer",
-                "views/s", "ratio"], rows)
+        commands[baseline] = [peer, script(tmp, "many_with_pyrender.py", PYRENDER_MANY),
+                              str(mesh), str(views)]
+    rates: dict[str, list[float]] = {label: [] for label in commands}
+    for round_ in range(rounds):
+        for label in list(commands)[::1 if round_ % 2 == 0 else -1]:
+            rates[label].append(float(subprocess.check_output(commands[label])))
+    median = {label: statistics.median(values) for label, values in rates.items()}
+    theirs = median.get(baseline)
+    rows = [[label, f"{rate:.1f}", f"{rate / theirs:.2f}x pyrender" if theirs else ""]
+            for label, rate in median.items()]
+    print_table(f"Render many: {views} views of {mesh.name} at 512x512, median of {rounds}",
+                ["renderer", "views/s", "ratio"], rows)
 
 
 def window_frames(meshes: list[Path], tmp: Path) -> None:
