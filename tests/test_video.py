@@ -197,6 +197,17 @@ def test_render_many_views_of_a_folder(tmp_path):
     assert "1 files skipped" in result.stderr
 
 
+def test_render_uses_a_worker_per_core_by_default(monkeypatch):
+    from orbitview import batch
+
+    monkeypatch.setattr(batch.os, "cpu_count", lambda: 2)
+    assert [batch.default_jobs(n) for n in (1, 2, 6)] == [1, 2, 2]
+    monkeypatch.setattr(batch.os, "cpu_count", lambda: 64)
+    assert batch.default_jobs(100) == batch.MAX_DEFAULT_JOBS
+    monkeypatch.setattr(batch.os, "cpu_count", lambda: None)
+    assert batch.default_jobs(5) == 1
+
+
 @pytest.mark.egl
 def test_python_render_api_returns_an_image(data_dir):
     import orbitview

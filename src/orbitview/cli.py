@@ -38,7 +38,7 @@ examples:
   orbitview scan.ply --tour views.json --frames 180 --output tour.mp4
                                           a smooth SQUAD tour through saved views
   orbitview render meshes/ --views 8 --out thumbs/ --jobs 2
-                                          8 views around every mesh in a folder
+                                          8 views around every mesh in a folder, 2 workers
 """
 
 NAMED_COLORS = {
