@@ -248,3 +248,17 @@ def test_batch_output_names_never_collide():
     labels = unique_labels([Path("a/part.stl"), Path("a/part.obj"), Path("b/x.ply"),
                             Path("c/x.ply"), Path("y.off"), Path("y.off"), Path("z.glb")])
     assert len(set(labels)) == len(labels) and labels[-1] == "z"
+
+
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_render_views_ring_the_up_axis_at_the_elevation(up):
+    from orbitview.batch import ring_orientations
+
+    axis = {"y": 1, "z": 2}[up]
+    eyes = [np.array(glm.inverse(q) * glm.vec3(0, 0, 1)) for q in ring_orientations(6, 25.0, up)]
+    for eye in eyes:  # every eye above the model by 25 degrees
+        assert np.degrees(np.arcsin(eye[axis])) == pytest.approx(25.0, abs=1e-4)
+    flat = [np.delete(eye, axis) for eye in eyes]
+    turns = [np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
+             for a, b in zip(flat, flat[1:] + flat[:1])]
+    assert turns == pytest.approx([60.0] * 6, abs=1e-3)  # evenly around it

@@ -28,12 +28,14 @@ MAX_DEFAULT_JOBS = 8
 
 def ring_orientations(count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG,
                       up: str = "y") -> list[glm.quat]:
-    """`count` views evenly around the up axis, looking down at `elevation_deg`."""
+    """`count` views evenly around the up axis, looking down at `elevation_deg`: the
+    turntable's yaw and pitch, with the model's up axis turned to +y first."""
+    from orbitview.trackball import turntable_quat
     from orbitview.views import up_rotation
 
-    tilt = glm.angleAxis(math.radians(elevation_deg), glm.vec3(1, 0, 0))
-    return [glm.normalize(tilt * glm.angleAxis(-2.0 * math.pi * k / count, glm.vec3(0, 1, 0))
-                          * up_rotation(up)) for k in range(count)]
+    pitch = math.radians(elevation_deg)
+    return [glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * up_rotation(up))
+            for k in range(count)]
 
 
 @dataclass
