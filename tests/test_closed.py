@@ -75,6 +75,15 @@ def test_a_primitive_without_whole_triangles_is_not_solid():
     assert primitive_orientation(positions[:0], None) == NOT_SOLID
 
 
+def test_a_small_solid_far_from_the_others_keeps_its_orientation():
+    """Volumes about the primitive's centre in float64: a 1-unit cube 10,000 units away
+    from another sums to the right sign (in float32 its terms would cancel to noise)."""
+    (a, fa), (b, fb) = cube(), cube((1e4, 1e4, 1e4))
+    vertices = np.vstack([a, b])
+    assert orientation(vertices, np.vstack([fa, fb + len(a)])) == OUTWARD
+    assert orientation(vertices, np.vstack([fa, fb + len(a)])[:, ::-1]) == INWARD
+
+
 def test_a_two_sided_sheet_is_closed_but_flat_so_not_solid():
     vertices = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]]
     faces = [[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]]

@@ -200,10 +200,11 @@ def test_render_many_views_of_a_folder(tmp_path):
 def test_render_uses_a_worker_per_core_by_default(monkeypatch):
     from orbitview import batch
 
-    monkeypatch.setattr(batch.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(batch.os, "sched_getaffinity", lambda _: {0, 1})
     assert [batch.default_jobs(n) for n in (1, 2, 6)] == [1, 2, 2]
-    monkeypatch.setattr(batch.os, "cpu_count", lambda: 64)
+    monkeypatch.setattr(batch.os, "sched_getaffinity", lambda _: set(range(64)))
     assert batch.default_jobs(100) == batch.MAX_DEFAULT_JOBS
+    monkeypatch.delattr(batch.os, "sched_getaffinity")
     monkeypatch.setattr(batch.os, "cpu_count", lambda: None)
     assert batch.default_jobs(5) == 1
 
@@ -262,3 +263,33 @@ def test_render_views_ring_the_up_axis_at_the_elevation(up):
     turns = [np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
              for a, b in zip(flat, flat[1:] + flat[:1])]
     assert turns == pytest.approx([60.0] * 6, abs=1e-3)  # evenly around it
+
+
+@pytest.mark.egl
+def test_ctrl_c_twice_stops_a_render_with_worker_processes(tmp_path):
+    """A terminal's Ctrl-C reaches the whole process group, workers too, and impatient
+    users press it twice: the workers ignore it, the parent ends them, and nothing hangs
+    or goes on rendering queued meshes."""
+    import os
+
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    for k in range(6):
+        (meshes / f"bunny{k}.ply").write_bytes((DATA / "bunny.ply").read_bytes())
+    out = tmp_path / "thumbs"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orbitview", "render", str(meshes), "--views", "400", "--out",
+         str(out), "--size", "128x128", "--jobs", "2"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(out.glob("*.png")):
+        time.sleep(0.1)  # until views are being written
+    assert list(out.glob("*.png")), "the render never started"
+    os.killpg(process.pid, signal.SIGINT)
+    time.sleep(0.3)  # the second press, a moment later
+    if process.poll() is None:
+        os.killpg(process.pid, signal.SIGINT)
+    process.wait(timeout=60)
+    assert process.returncode == 130
+    written = len(list(out.glob("*.png")))
+    assert written < 2 * 400  # the meshes still queued were not rendered

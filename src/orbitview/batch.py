@@ -9,9 +9,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
 import sys
 from collections.abc import Iterable
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -129,9 +131,21 @@ def unique_labels(sources: list[Path]) -> list[str]:
 
 
 def default_jobs(meshes: int) -> int:
-    """Worker processes for `meshes` files: one per core (on 2 cores with llvmpipe, two
-    workers render a folder 1.46x as fast as one), at most MAX_DEFAULT_JOBS."""
-    return max(1, min(os.cpu_count() or 1, meshes, MAX_DEFAULT_JOBS))
+    """Worker processes for `meshes` files: one per core this process may use (on 2 cores
+    with llvmpipe, two workers render a folder 1.46x as fast as one), at most
+    MAX_DEFAULT_JOBS."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(1, min(cores or 1, meshes, MAX_DEFAULT_JOBS))
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """End the workers now, mid-mesh (`shutdown` would let them finish what is queued)."""
+    stop = getattr(pool, "terminate_workers", None)  # Python 3.14
+    if stop is not None:
+        stop()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -173,20 +187,26 @@ def main(argv: list[str]) -> int:
     jobs = [Job(s, label, args.out, args.views, args.size, args.up, args.elevation)
             for s, label in zip(sources, unique_labels(sources))]
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
-    if workers == 1:
-        results = map(render_job, jobs)
-        pool = None
-    else:
-        pool = ProcessPoolExecutor(max_workers=workers)
-        results = pool.map(render_job, jobs)
-    failed, written = [], 0
+    pool = None if workers == 1 else ProcessPoolExecutor(
+        max_workers=workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN))
+    results = map(render_job, jobs) if pool is None else pool.map(render_job, jobs)
+    failed, written, done = [], 0, 0
     try:
         for result in tqdm(results, total=len(jobs), desc="orbitview render", unit="mesh",
                            file=sys.stderr):
+            done += 1
             if result.error:
                 failed.append(result)
                 tqdm.write(format_error(result.error), file=sys.stderr)
             written += len(result.written)
+    except BrokenProcessPool:  # a worker was killed (the OOM killer?): the rest is lost
+        failed += [Result(job.source, [], "not rendered") for job in jobs[done:]]
+        print_error(f"a worker process died (out of memory?): {len(jobs) - done} meshes not "
+                    f"rendered (try fewer --jobs)")
+    except KeyboardInterrupt:
+        if pool is not None:  # the workers ignore Ctrl-C: the parent stops them, at once
+            _stop_workers(pool)
+        raise
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)

@@ -12,14 +12,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from orbitview.chunks import each_chunk
+from orbitview.chunks import CHUNK, each_chunk
 from orbitview.model import TRIANGLES, Model
 from orbitview.weld import position_ids
 
 OUTWARD, NOT_SOLID, INWARD = 1, 0, -1
-#: Below this fraction of the bounding box's volume a component counts as flat (a
-#: two-sided sheet): its orientation says nothing, so it is not culled.
-_FLAT_VOLUME = 1e-9
+#: A piece whose volume is below this times its area^1.5 counts as flat (a two-sided
+#: sheet): its orientation says nothing, so it is not culled. A sphere has 0.094; a plate
+#: a thousand times wider than thick, 3.5e-4.
+_FLAT = 1e-6
 
 
 def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
@@ -44,12 +45,13 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
     if partners is None:
         return NOT_SOLID
     piece = _components(len(corners), partners // 3)
-    volumes = _signed_volumes(vertices, faces)
+    centre = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
+    volumes, areas = _volumes_and_areas(vertices, faces, centre)
     if not all_proper:
-        volumes = volumes[proper]
-    piece_volume = np.bincount(piece, weights=volumes)[np.unique(piece)]
-    extent = vertices.max(axis=0) - vertices.min(axis=0)
-    flat = _FLAT_VOLUME * float(np.prod(extent.astype(np.float64)))
+        volumes, areas = volumes[proper], areas[proper]
+    pieces = np.unique(piece)
+    piece_volume = np.bincount(piece, weights=volumes)[pieces] / 6.0
+    flat = _FLAT * (np.bincount(piece, weights=areas)[pieces] / 2.0) ** 1.5
     if (piece_volume > flat).all():
         return OUTWARD
     if (piece_volume < -flat).all():
@@ -108,21 +110,31 @@ def _edge_partners(corners: np.ndarray) -> np.ndarray | None:
     return order.reshape(-1, 2)
 
 
-def _signed_volumes(vertices: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
-    """Each triangle's signed volume (times 6) with the origin, v0 . (v1 x v2): in float32,
-    plenty for the sign of a piece's sum, and a chunk of triangles at a time, so that the
-    corners are never all gathered at once."""
+def _volumes_and_areas(vertices: np.ndarray, faces: np.ndarray | None,
+                       centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each triangle's signed volume with `centre` and its area, both times 6 and 2:
+    v0 . (v1 x v2) and |(v1 - v0) x (v2 - v0)|. A closed piece's volume is the same about
+    any point, and near it the terms cancel least; float64 keeps the sign of a small piece
+    far from the centre. A chunk of triangles at a time, so that the corners are never all
+    gathered at once."""
     count = len(vertices) // 3 if faces is None else len(faces)
-    volumes = np.empty(count, dtype=np.float32)
+    volumes = np.empty(count, dtype=np.float64)
+    areas = np.empty(count, dtype=np.float64)
 
-    def volumes_of(part: slice) -> None:
+    def measure(part: slice) -> None:
         points = vertices.reshape(-1, 3, 3)[part] if faces is None else vertices[faces[part]]
-        (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = (points[:, k].T for k in range(3))
-        volumes[part] = (x0 * (y1 * z2 - z1 * y2) + y0 * (z1 * x2 - x1 * z2)
-                         + z0 * (x1 * y2 - y1 * x2))
+        v0, v1, v2 = (points[:, k] - centre.astype(np.float64) for k in range(3))
+        volumes[part] = np.einsum("ij,ij->i", v0, _cross(v1, v2))
+        areas[part] = np.sqrt(np.square(_cross(v1 - v0, v2 - v0)).sum(axis=1))
 
-    each_chunk(volumes_of, count)
-    return volumes
+    each_chunk(measure, count, CHUNK // 4)  # 64k triangles: the float64 temporaries fit
+    return volumes, areas
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (n, 3) arrays (np.cross is several times slower)."""
+    (ax, ay, az), (bx, by, bz) = a.T, b.T
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=1)
 
 
 def _components(count: int, links: np.ndarray) -> np.ndarray:

@@ -183,7 +183,7 @@ class Viewer(ViewerCommands):
             return True
 
         def found(looked: bool) -> None:
-            if looked:
+            if looked and self.model is model:
                 solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
                 self.log(f"solids {solids}")
 
