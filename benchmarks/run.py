@@ -97,13 +97,19 @@ PYRENDER_MANY = textwrap.dedent("""
 ORBITVIEW_MANY = textwrap.dedent("""
     import sys, time, math
     from pyglm import glm
+    import orbitview
     from orbitview import Camera, OffscreenRenderer
-    r = OffscreenRenderer((512, 512), antialias=sys.argv[3])
-    model = r.set_model(sys.argv[1]); n = int(sys.argv[2])
-    base = Camera().fit(model.bounds); r.render(base)
+    path, n, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+    if mode == "function":  # orbitview.render(path, camera) in a loop
+        model = orbitview.load(path)
+        draw = lambda camera: orbitview.render(path, camera, size=(512, 512))
+    else:
+        r = OffscreenRenderer((512, 512), antialias=mode)
+        model = r.set_model(path); draw = r.render
+    base = Camera().fit(model.bounds); draw(base)
     t = time.perf_counter()
     for k in range(n):
-        r.render(base.with_orientation(glm.angleAxis(2 * math.pi * k / n, glm.vec3(0, 1, 0))))
+        draw(base.with_orientation(glm.angleAxis(2 * math.pi * k / n, glm.vec3(0, 1, 0))))
     print(n / (time.perf_counter() - t))
 """)
 
@@ -256,7 +262,9 @@ def render_many(mesh: Path, views: int, peer: str, tmp: Path, rounds: int = 3) -
     commands = {"orbitview OffscreenRenderer (2x2 supersampling)":
                 [sys.executable, ours, str(mesh), str(views), "auto"],
                 "orbitview OffscreenRenderer, antialias='none'":
-                [sys.executable, ours, str(mesh), str(views), "none"]}
+                [sys.executable, ours, str(mesh), str(views), "none"],
+                "orbitview.render(path, camera) in a loop (2x2 supersampling)":
+                [sys.executable, ours, str(mesh), str(views), "function"]}
     baseline = "pyrender OffscreenRenderer (4x MSAA)"
     if has_modules(peer, "pyrender"):
         commands[baseline] = [peer, script(tmp, "many_with_pyrender.py", PYRENDER_MANY),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -214,3 +215,33 @@ def test_vertex_colour_shader_variant_matches_the_plain_one(fresh, data_dir):
         images.append(fresh.render(Camera().fit(model.bounds, aspect=320 / 240)))
     diff = np.abs(images[0].astype(int) - images[1].astype(int)).max(axis=2)
     assert (diff > 3).mean() < 0.001
+
+
+def test_render_keeps_the_mesh_while_calls_pass_the_same_one(data_dir, tmp_path):
+    """`orbitview.render(mesh, camera)` in a loop uploads the mesh once: for the same
+    unchanged file, the same unedited trimesh object, the same Model; a changed file or
+    an edited mesh is loaded again."""
+    import os
+
+    from orbitview import headless
+
+    path = tmp_path / "part.stl"
+    path.write_bytes((data_dir / "20mm-xyz-cube.stl").read_bytes())
+    headless.render(path, size=(64, 48))
+    first = headless._shared.model
+    headless.render(str(path), size=(64, 48))
+    assert headless._shared.model is first  # not read again
+    trimesh.creation.icosphere().export(path)
+    os.utime(path, ns=(time.time_ns(), time.time_ns() + 10**9))  # a newer file
+    headless.render(path, size=(64, 48))
+    assert headless._shared.model is not first and headless._shared.model.triangle_count == 1280
+
+    mesh = trimesh.creation.box()
+    headless.render(mesh, size=(64, 48))
+    boxed = headless._shared.model
+    headless.render(mesh, size=(64, 48))
+    assert headless._shared.model is boxed
+    mesh.vertices *= 2.0  # edited in place: trimesh's hash changes
+    headless.render(mesh, size=(64, 48))
+    assert headless._shared.model is not boxed
+    assert headless._shared.model.radius == pytest.approx(2 * boxed.radius)

@@ -122,22 +122,48 @@ class OffscreenRenderer:
 
 
 _shared: OffscreenRenderer | None = None
+#: (key, source) of what `_shared` holds: the source itself is kept so that its id cannot
+#: be reused by another object while the key names it.
+_shared_source: tuple[tuple, Any] | None = None
 
 
 def render(mesh_or_path: Any, camera: Camera | None = None,
            size: tuple[int, int] = DEFAULT_SIZE, style: RenderStyle | None = None) -> np.ndarray:
     """One headless picture of a mesh file, trimesh object, (vertices, faces) or Model.
 
-    Returns (height, width, 3) uint8. The EGL context is made on the first call and kept
-    for the next ones; use `OffscreenRenderer` to also keep the uploaded mesh.
+    Returns (height, width, 3) uint8. The EGL context is made on the first call and kept;
+    so is the uploaded mesh while the calls pass the same one (the same file, unchanged;
+    the same trimesh object, unedited; the same Model), so a loop of `render(mesh, camera)`
+    costs a draw a view, like `OffscreenRenderer`.
     """
-    global _shared
+    global _shared, _shared_source
     if _shared is None:
         _shared = OffscreenRenderer(size)
     _shared.resize(size)
     _shared.style = style if style is not None else RenderStyle()
-    _shared.set_model(mesh_or_path)
+    key = _source_key(mesh_or_path)
+    if key is None or _shared_source is None or _shared_source[0] != key:
+        _shared_source = None
+        _shared.set_model(mesh_or_path)
+        _shared_source = None if key is None else (key, mesh_or_path)
     return _shared.render(camera)
+
+
+def _source_key(source: Any) -> tuple | None:
+    """What tells `source` apart from the next call's, or None when nothing can (upload
+    it again): a file by its path, size and time; a trimesh object by identity and its
+    content hash (trimesh keeps it, invalidated by edits); a Model by identity."""
+    if isinstance(source, (str, Path)):
+        try:
+            stat = Path(source).stat()
+        except OSError:
+            return None  # load() says what is wrong
+        return ("file", str(Path(source).resolve()), stat.st_size, stat.st_mtime_ns)
+    if isinstance(source, Model):
+        return ("model", id(source))
+    if type(source).__module__.startswith("trimesh"):
+        return ("trimesh", id(source), hash(source))
+    return None
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
