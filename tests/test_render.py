@@ -245,3 +245,25 @@ def test_render_keeps_the_mesh_while_calls_pass_the_same_one(data_dir, tmp_path)
     headless.render(mesh, size=(64, 48))
     assert headless._shared.model is not boxed
     assert headless._shared.model.radius == pytest.approx(2 * boxed.radius)
+
+
+def test_two_offscreen_renderers_take_turns(data_dir):
+    """Each makes its own EGL context current for its calls: drawing with one after the
+    other was made (or used) gives its own picture, not garbage from the wrong context."""
+    from orbitview.headless import OffscreenRenderer
+
+    first = OffscreenRenderer((96, 64))
+    try:
+        first.set_model(data_dir / "fandisk.obj")
+        before = first.render()
+        second = OffscreenRenderer((64, 64))
+        try:
+            second.set_model(data_dir / "bunny.ply")
+            bunny = second.render()
+            assert np.array_equal(first.render(), before)
+            assert np.array_equal(second.render(), bunny)
+        finally:
+            second.release()
+        assert np.array_equal(first.render(), before)
+    finally:
+        first.release()

@@ -75,6 +75,7 @@ class OffscreenRenderer:
         return self.renderer.model
 
     def resize(self, size: tuple[int, int]) -> None:
+        self._make_current()
         self.target.resize(size)
 
     def set_model(self, model: Model | Any) -> Model:
@@ -83,6 +84,7 @@ class OffscreenRenderer:
             model = load(model)
         for primitive in model.primitives:
             primitive.solid = None  # it may have been edited since it was last looked at
+        self._make_current()
         self.renderer.set_model(model)
         self._model_seen = (id(model), 0)
         return model
@@ -97,8 +99,17 @@ class OffscreenRenderer:
         """One picture, shape (height, width, 3) uint8, first row at the top."""
         camera = camera if camera is not None else self.default_camera()
         self._look_for_solids()
+        self._make_current()
         self.target.draw(self.renderer, camera)
         return self.target.read()
+
+    def _make_current(self) -> None:
+        """Make its own context current, and leave it so (as after creating it): another
+        OffscreenRenderer, or the one behind `render()`, may have made theirs current
+        since. moderngl does this on `with ctx:`, whose exit would leave none current. A
+        context the caller passed in is theirs to make current."""
+        if self._owns_context:
+            self.ctx.__enter__()
 
     def _look_for_solids(self) -> None:
         """On the second view of a model, find its closed meshes (see closed.py)."""
@@ -109,6 +120,7 @@ class OffscreenRenderer:
             find_solids(self.model)
 
     def release(self) -> None:
+        self._make_current()
         self.target.close()
         self.renderer.release()
         if self._owns_context:
