@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from orbitview.chunks import CHUNK, each_chunk
+from orbitview.chunks import CHUNK, column_bounds, each_chunk
 from orbitview.model import TRIANGLES, Model
+from orbitview.normals import cross_rows
 from orbitview.weld import position_ids
 
 OUTWARD, NOT_SOLID, INWARD = 1, 0, -1
@@ -45,8 +46,8 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
     if partners is None:
         return NOT_SOLID
     piece = _components(len(corners), partners // 3)
-    centre = (vertices.min(axis=0) + vertices.max(axis=0)) / 2
-    volumes, areas = _volumes_and_areas(vertices, faces, centre)
+    low, high = column_bounds(vertices)
+    volumes, areas = _volumes_and_areas(vertices, faces, (low + high) / 2)
     if not all_proper:
         volumes, areas = volumes[proper], areas[proper]
     pieces = np.unique(piece)
@@ -123,18 +124,14 @@ def _volumes_and_areas(vertices: np.ndarray, faces: np.ndarray | None,
 
     def measure(part: slice) -> None:
         points = vertices.reshape(-1, 3, 3)[part] if faces is None else vertices[faces[part]]
-        v0, v1, v2 = (points[:, k] - centre.astype(np.float64) for k in range(3))
-        volumes[part] = np.einsum("ij,ij->i", v0, _cross(v1, v2))
-        areas[part] = np.sqrt(np.square(_cross(v1 - v0, v2 - v0)).sum(axis=1))
+        # (corner, axis, face): each coordinate a contiguous row, as normals.face_normals
+        v0, v1, v2 = np.ascontiguousarray(points.transpose(1, 2, 0), dtype=np.float64) - about
+        volumes[part] = (v0 * cross_rows(v1, v2)).sum(axis=0)
+        areas[part] = np.sqrt(np.square(cross_rows(v1 - v0, v2 - v0)).sum(axis=0))
 
+    about = np.asarray(centre, dtype=np.float64)[:, None]
     each_chunk(measure, count, CHUNK // 4)  # 64k triangles: the float64 temporaries fit
     return volumes, areas
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross products of (n, 3) arrays: 2.3x as fast as np.cross for 64k rows."""
-    (ax, ay, az), (bx, by, bz) = a.T, b.T
-    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=1)
 
 
 def _components(count: int, links: np.ndarray) -> np.ndarray:

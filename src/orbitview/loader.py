@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from orbitview import objfast, stl
-from orbitview.chunks import chunks
+from orbitview.chunks import chunks, column_bounds
 from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.headers import check_header
@@ -64,7 +64,7 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
     centred and welded in place: no second copy of a big mesh."""
     try:
         vertices = stl.read_binary(path, data).reshape(-1, 3)
-        lo, hi = _column_bounds(vertices)
+        lo, hi = column_bounds(vertices)
         if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
             faces = np.arange(len(vertices)).reshape(-1, 3)
             return _from_arrays(vertices, faces, crease_deg, name, path)
@@ -80,18 +80,6 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
     except MemoryError:
         raise LoadError("too large to load into memory", path,
                         "try a smaller or decimated copy") from None
-
-
-def _column_bounds(vertices: np.ndarray, fold: int = 1024) -> tuple[np.ndarray, np.ndarray]:
-    """Per-axis minimum and maximum of (n, 3) rows (NaN if any is NaN; inf if empty).
-
-    numpy reduces rows of 3 slowly, so `fold` rows are first laid side by side.
-    """
-    whole = len(vertices) - len(vertices) % fold
-    parts = [vertices[:whole].reshape(-1, 3 * fold), vertices[whole:]]
-    lo = np.min([p.min(axis=0, initial=np.inf).reshape(-1, 3).min(axis=0) for p in parts], 0)
-    hi = np.max([p.max(axis=0, initial=-np.inf).reshape(-1, 3).max(axis=0) for p in parts], 0)
-    return lo, hi
 
 
 __all__ = ["DEFAULT_COLOR", "LINES", "POINTS", "TRIANGLES", "WHITE", "Model", "Primitive",
@@ -142,7 +130,7 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
     finite = [p["positions"] for p in parts if len(p["positions"])]
     if not finite and any("non-finite" in w for w in warnings):
         raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
-    bounds = [_column_bounds(p) for p in finite] or [(np.full(3, np.inf), np.full(3, -np.inf))]
+    bounds = [column_bounds(p) for p in finite] or [(np.full(3, np.inf), np.full(3, -np.inf))]
     lo, hi = np.min([b[0] for b in bounds], axis=0), np.max([b[1] for b in bounds], axis=0)
     offset = _frame(lo, hi, path, where)
     del finite  # let each part's world-space arrays go as soon as it is converted

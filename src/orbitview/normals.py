@@ -87,12 +87,7 @@ def face_normals(positions: np.ndarray, faces: np.ndarray | None,
         # (corner, axis, face): each coordinate a contiguous row, for fast arithmetic
         tri = np.ascontiguousarray(tri.transpose(1, 2, 0), dtype=np.float32)
         tri *= scale
-        edge1, edge2 = tri[1] - tri[0], tri[2] - tri[0]
-        cross = np.empty_like(edge1)
-        for axis in range(3):
-            a, b = (axis + 1) % 3, (axis + 2) % 3
-            np.multiply(edge1[a], edge2[b], out=cross[axis])
-            cross[axis] -= edge1[b] * edge2[a]
+        cross = cross_rows(tri[1] - tri[0], tri[2] - tri[0])
         length = np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
         weighted[part] = cross.T
         length[length == 0] = 1.0  # a degenerate face's cross product is 0: its unit too
@@ -100,6 +95,17 @@ def face_normals(positions: np.ndarray, faces: np.ndarray | None,
 
     each_chunk(normals_of, n_faces, 1 << 16)
     return weighted, unit
+
+
+def cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Cross products of vectors laid out as (3, n) rows, one per axis: contiguous rows
+    make the arithmetic fast (np.cross on (n, 3) rows is about 2x slower)."""
+    cross = np.empty_like(u)
+    for axis in range(3):
+        a, b = (axis + 1) % 3, (axis + 2) % 3
+        np.multiply(u[a], v[b], out=cross[axis])
+        cross[axis] -= u[b] * v[a]
+    return cross
 
 
 def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
