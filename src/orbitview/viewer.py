@@ -150,47 +150,47 @@ class Viewer(ViewerCommands):
         if not needs_lod(model):
             return
 
-        def ready(reduced: Model | None) -> None:
-            if reduced is not None and self.model is model:
-                self.renderer.set_reduced_model(reduced)
-                self.log(f"reduced-detail {reduced.count('triangles')}")
-
-        def failed(error: BaseException) -> None:
-            warn(f"no reduced level of detail ({type(error).__name__}: {error})", model.name)
-
-        def build() -> Model | None:
-            if self.model is not model:
-                return None  # another file came first: the worker moves on to it
+        def build() -> Model:
             reduced = reduce_model(model)
             find_solids(reduced)
             return reduced
 
-        if self.work is None:
-            ready(build())
-        else:
-            self.work.submit(build, ready, failed)
+        def ready(reduced: Model) -> None:
+            self.renderer.set_reduced_model(reduced)
+            self.log(f"reduced-detail {reduced.count('triangles')}")
+
+        self._refine(model, build, ready, "no reduced level of detail")
 
     def _look_for_solids(self, model: Model) -> None:
         """Closed meshes are drawn without their hidden back faces once this check, slow
         for big meshes, is done; the frames before it are the same pixels, only slower."""
-        def failed(error: BaseException) -> None:
-            warn(f"back faces stay drawn ({type(error).__name__}: {error})", model.name)
+        def found(_: None) -> None:
+            solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
+            self.log(f"solids {solids}")
 
-        def look() -> bool:
+        self._refine(model, lambda: find_solids(model), found, "back faces stay drawn")
+
+    def _refine(self, model: Model, work: Callable[[], Any], ready: Callable[[Any], None],
+                fallback: str) -> None:
+        """`ready(work())` for `model`, the work in the background: skipped, and its result
+        dropped, once another model is shown; a failure is a warning (`fallback`: what the
+        user gets instead)."""
+        def guarded() -> tuple[bool, Any]:
             if self.model is not model:
-                return False  # another file came first: the worker moves on to it
-            find_solids(model)
-            return True
+                return False, None  # another file came first: the worker moves on to it
+            return True, work()
 
-        def found(looked: bool) -> None:
-            if looked and self.model is model:
-                solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
-                self.log(f"solids {solids}")
+        def done(outcome: tuple[bool, Any]) -> None:
+            if outcome[0] and self.model is model:
+                ready(outcome[1])
+
+        def failed(error: BaseException) -> None:
+            warn(f"{fallback} ({type(error).__name__}: {error})", model.name)
 
         if self.work is None:
-            found(look())
+            done(guarded())
         else:
-            self.work.submit(look, found, failed)
+            self.work.submit(guarded, done, failed)
 
     def fitted(self, camera: Camera) -> Camera:
         if self.model is None:
