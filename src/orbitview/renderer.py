@@ -73,22 +73,29 @@ def pack_normals(normals: np.ndarray) -> np.ndarray:
 
 @dataclass
 class _GpuPrimitive:
-    """The GPU side of one `Primitive`: its vertex array and what the shader needs."""
+    """The GPU side of one `Primitive` (`source`, which the model holds anyway; its
+    `solid` is filled in after the upload): its vertex array and what the shader needs."""
 
-    mode: str
+    source: Primitive
     program: moderngl.Program
     vao: moderngl.VertexArray
     resources: list[Any] = field(default_factory=list)
     texture: moderngl.Texture | None = None
-    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)  # sRGB
-    vertex_colors: bool = False
-    #: What it was made from (the model holds it anyway): its `solid` is filled in later.
-    source: Primitive | None = None
-    #: The base colour in linear light, for the lit surface shader.
+    #: The base colour, sRGB 0..1 and in linear light for the lit surface shader.
+    base_color: tuple[float, float, float, float] = field(init=False)
     albedo: tuple[float, float, float] = field(init=False)
 
     def __post_init__(self) -> None:
+        self.base_color = tuple(c / 255.0 for c in self.source.base_color)  # type: ignore
         self.albedo = tuple(srgb_to_linear(c) for c in self.base_color[:3])  # type: ignore
+
+    @property
+    def mode(self) -> str:
+        return self.source.mode
+
+    @property
+    def vertex_colors(self) -> bool:
+        return self.source.colors is not None
 
     def release(self) -> None:
         for resource in [self.vao, *self.resources]:
@@ -186,9 +193,7 @@ class Renderer:
             resources.append(index_buffer)
         if texture is not None:
             resources.append(texture)
-        return _GpuPrimitive(primitive.mode, program, vao, resources, texture,
-                             tuple(c / 255.0 for c in primitive.base_color),
-                             primitive.colors is not None, primitive)
+        return _GpuPrimitive(primitive, program, vao, resources, texture)
 
     # --- drawing --------------------------------------------------------------------
     def clip_planes(self, camera: Camera) -> tuple[float, float]:
@@ -272,7 +277,7 @@ class Renderer:
     def _set_culling(self, gpu: _GpuPrimitive, sphere_in_front: bool) -> None:
         """Skip back faces where the user asked for it, or where it changes no pixel: a
         closed solid seen from outside (about a third of a frame saved on software GL)."""
-        solid = gpu.source.solid if gpu.source is not None else None
+        solid = gpu.source.solid
         # Not under the wireframe overlay: there back faces hide some samples of the lines.
         automatic = sphere_in_front and not self.style.wireframe
         if self.style.cull_backfaces or (automatic and solid == OUTWARD):
