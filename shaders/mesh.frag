@@ -2,9 +2,9 @@
 // Blinn-Phong with a headlight, a fill light and a sky/ground ambient, computed in
 // linear light and written gamma-encoded. Normals that face away from the eye are
 // flipped, so open meshes and files with inconsistent winding are lit on both sides.
+// Compiled per variant (renderer.py adds the #defines): FLAT_SHADING, ORTHOGRAPHIC,
+// VERTEX_COLOR, TEXTURE; on software GL an untaken branch costs about as much as a taken one.
 uniform vec3 u_albedo;          // the base colour, linear (converted once on the CPU)
-uniform bool u_flat;            // facet normals from screen-space derivatives
-uniform bool u_orthographic;
 uniform vec4 u_override_color;  // a > 0: draw this colour unlit (wireframe overlay)
 
 in vec3 v_eye_pos;
@@ -55,9 +55,17 @@ void main() {
     albedo *= to_linear(texture(u_texture, v_uv).rgb);
 #endif
 
-    vec3 n = u_flat ? cross(dFdx(v_eye_pos), dFdy(v_eye_pos)) : v_normal;
+#ifdef FLAT_SHADING
+    vec3 n = cross(dFdx(v_eye_pos), dFdy(v_eye_pos));  // the facet's normal
+#else
+    vec3 n = v_normal;
+#endif
     n = length(n) > 0.0 ? normalize(n) : vec3(0.0, 0.0, 1.0);
-    vec3 to_eye = u_orthographic ? vec3(0.0, 0.0, 1.0) : normalize(-v_eye_pos);
+#ifdef ORTHOGRAPHIC
+    const vec3 to_eye = vec3(0.0, 0.0, 1.0);
+#else
+    vec3 to_eye = normalize(-v_eye_pos);
+#endif
     if (dot(n, to_eye) < 0.0) n = -n;
 
     const vec3 key_dir = normalize(vec3(-0.35, 0.45, 1.0));   // headlight, above-left of the eye

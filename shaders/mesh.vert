@@ -4,8 +4,8 @@
 uniform mat4 u_view;
 uniform mat4 u_proj;
 
-// Compiled once per kind of surface (renderer.py adds the #defines): on software GL a
-// branch not taken costs as much as one taken, so what a surface lacks is left out.
+// Compiled once per kind of surface (renderer.py adds the #defines, see mesh.frag): what a
+// surface lacks is left out.
 in vec3 in_position;
 in vec3 in_normal;   // packed as unsigned bytes: 0..1 maps to -1..1
 out vec3 v_eye_pos;

@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 from imagecompare import assert_matches_baseline
-from orbitview.camera import Camera
+from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.loader import load
+from orbitview.renderer import RenderStyle
 from orbitview.views import standard_orientation
 
 pytestmark = pytest.mark.egl
@@ -38,3 +39,26 @@ def test_mesh_matches_baseline(fresh, data_dir, name, filename, view, up, thresh
         assert_matches_baseline(name, image)
     else:
         assert_matches_baseline(name, image, threshold)
+
+
+STYLE_CASES = [
+    # (baseline name, file, view, projection, style): each way of drawing has its own
+    # compiled shader variant, so each gets a picture.
+    ("fandisk_flat", "fandisk.obj", "iso", PERSPECTIVE, RenderStyle(flat_shading=True)),
+    ("bunny_orthographic", "bunny.ply", "front", ORTHOGRAPHIC, RenderStyle()),
+    ("fandisk_flat_orthographic", "fandisk.obj", "iso", ORTHOGRAPHIC,
+     RenderStyle(flat_shading=True)),
+    ("fandisk_wireframe", "fandisk.obj", "iso", PERSPECTIVE, RenderStyle(wireframe=True)),
+    ("duck_textured_flat", "Duck.glb", "front", PERSPECTIVE, RenderStyle(flat_shading=True)),
+]
+
+
+@pytest.mark.parametrize(("name", "filename", "view", "projection", "style"), STYLE_CASES,
+                         ids=[c[0] for c in STYLE_CASES])
+def test_style_matches_baseline(fresh, data_dir, name, filename, view, projection, style):
+    fresh.resize(SIZE)
+    fresh.style = style
+    model = fresh.set_model(load(data_dir / filename))
+    camera = Camera(orientation=standard_orientation(view, "y"), projection=projection).fit(
+        model.bounds, aspect=SIZE[0] / SIZE[1])
+    assert_matches_baseline(name, fresh.render(camera))

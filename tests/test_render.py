@@ -181,7 +181,7 @@ def test_gpu_buffers_hold_16_bytes_a_vertex_and_4_an_index(fresh, data_dir):
     fresh.set_model(data_dir / "bunny.ply")
     (gpu,) = fresh.renderer._gpu
     (primitive,) = fresh.model.primitives
-    sizes = sorted(buffer.size for buffer in gpu.resources)
+    sizes = sorted(buffer.size for buffer in gpu.buffers)
     vertices, corners = len(primitive.positions), len(primitive.indices)
     assert sizes == sorted([12 * vertices, 4 * vertices, 4 * corners])
 

@@ -8,7 +8,6 @@ many cameras can be drawn without uploading again.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import moderngl
 import numpy as np
@@ -74,16 +73,18 @@ def pack_normals(normals: np.ndarray) -> np.ndarray:
 @dataclass
 class _GpuPrimitive:
     """The GPU side of one `Primitive` (`source`, which the model holds anyway; its
-    `solid` is filled in after the upload): its vertex array and what the shader needs."""
+    `solid` is filled in after the upload): its buffers, and a vertex array for each
+    shader variant it has been drawn with."""
 
     source: Primitive
-    program: moderngl.Program
-    vao: moderngl.VertexArray
-    resources: list[Any] = field(default_factory=list)
+    #: (buffer, moderngl format, attribute name) of each vertex attribute.
+    attributes: list[tuple[moderngl.Buffer, str, str]]
+    index_buffer: moderngl.Buffer | None = None
     texture: moderngl.Texture | None = None
     #: The base colour, sRGB 0..1 and in linear light for the lit surface shader.
     base_color: tuple[float, float, float, float] = field(init=False)
     albedo: tuple[float, float, float] = field(init=False)
+    _arrays: dict[int, moderngl.VertexArray] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         self.base_color = tuple(c / 255.0 for c in self.source.base_color)  # type: ignore
@@ -97,9 +98,27 @@ class _GpuPrimitive:
     def vertex_colors(self) -> bool:
         return self.source.colors is not None
 
+    @property
+    def buffers(self) -> list[moderngl.Buffer]:
+        """Every GPU buffer it holds: the vertex attributes' and the index buffer."""
+        indices = [] if self.index_buffer is None else [self.index_buffer]
+        return [buf for buf, _, _ in self.attributes] + indices
+
+    def vertex_array(self, program: moderngl.Program) -> moderngl.VertexArray:
+        """The buffers bound to `program`'s inputs (those it uses: a variant may drop
+        some, e.g. flat shading the normals), made on first use."""
+        if program.glo not in self._arrays:
+            content = [(buf, fmt, name) for buf, fmt, name in self.attributes
+                       if name in program]
+            self._arrays[program.glo] = program.ctx.vertex_array(
+                program, content, index_buffer=self.index_buffer, index_element_size=4)
+        return self._arrays[program.glo]
+
     def release(self) -> None:
-        for resource in [self.vao, *self.resources]:
+        textures = [] if self.texture is None else [self.texture]
+        for resource in [*self._arrays.values(), *self.buffers, *textures]:
             resource.release()
+        self._arrays.clear()
 
 
 class Renderer:
@@ -107,7 +126,7 @@ class Renderer:
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
-        self._mesh_programs: dict[tuple[bool, bool], moderngl.Program] = {}
+        self._mesh_programs: dict[tuple[bool, bool, bool, bool], moderngl.Program] = {}
         self.unlit_program = self._program("unlit")
         self.background_program = self._program("background")
         self.background_vao = ctx.vertex_array(self.background_program, [])
@@ -125,13 +144,14 @@ class Renderer:
                                                              defines))
 
     def mesh_program(self, vertex_colors: bool = False, texture: bool = False,
-                     ) -> moderngl.Program:
-        """The surface shader for a primitive with (or without) vertex colours and a
-        texture, compiled on first use: untaken branches cost time on software GL."""
-        key = (vertex_colors, texture)
+                     flat: bool = False, orthographic: bool = False) -> moderngl.Program:
+        """The surface shader for one kind of primitive (vertex colours, a texture) and
+        one way of drawing it (flat shading, an orthographic camera), compiled on first
+        use: on software GL a branch not taken costs about as much as one taken."""
+        key = (vertex_colors, texture, flat, orthographic)
         if key not in self._mesh_programs:
-            defines = tuple(name for name, wanted in zip(("VERTEX_COLOR", "TEXTURE"), key)
-                            if wanted)
+            names = ("VERTEX_COLOR", "TEXTURE", "FLAT_SHADING", "ORTHOGRAPHIC")
+            defines = tuple(name for name, wanted in zip(names, key) if wanted)
             self._mesh_programs[key] = self._program("mesh", defines)
         return self._mesh_programs[key]
 
@@ -160,23 +180,20 @@ class Renderer:
     def _upload(self, primitive: Primitive) -> _GpuPrimitive:
         ctx = self.ctx
         is_surface = primitive.mode == TRIANGLES
-        textured = is_surface and primitive.texture is not None and primitive.uvs is not None
-        program = (self.mesh_program(primitive.colors is not None, textured) if is_surface
-                   else self.unlit_program)
-        buffers = [(ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
-                    "3f4", "in_position")]
+        attributes = [(ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
+                       "3f4", "in_position")]
         if is_surface:
             normals = primitive.normals
             if normals is None:
                 normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
-            buffers.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
+            attributes.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
         if primitive.colors is not None:
-            buffers.append((ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")),
-                            "4f1", "in_color"))
+            attributes.append((ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")),
+                               "4f1", "in_color"))
         texture = None
-        if textured:
-            buffers.append((ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")),
-                            "2f4", "in_uv"))
+        if is_surface and primitive.texture is not None and primitive.uvs is not None:
+            attributes.append((ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")),
+                               "2f4", "in_uv"))
             image = primitive.texture
             texture = ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes())
             texture.build_mipmaps()
@@ -185,15 +202,7 @@ class Renderer:
         index_buffer = None
         if primitive.indices is not None:
             index_buffer = ctx.buffer(np.ascontiguousarray(primitive.indices, dtype="u4"))
-        content = [(buf, fmt, name) for buf, fmt, name in buffers if name in program]
-        vao = ctx.vertex_array(program, content, index_buffer=index_buffer,
-                               index_element_size=4)
-        resources = [buf for buf, _, _ in buffers]
-        if index_buffer is not None:
-            resources.append(index_buffer)
-        if texture is not None:
-            resources.append(texture)
-        return _GpuPrimitive(primitive, program, vao, resources, texture)
+        return _GpuPrimitive(primitive, attributes, index_buffer, texture)
 
     # --- drawing --------------------------------------------------------------------
     def clip_planes(self, camera: Camera) -> tuple[float, float]:
@@ -227,17 +236,12 @@ class Renderer:
         projection = camera.projection_matrix(width / height, near, far)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
         outside = self._sphere_in_front(view, near)
-        for program in (*self._mesh_programs.values(), self.unlit_program):
-            program["u_view"].write(view)
-            program["u_proj"].write(projection)
-        for program in self._mesh_programs.values():
-            program["u_orthographic"] = camera.projection == ORTHOGRAPHIC
-            program["u_flat"] = self.style.flat_shading
         self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
         use_reduced = self.reduced_detail and self._gpu_reduced
+        orthographic = camera.projection == ORTHOGRAPHIC
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
             self._set_culling(gpu, outside)
-            self._draw(gpu)
+            self._draw(gpu, self._program_for(gpu, orthographic), view, projection)
         ctx.disable(moderngl.CULL_FACE)
         if self.style.show_grid and self.model is not None:
             self.overlays.draw_grid(self.model.bounds, self.style.up, view, projection)
@@ -295,9 +299,18 @@ class Renderer:
         self.background_program["u_bottom"] = self.style.background_bottom
         self.background_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _draw(self, gpu: _GpuPrimitive) -> None:
+    def _program_for(self, gpu: _GpuPrimitive, orthographic: bool) -> moderngl.Program:
+        if gpu.mode != TRIANGLES:
+            return self.unlit_program
+        return self.mesh_program(gpu.vertex_colors, gpu.texture is not None,
+                                 self.style.flat_shading, orthographic)
+
+    def _draw(self, gpu: _GpuPrimitive, program: moderngl.Program, view: glm.mat4,
+              projection: glm.mat4) -> None:
+        program["u_view"].write(view)
+        program["u_proj"].write(projection)
+        vao = gpu.vertex_array(program)
         if gpu.mode == TRIANGLES:
-            program = gpu.program
             program["u_albedo"] = gpu.albedo
             program["u_override_color"] = (0.0, 0.0, 0.0, 0.0)
             if gpu.texture is not None:
@@ -305,19 +318,18 @@ class Renderer:
                 program["u_texture"] = 0
             if self.style.wireframe:
                 self.ctx.polygon_offset = (1.0, 1.0)
-            gpu.vao.render(moderngl.TRIANGLES)
+            vao.render(moderngl.TRIANGLES)
             if self.style.wireframe:
                 self.ctx.polygon_offset = (0.0, 0.0)
                 self.ctx.wireframe = True
                 program["u_override_color"] = (*WIREFRAME_COLOR, 1.0)
-                gpu.vao.render(moderngl.TRIANGLES)
+                vao.render(moderngl.TRIANGLES)
                 self.ctx.wireframe = False
             return
-        program = self.unlit_program
         program["u_base_color"] = gpu.base_color
         program["u_use_vertex_color"] = gpu.vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
-        gpu.vao.render(moderngl.POINTS if gpu.mode == POINTS else moderngl.LINES)
+        vao.render(moderngl.POINTS if gpu.mode == POINTS else moderngl.LINES)
 
     def release(self) -> None:
         """Free every GPU object this renderer made (the context stays the caller's)."""
