@@ -5,7 +5,6 @@
 // Compiled per variant (renderer.py adds the #defines): FLAT_SHADING, ORTHOGRAPHIC,
 // VERTEX_COLOR, TEXTURE; on software GL an untaken branch costs about as much as a taken one.
 uniform vec3 u_albedo;          // the base colour, linear (converted once on the CPU)
-uniform vec4 u_override_color;  // a > 0: draw this colour unlit (wireframe overlay)
 
 in vec3 v_eye_pos;
 in vec3 v_normal;
@@ -43,10 +42,6 @@ float pow48(float x) {  // x^48 by squaring: the specular lobe without a pow
 }
 
 void main() {
-    if (u_override_color.a > 0.0) {
-        frag_color = vec4(u_override_color.rgb, 1.0);
-        return;
-    }
     vec3 albedo = u_albedo;
 #ifdef VERTEX_COLOR
     albedo *= to_linear(v_color.rgb);

@@ -1,5 +1,5 @@
 #version 330 core
-// Points and lines: colour only, sized in framebuffer pixels.
+// Points, lines and the wireframe overlay: colour only, points sized in framebuffer pixels.
 uniform mat4 u_view;
 uniform mat4 u_proj;
 uniform float u_point_size;
@@ -11,6 +11,6 @@ out vec4 v_color;
 
 void main() {
     v_color = in_color;
-    gl_Position = u_proj * u_view * vec4(in_position, 1.0);
+    gl_Position = u_proj * (u_view * vec4(in_position, 1.0));  // as mesh.vert: same edges
     gl_PointSize = u_point_size;
 }

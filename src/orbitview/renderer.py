@@ -309,27 +309,34 @@ class Renderer:
               projection: glm.mat4) -> None:
         program["u_view"].write(view)
         program["u_proj"].write(projection)
-        vao = gpu.vertex_array(program)
-        if gpu.mode == TRIANGLES:
-            program["u_albedo"] = gpu.albedo
-            program["u_override_color"] = (0.0, 0.0, 0.0, 0.0)
-            if gpu.texture is not None:
-                gpu.texture.use(0)
-                program["u_texture"] = 0
-            if self.style.wireframe:
-                self.ctx.polygon_offset = (1.0, 1.0)
-            vao.render(moderngl.TRIANGLES)
-            if self.style.wireframe:
-                self.ctx.polygon_offset = (0.0, 0.0)
-                self.ctx.wireframe = True
-                program["u_override_color"] = (*WIREFRAME_COLOR, 1.0)
-                vao.render(moderngl.TRIANGLES)
-                self.ctx.wireframe = False
+        if gpu.mode != TRIANGLES:
+            self._draw_unlit(gpu, gpu.base_color, gpu.vertex_colors)
             return
-        program["u_base_color"] = gpu.base_color
-        program["u_use_vertex_color"] = gpu.vertex_colors
+        program["u_albedo"] = gpu.albedo
+        if gpu.texture is not None:
+            gpu.texture.use(0)
+            program["u_texture"] = 0
+        if self.style.wireframe:
+            self.ctx.polygon_offset = (1.0, 1.0)
+        gpu.vertex_array(program).render(moderngl.TRIANGLES)
+        if self.style.wireframe:
+            self.ctx.polygon_offset = (0.0, 0.0)
+            self.unlit_program["u_view"].write(view)
+            self.unlit_program["u_proj"].write(projection)
+            self.ctx.wireframe = True
+            self._draw_unlit(gpu, (*WIREFRAME_COLOR, 1.0), False)
+            self.ctx.wireframe = False
+
+    def _draw_unlit(self, gpu: _GpuPrimitive, color: tuple[float, ...],
+                    vertex_colors: bool) -> None:
+        """Points, lines, or (in polygon-line mode) a surface's wireframe overlay."""
+        program = self.unlit_program
+        program["u_base_color"] = color
+        program["u_use_vertex_color"] = vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
-        vao.render(moderngl.POINTS if gpu.mode == POINTS else moderngl.LINES)
+        mode = {TRIANGLES: moderngl.TRIANGLES, POINTS: moderngl.POINTS}.get(gpu.mode,
+                                                                              moderngl.LINES)
+        gpu.vertex_array(program).render(mode)
 
     def release(self) -> None:
         """Free every GPU object this renderer made (the context stays the caller's)."""
