@@ -141,16 +141,24 @@ def test_png_pattern_writes_numbered_frames(tmp_path):
 
 
 @pytest.mark.egl
-def test_tour_from_a_views_file(tmp_path):
+def test_tour_from_a_views_file(tmp_path, fresh):
     from orbitview.bookmarks import write_views
 
+    bounds = load(DATA / "bunny.ply").bounds
     views = tmp_path / "views.json"
-    write_views(views, tour_views())
+    write_views(views, [view.fit(bounds, aspect=64 / 48) for view in tour_views()])
     out = tmp_path / "tour_%02d.png"
     result = orbitview(str(DATA / "bunny.ply"), "--tour", str(views), "--frames", "7",
                        "--output", str(out), "--size", "64x48", "--loop")
     assert result.returncode == 0, result.stderr
-    assert len(list(tmp_path.glob("tour_*.png"))) == 7
+    frames = [np.asarray(Image.open(path).convert("RGB"))
+              for path in sorted(tmp_path.glob("tour_*.png"))]
+    assert len(frames) == 7
+    fresh.resize((64, 48))
+    empty = fresh.render(Camera()).astype(int)  # no model: the background alone
+    for frame in frames:  # the bunny is in every frame, not a dot or off screen
+        assert (np.abs(frame.astype(int) - empty).max(axis=2) > 24).mean() > 0.05
+    assert all(np.abs(a.astype(int) - b).max() > 24 for a, b in zip(frames, frames[1:]))
 
 
 @pytest.mark.parametrize(("args", "message"), [
