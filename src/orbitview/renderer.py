@@ -241,7 +241,7 @@ class Renderer:
         orthographic = camera.projection == ORTHOGRAPHIC
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
             self._set_culling(gpu, outside)
-            self._draw(gpu, self._program_for(gpu, orthographic), view, projection)
+            self._draw(gpu, orthographic, view, projection)
         ctx.disable(moderngl.CULL_FACE)
         if self.style.show_grid and self.model is not None:
             self.overlays.draw_grid(self.model.bounds, self.style.up, view, projection)
@@ -299,19 +299,15 @@ class Renderer:
         self.background_program["u_bottom"] = self.style.background_bottom
         self.background_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _program_for(self, gpu: _GpuPrimitive, orthographic: bool) -> moderngl.Program:
-        if gpu.mode != TRIANGLES:
-            return self.unlit_program
-        return self.mesh_program(gpu.vertex_colors, gpu.texture is not None,
-                                 self.style.flat_shading, orthographic)
-
-    def _draw(self, gpu: _GpuPrimitive, program: moderngl.Program, view: glm.mat4,
+    def _draw(self, gpu: _GpuPrimitive, orthographic: bool, view: glm.mat4,
               projection: glm.mat4) -> None:
+        if gpu.mode != TRIANGLES:
+            self._draw_unlit(gpu, view, projection, gpu.base_color, gpu.vertex_colors)
+            return
+        program = self.mesh_program(gpu.vertex_colors, gpu.texture is not None,
+                                    self.style.flat_shading, orthographic)
         program["u_view"].write(view)
         program["u_proj"].write(projection)
-        if gpu.mode != TRIANGLES:
-            self._draw_unlit(gpu, gpu.base_color, gpu.vertex_colors)
-            return
         program["u_albedo"] = gpu.albedo
         if gpu.texture is not None:
             gpu.texture.use(0)
@@ -321,16 +317,16 @@ class Renderer:
         gpu.vertex_array(program).render(moderngl.TRIANGLES)
         if self.style.wireframe:
             self.ctx.polygon_offset = (0.0, 0.0)
-            self.unlit_program["u_view"].write(view)
-            self.unlit_program["u_proj"].write(projection)
             self.ctx.wireframe = True
-            self._draw_unlit(gpu, (*WIREFRAME_COLOR, 1.0), False)
+            self._draw_unlit(gpu, view, projection, (*WIREFRAME_COLOR, 1.0), False)
             self.ctx.wireframe = False
 
-    def _draw_unlit(self, gpu: _GpuPrimitive, color: tuple[float, ...],
-                    vertex_colors: bool) -> None:
+    def _draw_unlit(self, gpu: _GpuPrimitive, view: glm.mat4, projection: glm.mat4,
+                    color: tuple[float, ...], vertex_colors: bool) -> None:
         """Points, lines, or (in polygon-line mode) a surface's wireframe overlay."""
         program = self.unlit_program
+        program["u_view"].write(view)
+        program["u_proj"].write(projection)
         program["u_base_color"] = color
         program["u_use_vertex_color"] = vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
