@@ -593,3 +593,19 @@ def test_show_from_python_opens_the_window_and_returns_when_closed(launch, tmp_p
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
     assert "closed again" in app.stdout()
+
+
+def test_the_readme_python_example_runs_as_written(launch, tmp_path):
+    """Its headless render comes first, so the window's GLX context is made while an EGL
+    one is current: X used to refuse that and end the process (BadAccess)."""
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    example = re.search(r"```python\n(import orbitview\n.*?)```", readme, re.S).group(1)
+    (tmp_path / "bunny.ply").write_bytes((DATA / "bunny.ply").read_bytes())
+    (tmp_path / "example.py").write_text(
+        example + "print('shapes', image.shape, len(images), images[0].shape, flush=True)\n")
+    command = [sys.executable, "-c",
+               f"import os; os.chdir({str(tmp_path)!r}); exec(open('example.py').read())"]
+    app = launch([], name="bunny.ply", command=command)
+    app.key("q")
+    assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
+    assert "shapes (480, 640, 3) 12 (512, 512, 3)" in app.stdout()

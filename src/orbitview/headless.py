@@ -8,6 +8,8 @@ costs more than it saves for a single picture of a big mesh).
 
 from __future__ import annotations
 
+import ctypes
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -40,6 +42,24 @@ def create_context() -> moderngl.Context:
         hint = _EGL_HINT if backend else "update the graphics driver (OpenGL 3.3 is needed)"
         raise ContextError(f"no headless OpenGL context could be created: {detail}",
                            hint=hint) from exc
+
+
+def release_current_context() -> None:
+    """Leave no EGL context current on this thread, before a window makes its GLX one
+    current: X refuses that while an EGL context is (BadAccess, which ends the process),
+    e.g. for `orbitview.show` after `orbitview.render`. The next headless call makes its
+    own context current again. A no-op where EGL was never loaded."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        egl = ctypes.CDLL("libEGL.so.1", mode=os.RTLD_NOLOAD)
+    except OSError:
+        return  # not loaded: nothing can be current
+    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+    egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+    display = egl.eglGetCurrentDisplay()
+    if display:
+        egl.eglMakeCurrent(display, None, None, None)
 
 
 class OffscreenRenderer:

@@ -19,6 +19,7 @@ import glfw
 import moderngl
 
 from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
+from orbitview.headless import release_current_context
 from orbitview.keys import MODIFIER_KEYS
 from orbitview.viewer import Viewer
 
@@ -48,6 +49,7 @@ def _create_window(size: tuple[int, int], title: str) -> Any:
     glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
     glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
     glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
+    release_current_context()  # a headless render's EGL context would make GLX fail
     window = glfw.create_window(size[0], size[1], title, None, None)
     if not window:
         glfw.terminate()
