@@ -75,6 +75,7 @@ def test_screenshot_from_a_zip_archive(tmp_path):
     (["--size", "12", "--screenshot", "x.png"], "size must look like 1280x720"),
     (["--background", "nocolour", "--screenshot", "x.png"], "colour must be"),
     ([str(DATA / "teapot.stl"), "--screenshot", "x.xyz"], "cannot write an image as '.xyz'"),
+    ([str(DATA / "teapot.stl"), "--screenshot", str(DATA)], "is a folder, not an image file"),
     ([str(DATA / "teapot.stl"), "--crease", "nan"], "expected a finite number"),
     ([str(DATA / "teapot.stl"), "--transition-ms", "nan"], "expected a finite number"),
     ([str(DATA / "teapot.stl"), "--turntable", "--fps", "inf", "--output", "x.gif"],

@@ -269,3 +269,23 @@ def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path
     vertices, faces = objfast.read_simple(path)
     np.testing.assert_array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     np.testing.assert_array_equal(faces, [[0, 1, 2]])
+
+
+def test_messages_escape_control_characters_a_parser_quotes():
+    from orbitview.files import first_line
+
+    assert first_line(ValueError("bad group code b'\x1b[2J\x07x'\nmore")) == \
+        "bad group code b'\\x1b[2J\\x07x'"
+
+
+def test_counted_messages():
+    from orbitview.errors import counted
+
+    assert [counted(1, "view"), counted(2, "view"), counted(0, "mesh"), counted(1200, "file")] \
+        == ["1 view", "2 views", "0 meshes", "1,200 files"]
+
+
+def test_the_supported_list_names_extensions_only():
+    from orbitview.files import supported_formats
+
+    assert "stl" in supported_formats() and "stl_ascii" not in supported_formats()

@@ -191,6 +191,23 @@ def test_ctrl_c_leaves_no_broken_video(tmp_path):
 
 
 @pytest.mark.egl
+def test_ctrl_c_keeps_the_png_frames_written_and_says_how_many(tmp_path):
+    process = subprocess.Popen(
+        [sys.executable, "-m", "orbitview", str(DATA / "bunny.ply"), "--turntable", "--frames",
+         "100000", "--output", str(tmp_path / "f_%06d.png"), "--size", "64x48"],
+        stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(tmp_path.glob("f_*.png"))) < 3:
+        time.sleep(0.1)  # wait until frames are being written
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130
+    written = len(list(tmp_path.glob("f_*.png")))
+    assert written >= 3 and not list(tmp_path.glob(".*partial*"))
+    assert f"interrupted after {written:,} of 100,000 frames; those stay" in stderr
+
+
+@pytest.mark.egl
 def test_render_many_views_of_a_folder(tmp_path):
     meshes = tmp_path / "meshes"
     meshes.mkdir()
@@ -201,8 +218,8 @@ def test_render_many_views_of_a_folder(tmp_path):
                        "64x64", "--jobs", "2")
     assert result.returncode == 2  # one file was bad
     assert len(list(out.glob("*.png"))) == 6
-    assert "malformed.obj" in result.stderr and "2 meshes" in result.stderr
-    assert "1 files skipped" in result.stderr
+    assert "malformed.obj" in result.stderr
+    assert "rendered 6 views of 2 meshes" in result.stderr and "; 1 file skipped" in result.stderr
 
 
 def test_render_uses_a_worker_per_core_by_default(monkeypatch):
@@ -301,3 +318,11 @@ def test_ctrl_c_twice_stops_a_render_with_worker_processes(tmp_path):
     assert process.returncode == 130
     written = len(list(out.glob("*.png")))
     assert written < 2 * 400  # the meshes still queued were not rendered
+
+
+def test_render_usage_errors_name_the_render_help_and_the_folder(tmp_path):
+    result = orbitview("render", str(tmp_path))
+    assert result.returncode == 2 and "(see orbitview render --help)" in result.stderr
+    result = orbitview("render", str(tmp_path), "--out", str(tmp_path / "thumbs"))
+    assert result.returncode == 2
+    assert f"no mesh files found in {tmp_path} (looked for the extensions " in result.stderr

@@ -20,7 +20,14 @@ from pathlib import Path
 from pyglm import glm
 
 from orbitview.camera import Camera
-from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, OrbitviewError, format_error, print_error
+from orbitview.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    OrbitviewError,
+    counted,
+    format_error,
+    print_error,
+)
 from orbitview.views import UP_AXES
 
 DEFAULT_ELEVATION_DEG = 25.0
@@ -171,13 +178,19 @@ def main(argv: list[str]) -> int:
     """Entry point of `orbitview render`."""
     from tqdm import tqdm
 
+    from orbitview.progress import progress_bar
+
     args = build_parser().parse_args(argv)
     if args.views < 1 or (args.jobs is not None and args.jobs < 1):
         print_error("--views and --jobs must be at least 1")
         return EXIT_BAD_INPUT
     sources = collect_sources(args.inputs)
     if not sources:
-        print_error("no mesh files found in the inputs")
+        from orbitview.files import supported_formats
+
+        names = ", ".join(str(p) for p in args.inputs)
+        print_error(f"no mesh files found in {names} (looked for the extensions "
+                    f"{', '.join(supported_formats())})")
         return EXIT_BAD_INPUT
     try:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -192,8 +205,7 @@ def main(argv: list[str]) -> int:
     results = map(render_job, jobs) if pool is None else pool.map(render_job, jobs)
     failed, written, done = [], 0, 0
     try:
-        for result in tqdm(results, total=len(jobs), desc="orbitview render", unit="mesh",
-                           file=sys.stderr):
+        for result in progress_bar(results, len(jobs), "orbitview render", "mesh"):
             done += 1
             if result.error:
                 failed.append(result)
@@ -201,8 +213,8 @@ def main(argv: list[str]) -> int:
             written += len(result.written)
     except BrokenProcessPool:  # a worker was killed (the OOM killer?): the rest is lost
         failed += [Result(job.source, [], "not rendered") for job in jobs[done:]]
-        print_error(f"a worker process died (out of memory?): {len(jobs) - done} meshes not "
-                    f"rendered (try fewer --jobs)")
+        print_error(f"a worker process died (out of memory?): "
+                    f"{counted(len(jobs) - done, 'mesh')} not rendered (try fewer --jobs)")
     except KeyboardInterrupt:
         if pool is not None:  # the workers ignore Ctrl-C: the parent stops them, at once
             _stop_workers(pool)
@@ -211,6 +223,7 @@ def main(argv: list[str]) -> int:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
     ok = len(jobs) - len(failed)
-    print(f"orbitview: rendered {written} views of {ok} meshes into {args.out}"
-          + (f"; {len(failed)} files skipped" if failed else ""), file=sys.stderr)
+    print(f"orbitview: rendered {counted(written, 'view')} of {counted(ok, 'mesh')} into "
+          f"{args.out}" + (f"; {counted(len(failed), 'file')} skipped" if failed else ""),
+          file=sys.stderr)
     return EXIT_BAD_INPUT if failed else EXIT_OK

@@ -56,7 +56,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error as one line and exit status 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        print(f"orbitview: error: {message} (see orbitview --help)", file=sys.stderr)
+        print(f"orbitview: error: {message} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_BAD_INPUT)
 
 
@@ -224,6 +224,9 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     from orbitview.headless import DEFAULT_SIZE, save_png
 
     size = args.size or DEFAULT_SIZE
+    if args.screenshot.is_dir() or str(args.screenshot) in ("", "."):
+        raise OrbitviewError("is a folder, not an image file name", args.screenshot,
+                             "name the image, e.g. --screenshot out.png")
     if args.screenshot.suffix.lower() not in IMAGE_SUFFIXES:
         kind = args.screenshot.suffix or "no extension"
         raise OrbitviewError(f"cannot write an image as '{kind}'", args.screenshot,
@@ -235,7 +238,7 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
         save_png(image, args.screenshot)
     except OSError as exc:
         raise OrbitviewError(f"cannot write the image: {exc.strerror or exc}",
-                             args.screenshot, "check the folder exists and is writable") from exc
+                             args.screenshot, "check the folder is writable") from exc
     return EXIT_OK
 
 

@@ -45,6 +45,14 @@ def warn(message: str, path: str | Path | None = None) -> None:
     print(f"orbitview: warning: {text}", file=sys.stderr)
 
 
+def counted(number: int, noun: str) -> str:
+    """'1 view', '2 views', '3 meshes': a count in a message."""
+    if number == 1:
+        return f"1 {noun}"
+    plural = noun + "es" if noun.endswith(("s", "sh", "ch", "x")) else noun + "s"
+    return f"{number:,} {plural}"
+
+
 def format_error(error: BaseException | str) -> str:
     """The one line the user sees for `error`."""
     return f"orbitview: error: {error}"

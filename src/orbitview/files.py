@@ -34,7 +34,7 @@ def supported_formats() -> list[str]:
     """File extensions trimesh can read here (without the dot)."""
     import trimesh
 
-    return sorted(trimesh.available_formats())
+    return sorted(f for f in trimesh.available_formats() if "_" not in f)  # not 'stl_ascii'
 
 
 def is_supported(ext: str) -> bool:
@@ -131,8 +131,11 @@ _PARSE_ERRORS = [
 
 
 def first_line(exc: BaseException) -> str:
+    """The first line of an exception's text, short, with control characters escaped (a
+    parser's message may quote raw bytes of a binary file)."""
     text = str(exc).strip()
-    return text.splitlines()[0][:160] if text else ""
+    line = text.splitlines()[0][:160] if text else ""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in line)
 
 
 def _explain(exc: Exception, ext: str) -> tuple[str, str]:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -20,7 +19,7 @@ from pyglm import glm
 
 from orbitview.bookmarks import read_views
 from orbitview.camera import Camera
-from orbitview.errors import OrbitviewError
+from orbitview.errors import OrbitviewError, counted, warn
 from orbitview.tour import CameraPath
 from orbitview.views import up_vector
 
@@ -89,18 +88,17 @@ def _temporary(output: Path) -> Path:
 
 def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: int) -> Path:
     """Write (h, w, 3) uint8 frames to `output`; a progress bar goes to stderr."""
-    from tqdm import tqdm
+    from orbitview.progress import progress_bar
 
     output = Path(output)
     kind = output_kind(output)
     first = Path(str(output) % 0) if kind == "png" else output
     first.parent.mkdir(parents=True, exist_ok=True)
-    progress = tqdm(frames, total=total, desc=f"orbitview: {output.name}", unit="frame",
-                    file=sys.stderr, leave=True, dynamic_ncols=True)
+    progress = progress_bar(frames, total, f"orbitview: {output.name}", "frame")
     tmp = _temporary(output)
     try:
         if kind == "png":
-            return _write_pngs(progress, output)
+            return _write_pngs(progress, output, total)
         if kind == "mp4":
             _write_mp4(progress, tmp, fps)
         else:
@@ -114,14 +112,24 @@ def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: 
     return output
 
 
-def _write_pngs(frames: Iterator[np.ndarray], pattern: Path) -> Path:
+def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path:
     from PIL import Image
 
-    for index, frame in enumerate(frames):
-        path = Path(str(pattern) % index)
-        tmp = _temporary(path)
-        Image.fromarray(frame).save(tmp, format="PNG")
-        os.replace(tmp, path)
+    written = 0
+    try:
+        for index, frame in enumerate(frames):
+            path = Path(str(pattern) % index)
+            tmp = _temporary(path)
+            try:
+                Image.fromarray(frame).save(tmp, format="PNG")
+                os.replace(tmp, path)
+            except BaseException:
+                tmp.unlink(missing_ok=True)
+                raise
+            written += 1
+    except KeyboardInterrupt:  # unlike a video, the frames written so far are usable
+        warn(f"interrupted after {written} of {counted(total, 'frame')}; those stay", pattern)
+        raise
     return pattern
 
 
