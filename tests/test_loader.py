@@ -289,3 +289,32 @@ def test_the_supported_list_names_extensions_only():
     from orbitview.files import supported_formats
 
     assert "stl" in supported_formats() and "stl_ascii" not in supported_formats()
+
+
+@pytest.mark.parametrize(("source", "name", "message"), [
+    ("Duck.glb", "duck.stl", "duck.stl: is really a binary glTF file, not .stl (rename it to "
+     ".glb)"),
+    ("bunny.ply", "bunny.off", "is really a PLY file, not .off (rename it to .ply)"),
+    ("teapot.stl", "teapot.ply", "is really a binary STL file, not .ply (rename it to .stl)"),
+    ("pyramids.3mf", "p.stl", "is really a zip archive, not .stl (rename it to .zip or .3mf)"),
+    ("fuze uv.jpg", "fuze.obj", "is really a JPEG image, not .obj (that is not a mesh"),
+    ("Duck.glb", "duck", "duck: no file extension, but its first bytes say it is a binary "
+     "glTF file (rename it to .glb)"),
+    ("teapot.stl", "teapot", "its first bytes say it is a binary STL file (rename it to .stl)"),
+])
+def test_a_file_of_another_format_is_named_for_what_it_is(data_dir, tmp_path, source, name,
+                                                          message):
+    path = tmp_path / name
+    path.write_bytes((data_dir / source).read_bytes())
+    with pytest.raises(LoadError) as caught:
+        load(path)
+    assert message in str(caught.value)
+
+
+def test_a_valid_binary_stl_whose_header_starts_like_another_format_still_loads(tmp_path):
+    box = trimesh.creation.box()
+    data = bytearray(box.export(file_type="stl"))
+    data[:4] = b"glTF"  # the 80-byte header is free text
+    path = tmp_path / "box.stl"
+    path.write_bytes(bytes(data))
+    assert len(load(path).primitives[0].indices) == 36

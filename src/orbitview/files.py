@@ -73,9 +73,14 @@ def check_path(path: str | os.PathLike) -> Path:
                         "save the data to a file first")
     ext = extension(p)
     if not is_supported(ext):
-        formats = supported_formats()
+        from orbitview.headers import rename_hint, sniff_format
+
         what = f"unknown file type '.{ext}'" if ext else "no file extension"
-        raise LoadError(what, p, "supported: " + ", ".join(formats))
+        sniffed = sniff_format(read_head(p), p.stat().st_size)
+        if sniffed is not None:
+            raise LoadError(f"{what}, but its first bytes say it is {sniffed[0]}", p,
+                            rename_hint(sniffed[1]))
+        raise LoadError(what, p, "supported: " + ", ".join(supported_formats()))
     if not os.access(p, os.R_OK):
         raise LoadError("permission denied", p, "check the file's read permissions")
     read_head(p, 1)  # permissions as the kernel sees them, and files whose read fails

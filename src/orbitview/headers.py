@@ -16,26 +16,62 @@ from pathlib import Path
 from orbitview.errors import LoadError
 from orbitview.files import extension, first_line, read_head
 
+#: Signatures at the start of a file: (bytes, what the file is, its usual extensions).
+_SIGNATURES = (
+    (b"glTF", "a binary glTF file", ("glb",)),
+    (b"ply\n", "a PLY file", ("ply",)),
+    (b"ply\r\n", "a PLY file", ("ply",)),
+    (b"PK\x03\x04", "a zip archive", ("zip", "3mf", "zae", "3dxml")),
+    (b"\x89PNG", "a PNG image", ()),
+    (b"\xff\xd8\xff", "a JPEG image", ()),
+)
+
+
+def sniff_format(head: bytes, size: int) -> tuple[str, tuple[str, ...]] | None:
+    """What the first bytes say a file is: (description, its extensions), or None."""
+    for signature, what, extensions in _SIGNATURES:
+        if head.startswith(signature):
+            return what, extensions
+    if len(head) >= 84 and size == 84 + 50 * struct.unpack_from("<I", head, 80)[0]:
+        return "a binary STL file", ("stl",)
+    return None
+
+
+def rename_hint(extensions: tuple[str, ...]) -> str:
+    """What to do with a file whose first bytes say it is of another format."""
+    if not extensions:
+        return "that is not a mesh: open the mesh file instead"
+    return "rename it to " + " or ".join(f".{ext}" for ext in extensions[:2])
+
 
 def check_header(path: Path) -> tuple[list[str], bytes | None]:
     """Check what the start of a file promises against its size, per format.
 
     Returns (warnings, repaired bytes or None); raises `LoadError` for files that are
-    truncated, inconsistent or plainly another format. Reads at most the header (and,
-    for glTF, the JSON), so a header claiming 10^12 vertices costs nothing.
+    truncated, inconsistent or plainly another format (naming that format when the first
+    bytes say). Reads at most the header (and, for glTF, the JSON), so a header claiming
+    10^12 vertices costs nothing.
     """
     ext = extension(path)
     size = path.stat().st_size
     head = read_head(path)
-    if ext == "stl":
-        from orbitview import stl
+    try:
+        if ext == "stl":
+            from orbitview import stl
 
-        return stl.check(path, size, head)
-    checks = {"ply": _check_ply, "glb": _check_glb, "gltf": _check_gltf,
-              "zip": _check_zip, "3mf": _check_zip, "obj": _check_text,
-              "off": _check_off, "dxf": _check_dxf}
-    check = checks.get(ext)
-    return (check(path, size, head), None) if check else ([], None)
+            return stl.check(path, size, head)
+        checks = {"ply": _check_ply, "glb": _check_glb, "gltf": _check_gltf,
+                  "zip": _check_zip, "3mf": _check_zip, "obj": _check_text,
+                  "off": _check_off, "dxf": _check_dxf}
+        check = checks.get(ext)
+        return (check(path, size, head), None) if check else ([], None)
+    except LoadError:
+        sniffed = sniff_format(head, size)
+        if sniffed is not None and ext not in sniffed[1]:
+            what, extensions = sniffed
+            raise LoadError(f"is really {what}, not .{ext}", path,
+                            rename_hint(extensions)) from None
+        raise
 
 
 def _check_text(path: Path, size: int, head: bytes) -> list[str]:
