@@ -318,3 +318,29 @@ def test_a_valid_binary_stl_whose_header_starts_like_another_format_still_loads(
     path = tmp_path / "box.stl"
     path.write_bytes(bytes(data))
     assert len(load(path).primitives[0].indices) == 36
+
+
+def _cut(data_dir, tmp_path, name: str, fraction: float):
+    data = (data_dir / name).read_bytes()
+    path = tmp_path / name
+    path.write_bytes(data[:int(len(data) * fraction)])
+    return path
+
+
+def test_a_truncated_ascii_stl_is_called_truncated(data_dir, tmp_path):
+    with pytest.raises(LoadError, match="truncated ASCII STL: it does not end with 'endsolid'"):
+        load(_cut(data_dir, tmp_path, "HalfDonut.stl", 0.5))
+
+
+@pytest.mark.parametrize(("name", "says"), [
+    ("bunny.ply", "header says 8,171 vertices and 16,301 faces, a line each, but only"),
+    ("ballA.off", "header says 1,900 vertices and 3,796 faces, a line each, but only"),
+])
+def test_a_truncated_text_ply_or_off_warns_or_says_why_it_is_empty(data_dir, tmp_path, name,
+                                                                   says):
+    assert not load(data_dir / name).warnings  # the whole file: no warning
+    model = load(_cut(data_dir, tmp_path, name, 0.9))  # most of it: read, with a warning
+    assert any(says in w and "looks truncated" in w for w in model.warnings)
+    if name == "bunny.ply":  # half of it: trimesh reads nothing, and the error says why
+        with pytest.raises(LoadError, match=f"contains no geometry.*{says}"):
+            load(_cut(data_dir, tmp_path, name, 0.5))

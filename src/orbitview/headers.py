@@ -101,11 +101,23 @@ def _check_off(path: Path, size: int, head: bytes) -> list[str]:
                         "numbers: VERTICES FACES EDGES", path, corrupt)
     vertices, faces = (int(c) for c in counts)
     need = vertices * 6 + faces * 2  # '0 0 0\n' per vertex, at least '0\n' per face
+    says = f"header says {vertices:,} vertices and {faces:,} faces"
     if need > size:
-        raise LoadError(f"truncated OFF: header says {vertices:,} vertices and {faces:,} "
-                        f"faces (at least {need:,} bytes) but the file has {size:,} bytes",
-                        path, "it may not have finished downloading")
-    return []
+        raise LoadError(f"truncated OFF: {says} (at least {need:,} bytes) but the file has "
+                        f"{size:,} bytes", path, "it may not have finished downloading")
+    return _fewer_lines_than(path, _after_tokens(head, 3), vertices + faces, says)
+
+
+def _after_tokens(head: bytes, tokens: int) -> int:
+    """The offset of the line after the one holding the `tokens`-th word (comments, from
+    '#', not counted): where an OFF file's data starts, after 'OFF' and the counts."""
+    seen = offset = 0
+    for line in head.splitlines(keepends=True):
+        offset += len(line)
+        seen += len(line.split(b"#")[0].split())
+        if seen >= tokens:
+            break
+    return offset
 
 
 def _check_dxf(path: Path, size: int, head: bytes) -> list[str]:
@@ -197,7 +209,26 @@ def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
         raise LoadError(f"truncated {kind} PLY: header says {says} (at least {need:,} bytes) "
                         f"but the file has {have:,} bytes after the header", path,
                         "it may not have finished downloading")
+    if fmt == "ascii":
+        says = " and ".join(f"{count:,} {_plural(name)}" for name, count, *_ in elements)
+        return _fewer_lines_than(path, data_start, sum(count for _, count, *_ in elements),
+                                 f"header says {says}")
     return []
+
+
+def _fewer_lines_than(path: Path, start: int, lines: int, says: str) -> list[str]:
+    """A warning if fewer than `lines` lines follow byte `start`: text formats write an
+    element a line, so a shorter file was cut off (its parser may still read a part, or
+    nothing). Counting newlines reads the file once, at disk speed."""
+    found = 0
+    with open(path, "rb") as handle:
+        handle.seek(start)
+        while found < lines - 1 and (chunk := handle.read(1 << 24)):
+            found += chunk.count(b"\n")
+    if found >= lines - 1:  # the last line may lack its newline
+        return []
+    return [f"looks truncated: {says}, a line each, but only {found + 1:,} lines follow; "
+            "it may not have finished downloading"]
 
 
 # glTF and GLB -------------------------------------------------------------------------

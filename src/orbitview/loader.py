@@ -32,14 +32,12 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
     if isinstance(source, (str, os.PathLike)):
         path = check_path(source)
         notes, repaired = check_header(path)
-        simple = objfast.read_simple(path) if extension(path) == "obj" else None
-        if extension(path) == "stl" and stl.is_binary(path, repaired):
-            model = _from_binary_stl(path, repaired, crease_deg, name or path.name)
-        elif simple is not None:
-            model = _from_arrays(*simple, crease_deg, name or path.name, path)
-        else:
-            model = from_trimesh(read_file(path, repaired), crease_deg, name or path.name,
-                                 path)
+        try:
+            model = _from_path(path, repaired, crease_deg, name or path.name)
+        except LoadError as error:
+            if notes:  # what the header check noticed ("looks truncated") explains it best
+                error.hint = "; ".join(notes)
+            raise
         model.warnings[:0] = notes
         return model
     if isinstance(source, tuple) and len(source) == 2:
@@ -48,6 +46,16 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
         vertices, faces = (np.asarray(a) for a in source)
         source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
     return from_trimesh(source, crease_deg, name or type(source).__name__)
+
+
+def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str) -> Model:
+    """Read a checked file by the fastest path its format has."""
+    simple = objfast.read_simple(path) if extension(path) == "obj" else None
+    if extension(path) == "stl" and stl.is_binary(path, repaired):
+        return _from_binary_stl(path, repaired, crease_deg, name)
+    if simple is not None:
+        return _from_arrays(*simple, crease_deg, name, path)
+    return from_trimesh(read_file(path, repaired), crease_deg, name, path)
 
 
 def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, name: str,

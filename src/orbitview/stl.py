@@ -21,6 +21,8 @@ HEADER_BYTES = 84
 RECORD_BYTES = 50
 #: Bytes sniffed to tell ASCII from binary STL.
 SNIFF_BYTES = 1024
+#: Bytes at the end of an ASCII STL searched for its closing 'endsolid'.
+TAIL_BYTES = 1 << 16
 
 _TEXT_BYTES = frozenset(range(32, 127)) | {9, 10, 12, 13}
 
@@ -42,6 +44,16 @@ def _triangles(n: int) -> str:
     return f"{n:,} triangle" + ("" if n == 1 else "s")
 
 
+def _check_ascii_end(path: Path, size: int) -> None:
+    """An ASCII STL ends with 'endsolid'; trimesh reads nothing of one that does not."""
+    with open(path, "rb") as handle:
+        handle.seek(max(0, size - TAIL_BYTES))
+        tail = handle.read().lower()
+    if b"endsolid" not in tail:
+        raise LoadError("truncated ASCII STL: it does not end with 'endsolid'", path,
+                        "it may not have finished downloading")
+
+
 def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
     """Reject STL files that cannot be right; return (warnings, repaired bytes or None).
 
@@ -53,6 +65,7 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
         return [], None  # binary, and consistent
     if _looks_like_text(head):
         if head.lstrip()[:5].lower() == b"solid":
+            _check_ascii_end(path, size)
             return [], None  # ASCII STL: trimesh parses it
         start = head.lstrip()[:20].decode("ascii", "replace").split("\n")[0].strip()
         raise LoadError(f"is text, but not an ASCII STL (that starts with 'solid'; this "
