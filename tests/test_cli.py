@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import subprocess
 import sys
 from pathlib import Path
@@ -77,6 +78,8 @@ def test_screenshot_from_a_zip_archive(tmp_path):
     ([str(DATA / "teapot.stl"), "--screenshot", "x.xyz"], "cannot write an image as '.xyz'"),
     ([str(DATA / "teapot.stl"), "--screenshot", str(DATA)], "is a folder, not an image file"),
     ([str(DATA / "teapot.stl"), "--crease", "nan"], "expected a finite number"),
+    ([str(DATA / "teapot.stl"), "--crease", "-5"], "expected 0 to 180 degrees, got '-5'"),
+    ([str(DATA / "teapot.stl"), "--point-size", "0"], "expected 1 to 40 pixels, got '0'"),
     ([str(DATA / "teapot.stl"), "--transition-ms", "nan"], "expected a finite number"),
     ([str(DATA / "teapot.stl"), "--turntable", "--fps", "inf", "--output", "x.gif"],
      "expected a finite number"),
@@ -104,3 +107,17 @@ def test_unwritable_output_is_reported(tmp_path):
     result = orbitview(str(DATA / "teapot.stl"), "--screenshot", "/proc/nope/x.png",
                        "--size", "64x64")
     assert result.returncode == 2 and "cannot write the image" in result.stderr
+
+
+def test_point_size_and_crease_ranges_match_the_renderer():
+    from orbitview.cli import build_parser
+    from orbitview.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+
+    parser = build_parser()
+    option = next(a for a in parser._actions if "--point-size" in a.option_strings)
+    assert f"default {DEFAULT_POINT_SIZE:g};" in option.help
+    low, high = POINT_SIZE_RANGE
+    assert option.type(str(low)) == low and option.type(str(high)) == high
+    for bad in (str(low - 0.5), str(high + 1)):
+        with pytest.raises(argparse.ArgumentTypeError, match="expected 1 to 40 pixels"):
+            option.type(bad)

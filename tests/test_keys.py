@@ -119,3 +119,10 @@ def test_help_prints_the_table():
     from orbitview.cli import build_parser
 
     assert keys.bindings_text() in build_parser().format_help()
+
+
+def test_the_readme_has_the_table_as_the_code_prints_it():
+    from pathlib import Path
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    assert keys.bindings_markdown() in readme  # refresh: paste keys.bindings_markdown()

@@ -267,3 +267,14 @@ def test_two_offscreen_renderers_take_turns(data_dir):
         assert np.array_equal(first.render(), before)
     finally:
         first.release()
+
+
+def test_bigger_points_cover_more_pixels(fresh, data_dir):
+    fresh.resize((320, 240))
+    model = fresh.set_model(load(data_dir / "points_bin.ply"))
+    camera = Camera().fit(model.bounds)
+    small = foreground(fresh, fresh.render(camera)).sum()
+    fresh.set_model(model)
+    fresh.style.point_size = 12.0
+    big = foreground(fresh, fresh.render(camera)).sum()
+    assert small > 0 and big > 10 * small  # area grows with the square of the size

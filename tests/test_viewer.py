@@ -599,3 +599,23 @@ def test_pasting_a_non_finite_camera_is_an_error_not_a_crash(egl_viewer, capsys)
     viewer.advance(0.1)
     assert viewer.camera == before
     assert "the clipboard holds no camera" in capsys.readouterr().err
+
+
+def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsys):
+    from orbitview.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+
+    viewer = egl_viewer()
+    style = viewer.renderer.style
+    assert style.point_size == DEFAULT_POINT_SIZE
+    press(viewer, glfw.KEY_EQUAL)
+    assert style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25)
+    assert "point size 3.8 pixels" in capsys.readouterr().out
+    press(viewer, glfw.KEY_KP_ADD)  # '+' on the keypad, and Shift+'=' (the '+' of US keyboards)
+    press(viewer, glfw.KEY_EQUAL, mods=glfw.MOD_SHIFT)
+    assert style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25 ** 3)
+    for _ in range(40):
+        press(viewer, glfw.KEY_MINUS)
+    assert style.point_size == POINT_SIZE_RANGE[0]
+    for _ in range(40):
+        press(viewer, glfw.KEY_KP_ADD)
+    assert style.point_size == POINT_SIZE_RANGE[1]

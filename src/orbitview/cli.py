@@ -82,6 +82,17 @@ def finite_number(text: str) -> float:
     return value
 
 
+def number_between(low: float, high: float, unit: str) -> Callable[[str], float]:
+    """An argparse type: a finite number from `low` to `high`."""
+    def parse(text: str) -> float:
+        value = finite_number(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"expected {low:g} to {high:g} {unit}, got {text!r}")
+        return value
+    return parse
+
+
 def positive_number(text: str) -> float:
     value = finite_number(text)
     if value <= 0:
@@ -141,10 +152,16 @@ def build_parser() -> argparse.ArgumentParser:
                              "bundled model)")
     parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
                         help="the model's up axis (default auto: z for STL/3MF, else y)")
-    parser.add_argument("--crease", type=finite_number, default=None, metavar="DEG",
+    parser.add_argument("--crease", type=number_between(0, 180, "degrees"), default=None,
+                        metavar="DEG",
                         help="edges sharper than this stay sharp (default 35; 180 = smooth)")
     parser.add_argument("--flat", action="store_true", help="flat shading")
     parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    # The range and default are renderer.POINT_SIZE_RANGE and DEFAULT_POINT_SIZE (not
+    # imported here: the renderer imports moderngl, which --help does not need).
+    parser.add_argument("--point-size", type=number_between(1, 40, "pixels"), default=None,
+                        metavar="PIXELS", help="size of the points of point clouds "
+                        "(default 3; + and - change it in the window)")
     video = parser.add_argument_group("video (headless)")
     video.add_argument("--turntable", action="store_true",
                        help="render a 360-degree turn about the model's up axis to --output")
@@ -176,8 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
 def make_style(args: argparse.Namespace) -> Any:
     from orbitview.renderer import RenderStyle
 
-    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat,
-                        point_size=3.0)
+    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat)
+    if args.point_size is not None:
+        style.point_size = args.point_size
     return style.with_background(args.background) if args.background else style
 
 

@@ -14,9 +14,11 @@ from orbitview import keys
 from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.errors import print_error
 from orbitview.manipulator import Mode
+from orbitview.renderer import POINT_SIZE_RANGE
 from orbitview.views import VIEW_NAMES
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
+POINT_SIZE_STEP = 1.25
 
 
 class ViewerCommands:
@@ -34,6 +36,8 @@ class ViewerCommands:
             "axes": lambda: self._toggle_style("show_axes"),
             "grid": lambda: self._toggle_style("show_grid"),
             "inertia": self.toggle_inertia,
+            "bigger points": lambda: self.scale_points(POINT_SIZE_STEP),
+            "smaller points": lambda: self.scale_points(1.0 / POINT_SIZE_STEP),
             "screenshot": self.screenshot,
             "copy camera": self.copy_camera,
             "paste camera": self.paste_camera,
@@ -75,6 +79,12 @@ class ViewerCommands:
         mode = MODES[(MODES.index(self.manipulator.mode) + 1) % len(MODES)]
         self.manipulator.set_mode(mode)
         print(f"orbitview: {mode.name.lower()} rotation")
+
+    def scale_points(self, factor: float) -> None:
+        style = self.renderer.style
+        low, high = POINT_SIZE_RANGE
+        style.point_size = min(max(style.point_size * factor, low), high)
+        print(f"orbitview: point size {style.point_size:.1f} pixels")
 
     def toggle_inertia(self) -> None:
         self.manipulator.inertia_enabled = not self.manipulator.inertia_enabled

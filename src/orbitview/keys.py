@@ -28,6 +28,7 @@ KEY_RIGHT, KEY_LEFT, KEY_DOWN, KEY_UP = 262, 263, 264, 265
 KEY_PAGE_UP, KEY_PAGE_DOWN = 266, 267
 KEY_F1, KEY_F12 = 290, 301
 KEY_KP_0 = 320
+KEY_MINUS, KEY_EQUAL, KEY_KP_SUBTRACT, KEY_KP_ADD = 45, 61, 333, 334
 KEY_LEFT_SHIFT, KEY_LEFT_CONTROL, KEY_LEFT_ALT, KEY_LEFT_SUPER = 340, 341, 342, 343
 KEY_RIGHT_SHIFT, KEY_RIGHT_CONTROL, KEY_RIGHT_ALT, KEY_RIGHT_SUPER = 344, 345, 346, 347
 
@@ -98,6 +99,11 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
     KeyBinding(_k("x"), 0, "axes", "X", "axes gizmo on / off"),
     KeyBinding(_k("g"), 0, "grid", "G", "ground grid on / off"),
     KeyBinding(_k("i"), 0, "inertia", "I", "spin after a flick on / off"),
+    KeyBinding(KEY_EQUAL, 0, "bigger points", "+ / =", "bigger points (point clouds)"),
+    KeyBinding(KEY_KP_ADD, 0, "bigger points", "+ / =", "bigger points (point clouds)"),
+    KeyBinding(KEY_EQUAL, MOD_SHIFT, "bigger points", "+ / =", "bigger points (point clouds)"),
+    KeyBinding(KEY_MINUS, 0, "smaller points", "-", "smaller points"),
+    KeyBinding(KEY_KP_SUBTRACT, 0, "smaller points", "-", "smaller points"),
     KeyBinding(_k("p"), 0, "screenshot", "P", "screenshot (PNG named by time)"),
     KeyBinding(KEY_F12, 0, "screenshot", "F12", "screenshot (PNG named by time)"),
     KeyBinding(_k("c"), MOD_CONTROL, "copy camera", "Ctrl+C", "copy the camera as JSON"),

@@ -24,6 +24,9 @@ from orbitview.resources import shader_source
 BACKGROUND_TOP = (0.33, 0.36, 0.42)
 BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
 WIREFRAME_COLOR = (0.05, 0.06, 0.08)
+DEFAULT_POINT_SIZE = 3.0
+#: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
+POINT_SIZE_RANGE = (1.0, 40.0)
 
 
 @dataclass
@@ -35,7 +38,7 @@ class RenderStyle:
     wireframe: bool = False
     flat_shading: bool = False
     cull_backfaces: bool = False
-    point_size: float = 3.0  # framebuffer pixels
+    point_size: float = DEFAULT_POINT_SIZE  # output pixels
     show_axes: bool = False
     show_grid: bool = False
     up: str = "y"  # the model's up axis: where the grid lies
