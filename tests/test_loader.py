@@ -344,3 +344,23 @@ def test_a_truncated_text_ply_or_off_warns_or_says_why_it_is_empty(data_dir, tmp
     if name == "bunny.ply":  # half of it: trimesh reads nothing, and the error says why
         with pytest.raises(LoadError, match=f"contains no geometry.*{says}"):
             load(_cut(data_dir, tmp_path, name, 0.5))
+
+
+@pytest.mark.parametrize(("source", "message"), [
+    (42, "cannot draw an object of type int"),
+    ((np.eye(3), [[0, 1, 5]]), "contains no geometry to draw (1 face with out-of-range vertex "
+     "indices skipped)"),
+    ((np.eye(3)[:, :2], [[0, 1, 2]]), "vertices have shape (3, 2), not (N, 3)"),
+    ((np.eye(3), [[0.5, 1, 2]]), "faces are float64 of shape (1, 3), not (M, 3) whole numbers"),
+    (([[0, 0, "x"]], [[0, 0, 0]]), "could not convert string to float"),
+])
+def test_bad_python_sources_say_what_is_wrong(source, message):
+    with pytest.raises(LoadError) as caught:
+        load(source)
+    assert message in str(caught.value)
+
+
+def test_whole_number_float_faces_and_quads_load():
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=float)
+    assert len(load((square, np.array([[0.0, 1.0, 2.0]]))).primitives[0].indices) == 3
+    assert len(load((square, [[0, 1, 2, 3]])).primitives[0].indices) == 6

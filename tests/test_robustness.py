@@ -291,7 +291,7 @@ def test_warnings_are_printed_by_the_cli_with_the_file(tmp_path):
     stderr = io.StringIO()
     with contextlib.redirect_stderr(stderr):
         load_model(path, args)
-    assert stderr.getvalue() == (f"orbitview: warning: {path}: 1 faces with non-finite "
+    assert stderr.getvalue() == (f"orbitview: warning: {path}: 1 face with non-finite "
                                  "vertices skipped\n")
 
 

@@ -71,3 +71,17 @@ def test_fast_frames_draw_at_output_size_without_resolve(scene):
         assert difference_fraction(fast, full) < 0.05
     finally:
         target.close()
+
+
+@pytest.mark.parametrize(("size", "message"), [
+    ("64", "image size must be (width, height) in pixels, got '64'"),
+    ((64,), "image size must be (width, height) in pixels"),
+    ((100000, 64), "image size 100000x64 is larger than this OpenGL allows"),
+    ((0, 64), "image size must be positive, got 0x64"),
+])
+def test_bad_sizes_are_a_clear_value_error(size, message):
+    from orbitview.headless import render
+
+    with pytest.raises(ValueError) as caught:
+        render(trimesh.creation.box(), size=size)
+    assert message in str(caught.value)

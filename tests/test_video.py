@@ -164,6 +164,7 @@ def test_tour_from_a_views_file(tmp_path, fresh):
 @pytest.mark.parametrize(("args", "message"), [
     (["--turntable"], "need --output"),
     (["--turntable", "--output", "x.avi"], "cannot write video as '.avi'"),
+    (["--output", "x.gif"], "x.gif: --output writes a video: it needs --turntable or --tour"),
     (["--tour", "missing.json", "--output", "x.mp4"], "cannot read the views file"),
 ])
 def test_video_usage_errors(tmp_path, args, message):

@@ -348,6 +348,9 @@ def _run(args: argparse.Namespace) -> int:
                              hint="render them one by one, or use orbitview render")
     if args.turntable or args.tour is not None:
         return run_video(paths[0], args)
+    if args.output is not None:
+        raise OrbitviewError("--output writes a video: it needs --turntable or --tour",
+                             args.output, "add --turntable, or use --screenshot for a picture")
     if args.screenshot is not None:
         return run_screenshot(paths[0], args)
     return run_window(paths, args)

@@ -40,12 +40,37 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
             raise
         model.warnings[:0] = notes
         return model
-    if isinstance(source, tuple) and len(source) == 2:
-        import trimesh
+    import trimesh
 
-        vertices, faces = (np.asarray(a) for a in source)
+    if isinstance(source, tuple) and len(source) == 2:
+        vertices, faces = _checked_arrays(*source)
         source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    if not isinstance(source, trimesh.parent.Geometry):  # Trimesh, Scene, PointCloud, Path
+        raise LoadError(f"cannot draw an object of type {type(source).__name__}",
+                        hint="pass a file path, a trimesh object or a (vertices, faces) pair")
     return from_trimesh(source, crease_deg, name or type(source).__name__)
+
+
+def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A (vertices, faces) pair as arrays, or a `LoadError` saying what is wrong with it."""
+    def bad(what: str) -> LoadError:
+        return LoadError(f"bad (vertices, faces) pair: {what}",
+                         hint="vertices: (N, 3) numbers; faces: (M, 3) or (M, 4) indices "
+                         "from 0 to N-1")
+
+    try:
+        vertices = np.asarray(vertices, dtype=np.float64)
+        faces = np.asarray(faces)
+    except (TypeError, ValueError) as exc:
+        raise bad(first_line(exc)) from None
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        raise bad(f"vertices have shape {vertices.shape}, not (N, 3)")
+    if np.issubdtype(faces.dtype, np.floating) and np.array_equal(faces, np.round(faces)):
+        faces = faces.astype(np.int64)  # whole numbers read as floats (np.loadtxt)
+    if faces.ndim != 2 or faces.shape[1] not in (3, 4) or not np.issubdtype(faces.dtype,
+                                                                            np.integer):
+        raise bad(f"faces are {faces.dtype} of shape {faces.shape}, not (M, 3) whole numbers")
+    return vertices, faces  # faces past the vertices are dropped later, with a warning
 
 
 def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str) -> Model:
@@ -138,6 +163,8 @@ def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, na
     finite = [p["positions"] for p in parts if len(p["positions"])]
     if not finite and any("non-finite" in w for w in warnings):
         raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
+    if not finite and warnings:  # everything was dropped: the warnings say why
+        raise LoadError("contains no geometry to draw", where, "; ".join(warnings))
     bounds = [column_bounds(p) for p in finite] or [(np.full(3, np.inf), np.full(3, -np.inf))]
     lo, hi = np.min([b[0] for b in bounds], axis=0), np.max([b[1] for b in bounds], axis=0)
     offset = _frame(lo, hi, path, where)

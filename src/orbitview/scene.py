@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from orbitview.errors import LoadError
+from orbitview.errors import LoadError, counted
 from orbitview.files import first_line
 from orbitview.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE
 
@@ -77,7 +77,8 @@ def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None
         good = np.isfinite(positions).all(axis=1)
         colors = _point_colors(geom, len(positions))
         if not good.all():
-            warnings.append(f"{int((~good).sum())} points with non-finite coordinates skipped")
+            warnings.append(f"{counted(int((~good).sum()), 'point')} with non-finite "
+                            "coordinates skipped")
             positions = positions[good]
             colors = None if colors is None else colors[good]
         return {"mode": POINTS, "positions": positions, "colors": colors}
@@ -128,8 +129,8 @@ def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | Non
     positions = _transform(np.concatenate(segments), matrix)
     good = np.isfinite(positions).reshape(-1, 2, 3).all(axis=(1, 2))
     if not good.all():
-        warnings.append(f"{int((~good).sum())} line segments with non-finite coordinates "
-                        "skipped")
+        warnings.append(f"{counted(int((~good).sum()), 'line segment')} with non-finite "
+                        "coordinates skipped")
     positions = positions.reshape(-1, 2, 3)[good].reshape(-1, 3)
     return {"mode": LINES, "positions": positions}
 
@@ -150,14 +151,14 @@ def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirrore
         return _used_part(vertices, faces, visual, mirrored)
     in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)
     if not in_range.all():
-        warnings.append(f"{int((~in_range).sum())} faces with out-of-range vertex indices "
-                        "skipped")
+        warnings.append(f"{counted(int((~in_range).sum()), 'face')} with out-of-range "
+                        "vertex indices skipped")
     finite_vertex = np.isfinite(vertices).all(axis=1)
     good = in_range.copy()
     good[in_range] = finite_vertex[faces[in_range]].all(axis=1)
     if (in_range & ~good).any():
-        warnings.append(f"{int((in_range & ~good).sum())} faces with non-finite vertices "
-                        "skipped")
+        warnings.append(f"{counted(int((in_range & ~good).sum()), 'face')} with non-finite "
+                        "vertices skipped")
     if not good.all():
         faces = faces[good]
         if visual.get("face_colors") is not None:

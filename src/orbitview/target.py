@@ -56,9 +56,19 @@ class OffscreenTarget:
 
     def resize(self, size: tuple[int, int]) -> None:
         """(Re)make the framebuffers for an output of `size` = (width, height) pixels."""
-        width, height = (int(v) for v in size)
+        try:
+            if isinstance(size, str):
+                raise ValueError(size)
+            width, height = (int(v) for v in size)
+        except (TypeError, ValueError):
+            raise ValueError(f"image size must be (width, height) in pixels, got {size!r}"
+                             ) from None
         if width <= 0 or height <= 0:
             raise ValueError(f"image size must be positive, got {width}x{height}")
+        largest = self.ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", 8192)
+        if max(width, height) > largest:
+            raise ValueError(f"image size {width}x{height} is larger than this OpenGL "
+                             f"allows ({largest} pixels a side)")
         if (width, height) == self.size:
             return
         self.release()
@@ -69,7 +79,7 @@ class OffscreenTarget:
         self._objects = [self.resolved, out_color, out_depth]
         mode = self.antialias
         factor = SSAA_FACTOR if mode == SUPERSAMPLE else 1
-        if max(width, height) * factor > ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", 8192):
+        if max(width, height) * factor > largest:
             mode, factor = NONE, 1  # too big to supersample: draw at output size
         self.pixel_scale = factor
         self.render_size = (width * factor, height * factor)
