@@ -45,7 +45,8 @@ def test_file_list_loads_in_the_background_and_skips_bad_files(tmp_path, capsys)
     files = FileList(35.0, lambda model, source: shown.append(Path(source).name), work)
     assert files.open([bad, DATA / "teapot.stl"])  # accepted at once
     wait_collect(work)
-    assert shown == ["teapot.stl"] and files.files == [DATA / "teapot.stl"]
+    assert shown == ["teapot.stl"] and files.files == [bad, DATA / "teapot.stl"]
+    assert files.index == 1  # the bad file stays in the list, to be tried again
     assert "bad.stl" in capsys.readouterr().err
     work.shutdown()
 

@@ -468,7 +468,7 @@ def test_a_bad_file_is_reported_and_the_model_stays(egl_viewer, tmp_path, capsys
     assert not viewer.open_files([tmp_path / "missing.stl"])
     assert "missing.stl" in capsys.readouterr().err
     assert viewer.model is model and viewer.camera == camera
-    assert viewer.files == [BUNNY]
+    assert viewer.files == [BUNNY, tmp_path / "missing.stl"] and viewer.index == 0
 
 
 def test_the_window_drop_callback_opens_files(egl_viewer, tmp_path, capsys):
@@ -483,7 +483,7 @@ def test_the_window_drop_callback_opens_files(egl_viewer, tmp_path, capsys):
     assert viewer.model is model
     assert "nothing.ply" in capsys.readouterr().err
     Window._dropped(window, [str(DATA / "box.obj")])
-    assert viewer.model.name == "box.obj" and viewer.index == 1
+    assert viewer.model.name == "box.obj" and viewer.index == 2  # nothing.ply stays at 1
 
 
 def test_next_and_previous_skip_bad_files(egl_viewer, tmp_path, capsys):
@@ -502,7 +502,15 @@ def test_next_and_previous_skip_bad_files(egl_viewer, tmp_path, capsys):
     press(viewer, glfw.KEY_PAGE_UP)
     assert viewer.model.name == "bunny.ply"
     assert capsys.readouterr().err == ""  # each bad file is reported once
-    assert [Path(f).name for f in viewer.files] == ["bunny.ply", "box.obj"]
+    assert [Path(f).name for f in viewer.files] == ["bunny.ply", "bad.stl", "box.obj",
+                                                     "gone.ply"]
+    bad.write_bytes((DATA / "teapot.stl").read_bytes())  # it finished downloading
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.model.name == "bad.stl" and capsys.readouterr().err == ""
+    bad.write_bytes(b"\x00" * 10)  # broken again: reported again
+    press(viewer, glfw.KEY_RIGHT)
+    press(viewer, glfw.KEY_LEFT)
+    assert viewer.model.name == "bunny.ply" and "bad.stl" in capsys.readouterr().err
 
 
 def test_the_first_good_file_of_many_is_shown(egl_viewer, tmp_path):
@@ -619,3 +627,26 @@ def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsy
     for _ in range(40):
         press(viewer, glfw.KEY_KP_ADD)
     assert style.point_size == POINT_SIZE_RANGE[1]
+
+
+def test_paths_that_cannot_be_mesh_files_are_reported_at_the_start(tmp_path, capsys):
+    from orbitview.errors import LoadError
+    from orbitview.window import usable_paths
+
+    assert usable_paths([tmp_path / "typo.stl", BUNNY, tmp_path]) == [BUNNY]
+    err = capsys.readouterr().err
+    assert "typo.stl: no such file (check the path and the spelling); skipped" in err
+    assert f"{tmp_path}: a folder with no mesh files in it (supported: " in err
+    assert "; skipped" in err
+    with pytest.raises(LoadError, match=r"typo\.stl: no such file"):
+        usable_paths([tmp_path / "typo.stl", tmp_path / "other.stl"])
+
+
+def test_a_folder_stands_for_the_mesh_files_in_it(tmp_path):
+    from orbitview.window import usable_paths
+
+    (tmp_path / "sub").mkdir()
+    for name in ("b.stl", "a.ply", "sub/c.obj", "notes.txt"):
+        (tmp_path / name).write_bytes(b"x")
+    assert usable_paths([tmp_path]) == [tmp_path / "a.ply", tmp_path / "b.stl",
+                                        tmp_path / "sub" / "c.obj"]

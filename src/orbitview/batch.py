@@ -105,16 +105,11 @@ def render_job(job: Job) -> Result:
 
 def collect_sources(inputs: Iterable[Path]) -> list[Path]:
     """Files as given, plus every readable mesh file inside given folders (sorted)."""
-    from orbitview.loader import supported_formats
+    from orbitview.files import mesh_files_in
 
-    formats = set(supported_formats())
     sources: list[Path] = []
     for item in inputs:
-        if item.is_dir():
-            sources.extend(sorted(p for p in item.rglob("*") if p.is_file()
-                                  and p.suffix.lower().lstrip(".") in formats))
-        else:
-            sources.append(item)
+        sources.extend(mesh_files_in(item) if item.is_dir() else [item])
     return sources
 
 

@@ -29,6 +29,7 @@ EXAMPLES = """\
 examples:
   orbitview                               open the bundled model in a window
   orbitview bunny.ply                     open a mesh (any format trimesh reads)
+  orbitview meshes/                       every mesh in a folder: Left/Right step through
   orbitview part.stl --view iso           start from a standard view
   orbitview part.stl --screenshot out.png --size 1280x720
                                           render headless (EGL) to a PNG, no display needed

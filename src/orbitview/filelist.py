@@ -1,7 +1,9 @@
 """The files a window steps through, each loaded now or on a background thread.
 
-A file that fails is reported (one line on stderr) and dropped from the list, and the
-next one in the same direction is tried; the model on screen stays until another loads.
+A file that fails is reported (one line on stderr, once while its error stays the same)
+and skipped: the next one in the same direction is tried, and the model on screen stays
+until another loads. It stays in the list, so once fixed (or fully downloaded) it loads
+when stepped to again.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ class FileList:
         self.loading: Any = None
         #: Set when every file failed before any model was shown.
         self.nothing_loaded = False
+        #: id(source) -> the error last reported for it (not repeated on every pass).
+        self._reported: dict[int, str] = {}
 
     def open(self, sources: list[Any]) -> bool:
         """Add files and show the first of them that loads."""
@@ -54,7 +58,7 @@ class FileList:
         return next((i for i, item in enumerate(self.files) if item is source), None)
 
     def _attempt(self, index: int, direction: int, stop: Callable[[int], bool]) -> bool:
-        """Load files[index]; on failure drop it and go on in `direction` until `stop`."""
+        """Load files[index]; on failure go on in `direction` until `stop`."""
         if not self.files or stop(index):
             if self.index < 0:
                 self.nothing_loaded = True
@@ -65,6 +69,7 @@ class FileList:
 
         def done(model: Model) -> None:
             self.loading = None
+            self._reported.pop(id(source), None)
             for message in model.warnings:
                 warn(message, source)
             position = self._position(source)
@@ -74,15 +79,13 @@ class FileList:
 
         def failed(error: BaseException) -> None:
             self.loading = None
-            report(source, error)
+            if self._reported.get(id(source)) != str(error):
+                report(source, error)
+                self._reported[id(source)] = str(error)
             position = self._position(source)
             if position is None:
                 return
-            del self.files[position]
-            if position < self.index:
-                self.index -= 1
-            following = position if direction > 0 else position - 1
-            outcome.append(self._attempt(following, direction, stop))
+            outcome.append(self._attempt(position + direction, direction, stop))
 
         self.loading = source
         job = lambda: load(source, crease_deg=self.crease_deg)  # noqa: E731

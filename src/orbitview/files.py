@@ -37,6 +37,12 @@ def supported_formats() -> list[str]:
     return sorted(f for f in trimesh.available_formats() if "_" not in f)  # not 'stl_ascii'
 
 
+def mesh_files_in(folder: Path) -> list[Path]:
+    """The files in `folder` and below with an extension orbitview reads, sorted."""
+    formats = set(supported_formats())
+    return sorted(p for p in folder.rglob("*") if p.is_file() and extension(p) in formats)
+
+
 def is_supported(ext: str) -> bool:
     return ext in COMMON_FORMATS or ext in supported_formats()
 
