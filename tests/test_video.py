@@ -327,3 +327,15 @@ def test_render_usage_errors_name_the_render_help_and_the_folder(tmp_path):
     result = orbitview("render", str(tmp_path), "--out", str(tmp_path / "thumbs"))
     assert result.returncode == 2
     assert f"no mesh files found in {tmp_path} (looked for the extensions " in result.stderr
+
+
+@pytest.mark.egl
+def test_render_thumbnails_on_a_solid_background(tmp_path):
+    out = tmp_path / "thumbs"
+    result = orbitview("render", str(DATA / "teapot.stl"), "--views", "2", "--out", str(out),
+                       "--size", "48x32", "--background", "white", "--jobs", "1")
+    assert result.returncode == 0, result.stderr
+    for path in sorted(out.glob("*.png")):
+        image = np.asarray(Image.open(path).convert("RGB"))
+        assert (image[0] == 255).all() and (image[-1] == 255).all()  # white, not the gradient
+        assert (image.min(axis=2) < 200).mean() > 0.05  # and the teapot on it

@@ -352,13 +352,15 @@ def test_undo_animates(egl_viewer):
     assert same_camera(viewer.camera, home)
 
 
-def test_bookmarks_save_and_recall(egl_viewer):
+def test_bookmarks_save_and_recall(egl_viewer, capsys):
     viewer = egl_viewer()
     press(viewer, glfw.KEY_9)
     iso = viewer.camera
     press(viewer, glfw.KEY_F1, glfw.MOD_CONTROL)
     press(viewer, glfw.KEY_R)
-    press(viewer, glfw.KEY_F2)  # an empty slot does nothing
+    capsys.readouterr()
+    press(viewer, glfw.KEY_F2)  # an empty slot: no move, and a line saying so
+    assert "no bookmark 2 yet (Ctrl+F2 saves the view as one)" in capsys.readouterr().out
     assert viewer.camera != iso
     press(viewer, glfw.KEY_F1)
     assert viewer.camera == iso

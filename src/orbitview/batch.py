@@ -16,6 +16,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from pyglm import glm
 
@@ -56,6 +57,7 @@ class Job:
     size: tuple[int, int]
     up: str
     elevation: float
+    background: tuple[float, float, float] | None = None  # None: the default gradient
 
 
 @dataclass
@@ -78,6 +80,12 @@ def _renderer(size: tuple[int, int]):
     return _worker_renderer
 
 
+def _style(background: tuple[float, float, float] | None) -> Any:
+    from orbitview.renderer import RenderStyle
+
+    return RenderStyle() if background is None else RenderStyle().with_background(background)
+
+
 def render_job(job: Job) -> Result:
     """Render one mesh's views; errors come back as text, never as an exception."""
     from orbitview.headless import save_png
@@ -87,6 +95,7 @@ def render_job(job: Job) -> Result:
     try:
         model = load(job.source)
         offscreen = _renderer(job.size)
+        offscreen.style = _style(job.background)
         offscreen.set_model(model)
         up = resolve_up(job.up, job.source)
         aspect = job.size[0] / job.size[1]
@@ -151,7 +160,7 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from orbitview.cli import _Parser, finite_number, parse_size
+    from orbitview.cli import _Parser, finite_number, parse_color, parse_size
 
     parser = _Parser(prog="orbitview render",
                      description="Render N views around each mesh into a folder of PNGs.")
@@ -163,9 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--jobs", type=int, default=None,
                         help=f"worker processes (default: one per core, at most "
                              f"{MAX_DEFAULT_JOBS} and one per mesh)")
-    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto")
+    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
+                        help="the models' up axis (default auto: z for STL and 3MF, else y)")
     parser.add_argument("--elevation", type=finite_number, default=DEFAULT_ELEVATION_DEG,
                         metavar="DEG", help="camera height above the equator (default 25)")
+    parser.add_argument("--background", type=parse_color, metavar="COLOR",
+                        help="solid background: a name, #rrggbb or r,g,b (default: gradient)")
     return parser
 
 
@@ -192,7 +204,8 @@ def main(argv: list[str]) -> int:
     except OSError as exc:
         raise OrbitviewError(f"cannot make the output folder: {exc.strerror or exc}", args.out,
                              "give a folder that can be created or written") from None
-    jobs = [Job(s, label, args.out, args.views, args.size, args.up, args.elevation)
+    jobs = [Job(s, label, args.out, args.views, args.size, args.up, args.elevation,
+                args.background)
             for s, label in zip(sources, unique_labels(sources))]
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
     pool = None if workers == 1 else ProcessPoolExecutor(

@@ -135,12 +135,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(
         prog="orbitview",
+        usage="orbitview [FILE_OR_FOLDER ...] [options]\n"
+              "       orbitview render DIR_OR_FILE ... --out DIR [options]  (batch views; "
+              "orbitview render --help)",
         description="A fast 3D mesh viewer: quaternion trackball window, headless EGL renders.",
         epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("files", nargs="*", metavar="FILE",
-                        help="mesh files to open (default: the bundled model)")
+                        help="mesh files, or folders of them, to open (default: the bundled "
+                             "model)")
     parser.add_argument("--screenshot", metavar="PNG", type=Path,
                         help="render headless to this PNG and exit (no window, no display)")
     parser.add_argument("--size", type=parse_size, metavar="WxH",

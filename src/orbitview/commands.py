@@ -122,8 +122,10 @@ class ViewerCommands:
 
     def recall_bookmark(self, slot: int) -> None:
         camera = self.bookmarks.get(slot)
-        if camera is not None:
-            self.animate_to(camera)
+        if camera is None:
+            print(f"orbitview: no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
+            return
+        self.animate_to(camera)
 
     def toggle_tour(self) -> None:
         """Play (or stop) a looped SQUAD tour through the bookmarks; it needs two or more."""
