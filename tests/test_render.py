@@ -278,3 +278,21 @@ def test_bigger_points_cover_more_pixels(fresh, data_dir):
     fresh.style.point_size = 12.0
     big = foreground(fresh, fresh.render(camera)).sum()
     assert small > 0 and big > 10 * small  # area grows with the square of the size
+
+
+def test_lines_are_as_bright_supersampled_as_drawn_plain(data_dir):
+    """A 1-pixel line in a 2x2 supersampled frame would come out at half brightness."""
+    from orbitview.headless import OffscreenRenderer
+
+    model = load(data_dir / "wrench.dxf")
+    camera = Camera().fit(model.bounds, aspect=320 / 240)
+    brightest = []
+    for antialias in ("ssaa", "none"):
+        with OffscreenRenderer((320, 240), antialias=antialias) as renderer:
+            renderer.set_model(model)
+            image = renderer.render(camera).astype(int)
+            renderer.renderer.set_model(None)
+            background = renderer.render(camera).astype(int)
+        brightest.append(np.percentile((image - background).max(axis=2), 99.9))
+    supersampled, plain = brightest
+    assert plain > 100 and supersampled > 0.85 * plain

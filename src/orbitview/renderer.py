@@ -140,6 +140,8 @@ class Renderer:
         self._gpu_reduced: list[_GpuPrimitive] = []
         #: Draw the reduced level of detail (set by the window while the camera moves).
         self.reduced_detail = False
+        self._widest_line = float(ctx.info.get("GL_ALIASED_LINE_WIDTH_RANGE", (1.0, 1.0))[1])
+        self._line_width = 1.0
 
     def _program(self, name: str, defines: tuple[str, ...] = ()) -> moderngl.Program:
         return self.ctx.program(vertex_shader=with_defines(shader_source(f"{name}.vert"), defines),
@@ -240,12 +242,17 @@ class Renderer:
         ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
         outside = self._sphere_in_front(view, near)
         self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
+        # Lines, the grid and the gizmo one output pixel wide: drawn 1 pixel wide into a
+        # supersampled frame they would come out half as bright. (Not the wireframe
+        # overlay: on a dense mesh, lines that thin keep the surface visible.)
+        self._line_width = min(float(pixel_scale), self._widest_line)
         use_reduced = self.reduced_detail and self._gpu_reduced
         orthographic = camera.projection == ORTHOGRAPHIC
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
             self._set_culling(gpu, outside)
             self._draw(gpu, orthographic, view, projection)
         ctx.disable(moderngl.CULL_FACE)
+        ctx.line_width = self._line_width
         if self.style.show_grid and self.model is not None:
             self.overlays.draw_grid(self.model.bounds, self.style.up, view, projection)
         if self.style.show_axes:
@@ -333,6 +340,7 @@ class Renderer:
         program["u_base_color"] = color
         program["u_use_vertex_color"] = vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
+        self.ctx.line_width = 1.0 if gpu.mode == TRIANGLES else self._line_width
         mode = {TRIANGLES: moderngl.TRIANGLES, POINTS: moderngl.POINTS}.get(gpu.mode,
                                                                               moderngl.LINES)
         gpu.vertex_array(program).render(mode)

@@ -47,7 +47,9 @@ def _create_window(size: tuple[int, int], title: str) -> Any:
     glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
     glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
     glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
-    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+    # macOS needs a forward-compatible context for 3.3 core; elsewhere it is left out, as
+    # it forbids lines wider than 1 pixel, which supersampled frames need.
+    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, sys.platform == "darwin")
     glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
     release_current_context()  # a headless render's EGL context would make GLX fail
     window = glfw.create_window(size[0], size[1], title, None, None)
