@@ -98,3 +98,17 @@ def test_events_during_a_background_load_are_safe(egl_viewer):
     viewer.advance(0.0)
     assert viewer.model is not None and viewer.model.name == "bunny.ply"
     assert viewer.image().std() > 5
+
+
+def test_a_bad_file_dropped_while_the_first_still_loads_falls_back_to_it(tmp_path, capsys):
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"\x00" * 10)
+    shown = []
+    work = BackgroundWork()
+    files = FileList(35.0, lambda model, source: shown.append(Path(source).name), work)
+    files.open([DATA / "teapot.stl"])
+    files.open([bad])  # before the teapot is shown: its job is cancelled
+    wait_collect(work)
+    assert shown == ["teapot.stl"] and not files.nothing_loaded and files.index == 0
+    assert "bad.stl" in capsys.readouterr().err
+    work.shutdown()

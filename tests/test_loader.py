@@ -334,7 +334,7 @@ def test_a_truncated_ascii_stl_is_called_truncated(data_dir, tmp_path):
 
 @pytest.mark.parametrize(("name", "says"), [
     ("bunny.ply", "header says 8,171 vertices and 16,301 faces, a line each, but only"),
-    ("ballA.off", "header says 1,900 vertices and 3,796 faces, a line each, but only"),
+    ("ballA.off", "header says 1,900 vertices and 3,796 faces, at least 20,884 numbers, but"),
 ])
 def test_a_truncated_text_ply_or_off_warns_or_says_why_it_is_empty(data_dir, tmp_path, name,
                                                                    says):
@@ -364,3 +364,26 @@ def test_whole_number_float_faces_and_quads_load():
     square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=float)
     assert len(load((square, np.array([[0.0, 1.0, 2.0]]))).primitives[0].indices) == 3
     assert len(load((square, [[0, 1, 2, 3]])).primitives[0].indices) == 6
+
+
+def test_an_off_file_with_cr_line_ends_does_not_look_truncated(tmp_path):
+    box = trimesh.creation.box()
+    vertices = [" ".join(f"{c:g}" for c in v) for v in box.vertices]
+    faces = ["3 " + " ".join(str(i) for i in f) for f in box.faces]
+    text = "\r".join(["OFF", f"{len(vertices)} {len(faces)} 0", *vertices, *faces]) + "\r"
+    path = tmp_path / "box.off"
+    path.write_text(text, newline="")
+    model = load(path)
+    assert model.warnings == [] and len(model.primitives[0].indices) == 36
+
+
+def test_an_unrelated_note_does_not_replace_the_error_hint(tmp_path):
+    import struct
+
+    nan = struct.pack("<12f", *([float("nan")] * 12))
+    data = b"\0" * 80 + struct.pack("<I", 2) + (nan + b"\0\0") * 2 + b"x" * 10  # stray bytes
+    path = tmp_path / "nan.stl"
+    path.write_bytes(data)
+    with pytest.raises(LoadError) as caught:
+        load(path)
+    assert "all vertices are NaN or infinite (the file is corrupt)" in str(caught.value)

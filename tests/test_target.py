@@ -78,6 +78,8 @@ def test_fast_frames_draw_at_output_size_without_resolve(scene):
     ((64,), "image size must be (width, height) in pixels"),
     ((100000, 64), "image size 100000x64 is larger than this OpenGL allows"),
     ((0, 64), "image size must be positive, got 0x64"),
+    ((float("inf"), 64), "image size must be (width, height) in pixels"),
+    (b"64", "image size must be (width, height) in pixels"),
 ])
 def test_bad_sizes_are_a_clear_value_error(size, message):
     from orbitview.headless import render

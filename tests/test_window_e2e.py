@@ -609,3 +609,46 @@ def test_the_readme_python_example_runs_as_written(launch, tmp_path):
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
     assert "shapes (480, 640, 3) 12 (512, 512, 3)" in app.stdout()
+
+
+def test_wide_lines_only_where_the_context_draws_them(xserver):
+    """A forward-compatible context reports a line-width range but refuses widths above
+    1 (a GL error every frame): the renderer must find that out, not trust the range."""
+    script = (
+        "import glfw, moderngl\n"
+        "from orbitview.renderer import _widest_line\n"
+        "glfw.init()\n"
+        "for forward in (True, False):\n"
+        "    glfw.default_window_hints()\n"
+        "    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)\n"
+        "    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)\n"
+        "    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)\n"
+        "    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, forward)\n"
+        "    glfw.window_hint(glfw.VISIBLE, False)\n"
+        "    window = glfw.create_window(64, 64, 'probe', None, None)\n"
+        "    glfw.make_context_current(window)\n"
+        "    ctx = moderngl.create_context(require=330)\n"
+        "    print(forward, _widest_line(ctx), ctx.error)\n"
+        "    glfw.destroy_window(window)\n")
+    result = subprocess.run([sys.executable, "-c", script], env=xserver.env(), text=True,
+                            capture_output=True, timeout=TIMEOUT)
+    assert result.returncode == 0, result.stderr
+    forward, plain = result.stdout.splitlines()
+    assert forward == "True 1.0 GL_NO_ERROR"
+    assert plain.startswith("False ") and float(plain.split()[1]) > 1.0
+
+
+def test_a_callers_own_headless_context_is_current_again_after_show(launch, tmp_path):
+    script = ("import numpy as np, trimesh, orbitview\n"
+              "from orbitview.headless import OffscreenRenderer, create_context\n"
+              "ctx = create_context()\n"
+              "offscreen = OffscreenRenderer((64, 48), ctx=ctx)\n"
+              "offscreen.set_model(trimesh.creation.box())\n"
+              "before = offscreen.render()\n"
+              "orbitview.show(trimesh.creation.annulus(0.5, 1.0, 0.5), size=(320, 240))\n"
+              "after = offscreen.render()\n"
+              "print('same', np.array_equal(before, after), before.mean() > 20, flush=True)\n")
+    app = launch([], name="Trimesh", command=[sys.executable, "-c", script])
+    app.key("q")
+    assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
+    assert "same True True" in app.stdout()

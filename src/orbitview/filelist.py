@@ -40,10 +40,23 @@ class FileList:
         self._reported: dict[int, str] = {}
 
     def open(self, sources: list[Any]) -> bool:
-        """Add files and show the first of them that loads."""
+        """Add files and show the first of them that loads. While nothing is shown yet
+        (the first file may still have been loading when more were dropped, and its job
+        was cancelled), the earlier files are tried too, after the new ones."""
         start = len(self.files)
         self.files.extend(sources)
-        return self._attempt(start, +1, stop=lambda i: i >= len(self.files))
+        tried: set[int] = set()
+
+        def stop(i: int) -> bool:
+            if self.index >= 0:  # a model is shown: it stays unless a new file loads
+                return i >= len(self.files)
+            source = self.files[i % len(self.files)]
+            if id(source) in tried:
+                return True
+            tried.add(id(source))
+            return False
+
+        return self._attempt(start, +1, stop)
 
     def step(self, direction: int) -> bool:
         """Show the next (+1) or previous (-1) file, skipping bad ones."""

@@ -9,12 +9,18 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import struct
 import zipfile
 from pathlib import Path
 
-from orbitview.errors import LoadError
+from orbitview.errors import LoadError, counted
 from orbitview.files import extension, first_line, read_head
+
+#: How a warning that a text file looks cut short begins (the loader looks for it).
+TRUNCATED = "looks truncated"
+CHUNK_BYTES = 1 << 24
+_WORD = re.compile(rb"[^\s#]+")
 
 #: Signatures at the start of a file: (bytes, what the file is, its usual extensions).
 _SIGNATURES = (
@@ -105,7 +111,8 @@ def _check_off(path: Path, size: int, head: bytes) -> list[str]:
     if need > size:
         raise LoadError(f"truncated OFF: {says} (at least {need:,} bytes) but the file has "
                         f"{size:,} bytes", path, "it may not have finished downloading")
-    return _fewer_lines_than(path, _after_tokens(head, 3), vertices + faces, says)
+    # 3 coordinates a vertex; a face is its corner count and at least 3 corners
+    return _fewer_words_than(path, _after_tokens(head, 3), 3 * vertices + 4 * faces, says)
 
 
 def _after_tokens(head: bytes, tokens: int) -> int:
@@ -217,17 +224,32 @@ def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
 
 
 def _fewer_lines_than(path: Path, start: int, lines: int, says: str) -> list[str]:
-    """A warning if fewer than `lines` lines follow byte `start`: text formats write an
-    element a line, so a shorter file was cut off (its parser may still read a part, or
-    nothing). Counting newlines reads the file once, at disk speed."""
+    """A warning if fewer than `lines` lines follow byte `start`: ASCII PLY writes an
+    element a line, so a shorter file was cut off (trimesh may still read a part, or
+    nothing). Counting line ends (LF, CRLF or CR) reads the file once, at disk speed."""
     found = 0
     with open(path, "rb") as handle:
         handle.seek(start)
-        while found < lines - 1 and (chunk := handle.read(1 << 24)):
-            found += chunk.count(b"\n")
-    if found >= lines - 1:  # the last line may lack its newline
+        while found < lines - 1 and (chunk := handle.read(CHUNK_BYTES)):
+            found += max(chunk.count(b"\n"), chunk.count(b"\r"))
+    if found >= lines - 1:  # the last line may lack its line end
         return []
-    return [f"looks truncated: {says}, a line each, but only {found + 1:,} lines follow; "
+    return [f"{TRUNCATED}: {says}, a line each, but only {counted(found + 1, 'line')} "
+            "follow; it may not have finished downloading"]
+
+
+def _fewer_words_than(path: Path, start: int, words: int, says: str) -> list[str]:
+    """A warning if fewer than `words` numbers follow byte `start` (OFF may put them on
+    lines as it likes). A number split across two chunks counts twice: at most one extra a
+    chunk, so the warning never comes too early."""
+    found = 0
+    with open(path, "rb") as handle:
+        handle.seek(start)
+        while found < words and (chunk := handle.read(CHUNK_BYTES)):
+            found += len(_WORD.findall(chunk))
+    if found >= words:
+        return []
+    return [f"{TRUNCATED}: {says}, at least {words:,} numbers, but only {found:,} follow; "
             "it may not have finished downloading"]
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import ctypes
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from orbitview.views import start_camera
 
 DEFAULT_SIZE = (1280, 720)
 
+_EGL_DRAW, _EGL_READ = 0x3059, 0x305A
 _EGL_HINT = ("install Mesa's EGL and DRI drivers, e.g. on Debian/Ubuntu: "
              "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri")
 
@@ -44,22 +46,29 @@ def create_context() -> moderngl.Context:
                            hint=hint) from exc
 
 
-def release_current_context() -> None:
+def suspend_current_context() -> Callable[[], None]:
     """Leave no EGL context current on this thread, before a window makes its GLX one
     current: X refuses that while an EGL context is (BadAccess, which ends the process),
-    e.g. for `orbitview.show` after `orbitview.render`. The next headless call makes its
-    own context current again. A no-op where EGL was never loaded."""
+    e.g. for `orbitview.show` after `orbitview.render`. Returns what makes the suspended
+    context current again (for a context the caller made; orbitview's own make theirs
+    current on each call anyway). A no-op where EGL was never loaded."""
     if not sys.platform.startswith("linux"):
-        return
-    try:
-        egl = ctypes.CDLL("libEGL.so.1", mode=os.RTLD_NOLOAD)
+        return lambda: None
+    try:  # the library moderngl's EGL backend (glcontext) loaded, if it did
+        name = os.environ.get("GLCONTEXT_LINUX_LIBEGL", "libEGL.so.1")
+        egl = ctypes.CDLL(name, mode=os.RTLD_NOLOAD)
     except OSError:
-        return  # not loaded: nothing can be current
-    egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+        return lambda: None  # not loaded: nothing can be current
+    for function in ("eglGetCurrentDisplay", "eglGetCurrentContext", "eglGetCurrentSurface"):
+        getattr(egl, function).restype = ctypes.c_void_p
     egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
     display = egl.eglGetCurrentDisplay()
-    if display:
-        egl.eglMakeCurrent(display, None, None, None)
+    if not display:
+        return lambda: None
+    draw, read = (egl.eglGetCurrentSurface(which) for which in (_EGL_DRAW, _EGL_READ))
+    context = egl.eglGetCurrentContext()
+    egl.eglMakeCurrent(display, None, None, None)
+    return lambda: egl.eglMakeCurrent(display, draw, read, context)
 
 
 class OffscreenRenderer:

@@ -20,7 +20,7 @@ from orbitview import objfast, stl
 from orbitview.chunks import chunks, column_bounds
 from orbitview.errors import LoadError
 from orbitview.files import check_path, extension, first_line, read_file, supported_formats
-from orbitview.headers import check_header
+from orbitview.headers import TRUNCATED, check_header
 from orbitview.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.scene import triangle_part, world_parts
@@ -35,8 +35,9 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
         try:
             model = _from_path(path, repaired, crease_deg, name or path.name)
         except LoadError as error:
-            if notes:  # what the header check noticed ("looks truncated") explains it best
-                error.hint = "; ".join(notes)
+            truncated = [note for note in notes if note.startswith(TRUNCATED)]
+            if truncated:  # the header check's "looks truncated" explains it best
+                error.hint = "; ".join(truncated)
             raise
         model.warnings[:0] = notes
         return model

@@ -124,6 +124,20 @@ class _GpuPrimitive:
         self._arrays.clear()
 
 
+def _widest_line(ctx: moderngl.Context) -> float:
+    """The widest line the context draws: its range's top, or 1 in a forward-compatible
+    context (macOS's, or one a caller made), which refuses wider lines though it may
+    report a range."""
+    widest = float(ctx.info.get("GL_ALIASED_LINE_WIDTH_RANGE", (1.0, 1.0))[1])
+    if widest <= 1.0:
+        return 1.0
+    _ = ctx.error  # clear any earlier error, so the next one is this probe's
+    ctx.line_width = 2.0
+    refused = ctx.error != "GL_NO_ERROR"
+    ctx.line_width = 1.0
+    return 1.0 if refused else widest
+
+
 class Renderer:
     """Model + camera -> pixels in a framebuffer of the caller's context."""
 
@@ -140,7 +154,7 @@ class Renderer:
         self._gpu_reduced: list[_GpuPrimitive] = []
         #: Draw the reduced level of detail (set by the window while the camera moves).
         self.reduced_detail = False
-        self._widest_line = float(ctx.info.get("GL_ALIASED_LINE_WIDTH_RANGE", (1.0, 1.0))[1])
+        self._widest_line = _widest_line(ctx)
         self._line_width = 1.0
 
     def _program(self, name: str, defines: tuple[str, ...] = ()) -> moderngl.Program:

@@ -57,10 +57,10 @@ class OffscreenTarget:
     def resize(self, size: tuple[int, int]) -> None:
         """(Re)make the framebuffers for an output of `size` = (width, height) pixels."""
         try:
-            if isinstance(size, str):
+            if isinstance(size, (str, bytes)):
                 raise ValueError(size)
             width, height = (int(v) for v in size)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ValueError(f"image size must be (width, height) in pixels, got {size!r}"
                              ) from None
         if width <= 0 or height <= 0:

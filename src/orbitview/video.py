@@ -115,7 +115,7 @@ def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: 
 def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path:
     from PIL import Image
 
-    written = 0
+    index = -1
     try:
         for index, frame in enumerate(frames):
             path = Path(str(pattern) % index)
@@ -126,9 +126,10 @@ def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path
             except BaseException:
                 tmp.unlink(missing_ok=True)
                 raise
-            written += 1
     except KeyboardInterrupt:  # unlike a video, the frames written so far are usable
-        warn(f"interrupted after {written} of {counted(total, 'frame')}; those stay", pattern)
+        written = sum(Path(str(pattern) % i).exists() for i in range(index + 1))
+        warn(f"interrupted after {written:,} of {counted(total, 'frame')}; those stay",
+             pattern)
         raise
     return pattern
 

@@ -19,7 +19,7 @@ import glfw
 import moderngl
 
 from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError, print_error
-from orbitview.headless import release_current_context
+from orbitview.headless import suspend_current_context
 from orbitview.keys import MODIFIER_KEYS
 from orbitview.viewer import Viewer
 
@@ -51,7 +51,6 @@ def _create_window(size: tuple[int, int], title: str) -> Any:
     # it forbids lines wider than 1 pixel, which supersampled frames need.
     glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, sys.platform == "darwin")
     glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
-    release_current_context()  # a headless render's EGL context would make GLX fail
     window = glfw.create_window(size[0], size[1], title, None, None)
     if not window:
         glfw.terminate()
@@ -68,13 +67,20 @@ class Window:
     def __init__(self, sources: list[Any], size: tuple[int, int] = DEFAULT_SIZE,
                  title: str = "orbitview", **viewer_options: Any) -> None:
         glfw.ERROR_REPORTING = "ignore"
-        self.window = _create_window(size, title)
+        # A headless render's EGL context, current on this thread, would make GLX fail.
+        self._resume_headless = suspend_current_context()
+        try:
+            self.window = _create_window(size, title)
+        except BaseException:
+            self._resume_headless()
+            raise
         try:
             self.ctx = moderngl.create_context(require=330)
             self.viewer = self._make_viewer(viewer_options)
         except BaseException:
             glfw.destroy_window(self.window)
             glfw.terminate()
+            self._resume_headless()
             raise
         self._finish_setup(sources)
 
@@ -200,6 +206,7 @@ class Window:
             glfw.destroy_window(self.window)
             self.window = None
             glfw.terminate()
+            self._resume_headless()  # as it was before the window: a caller's context
 
 
 def _options(args: argparse.Namespace) -> dict[str, Any]:
