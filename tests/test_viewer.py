@@ -316,10 +316,15 @@ def test_copy_and_paste_the_camera_as_json(egl_viewer, capsys):
     assert viewer.camera != copied
     press(viewer, glfw.KEY_V, glfw.MOD_CONTROL)
     assert viewer.camera == copied
+    assert "does not look at the model" not in capsys.readouterr().out
     board["text"] = "not a camera"
     press(viewer, glfw.KEY_V, glfw.MOD_CONTROL)
     assert viewer.camera == copied
     assert "the clipboard holds no camera" in capsys.readouterr().err
+    board["text"] = json.dumps({**copied.to_dict(), "distance": 1e30})
+    press(viewer, glfw.KEY_V, glfw.MOD_CONTROL)
+    assert "the pasted camera does not look at the model; F fits it back" in \
+        capsys.readouterr().out
 
 
 def test_undo_and_redo_walk_the_camera_history(egl_viewer):

@@ -10,6 +10,9 @@ import json
 from collections.abc import Callable
 from dataclasses import replace
 
+import numpy as np
+from pyglm import glm
+
 from orbitview import keys
 from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.errors import print_error
@@ -111,9 +114,22 @@ class ViewerCommands:
         try:
             camera = Camera.from_dict(json.loads(text))
         except (ValueError, TypeError, KeyError) as error:
-            print_error(f"the clipboard holds no camera: {error}")
+            print_error(f"the clipboard holds no camera: {error} (copy one with Ctrl+C, or "
+                        "paste JSON like the views file's)")
             return
+        if self.model is not None and not self._sees_model(camera):
+            print("orbitview: the pasted camera does not look at the model; F fits it back")
         self.animate_to(camera)
+
+    def _sees_model(self, camera: Camera) -> bool:
+        """Whether the model's bounding sphere is in front of `camera` and not lost in
+        the distance (farther than 1000 of its radii)."""
+        radius = max(self.model.radius, 1e-30)
+        offset = np.asarray(self.model.centre, float) - np.asarray(camera.target, float)
+        # Eye space is orientation * (p - target) - (0, 0, distance); in float64, as a
+        # pasted distance may be too big for the float32 view matrix.
+        depth = camera.distance - float((camera.orientation * glm.vec3(*offset)).z)
+        return -radius < depth < 1000.0 * radius
 
     def save_bookmark(self, slot: int) -> None:
         self.bookmarks[slot] = self.camera
