@@ -121,3 +121,26 @@ def test_point_size_and_crease_ranges_match_the_renderer():
     for bad in (str(low - 0.5), str(high + 1)):
         with pytest.raises(argparse.ArgumentTypeError, match="expected 1 to 40 pixels"):
             option.type(bad)
+
+
+def test_the_usage_line_names_the_batch_command_and_folders():
+    from orbitview.cli import build_parser
+
+    usage = build_parser().format_usage()
+    assert "orbitview [FILE_OR_FOLDER ...]" in usage
+    assert "orbitview render DIR_OR_FILE ... --out DIR" in usage
+
+
+def test_progress_updates_every_10_s_into_a_log_and_often_on_a_terminal(monkeypatch):
+    import io
+
+    from orbitview.progress import progress_bar
+
+    for tty, interval in ((False, 10.0), (True, 0.1)):
+        stream = io.StringIO()
+        stream.isatty = lambda tty=tty: tty  # type: ignore[method-assign]
+        monkeypatch.setattr(sys, "stderr", stream)
+        bar = progress_bar(range(3), 3, "frames", "frame")
+        assert bar.mininterval == interval
+        assert list(bar) == [0, 1, 2]
+        bar.close()
