@@ -269,3 +269,30 @@ def test_path_accepts_wxyz_sequences():
     path = SquadPath([(1, 0, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1)], [0.0, 1.0, 3.0])
     assert same_rotation(path(1.0), glm.quat(0, 0, 1, 0))
     assert len(path) == 3
+
+
+def test_keys_alternating_with_their_half_turn_give_a_finite_path_through_the_keys():
+    """Their control points come out exactly opposite, where glm.mix divides by zero."""
+    from orbitview.rotation import SquadPath
+
+    a = glm.quat(0.18111594, -0.67587173, -0.46561652, 0.54184473)
+    b = glm.quat(0.46561652, 0.54184473, 0.18111596, 0.67587173)  # a turned half round
+    path = SquadPath([a, b, a, b])
+    called = np.array([arr(path(t)) for t in np.linspace(0.0, 1.0, 301)])
+    assert np.isfinite(called).all()
+    assert np.allclose(np.linalg.norm(called, axis=1), 1.0, atol=1e-6)
+    assert np.allclose(called, path.sample(np.linspace(0.0, 1.0, 301)), atol=1e-6)
+    for t, key in zip((0.0, 1 / 3, 2 / 3, 1.0), (a, b, a, b)):
+        assert same_rotation(path(t), key, tol=1e-5)
+
+
+def test_squad_and_plain_slerp_of_exact_opposites_stay_finite():
+    from orbitview.rotation import quat_slerp_plain
+
+    q = glm.dquat(1.0, 0.0, 0.0, 0.0)
+    for t in (0.0, 0.25, 0.5, 1.0):
+        result = squad(q, -q, q, -q, t)
+        assert np.isfinite(arr(result)).all() and abs(glm.length(result) - 1.0) < 1e-12
+    ends = quat_slerp_plain(arr(q), -arr(q), np.array([0.0, 0.5, 1.0]))
+    assert np.allclose(ends[0], arr(q)) and np.allclose(ends[2], -arr(q))
+    assert abs(np.dot(ends[1], arr(q))) < 1e-12  # half way: a quarter turn off both

@@ -50,11 +50,6 @@ def slerp(q1: Quat, q2: Quat, t: float) -> Quat:
     return glm.normalize(glm.slerp(q1, q2, t))
 
 
-def _plain_slerp(q1: Quat, q2: Quat, t: float) -> Quat:
-    """Great-circle interpolation *without* the hemisphere flip (GLM's `mix`), normalised."""
-    return glm.normalize(glm.mix(q1, q2, t))
-
-
 def intermediate(q_prev: Quat, q: Quat, q_next: Quat) -> Quat:
     """SQUAD control point for key q: s = exp(-(log(q_next q^-1) + log(q_prev q^-1)) / 4) q.
 
@@ -68,9 +63,15 @@ def squad(q1: Quat, q2: Quat, s1: Quat, s2: Quat, t: float) -> Quat:
     """Shoemake's spherical quadrangle: slerp(slerp(q1, q2, t), slerp(s1, s2, t), 2t(1-t)).
 
     The inner slerps do not flip hemispheres (as Shoemake and GLM define it): the keys and
-    control points are prepared by `SquadPath`, which puts them on one hemisphere.
+    control points are prepared by `SquadPath`, which puts them on one hemisphere. They
+    are the batch form's (`quat_slerp_plain`), which stays finite where GLM's `mix`
+    divides by zero: control points that come out exactly opposite (keys alternating
+    between a pose and its half turn).
     """
-    return _plain_slerp(_plain_slerp(q1, q2, t), _plain_slerp(s1, s2, t), 2.0 * t * (1.0 - t))
+    a, b, c, d = (_to_array(q) for q in (q1, q2, s1, s2))
+    w, x, y, z = quat_slerp_plain(quat_slerp_plain(a, b, t), quat_slerp_plain(c, d, t),
+                                  2.0 * t * (1.0 - t))
+    return type(q1)(w, x, y, z)
 
 
 # --- numpy batch forms (arrays (..., 4), w-first) ---------------------------------------
@@ -113,7 +114,9 @@ def quat_exp(p: np.ndarray) -> np.ndarray:
 
 
 def quat_slerp_plain(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Batch great-circle interpolation without the hemisphere flip (like `glm.mix`)."""
+    """Batch great-circle interpolation without the hemisphere flip (like `glm.mix`). Exact
+    opposites have no one great circle between them: the half turn then goes through a
+    quaternion perpendicular to `a`, instead of through zero (NaN)."""
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     t = np.asarray(t, dtype=np.float64)[..., None]
@@ -128,6 +131,12 @@ def quat_slerp_plain(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     wa = np.where(lerp, 1.0 - t, wa)
     wb = np.where(lerp, t, wb)
     out = wa * a + wb * b
+    opposite = ~arc & (cos < 0.0)
+    if opposite.any():
+        aw, ax, ay, az = np.moveaxis(a, -1, 0)
+        perpendicular = np.stack([-ax, aw, -az, ay], axis=-1)  # dot(a, this) = 0
+        half_turn = np.cos(np.pi * t) * a + np.sin(np.pi * t) * perpendicular
+        out = np.where(opposite, half_turn, out)
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
@@ -211,11 +220,8 @@ class SquadPath:
         """The orientation at time t (float32 glm.quat; computed in double precision)."""
         if len(self.keys) == 1:
             return glm.quat(self.keys[0])
-        idx, u = self._segment(np.array([float(t)]))
-        i, uu = int(idx[0]), float(u[0])
-        q = self.keys
-        s = self.controls
-        return glm.quat(squad(q[i], q[i + 1], s[i], s[i + 1], uu))
+        w, x, y, z = self.sample([float(t)])[0]
+        return glm.quat(w, x, y, z)
 
     def sample(self, ts: Any) -> np.ndarray:
         """Orientations at many times at once: array (len(ts), 4), w-first, float64."""
