@@ -144,3 +144,17 @@ def test_progress_updates_every_10_s_into_a_log_and_often_on_a_terminal(monkeypa
         assert bar.mininterval == interval
         assert list(bar) == [0, 1, 2]
         bar.close()
+
+
+def test_a_big_file_says_it_is_loading_and_how_long_it_took(monkeypatch, capsys):
+    from orbitview import cli
+
+    monkeypatch.setattr(cli, "BIG_FILE_BYTES", 1)  # the teapot counts as big
+    args = cli.build_parser().parse_args([str(DATA / "teapot.stl")])
+    cli.load_model(DATA / "teapot.stl", args)
+    err = capsys.readouterr().err
+    assert "orbitview: loading teapot.stl (0 MiB)..." in err
+    assert "orbitview: teapot.stl: 894 triangles loaded in " in err
+    monkeypatch.setattr(cli, "BIG_FILE_BYTES", 256 * 2**20)
+    cli.load_model(DATA / "teapot.stl", args)
+    assert capsys.readouterr().err == ""  # small files load quietly

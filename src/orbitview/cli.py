@@ -217,11 +217,26 @@ def crease_deg(args: argparse.Namespace) -> float:
     return DEFAULT_CREASE_DEG if args.crease is None else args.crease
 
 
+#: Files this big say that they are loading, and how long it took (seconds, on stderr).
+BIG_FILE_BYTES = 256 * 2**20
+
+
 def load_model(path: Path, args: argparse.Namespace) -> Any:
     """Load one file, printing its warnings; raises `LoadError` for bad input."""
+    import time
+
     from orbitview.loader import load
 
+    size = path.stat().st_size if path.is_file() else 0
+    big = size >= BIG_FILE_BYTES
+    if big:
+        print(f"orbitview: loading {path.name} ({size / 2**20:,.0f} MiB)...", file=sys.stderr,
+              flush=True)
+    started = time.perf_counter()
     model = load(path, crease_deg=crease_deg(args))
+    if big:
+        print(f"orbitview: {path.name}: {model.triangle_count:,} triangles loaded in "
+              f"{time.perf_counter() - started:.1f} s", file=sys.stderr, flush=True)
     for message in model.warnings:
         warn(message, path)
     return model
