@@ -12,6 +12,7 @@ import os
 import re
 import struct
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 from orbitview.errors import LoadError, counted
@@ -38,7 +39,10 @@ def sniff_format(head: bytes, size: int) -> tuple[str, tuple[str, ...]] | None:
     for signature, what, extensions in _SIGNATURES:
         if head.startswith(signature):
             return what, extensions
-    if len(head) >= 84 and size == 84 + 50 * struct.unpack_from("<I", head, 80)[0]:
+    from orbitview import stl
+
+    if len(head) >= stl.HEADER_BYTES and size == stl.expected_size(
+            struct.unpack_from("<I", head, stl.HEADER_BYTES - 4)[0]):
         return "a binary STL file", ("stl",)
     return None
 
@@ -226,13 +230,10 @@ def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
 def _fewer_lines_than(path: Path, start: int, lines: int, says: str) -> list[str]:
     """A warning if fewer than `lines` lines follow byte `start`: ASCII PLY writes an
     element a line, so a shorter file was cut off (trimesh may still read a part, or
-    nothing). Counting line ends (LF, CRLF or CR) reads the file once, at disk speed."""
-    found = 0
-    with open(path, "rb") as handle:
-        handle.seek(start)
-        while found < lines - 1 and (chunk := handle.read(CHUNK_BYTES)):
-            found += max(chunk.count(b"\n"), chunk.count(b"\r"))
-    if found >= lines - 1:  # the last line may lack its line end
+    nothing). Line ends are LF, CRLF or CR; the last line may lack one."""
+    found = _count_after(path, start, lines - 1,
+                         lambda chunk: max(chunk.count(b"\n"), chunk.count(b"\r")))
+    if found >= lines - 1:
         return []
     return [f"{TRUNCATED}: {says}, a line each, but only {counted(found + 1, 'line')} "
             "follow; it may not have finished downloading"]
@@ -242,15 +243,22 @@ def _fewer_words_than(path: Path, start: int, words: int, says: str) -> list[str
     """A warning if fewer than `words` numbers follow byte `start` (OFF may put them on
     lines as it likes). A number split across two chunks counts twice: at most one extra a
     chunk, so the warning never comes too early."""
-    found = 0
-    with open(path, "rb") as handle:
-        handle.seek(start)
-        while found < words and (chunk := handle.read(CHUNK_BYTES)):
-            found += len(_WORD.findall(chunk))
+    found = _count_after(path, start, words, lambda chunk: len(_WORD.findall(chunk)))
     if found >= words:
         return []
     return [f"{TRUNCATED}: {says}, at least {words:,} numbers, but only {found:,} follow; "
             "it may not have finished downloading"]
+
+
+def _count_after(path: Path, start: int, enough: int, count: Callable[[bytes], int]) -> int:
+    """`count` summed over the file's chunks from byte `start`, read once at disk speed,
+    stopping as soon as the total reaches `enough`."""
+    found = 0
+    with open(path, "rb") as handle:
+        handle.seek(start)
+        while found < enough and (chunk := handle.read(CHUNK_BYTES)):
+            found += count(chunk)
+    return found
 
 
 # glTF and GLB -------------------------------------------------------------------------

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orbitview.errors import LoadError
+from orbitview.errors import LoadError, counted
 
 HEADER_BYTES = 84
 RECORD_BYTES = 50
@@ -38,10 +38,6 @@ def _looks_like_text(head: bytes) -> bool:
         return False
     sample = head[:SNIFF_BYTES]
     return sum(b in _TEXT_BYTES for b in sample) >= 0.99 * len(sample)
-
-
-def _triangles(n: int) -> str:
-    return f"{n:,} triangle" + ("" if n == 1 else "s")
 
 
 def _check_ascii_end(path: Path, size: int) -> None:
@@ -76,16 +72,16 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
                         "the file is truncated or not really .stl")
     need = expected_size(count)
     if need > size:
-        raise LoadError(f"truncated binary STL: header says {_triangles(count)} ({need:,} "
-                        f"bytes) but the file has {size:,} bytes", path,
+        raise LoadError(f"truncated binary STL: header says {counted(count, 'triangle')} "
+                        f"({need:,} bytes) but the file has {size:,} bytes", path,
                         "it may not have finished downloading")
     whole = (size - HEADER_BYTES) // RECORD_BYTES
     if count == 0:
         warning = (f"binary STL header says 0 triangles but the file holds "
-                   f"{_triangles(whole)}; reading them all")
+                   f"{counted(whole, 'triangle')}; reading them all")
         count = whole
     else:
-        warning = (f"{size - need:,} bytes after the header's {_triangles(count)} "
+        warning = (f"{size - need:,} bytes after the header's {counted(count, 'triangle')} "
                    "ignored")
     with open(path, "rb") as handle:
         data = bytearray(handle.read(expected_size(count)))
