@@ -173,3 +173,12 @@ def test_camera_rejects_non_finite_or_zero_values(changes):
 def test_from_dict_rejects_what_is_not_an_object():
     with pytest.raises(TypeError):
         Camera.from_dict([1, 2, 3])
+
+
+def test_depth_of_a_point_agrees_with_the_view_matrix():
+    camera = Camera(target=(0.3, -0.2, 0.1), distance=4.0,
+                    orientation=glm.angleAxis(0.7, glm.normalize(glm.vec3(1, 2, 3))))
+    for point in ((0, 0, 0), (1.0, -2.0, 0.5), (0.3, -0.2, 0.1)):
+        expected = -(camera.view_matrix() * glm.vec4(*point, 1.0)).z
+        assert abs(camera.depth_of(point) - expected) < 1e-5
+    assert Camera(distance=1e30).depth_of((0, 0, 0)) == 1e30  # the float32 matrix gives NaN

@@ -74,6 +74,14 @@ class Camera:
         if self.projection not in PROJECTIONS:
             raise ValueError(f"projection must be one of {PROJECTIONS}, got {self.projection!r}")
 
+    def depth_of(self, point: Any) -> float:
+        """How far in front of the eye `point` lies, along the view axis (negative:
+        behind it). Eye space is orientation * (p - target) - (0, 0, distance); the
+        distance is added in double precision, so a pasted camera 1e30 away (too far for
+        the float32 view matrix) still gives a number."""
+        offset = glm.vec3(*point) - self.target
+        return self.distance - float((self.orientation * offset).z)
+
     # --- matrices -------------------------------------------------------------------
     def view_matrix(self) -> glm.mat4:
         """World -> eye: lookAt(+z * distance) * mat4(orientation) * translate(-target)."""

@@ -10,9 +10,6 @@ import json
 from collections.abc import Callable
 from dataclasses import replace
 
-import numpy as np
-from pyglm import glm
-
 from orbitview import keys
 from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.errors import print_error
@@ -125,11 +122,7 @@ class ViewerCommands:
         """Whether the model's bounding sphere is in front of `camera` and not lost in
         the distance (farther than 1000 of its radii)."""
         radius = max(self.model.radius, 1e-30)
-        offset = np.asarray(self.model.centre, float) - np.asarray(camera.target, float)
-        # Eye space is orientation * (p - target) - (0, 0, distance); in float64, as a
-        # pasted distance may be too big for the float32 view matrix.
-        depth = camera.distance - float((camera.orientation * glm.vec3(*offset)).z)
-        return -radius < depth < 1000.0 * radius
+        return -radius < camera.depth_of(self.model.centre) < 1000.0 * radius
 
     def save_bookmark(self, slot: int) -> None:
         self.bookmarks[slot] = self.camera

@@ -24,6 +24,9 @@ from orbitview.resources import shader_source
 BACKGROUND_TOP = (0.33, 0.36, 0.42)
 BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
 WIREFRAME_COLOR = (0.05, 0.06, 0.08)
+_WIREFRAME_RGBA = (*WIREFRAME_COLOR, 1.0)
+#: How each kind of primitive is drawn (the wireframe overlay: its triangles, as lines).
+_GL_MODES = {TRIANGLES: moderngl.TRIANGLES, POINTS: moderngl.POINTS, LINES: moderngl.LINES}
 DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
@@ -254,7 +257,7 @@ class Renderer:
         view = camera.view_matrix()
         projection = camera.projection_matrix(width / height, near, far)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
-        outside = self._sphere_in_front(view, near)
+        outside = self._sphere_in_front(camera, near)
         self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
         # Lines, the grid and the gizmo one output pixel wide: drawn 1 pixel wide into a
         # supersampled frame they would come out half as bright. (Not the wireframe
@@ -293,13 +296,13 @@ class Renderer:
             depth.release()
         return float(np.frombuffer(data, dtype="f4")[0])
 
-    def _sphere_in_front(self, view: glm.mat4, near: float) -> bool:
+    def _sphere_in_front(self, camera: Camera, near: float) -> bool:
         """Whether the model's bounding sphere lies wholly beyond the near plane: then the
         eye is outside every solid and none is cut open, so no back face can show."""
         if self.model is None:
             return False
         centre, radius = self._sphere
-        depth = -(view * glm.vec4(centre, 1.0)).z
+        depth = camera.depth_of(centre)
         return depth - radius > near + 1e-6 * abs(depth)
 
     def _set_culling(self, gpu: _GpuPrimitive, sphere_in_front: bool) -> None:
@@ -342,7 +345,7 @@ class Renderer:
         if self.style.wireframe:
             self.ctx.polygon_offset = (0.0, 0.0)
             self.ctx.wireframe = True
-            self._draw_unlit(gpu, view, projection, (*WIREFRAME_COLOR, 1.0), False)
+            self._draw_unlit(gpu, view, projection, _WIREFRAME_RGBA, False)
             self.ctx.wireframe = False
 
     def _draw_unlit(self, gpu: _GpuPrimitive, view: glm.mat4, projection: glm.mat4,
@@ -355,9 +358,7 @@ class Renderer:
         program["u_use_vertex_color"] = vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
         self.ctx.line_width = 1.0 if gpu.mode == TRIANGLES else self._line_width
-        mode = {TRIANGLES: moderngl.TRIANGLES, POINTS: moderngl.POINTS}.get(gpu.mode,
-                                                                              moderngl.LINES)
-        gpu.vertex_array(program).render(mode)
+        gpu.vertex_array(program).render(_GL_MODES[gpu.mode])
 
     def release(self) -> None:
         """Free every GPU object this renderer made (the context stays the caller's)."""
