@@ -638,7 +638,7 @@ def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsy
 
 def test_paths_that_cannot_be_mesh_files_are_reported_at_the_start(tmp_path, capsys):
     from orbitview.errors import LoadError
-    from orbitview.window import usable_paths
+    from orbitview.files import usable_paths
 
     assert usable_paths([tmp_path / "typo.stl", BUNNY, tmp_path]) == [BUNNY]
     err = capsys.readouterr().err
@@ -650,7 +650,7 @@ def test_paths_that_cannot_be_mesh_files_are_reported_at_the_start(tmp_path, cap
 
 
 def test_a_folder_stands_for_the_mesh_files_in_it(tmp_path):
-    from orbitview.window import usable_paths
+    from orbitview.files import usable_paths
 
     (tmp_path / "sub").mkdir()
     for name in ("b.stl", "a.ply", "sub/c.obj", "notes.txt"):

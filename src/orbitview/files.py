@@ -17,7 +17,7 @@ import zlib
 from pathlib import Path
 from typing import Any
 
-from orbitview.errors import LoadError
+from orbitview.errors import LoadError, OrbitviewError, print_error
 
 #: Bytes read from the start of a file to sniff and check its header.
 HEAD_BYTES = 65536
@@ -93,6 +93,30 @@ def check_path(path: str | os.PathLike) -> Path:
     if p.stat().st_size == 0:
         raise LoadError("the file is empty", p, "it may not have finished downloading")
     return p
+
+
+def usable_paths(paths: list[Path]) -> list[Path]:
+    """The paths that can be mesh files, a folder standing for the mesh files in it; each
+    other path is reported now (a typo, an unknown extension: not worth a window's wait).
+    None at all is the first one's error."""
+    usable, errors = [], []
+    for path in paths:
+        if path.is_dir():
+            inside = mesh_files_in(path)
+            usable.extend(inside)
+            if not inside:
+                errors.append(LoadError("a folder with no mesh files in it", path,
+                                        "supported: " + ", ".join(supported_formats())))
+            continue
+        try:
+            usable.append(check_path(path))
+        except OrbitviewError as error:
+            errors.append(error)
+    if not usable:
+        raise errors[0]
+    for error in errors:
+        print_error(f"{error}; skipped")
+    return usable
 
 
 def read_file(path: Path, data: bytes | None = None) -> Any:
@@ -183,3 +207,4 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
     if not detail or len(detail.split()) < 2:
         detail = f"{type(exc).__name__}: {detail}" if detail else type(exc).__name__
     return detail, corrupt
+

@@ -18,7 +18,7 @@ from typing import Any
 import glfw
 import moderngl
 
-from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError, print_error
+from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
 from orbitview.headless import suspend_current_context
 from orbitview.keys import MODIFIER_KEYS
 from orbitview.viewer import Viewer
@@ -230,36 +230,10 @@ def run(paths: list[Path], args: argparse.Namespace) -> int:
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
                                                  or os.environ.get("WAYLAND_DISPLAY")):
         raise _no_display_error("no display (DISPLAY is not set)")
+    from orbitview.files import usable_paths
+
     window = Window(usable_paths(paths), size=args.size or DEFAULT_SIZE, **_options(args))
     return window.run()
-
-
-def usable_paths(paths: list[Path]) -> list[Path]:
-    """The paths that can be mesh files, a folder standing for the mesh files in it; each
-    other path is reported now (a typo, an unknown extension: not worth a window's wait).
-    None at all is the first one's error."""
-    from orbitview.errors import LoadError
-    from orbitview.files import mesh_files_in, supported_formats
-    from orbitview.loader import check_path
-
-    usable, errors = [], []
-    for path in paths:
-        if path.is_dir():
-            inside = mesh_files_in(path)
-            usable.extend(inside)
-            if not inside:
-                errors.append(LoadError("a folder with no mesh files in it", path,
-                                        "supported: " + ", ".join(supported_formats())))
-            continue
-        try:
-            usable.append(check_path(path))
-        except OrbitviewError as error:
-            errors.append(error)
-    if not usable:
-        raise errors[0]
-    for error in errors:
-        print_error(f"{error}; skipped")
-    return usable
 
 
 def show(mesh_or_path: Any, size: tuple[int, int] = DEFAULT_SIZE, **viewer_options: Any) -> None:
