@@ -113,25 +113,29 @@ def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: 
 
 
 def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path:
-    from PIL import Image
-
     index = -1
     try:
         for index, frame in enumerate(frames):
-            path = Path(str(pattern) % index)
-            tmp = _temporary(path)
-            try:
-                Image.fromarray(frame).save(tmp, format="PNG")
-                os.replace(tmp, path)
-            except BaseException:
-                tmp.unlink(missing_ok=True)
-                raise
+            _write_png(frame, Path(str(pattern) % index))
     except KeyboardInterrupt:  # unlike a video, the frames written so far are usable
         written = sum(Path(str(pattern) % i).exists() for i in range(index + 1))
         warn(f"interrupted after {written:,} of {counted(total, 'frame')}; those stay",
              pattern)
         raise
     return pattern
+
+
+def _write_png(frame: np.ndarray, path: Path) -> None:
+    """One frame, whole or not at all: written beside it, then renamed into place."""
+    from PIL import Image
+
+    tmp = _temporary(path)
+    try:
+        Image.fromarray(frame).save(tmp, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
