@@ -29,8 +29,11 @@ import sys
 import tempfile
 import textwrap
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
+T = TypeVar("T")
 HERE = Path(__file__).parent
 DATA = HERE / "data"
 SIZE = "1280x720"
@@ -126,16 +129,23 @@ def timed_run(command: list[str]) -> tuple[float, float, bool]:
     return elapsed, usage.ru_maxrss / 1024.0, process.returncode == 0
 
 
-def interleaved_runs(commands: dict[str, list[str]], runs: int,
-                     ) -> dict[str, tuple[float, float] | None]:
-    """Median seconds and peak MiB of each command, the commands taking turns run by run
-    (in alternating order), so that a machine that slows down or warms up during the
+def take_turns(commands: dict[str, list[str]], runs: int,
+               run_one: Callable[[list[str]], T]) -> dict[str, list[T]]:
+    """`run_one(command)` `runs` times for each command, the commands taking turns run by
+    run (in alternating order), so that a machine that slows down or warms up during the
     benchmark weighs on all of them alike."""
-    results: dict[str, list] = {name: [] for name in commands}
+    results: dict[str, list[T]] = {name: [] for name in commands}
     names = list(commands)
     for run in range(runs):
         for name in names if run % 2 == 0 else names[::-1]:
-            results[name].append(timed_run(commands[name]))
+            results[name].append(run_one(commands[name]))
+    return results
+
+
+def interleaved_runs(commands: dict[str, list[str]], runs: int,
+                     ) -> dict[str, tuple[float, float] | None]:
+    """Median seconds and peak MiB of each command, taking turns (`take_turns`)."""
+    results = take_turns(commands, runs, timed_run)
     summary: dict[str, tuple[float, float] | None] = {}
     for name, values in results.items():
         ok = all(good for _, _, good in values)
@@ -269,10 +279,7 @@ def render_many(mesh: Path, views: int, peer: str, tmp: Path, rounds: int = 3) -
     if has_modules(peer, "pyrender"):
         commands[baseline] = [peer, script(tmp, "many_with_pyrender.py", PYRENDER_MANY),
                               str(mesh), str(views)]
-    rates: dict[str, list[float]] = {label: [] for label in commands}
-    for round_ in range(rounds):
-        for label in list(commands)[::1 if round_ % 2 == 0 else -1]:
-            rates[label].append(float(subprocess.check_output(commands[label])))
+    rates = take_turns(commands, rounds, lambda command: float(subprocess.check_output(command)))
     median = {label: statistics.median(values) for label, values in rates.items()}
     theirs = median.get(baseline)
     rows = [[label, f"{rate:.1f}", f"{rate / theirs:.2f}x pyrender" if theirs else ""]
