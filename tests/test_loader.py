@@ -8,7 +8,7 @@ import trimesh
 
 from orbitview.errors import LoadError
 from orbitview.loader import LINES, POINTS, TRIANGLES, load
-from orbitview.normals import _pairwise, crease_normals, face_normals
+from orbitview.normals import crease_normals
 from orbitview.weld import position_ids, weld
 
 
@@ -36,20 +36,6 @@ def test_crease_angle_controls_splitting():
     assert len(np.unique(np.round(smooth, 5), axis=0)) == 8  # one normal per corner
     flat = crease_normals(box.vertices, box.faces, crease_deg=0.0).per_corner(pid)
     assert len(np.unique(np.round(flat, 5), axis=0)) == 6
-
-
-@pytest.mark.parametrize("name", ["fandisk.obj", "bunny.ply", "20mm-xyz-cube.stl",
-                                  "teapot.stl"])
-def test_fast_crease_normals_equal_the_exhaustive_pairwise_ones(data_dir, name):
-    mesh = trimesh.load(data_dir / name, process=False)
-    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    pid = position_ids(vertices)[faces.ravel()]
-    normals = crease_normals(vertices, faces, 35.0)
-    weighted, unit = face_normals(vertices, faces)
-    exact = _pairwise(np.arange(faces.size), pid, weighted, unit, 35.0)
-    np.testing.assert_allclose(normals.per_corner(pid), exact, atol=1e-5)
-    if name == "bunny.ply":
-        assert len(normals.sharp) < 0.5 * faces.size  # most of a scan takes the fast path
 
 
 def test_triangle_soup_is_smoothed_across_duplicate_vertices():

@@ -32,10 +32,6 @@ from orbitview.weld import position_ids
 #: Edges sharper than this (degrees between face normals) stay sharp.
 DEFAULT_CREASE_DEG = 35.0
 
-#: Vertices shared by more corners than this (cone apices, fans) get flat normals:
-#: comparing every pair of their corners would cost their degree squared.
-MAX_GROUP = 48
-
 #: A normal's three coordinates as one record, for fast gathers (`np.take`).
 _XYZ = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
 
@@ -45,17 +41,25 @@ class CreaseNormals:
     """Normals for every corner of a mesh, stored the compact way.
 
     A corner takes its vertex's smooth normal, `vertex[pid[corner]]`, unless it is one of
-    the `sharp` corners, whose own normals are `sharp_normals` (same order).
+    the `sharp` corners. Those are split into smoothing groups: the sharp corner `sharp[i]`
+    is in group `sharp_group[i]`, whose normal is `group_normals[sharp_group[i]]`. Corners
+    of one group share a vertex position and a normal, so they can share a GPU vertex.
     """
 
     vertex: np.ndarray  # (number of position ids, 3) float32
     sharp: np.ndarray  # (k,) int64 corner indices, increasing
-    sharp_normals: np.ndarray  # (k, 3) float32
+    sharp_group: np.ndarray  # (k,) int64, dense: 0 to len(group_normals) - 1
+    group_normals: np.ndarray  # (groups, 3) float32
+
+    @property
+    def sharp_normals(self) -> np.ndarray:
+        """(k, 3) float32: the normal of each sharp corner."""
+        return self.group_normals[self.sharp_group]
 
     def per_corner(self, pid: np.ndarray) -> np.ndarray:
         """(corners, 3) float32: every corner's normal spelled out (for small meshes)."""
         if len(self.sharp) == len(pid):  # flat: every corner has its own
-            return self.sharp_normals.copy()
+            return self.sharp_normals
         normals = self.vertex[pid]
         normals[self.sharp] = self.sharp_normals
         return normals
@@ -150,8 +154,9 @@ def crease_normals(
     weighted, unit = face_normals(positions, faces)
     n_faces = len(unit)
     if crease_deg <= 0 or n_faces == 0:
-        flat = _unit_rows(np.repeat(unit, 3, axis=0)).astype(np.float32)
-        return CreaseNormals(np.zeros((0, 3), np.float32), np.arange(3 * n_faces), flat)
+        flat = _unit_rows(unit.astype(np.float64)).astype(np.float32)
+        corners = np.arange(3 * n_faces)
+        return CreaseNormals(np.zeros((0, 3), np.float32), corners, corners, np.repeat(flat, 3, 0))
 
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
@@ -167,7 +172,8 @@ def crease_normals(
         list(pool.map(sum_axis, range(3)))
     vertex_normal = _unit_columns(sums)
 
-    no_sharp = CreaseNormals(vertex_normal, np.zeros(0, np.int64), np.zeros((0, 3), np.float32))
+    none = np.zeros(0, np.int64)
+    no_sharp = CreaseNormals(vertex_normal, none, none, np.zeros((0, 3), np.float32))
     if crease_deg >= 180.0:
         return no_sharp
 
@@ -188,38 +194,166 @@ def crease_normals(
     corner_pids.clear()
     if not sharp_vertex.any():
         return no_sharp
-    corners = np.flatnonzero(sharp_vertex[pid])
-    sharp_normals = _pairwise(corners, pid[corners], weighted, unit, crease_deg)
-    return CreaseNormals(vertex_normal, corners, sharp_normals.astype(np.float32))
+    return CreaseNormals(vertex_normal, *smoothing_groups(pid, sharp_vertex, weighted, unit,
+                                                         crease_deg))
 
 
-def _pairwise(corners: np.ndarray, pid: np.ndarray, weighted: np.ndarray, unit: np.ndarray,
-              crease_deg: float) -> np.ndarray:
-    """Exact crease normals for `corners` (all corners of some vertices): for each, the sum
-    of the faces at its vertex within `crease_deg` of its own face."""
-    n = len(corners)
-    order = np.argsort(pid, kind="stable")
-    sorted_pid = pid[order]
-    starts = np.flatnonzero(np.r_[True, sorted_pid[1:] != sorted_pid[:-1]])
-    sizes = np.diff(np.r_[starts, n])
-    size_of = np.repeat(sizes, sizes)
-    start_of = np.repeat(starts, sizes)
+def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
+                     unit: np.ndarray, crease_deg: float,
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(corners, group of each, group normals) for every corner at a vertex where
+    `bent[pid]` is set.
 
-    small = size_of <= MAX_GROUP
-    rows = np.flatnonzero(small)
-    pair_counts = size_of[rows]
-    left = np.repeat(rows, pair_counts)
-    first_pair = np.cumsum(pair_counts) - pair_counts
-    right = start_of[left] + np.arange(left.size) - np.repeat(first_pair, pair_counts)
+    A smoothing group is the set of corners around one vertex whose faces are reachable
+    from each other by crossing edges whose two faces are within `crease_deg`; its normal
+    is the area-weighted sum of its faces. Cost: one sort of the edges, O(F log F), and at
+    most `BYTES_PER_FACE` bytes of arrays per face.
+    """
+    corners = np.flatnonzero(bent[pid])
+    if not len(corners):
+        return corners, corners, np.zeros((0, 3), np.float32)
+    face = corners // 3
+    starts = np.flatnonzero(np.r_[True, face[1:] != face[:-1]])
+    faces = face[starts]  # every face with a bent corner, increasing
+    del face, starts
+    lo_node, hi_node, key = _edges_at(faces, pid, bent)
+    first, second = _edge_pairs(key)
+    del key
+    joined = _smooth_across(faces[lo_node[first] // 3], faces[lo_node[second] // 3], unit,
+                            np.cos(np.radians(crease_deg)))
+    first, second = first[joined], second[joined]
+    group = connected_components(3 * len(faces), np.concatenate([lo_node[first],
+                                                                 hi_node[first]]),
+                                 np.concatenate([lo_node[second], hi_node[second]]))
+    del lo_node, hi_node, first, second
+    # Nodes are 3 * (place of the face in `faces`) + corner: in corner order, as `corners`.
+    if len(corners) < len(group):  # (on a scan every corner is a node: nothing to pick)
+        group = group[np.searchsorted(faces, corners // 3) * 3 + corners % 3]
+    groups, group = _dense(group)
+    face = corners // 3
+    sums = np.zeros((3, groups))
+    for axis in range(3):
+        sums[axis] = np.bincount(group, weighted[face, axis], groups)
+    normals = _unit_columns(sums)
+    zero = np.flatnonzero(~(np.einsum("ij,ij->j", sums, sums) > 0))
+    if len(zero):  # only faces without area: the first corner's own face, or +z
+        first_corner = np.empty(groups, np.int64)
+        first_corner[group[::-1]] = corners[::-1]
+        normals[zero] = _unit_rows(unit[first_corner[zero] // 3].astype(np.float64))
+    return corners, group, normals
 
-    face = corners[order] // 3
-    left_face, right_face = face[left], face[right]
-    cos_limit = np.cos(np.radians(crease_deg))
-    keep = np.einsum("ij,ij->i", unit[left_face], unit[right_face]) >= cos_limit - 1e-9
-    left, right_face = left[keep], right_face[keep]
-    summed = np.stack([np.bincount(left, weighted[right_face, a], n) for a in range(3)], 1)
-    own = unit[face]
-    summed[~small] = own[~small]  # big fans: flat
-    result = np.empty((n, 3))
-    result[order] = _unit_rows(summed, _unit_rows(own))
-    return result
+
+def _dense(labels: np.ndarray) -> tuple[int, np.ndarray]:
+    """(count, labels renumbered 0 to count - 1 in order of first appearance)."""
+    used = np.zeros(int(labels.max()) + 1, dtype=bool)
+    used[labels] = True
+    number = np.cumsum(used, dtype=np.int64) - 1
+    return int(number[-1]) + 1, number[labels]
+
+
+#: Bytes of arrays per face at the peak of `smoothing_groups` (3 edges a face, each with
+#: two nodes, a key, and the sort's packed copy; then the joins and the labels).
+BYTES_PER_FACE = 3 * (8 + 8 + 8 + 8) + 6 * 8
+
+
+def _edges_at(faces: np.ndarray, pid: np.ndarray, bent: np.ndarray,
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The edges of `faces` that touch a bent vertex: for each, the nodes (3 * place of
+    its face in `faces` + corner) at its lower and its higher position id, and a key
+    (lower id * ids + higher id) equal for equal edges."""
+    n_ids = np.int64(len(bent))
+    tri = pid.reshape(-1, 3)
+    if len(faces) < len(tri):  # on a scan, every face has a bent corner: no gather
+        tri = tri[faces]
+    node_type = np.int32 if 3 * len(faces) < 2**31 else np.int64
+    node = np.arange(0, 3 * len(faces), 3, dtype=node_type)
+    every_vertex_bent = bool(bent.all())
+    lo_nodes, hi_nodes, keys = [], [], []
+    for k in range(3):
+        a, b = tri[:, k], tri[:, (k + 1) % 3]
+        use = a != b
+        if not every_vertex_bent:
+            use &= bent[a] | bent[b]
+        if not use.all():
+            a, b, na = a[use], b[use], node[use]
+        else:
+            na = node
+        swap = a > b
+        lo_nodes.append(np.where(swap, na + node_type((k + 1) % 3), na + node_type(k)))
+        hi_nodes.append(np.where(swap, na + node_type(k), na + node_type((k + 1) % 3)))
+        low = np.minimum(a, b).astype(np.int64)
+        low *= n_ids
+        low += np.maximum(a, b)
+        keys.append(low)
+    return np.concatenate(lo_nodes), np.concatenate(hi_nodes), np.concatenate(keys)
+
+
+#: Faces on one edge compared with each other: all pairs up to this many (an edge of a
+#: 2-manifold has 2); on an edge with more, each face with the next MAX_EDGE_FACES - 1.
+MAX_EDGE_FACES = 8
+
+
+def _edge_pairs(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index pairs (i, j) of entries with equal keys: every pair on an edge of up to
+    `MAX_EDGE_FACES` faces, and a bounded window on bigger ones.
+
+    The sort is of plain integers, the key's low bits with the entry's index below them
+    (several times faster than an argsort); two keys that share those low bits are told
+    apart by comparing the whole keys of each pair.
+    """
+    n = len(key)
+    index_bits = max((n - 1).bit_length(), 1)
+    packed = key.astype(np.uint64)
+    with np.errstate(over="ignore"):
+        packed <<= np.uint64(index_bits)  # the key's top bits fall off
+    packed |= np.arange(n, dtype=np.uint64)
+    packed.sort()
+    top = packed >> np.uint64(index_bits)
+    packed &= np.uint64((1 << index_bits) - 1)
+    order = packed.view(np.int64)
+    firsts, seconds = [], []
+    for step in range(1, MAX_EDGE_FACES):
+        same = np.flatnonzero(top[step:] == top[:-step])
+        if not len(same):
+            break
+        a, b = order[same], order[same + step]
+        exact = key[a] == key[b]
+        firsts.append(a[exact])
+        seconds.append(b[exact])
+    if not firsts:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(firsts), np.concatenate(seconds)
+
+
+def _smooth_across(face_a: np.ndarray, face_b: np.ndarray, unit: np.ndarray,
+                   cos_limit: float) -> np.ndarray:
+    """True where the edge between faces a and b is smooth: their normals are within the
+    crease angle, or one has no area (it then takes its neighbours' normal)."""
+    na, nb = unit[face_a], unit[face_b]
+    dot = np.einsum("ij,ij->i", na, nb)
+    no_area = (np.einsum("ij,ij->i", na, na) == 0) | (np.einsum("ij,ij->i", nb, nb) == 0)
+    return (dot >= cos_limit - 1e-6) | no_area
+
+
+def connected_components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A label per node of the graph with `n` nodes and edges (a, b): the smallest node
+    of its component.
+
+    Each round, every root hooks onto the smallest root it has an edge to, then every
+    node jumps to its root. A component joined to another either hooks or is hooked
+    onto, so each round at least halves their number: O(log n) rounds of O(n + edges).
+    """
+    parent = np.arange(n, dtype=np.int64)
+    while len(a):
+        ra, rb = parent[a], parent[b]
+        differ = np.flatnonzero(ra != rb)
+        if not len(differ):
+            break
+        a, b, ra, rb = a[differ], b[differ], ra[differ], rb[differ]
+        np.minimum.at(parent, np.maximum(ra, rb), np.minimum(ra, rb))
+        while True:  # jump to the roots
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    return parent

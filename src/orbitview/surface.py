@@ -59,6 +59,22 @@ def _as_indices(numbers: np.ndarray) -> np.ndarray:
     return numbers.astype(np.uint32)
 
 
+def _first_of_each(weld: np.ndarray, group: np.ndarray, by_position: bool,
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(first entry of each distinct (weld, group) key, key number of every entry).
+
+    Groups (dense numbers) never span two positions, so when `weld` is the position id
+    the group alone is the key: no sort.
+    """
+    if not by_position:
+        key = weld.astype(np.int64) * (int(group.max()) + 1) + group
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        return first, inverse
+    first = np.empty(int(group.max()) + 1, dtype=np.int64)
+    first[group[::-1]] = np.arange(len(group) - 1, -1, -1)  # the last write wins
+    return first, group
+
+
 def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
                     face_colors: np.ndarray | None, first: np.ndarray | None = None,
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -97,13 +113,18 @@ def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
         representative[smooth_weld] = smooth_corners
     gpu_normals = normals.vertex[pid[representative]] if n_smooth else np.zeros((0, 3), "f4")
     if len(split):
-        columns = [weld[split].astype(np.uint32)[:, None], split_normals.view(np.uint32)]
-        if face_colors is not None:
-            columns.append(face_colors.view(np.uint32).reshape(-1)[split // 3][:, None])
-        key = np.ascontiguousarray(np.hstack(columns))
-        rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
-        _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+        if face_colors is not None:  # key: position (or vertex), normal and colour
+            columns = [weld[split].astype(np.uint32)[:, None], split_normals.view(np.uint32),
+                       face_colors.view(np.uint32).reshape(-1)[split // 3][:, None]]
+            key = np.ascontiguousarray(np.hstack(columns))
+            rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
+            _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+            new_normals = split_normals[first]
+        else:  # key: the smoothing group, which is at one position, and the vertex
+            first, inverse = _first_of_each(weld[split], normals.sharp_group,
+                                            weld is pid)
+            new_normals = normals.group_normals[normals.sharp_group[first]]
         indices[split] = n_smooth + inverse.ravel()
         representative = np.concatenate([representative, split[first]])
-        gpu_normals = np.concatenate([gpu_normals, split_normals[first]])
+        gpu_normals = np.concatenate([gpu_normals, new_normals])
     return representative, indices, gpu_normals
