@@ -1,9 +1,13 @@
 """orbitview's benchmarks: printed tables, side by side with baselines measured in the same run.
 
-    python benchmarks/make_meshes.py          # once: writes benchmarks/data/
-    python benchmarks/run.py                  # everything, medians of 5 runs
-    python benchmarks/run.py --runs 3 --only whole
+    python benchmarks/make_meshes.py [--huge]   # once: writes benchmarks/data/
+    python benchmarks/run.py                    # everything, medians of 5 runs
+    python benchmarks/run.py --runs 3 --only whole --sizes 1m --kinds scan,cad
     python benchmarks/run.py --peer-python /path/to/venv/bin/python   # f3d / pyrender there
+
+Every mesh kind that make_meshes.py writes is measured (smooth, scan, partial, cad; STL,
+PLY and OBJ; 1M and 4M triangles; the 16M scan and the 10M-point cloud when present),
+and the whole-run table says on each row whether orbitview wins or loses against f3d.
 
 Sections, in the order they run:
 - whole: `orbitview FILE --screenshot out.png --size 1280x720`, process start to file, with
@@ -182,40 +186,68 @@ def fmt(result: tuple[float, float] | None, baseline: tuple[float, float] | None
     return text
 
 
-def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
+def triangles_label(mesh: Path) -> str:
+    """'scan, 4m, STL' from scan_4m.stl."""
+    kind, _, size = mesh.stem.partition("_")
+    return f"{kind}, {size.upper()}, {mesh.suffix[1:].upper()}"
+
+
+def verdict(ours: tuple[float, float] | None, theirs: tuple[float, float] | None) -> str:
+    if ours is None or theirs is None:
+        return ""
+    time_ratio, memory_ratio = ours[0] / theirs[0], ours[1] / theirs[1]
+    lost = [what for what, ratio in (("time", time_ratio), ("memory", memory_ratio))
+            if ratio > 1.0]
+    return "wins" if not lost else "**loses** (" + ", ".join(lost) + ")"
+
+
+def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path,
+               small_peers_up_to: int = 1_000_000) -> None:
     out = str(tmp / "out.png")
     have_f3d = has_modules(peer, "f3d")
     have_pyrender = has_modules(peer, "pyrender", "trimesh")
-    header = ["mesh", "orbitview"]
+    header = ["mesh (kind, triangles, format)", "orbitview"]
     if have_f3d:
-        header.append("f3d (python module)")
+        header += ["f3d (python module)", "orbitview vs f3d"]
     if have_pyrender:
         header.append("pyrender")
     header.append("trimesh.load + moderngl")
     rows = []
     for mesh in meshes:
+        small = mesh_size(mesh) <= small_peers_up_to  # the slow peers only on small meshes
         commands = {"ours": [sys.executable, "-m", "orbitview", str(mesh), "--screenshot", out,
                              "--size", SIZE]}
         if have_f3d:
             commands["f3d"] = [peer, script(tmp, "shot_with_f3d.py", F3D), str(mesh), out]
-        if have_pyrender:
+        if have_pyrender and small:
             commands["pyrender"] = [peer, script(tmp, "shot_with_pyrender.py", PYRENDER_SHOT),
                                     str(mesh), out]
-        commands["naive"] = [sys.executable, script(tmp, "shot_naive.py", NAIVE), str(mesh), out]
+        if small:
+            commands["naive"] = [sys.executable, script(tmp, "shot_naive.py", NAIVE), str(mesh),
+                                 out]
         result = interleaved_runs(commands, runs)
-        row = [mesh.name, fmt(result["ours"], result.get("f3d"))]
+        row = [triangles_label(mesh), fmt(result["ours"], result.get("f3d"))]
         if have_f3d:
-            row[1] += " vs f3d"
-            row.append(fmt(result["f3d"]))
+            row += [fmt(result["f3d"]), verdict(result["ours"], result["f3d"])]
         if have_pyrender:
-            row.append(fmt(result["pyrender"]))
-        row.append(fmt(result["naive"]))
+            row.append(fmt(result["pyrender"]) if "pyrender" in result else "(not run)")
+        row.append(fmt(result["naive"]) if "naive" in result else "(not run)")
         rows.append(row)
+        print(" | ".join(row), file=sys.stderr)  # progress: one mesh at a time
     print_table(f"Whole runs: process start to {SIZE} PNG, median of {runs}, the programs "
-                "taking turns", header, rows)
+                "taking turns (pyrender and the naive path only up to "
+                f"{small_peers_up_to:,} triangles)", header, rows)
+
+
+def mesh_size(mesh: Path) -> int:
+    """Triangles (or points) the file name promises: scan_4m.stl -> 4,000,000."""
+    size = mesh.stem.partition("_")[2]
+    return int(float(size[:-1]) * {"k": 1e3, "m": 1e6}[size[-1]]) if size[-1:] in "km" else 0
 
 
 def phases(mesh: Path) -> None:
+    """Where one whole run's time goes, in one process: import, read, weld, normals, GPU
+    arrays, EGL context, upload, draw, PNG."""
     timings = []
     start = time.perf_counter()
 
@@ -226,15 +258,21 @@ def phases(mesh: Path) -> None:
         start = now
 
     import orbitview.headless as headless
-    from orbitview import loader, objfast, stl
+    from orbitview import files, loader, objfast, stl, surface
     mark("import orbitview.headless")
-    reading = _timing(stl, "read_binary") if mesh.suffix == ".stl" else \
-        _timing(objfast, "read_simple")
+    steps = {"read the file": [_timing(stl, "read_binary"), _timing(objfast, "read_simple"),
+                               _timing(files, "read_file")],
+             "weld (one id per position)": [_timing(surface, "weld")],
+             "crease normals": [_timing(surface, "crease_normals")],
+             "GPU vertices (sharing)": [_timing(surface, "_share_vertices")]}
+    loader.read_file = files.read_file  # the loader imported its own name
     model = loader.load(mesh)
-    read_s = reading.pop()
-    timings.append(["read the file", f"{read_s * 1000:.0f} ms"])
-    timings.append(["prepare (weld, normals, GPU arrays)",
-                    f"{(time.perf_counter() - start - read_s) * 1000:.0f} ms"])
+    total = time.perf_counter() - start
+    for label, durations in steps.items():
+        spent = sum(sum(d) for d in durations)
+        timings.append([label, f"{spent * 1000:.0f} ms"])
+        total -= spent
+    timings.append(["the rest of the load (centring, checks, scene)", f"{total * 1000:.0f} ms"])
     start = time.perf_counter()
     ctx = headless.create_context()
     mark("EGL context")
@@ -246,7 +284,8 @@ def phases(mesh: Path) -> None:
     mark("first frame + read-back")
     headless.save_png(image, Path(tempfile.gettempdir()) / "orbitview-phases.png")
     mark("PNG")
-    print_table(f"Phases for {mesh.name} (one process)", ["phase", "time"], timings)
+    print_table(f"Phases for {triangles_label(mesh)} (one process)", ["phase", "time"],
+                timings)
 
 
 def _timing(module: object, name: str) -> list[float]:
@@ -372,10 +411,17 @@ def main() -> None:
                         action="append")
     parser.add_argument("--peer-python", default=sys.executable,
                         help="a Python with f3d / pyrender installed (optional)")
+    parser.add_argument("--sizes", default="1m,4m,16m,10m",
+                        help="sizes to measure (default: all that make_meshes.py wrote)")
+    parser.add_argument("--kinds", default="smooth,scan,partial,cad,cloud")
+    parser.add_argument("--formats", default="stl,ply,obj")
+    parser.add_argument("--phases-of", action="append", default=[],
+                        help="file names for the phase table (default: one of each kind)")
     args = parser.parse_args()
     sections = set(args.only or ("phases", "whole", "many", "window"))
-    meshes = [p for p in (DATA / "torus_1m.stl", DATA / "torus_1m.obj", DATA / "torus_4m.stl")
-              if p.exists()]
+    meshes = [DATA / f"{kind}_{size}.{ext}" for size in args.sizes.split(",")
+              for kind in args.kinds.split(",") for ext in args.formats.split(",")]
+    meshes = [m for m in meshes if m.exists()]
     if not meshes:
         sys.exit("no benchmark meshes: run python benchmarks/make_meshes.py first")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -385,7 +431,8 @@ def main() -> None:
         if "whole" in sections:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
         if "window" in sections:
-            window_frames([m for m in meshes if m.suffix == ".stl"], tmp)
+            window_frames([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
+                          tmp)
         if "many" in sections:
             # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
             for name in ("bunny.ply", "fandisk.obj"):
@@ -393,7 +440,9 @@ def main() -> None:
         # Last: it loads the meshes into this process, and a child forked after that would
         # report this process's peak memory as its own (Linux keeps ru_maxrss across exec).
         if "phases" in sections:
-            for mesh in meshes:
+            chosen = [DATA / name for name in args.phases_of] or [
+                m for m in meshes if m.suffix == ".stl" and "4m" in m.stem]
+            for mesh in chosen:
                 phases(mesh)
 
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from orbitview.chunks import THREADS, each_chunk
+from orbitview.chunks import THREADS, chunks, each_chunk
 from orbitview.weld import position_ids
 
 #: Edges sharper than this (degrees between face normals) stay sharp.
@@ -160,7 +160,7 @@ def crease_normals(
 
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
-    corner_pids = [pid[k::3].astype(np.intp) for k in range(3)]  # one face-sized column each
+    corner_pids = [np.ascontiguousarray(pid[k::3]) for k in range(3)]  # a column a corner
     sums = np.zeros((3, n_ids))
 
     def sum_axis(axis: int) -> None:
@@ -208,32 +208,52 @@ def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
     from each other by crossing edges whose two faces are within `crease_deg`; its normal
     is the area-weighted sum of its faces. Cost: one sort of the edges, O(F log F), and at
     most `BYTES_PER_FACE` bytes of arrays per face.
+
+    The graph's nodes are the corners of the faces that have a bent corner, numbered
+    3 * (the face's place among them) + (the corner's place in the face).
     """
-    corners = np.flatnonzero(bent[pid])
+    bent_corner = bent[pid]
+    corners = _flatnonzero_small(bent_corner)
     if not len(corners):
         return corners, corners, np.zeros((0, 3), np.float32)
-    face = corners // 3
-    starts = np.flatnonzero(np.r_[True, face[1:] != face[:-1]])
-    faces = face[starts]  # every face with a bent corner, increasing
-    del face, starts
-    lo_node, hi_node, key = _edges_at(faces, pid, bent)
+    has_bent = bent_corner.reshape(-1, 3).any(axis=1)
+    del bent_corner
+    tri, faces = pid.reshape(-1, 3), None
+    if not has_bent.all():  # a CAD part: only the faces along its edges
+        faces = np.flatnonzero(has_bent)
+        tri = tri[faces]
+    n_nodes = 3 * len(tri)
+    lo_node, hi_node, key = _edges_at(tri, bent)
     first, second = _edge_pairs(key)
-    del key
-    joined = _smooth_across(faces[lo_node[first] // 3], faces[lo_node[second] // 3], unit,
+    del key, tri
+    face_unit = unit if faces is None else unit[faces]
+    joined = _smooth_across(lo_node[first] // 3, lo_node[second] // 3, face_unit,
                             np.cos(np.radians(crease_deg)))
     first, second = first[joined], second[joined]
-    group = connected_components(3 * len(faces), np.concatenate([lo_node[first],
-                                                                 hi_node[first]]),
-                                 np.concatenate([lo_node[second], hi_node[second]]))
+    del joined, face_unit
+    a = np.concatenate([lo_node[first], hi_node[first]])
+    b = np.concatenate([lo_node[second], hi_node[second]])
     del lo_node, hi_node, first, second
-    # Nodes are 3 * (place of the face in `faces`) + corner: in corner order, as `corners`.
-    if len(corners) < len(group):  # (on a scan every corner is a node: nothing to pick)
-        group = group[np.searchsorted(faces, corners // 3) * 3 + corners % 3]
+    root = connected_components(n_nodes, a, b)
+    del a, b
+    if faces is None:
+        group = root[corners] if len(corners) < n_nodes else root
+        face = corners // 3
+    else:
+        place = np.cumsum(has_bent, dtype=root.dtype) - 1  # a face's place among them
+        face = corners // 3
+        group = root[place[face] * 3 + (corners % 3).astype(root.dtype)]
+        del place
+    del root
     groups, group = _dense(group)
-    face = corners // 3
     sums = np.zeros((3, groups))
-    for axis in range(3):
+
+    def sum_axis(axis: int) -> None:
         sums[axis] = np.bincount(group, weighted[face, axis], groups)
+
+    with ThreadPoolExecutor(THREADS) as pool:
+        list(pool.map(sum_axis, range(3)))
+    del face
     normals = _unit_columns(sums)
     zero = np.flatnonzero(~(np.einsum("ij,ij->j", sums, sums) > 0))
     if len(zero):  # only faces without area: the first corner's own face, or +z
@@ -243,49 +263,69 @@ def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
     return corners, group, normals
 
 
+def _flatnonzero_small(mask: np.ndarray) -> np.ndarray:
+    """np.flatnonzero as int32 where the indices fit (half the memory), a chunk at a time."""
+    if len(mask) >= 2**31:
+        return np.flatnonzero(mask)
+    parts = [np.flatnonzero(mask[part]).astype(np.int32) + np.int32(part.start)
+             for part in chunks(len(mask), 1 << 22)]
+    return np.concatenate(parts) if parts else np.zeros(0, np.int32)
+
+
 def _dense(labels: np.ndarray) -> tuple[int, np.ndarray]:
-    """(count, labels renumbered 0 to count - 1 in order of first appearance)."""
+    """(count, labels renumbered 0 to count - 1, in the order of the old labels)."""
     used = np.zeros(int(labels.max()) + 1, dtype=bool)
     used[labels] = True
-    number = np.cumsum(used, dtype=np.int64) - 1
+    number = np.cumsum(used, dtype=labels.dtype)
+    number -= 1
     return int(number[-1]) + 1, number[labels]
 
 
-#: Bytes of arrays per face at the peak of `smoothing_groups` (3 edges a face, each with
-#: two nodes, a key, and the sort's packed copy; then the joins and the labels).
-BYTES_PER_FACE = 3 * (8 + 8 + 8 + 8) + 6 * 8
+#: Bytes of arrays per face at the peak of `smoothing_groups`: 3 edges a face, each with
+#: two 4-byte nodes, an 8-byte key and the sort's 8-byte packed copy; then 6 joins a face
+#: of two 4-byte nodes, the 4-byte labels of 3 nodes, and 8-byte corner indices.
+BYTES_PER_FACE = 3 * (4 + 4 + 8 + 8) + 6 * (4 + 4) + 3 * (4 + 8)
 
 
-def _edges_at(faces: np.ndarray, pid: np.ndarray, bent: np.ndarray,
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The edges of `faces` that touch a bent vertex: for each, the nodes (3 * place of
-    its face in `faces` + corner) at its lower and its higher position id, and a key
-    (lower id * ids + higher id) equal for equal edges."""
+def _edges_at(tri: np.ndarray, bent: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The edges of the triangles `tri` (position ids) that touch a bent vertex: for
+    each, the nodes (3 * triangle + corner) at its lower and its higher position id, and
+    a key (lower id * ids + higher id) equal for equal edges."""
     n_ids = np.int64(len(bent))
-    tri = pid.reshape(-1, 3)
-    if len(faces) < len(tri):  # on a scan, every face has a bent corner: no gather
-        tri = tri[faces]
-    node_type = np.int32 if 3 * len(faces) < 2**31 else np.int64
-    node = np.arange(0, 3 * len(faces), 3, dtype=node_type)
+    node_type = np.int32 if 3 * len(tri) < 2**31 else np.int64
     every_vertex_bent = bool(bent.all())
-    lo_nodes, hi_nodes, keys = [], [], []
+    uses = []
     for k in range(3):
         a, b = tri[:, k], tri[:, (k + 1) % 3]
         use = a != b
         if not every_vertex_bent:
             use &= bent[a] | bent[b]
-        if not use.all():
+        uses.append(None if use.all() else use)
+    counts = [len(tri) if use is None else int(np.count_nonzero(use)) for use in uses]
+    total = sum(counts)
+    lo_node = np.empty(total, node_type)
+    hi_node = np.empty(total, node_type)
+    key = np.empty(total, np.int64)
+    node = np.arange(0, 3 * len(tri), 3, dtype=node_type)
+
+    def fill(k: int, start: int) -> None:
+        use, part = uses[k], slice(start, start + counts[k])
+        a, b = tri[:, k], tri[:, (k + 1) % 3]
+        na = node
+        if use is not None:
             a, b, na = a[use], b[use], node[use]
-        else:
-            na = node
         swap = a > b
-        lo_nodes.append(np.where(swap, na + node_type((k + 1) % 3), na + node_type(k)))
-        hi_nodes.append(np.where(swap, na + node_type(k), na + node_type((k + 1) % 3)))
-        low = np.minimum(a, b).astype(np.int64)
-        low *= n_ids
-        low += np.maximum(a, b)
-        keys.append(low)
-    return np.concatenate(lo_nodes), np.concatenate(hi_nodes), np.concatenate(keys)
+        k0, k1 = node_type(k), node_type((k + 1) % 3)
+        np.add(na, np.where(swap, k1, k0), out=lo_node[part])
+        np.add(na, np.where(swap, k0, k1), out=hi_node[part])
+        np.minimum(a, b, out=key[part], casting="unsafe")
+        key[part] *= n_ids
+        key[part] += np.maximum(a, b)
+
+    starts = np.cumsum([0, *counts[:2]])
+    with ThreadPoolExecutor(THREADS) as pool:
+        list(pool.map(fill, range(3), starts))
+    return lo_node, hi_node, key
 
 
 #: Faces on one edge compared with each other: all pairs up to this many (an edge of a
@@ -295,33 +335,48 @@ MAX_EDGE_FACES = 8
 
 def _edge_pairs(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs (i, j) of entries with equal keys: every pair on an edge of up to
-    `MAX_EDGE_FACES` faces, and a bounded window on bigger ones.
+    `MAX_EDGE_FACES` faces, and a bounded window on bigger ones. Uses up `key`.
 
-    The sort is of plain integers, the key's low bits with the entry's index below them
-    (several times faster than an argsort); two keys that share those low bits are told
-    apart by comparing the whole keys of each pair.
+    The sort is of plain integers, in place: the key's low bits with the entry's index
+    below them (several times faster than an argsort). The key's top bits, which fall
+    off, are kept aside (in as few bytes as they need) to tell apart two keys that share
+    the low bits. Pairs are found a chunk at a time: no temporaries of the full size.
     """
     n = len(key)
     index_bits = max((n - 1).bit_length(), 1)
-    packed = key.astype(np.uint64)
-    with np.errstate(over="ignore"):
-        packed <<= np.uint64(index_bits)  # the key's top bits fall off
-    packed |= np.arange(n, dtype=np.uint64)
+    index_type = np.int32 if n < 2**31 else np.int64
+    packed = key.view(np.uint64)
+    top_bits = int(key.max(initial=0)).bit_length() - (64 - index_bits)
+    high = None
+    if top_bits > 0:
+        high_type = np.uint8 if top_bits <= 8 else np.uint16 if top_bits <= 16 else np.uint32
+        high = (packed >> np.uint64(64 - index_bits)).astype(high_type)
+    for part in chunks(n, 1 << 20):
+        packed[part] <<= np.uint64(index_bits)
+        packed[part] |= np.arange(part.start, part.stop, dtype=np.uint64)
     packed.sort()
-    top = packed >> np.uint64(index_bits)
-    packed &= np.uint64((1 << index_bits) - 1)
-    order = packed.view(np.int64)
+    index_mask, low_limit = np.uint64((1 << index_bits) - 1), np.uint64(1 << index_bits)
     firsts, seconds = [], []
     for step in range(1, MAX_EDGE_FACES):
-        same = np.flatnonzero(top[step:] == top[:-step])
-        if not len(same):
+        found = 0
+        for part in chunks(n - step, 1 << 20):
+            here = packed[part.start:part.stop]
+            there = packed[part.start + step:part.stop + step]
+            same = np.flatnonzero((here ^ there) < low_limit)
+            if not len(same):
+                continue
+            a = (here[same] & index_mask).astype(index_type)
+            b = (there[same] & index_mask).astype(index_type)
+            if high is not None:
+                exact = high[a] == high[b]
+                a, b = a[exact], b[exact]
+            firsts.append(a)
+            seconds.append(b)
+            found += len(same)
+        if not found:
             break
-        a, b = order[same], order[same + step]
-        exact = key[a] == key[b]
-        firsts.append(a[exact])
-        seconds.append(b[exact])
     if not firsts:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.zeros(0, index_type), np.zeros(0, index_type)
     return np.concatenate(firsts), np.concatenate(seconds)
 
 
@@ -343,7 +398,7 @@ def connected_components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     node jumps to its root. A component joined to another either hooks or is hooked
     onto, so each round at least halves their number: O(log n) rounds of O(n + edges).
     """
-    parent = np.arange(n, dtype=np.int64)
+    parent = np.arange(n, dtype=a.dtype if n < 2**31 else np.int64)
     while len(a):
         ra, rb = parent[a], parent[b]
         differ = np.flatnonzero(ra != rb)
