@@ -8,8 +8,8 @@ import trimesh
 
 from imagecompare import difference_fraction
 from orbitview.camera import Camera
-from orbitview.loader import TRIANGLES, load
-from orbitview.lod import needs_lod, reduce_model
+from orbitview.loader import POINTS, TRIANGLES, Model, Primitive, load
+from orbitview.lod import needs_lod, reduce_model, unique_triangles
 
 
 @pytest.fixture(scope="module")
@@ -44,3 +44,69 @@ def test_reduced_copy_renders_like_the_full_model(fresh, big_sphere):
     finally:
         fresh.renderer.reduced_detail = False
     assert difference_fraction(reduced, full) < 0.02
+
+
+def _subdivided_cube(times: int) -> trimesh.Trimesh:
+    box = trimesh.creation.box()
+    vertices, faces = box.vertices, box.faces
+    for _ in range(times):
+        vertices, faces = trimesh.remesh.subdivide(vertices, faces)
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def test_reduced_copy_keeps_the_crease_angle():
+    cube = load(_subdivided_cube(7))  # 196,608 triangles
+
+    def corners_along_an_axis(crease_deg: float) -> float:
+        (prim,) = reduce_model(cube, target=5_000, crease_deg=crease_deg).primitives
+        normals = prim.normals[prim.indices.astype(np.int64)]
+        return float(np.mean(np.abs(normals).max(axis=1) > np.cos(np.radians(3))))
+
+    # Smoothing across the cube's edges (or bevelling them by merging vertices of two
+    # faces) gives normals 45 degrees (edges) or 55 (corners) off the axes.
+    assert corners_along_an_axis(35.0) == 1.0
+    assert corners_along_an_axis(180.0) < 0.9
+
+
+def test_textured_meshes_are_reduced_and_keep_their_texture():
+    sphere = trimesh.creation.icosphere(subdivisions=7)
+    direction = sphere.vertices / np.linalg.norm(sphere.vertices, axis=1, keepdims=True)
+    uvs = np.column_stack([np.arctan2(direction[:, 1], direction[:, 0]) / (2 * np.pi) + 0.5,
+                           np.arccos(np.clip(direction[:, 2], -1, 1)) / np.pi])
+    texture = np.zeros((2, 2, 4), np.uint8)
+    prim = Primitive(TRIANGLES, sphere.vertices.astype(np.float32),
+                     sphere.faces.astype(np.uint32).ravel(),
+                     normals=direction.astype(np.float32), uvs=uvs.astype(np.float32),
+                     texture=texture)
+    model = Model([prim], np.array([[-1.0] * 3, [1.0] * 3]))
+    assert needs_lod(model)
+    (reduced,) = reduce_model(model, target=20_000).primitives
+    assert reduced.element_count < 60_000
+    assert reduced.texture is texture and reduced.uvs is not None
+    assert len(reduced.uvs) == len(reduced.positions)
+    # Each reduced vertex's UV is near the UV of its direction (no averaging across seams).
+    d = reduced.positions / np.linalg.norm(reduced.positions, axis=1, keepdims=True)
+    u = np.arctan2(d[:, 1], d[:, 0]) / (2 * np.pi) + 0.5
+    assert np.median(np.abs(reduced.uvs[:, 0] - u)) < 0.01
+
+
+def test_point_clouds_are_thinned_with_their_colours():
+    rng = np.random.default_rng(0)
+    points = rng.normal(size=(2_000_000, 3)).astype(np.float32)
+    points /= np.linalg.norm(points, axis=1, keepdims=True)
+    colors = np.zeros((len(points), 4), np.uint8)
+    colors[:, 0] = 200
+    colors[:, 3] = 255
+    model = Model([Primitive(POINTS, points, colors=colors)], np.array([[-1.0] * 3, [1.0] * 3]))
+    assert needs_lod(model)
+    (thin,) = reduce_model(model).primitives
+    assert thin.mode == POINTS
+    assert 100_000 < thin.element_count < 500_000
+    assert (thin.colors[:, 0] == 200).all() and (thin.colors[:, 1] == 0).all()
+
+
+def test_duplicate_triangles_are_found_past_two_million_cells():
+    # The old packing (a * n + b) * n + c overflowed int64 for n past about 2 million.
+    n = 3_000_000
+    faces = np.array([[n, n + 1, n + 2], [n + 2, n, n + 1], [1, 2, 3], [n + 2, n + 1, 5]])
+    np.testing.assert_array_equal(unique_triangles(faces), [0, 2, 3])

@@ -151,7 +151,7 @@ class Viewer(ViewerCommands):
             return
 
         def build() -> Model:
-            reduced = reduce_model(model)
+            reduced = reduce_model(model, crease_deg=self.crease_deg)
             find_solids(reduced)
             return reduced
 
