@@ -236,12 +236,12 @@ def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
     del lo_node, hi_node, first, second
     root = connected_components(n_nodes, a, b)
     del a, b
+    every_corner = len(corners) == 3 * len(weighted)
+    face = None if every_corner else corners // 3
     if faces is None:
-        group = root[corners] if len(corners) < n_nodes else root
-        face = corners // 3
+        group = root if every_corner else root[corners]
     else:
         place = np.cumsum(has_bent, dtype=root.dtype) - 1  # a face's place among them
-        face = corners // 3
         group = root[place[face] * 3 + (corners % 3).astype(root.dtype)]
         del place
     del root
@@ -249,11 +249,11 @@ def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
     sums = np.zeros((3, groups))
 
     def sum_axis(axis: int) -> None:
-        sums[axis] = np.bincount(group, weighted[face, axis], groups)
+        weights = np.repeat(weighted[:, axis], 3) if face is None else weighted[face, axis]
+        sums[axis] = np.bincount(group, weights, groups)
 
     with ThreadPoolExecutor(THREADS) as pool:
         list(pool.map(sum_axis, range(3)))
-    del face
     normals = _unit_columns(sums)
     zero = np.flatnonzero(~(np.einsum("ij,ij->j", sums, sums) > 0))
     if len(zero):  # only faces without area: the first corner's own face, or +z
