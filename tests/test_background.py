@@ -112,3 +112,35 @@ def test_a_bad_file_dropped_while_the_first_still_loads_falls_back_to_it(tmp_pat
     assert shown == ["teapot.stl"] and not files.nothing_loaded and files.index == 0
     assert "bad.stl" in capsys.readouterr().err
     work.shutdown()
+
+
+@pytest.mark.egl
+def test_a_big_file_shows_first_with_smooth_normals_then_refines_in_place(egl_viewer):
+    import numpy as np
+
+    viewer = egl_viewer(files=(), background=True)
+    viewer.file_list.preview_bytes = 0  # every file counts as big here
+    viewer.open_files([DATA / "fandisk.obj"])
+    deadline = time.monotonic() + 60
+    while viewer.model is None and time.monotonic() < deadline:
+        viewer.work.collect()
+        time.sleep(0.01)
+    quick = viewer.model
+    assert quick is not None and quick.pending_crease_deg == 35.0
+    quick_vertices = sum(len(p.positions) for p in quick.primitives)
+    camera = viewer.manipulator.camera
+    viewer.render_frame()
+    first = viewer.image().astype(int)
+
+    wait_collect(viewer.work)
+    viewer.advance(0.0)
+    assert viewer.model is quick and quick.pending_crease_deg is None
+    assert sum(len(p.positions) for p in quick.primitives) > quick_vertices  # split
+    assert viewer.manipulator.camera == camera  # no jump of the camera
+    viewer.render_frame()
+    refined = viewer.image().astype(int)
+    assert np.abs(refined - first).max() > 40  # the sharp edges now show
+
+    direct = egl_viewer(files=(DATA / "fandisk.obj",), background=False)
+    direct.render_frame()
+    assert np.abs(direct.image().astype(int) - refined).mean() < 0.5  # the same picture

@@ -8,12 +8,26 @@ when stepped to again.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from typing import Any
 
 from orbitview.background import BackgroundWork
 from orbitview.errors import OrbitviewError, print_error, warn
 from orbitview.loader import Model, load
+from orbitview.normals import SMOOTH_DEG
+
+#: Files bigger than this are shown first with smooth vertex normals, then refined with
+#: crease normals in the background (on a scan, crease normals take most of the load).
+PREVIEW_BYTES = 32 << 20
+
+
+def file_size(source: Any) -> int:
+    """Bytes of a file path (0 for anything else, or a file that cannot be read)."""
+    try:
+        return os.stat(source).st_size if isinstance(source, (str, os.PathLike)) else 0
+    except OSError:
+        return 0
 
 
 def report(source: Any, error: BaseException) -> None:
@@ -27,8 +41,10 @@ class FileList:
     """`files`, the one shown (`index`), and which is loading (`loading`)."""
 
     def __init__(self, crease_deg: float, on_loaded: Callable[[Model, Any], None],
-                 work: BackgroundWork | None = None) -> None:
+                 work: BackgroundWork | None = None, preview_bytes: int = PREVIEW_BYTES,
+                 ) -> None:
         self.crease_deg = crease_deg
+        self.preview_bytes = preview_bytes
         self.on_loaded = on_loaded
         self.work = work
         self.files: list[Any] = []
@@ -66,6 +82,17 @@ class FileList:
         return self._attempt((self.index + direction) % len(self.files), direction,
                              stop=lambda i: self.files[i % len(self.files)] is current)
 
+    def _load(self, source: Any) -> Model:
+        """The model of `source`; a big file in the background comes first with smooth
+        normals, its crease normals marked as still to do (`Model.pending_crease_deg`)."""
+        quick = self.work is not None and self.crease_deg < SMOOTH_DEG and \
+            file_size(source) > self.preview_bytes
+        if not quick:
+            return load(source, crease_deg=self.crease_deg)
+        model = load(source, crease_deg=SMOOTH_DEG)
+        model.pending_crease_deg = self.crease_deg
+        return model
+
     def _position(self, source: Any) -> int | None:
         """Where `source` is in the list (by identity: meshes need not compare)."""
         return next((i for i, item in enumerate(self.files) if item is source), None)
@@ -101,7 +128,7 @@ class FileList:
             outcome.append(self._attempt(position + direction, direction, stop))
 
         self.loading = source
-        job = lambda: load(source, crease_deg=self.crease_deg)  # noqa: E731
+        job = lambda: self._load(source)  # noqa: E731
         if self.work is None:
             try:
                 model = job()

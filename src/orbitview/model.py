@@ -50,6 +50,9 @@ class Model:
     offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world centre
     name: str = "model"
     warnings: list[str] = field(default_factory=list)
+    #: Set on a quick first version (smooth vertex normals) of a big file shown in the
+    #: window: the crease angle still to apply, in the background (surface.with_crease).
+    pending_crease_deg: float | None = None
 
     @property
     def centre(self) -> np.ndarray:

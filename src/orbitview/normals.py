@@ -31,6 +31,8 @@ from orbitview.weld import position_ids
 
 #: Edges sharper than this (degrees between face normals) stay sharp.
 DEFAULT_CREASE_DEG = 35.0
+#: A crease angle that keeps no edge sharp: smooth vertex normals, the cheap path.
+SMOOTH_DEG = 180.0
 
 #: A normal's three coordinates as one record, for fast gathers (`np.take`).
 _XYZ = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4")])

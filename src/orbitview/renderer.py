@@ -188,6 +188,14 @@ class Renderer:
             self._sphere = (glm.vec3(*model.centre), model.radius)
             self._gpu = [self._upload(p) for p in model.primitives if len(p.positions)]
 
+    def refresh_model(self) -> None:
+        """Upload the current model's primitives again (their normals were refined),
+        keeping the reduced copy and everything else."""
+        for gpu in self._gpu:
+            gpu.release()
+        self._gpu = [] if self.model is None else [
+            self._upload(p) for p in self.model.primitives if len(p.positions)]
+
     def set_reduced_model(self, reduced: Model | None) -> None:
         """Upload a simplified copy of the current model (see lod.py) for moving frames."""
         for gpu in self._gpu_reduced:

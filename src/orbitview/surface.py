@@ -52,6 +52,19 @@ def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
     )
 
 
+def with_crease(primitive: Primitive, crease_deg: float) -> Primitive:
+    """The triangles primitive again with crease normals: same positions and bounds, so
+    a picture drawn with it replaces the quick one without the camera moving."""
+    if primitive.mode != TRIANGLES or primitive.indices is None:
+        return primitive
+    part = {"uvs": primitive.uvs, "vertex_colors": primitive.colors,
+            "texture": primitive.texture, "base_color": primitive.base_color}
+    faces = primitive.indices.reshape(-1, 3).astype(np.int64)
+    refined = surface(primitive.positions + np.float32(0.0), faces, part, crease_deg)
+    refined.solid = primitive.solid
+    return refined
+
+
 def _as_indices(numbers: np.ndarray) -> np.ndarray:
     """An index buffer (uint32) of non-negative `numbers`, without a copy when int32."""
     if numbers.dtype == np.int32:

@@ -41,6 +41,7 @@ from orbitview.manipulator import (
 )
 from orbitview.normals import DEFAULT_CREASE_DEG
 from orbitview.renderer import Renderer, RenderStyle
+from orbitview.surface import with_crease
 from orbitview.target import OffscreenTarget
 from orbitview.views import resolve_up, standard_orientation, start_camera, up_rotation
 
@@ -143,7 +144,27 @@ class Viewer(ViewerCommands):
         self.dirty = True
         self.log(f"model {model.triangle_count}")
         self._build_reduced_detail(model)
+        self._refine_normals(model)
         self._look_for_solids(model)
+
+    def _refine_normals(self, model: Model) -> None:
+        """A quick first version of a big file gets its crease normals in the background;
+        the refined picture replaces it in place (same bounds: the camera stays)."""
+        crease = model.pending_crease_deg
+        if crease is None:
+            return
+
+        def ready(primitives: list) -> None:
+            for new, old in zip(primitives, model.primitives):
+                new.solid = old.solid if new.solid is None else new.solid
+            model.primitives = primitives
+            model.pending_crease_deg = None
+            self.renderer.refresh_model()
+            self.dirty = True
+            self.log("crease-normals")
+
+        self._refine(model, lambda: [with_crease(p, crease) for p in model.primitives],
+                     ready, "the model keeps smooth normals")
 
     def _build_reduced_detail(self, model: Model) -> None:
         """Big models get a simplified copy for moving frames, built in the background."""
@@ -164,11 +185,18 @@ class Viewer(ViewerCommands):
     def _look_for_solids(self, model: Model) -> None:
         """Closed meshes are drawn without their hidden back faces once this check, slow
         for big meshes, is done; the frames before it are the same pixels, only slower."""
-        def found(_: None) -> None:
-            solids = sum(p.solid in (OUTWARD, INWARD) for p in model.primitives)
+        def look() -> list:
+            shown = Model(list(model.primitives), model.bounds)  # as they are now
+            find_solids(shown)
+            return [p.solid for p in shown.primitives]
+
+        def found(flags: list) -> None:
+            for primitive, solid in zip(model.primitives, flags):
+                primitive.solid = solid  # (refined normals have the same geometry)
+            solids = sum(solid in (OUTWARD, INWARD) for solid in flags)
             self.log(f"solids {solids}")
 
-        self._refine(model, lambda: find_solids(model), found, "back faces stay drawn")
+        self._refine(model, look, found, "back faces stay drawn")
 
     def _refine(self, model: Model, work: Callable[[], Any], ready: Callable[[Any], None],
                 fallback: str) -> None:
