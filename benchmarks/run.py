@@ -257,9 +257,12 @@ def phases(mesh: Path) -> None:
         timings.append([label, f"{(now - start) * 1000:.0f} ms"])
         start = now
 
-    import orbitview.headless as headless
-    from orbitview import files, loader, objfast, stl, surface
-    mark("import orbitview.headless")
+    import orbitview.gl.offscreen as headless
+    from orbitview.gl.context import create_context
+    from orbitview.io import files, loader, objfast, stl
+    from orbitview.io.image import save_png
+    from orbitview.mesh import surface
+    mark("import orbitview.gl.offscreen")
     steps = {"read the file": [_timing(stl, "read_binary"), _timing(objfast, "read_simple"),
                                _timing(files, "read_file")],
              "weld (one id per position)": [_timing(surface, "weld")],
@@ -274,7 +277,7 @@ def phases(mesh: Path) -> None:
         total -= spent
     timings.append(["the rest of the load (centring, checks, scene)", f"{total * 1000:.0f} ms"])
     start = time.perf_counter()
-    ctx = headless.create_context()
+    ctx = create_context()
     mark("EGL context")
     offscreen = headless.OffscreenRenderer((1280, 720), ctx=ctx)
     offscreen.set_model(model)
@@ -282,7 +285,7 @@ def phases(mesh: Path) -> None:
     mark("upload")
     image = offscreen.render()
     mark("first frame + read-back")
-    headless.save_png(image, Path(tempfile.gettempdir()) / "orbitview-phases.png")
+    save_png(image, Path(tempfile.gettempdir()) / "orbitview-phases.png")
     mark("PNG")
     print_table(f"Phases for {triangles_label(mesh)} (one process)", ["phase", "time"],
                 timings)
@@ -404,10 +407,80 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
             f"{rest_render[-1] * 1000:.0f} ms" if rest_render else "n/a"]
 
 
+def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
+    """Seconds from starting `orbitview FILE` in a window to the first picture of the
+    model, and to its refined picture (crease normals), beside f3d writing the PNG."""
+    import shutil
+
+    if not shutil.which("Xvfb"):
+        print("\n(first pictures: skipped, needs Xvfb)")
+        return
+    display = ":78"
+    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "1600x1000x24"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    env = {**os.environ, "DISPLAY": display}
+    have_f3d = has_modules(peer, "f3d")
+    rows = []
+    try:
+        time.sleep(1.0)
+        for mesh in meshes:
+            firsts, refined, theirs = [], [], []
+            for _ in range(runs):
+                first, done = _first_picture(mesh, env, tmp)
+                firsts.append(first)
+                refined.append(done)
+                if have_f3d:
+                    theirs.append(timed_run([peer, script(tmp, "shot_with_f3d.py", F3D),
+                                             str(mesh), str(tmp / "f3d.png")])[0])
+            first, done = statistics.median(firsts), statistics.median(refined)
+            row = [triangles_label(mesh), f"{first:.2f} s", f"{done:.2f} s"]
+            if theirs:
+                f3d = statistics.median(theirs)
+                ratio = first / f3d
+                row += [f"{f3d:.2f} s", f"{ratio:.2f}x" + ("" if ratio <= 1.2 else " (**loses**)")]
+            rows.append(row)
+            print(" | ".join(row), file=sys.stderr)
+    finally:
+        xvfb.terminate()
+    print_table(f"Window: process start to the first picture of the model, median of {runs}",
+                ["mesh", "first picture", "refined (crease normals, reduced detail)",
+                 "f3d: process start to PNG", "first picture vs f3d (target <= 1.2x)"], rows)
+
+
+def _first_picture(mesh: Path, env: dict, tmp: Path) -> tuple[float, float]:
+    """(first picture, all background work done), in seconds from the start."""
+    log = tmp / f"{mesh.stem}.first"
+    log.unlink(missing_ok=True)
+    start = time.monotonic()
+    app = subprocess.Popen([sys.executable, "-m", "orbitview", str(mesh), "--size", "1280x720"],
+                           env={**env, "ORBITVIEW_FRAME_LOG": str(log)},
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = done = float("nan")
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            rows = [line.split() for line in log.read_text().splitlines()] \
+                if log.exists() else []
+            names = [r[1] for r in rows]
+            if "model" in names and first != first:
+                after = names.index("model")
+                frame = next((r for r in rows[after:] if r[1] in ("rest", "moving")), None)
+                if frame is not None:
+                    first = float(frame[0]) - start
+            if first == first and "solids" in names:
+                done = float(rows[names.index("solids")][0]) - start
+                break
+            time.sleep(0.05)
+    finally:
+        app.terminate()
+        app.wait(timeout=30)
+    return first, done
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
-    parser.add_argument("--only", choices=("phases", "whole", "many", "window"),
+    parser.add_argument("--only", choices=("phases", "whole", "many", "window", "first"),
                         action="append")
     parser.add_argument("--peer-python", default=sys.executable,
                         help="a Python with f3d / pyrender installed (optional)")
@@ -418,7 +491,7 @@ def main() -> None:
     parser.add_argument("--phases-of", action="append", default=[],
                         help="file names for the phase table (default: one of each kind)")
     args = parser.parse_args()
-    sections = set(args.only or ("phases", "whole", "many", "window"))
+    sections = set(args.only or ("phases", "whole", "first", "many", "window"))
     meshes = [DATA / f"{kind}_{size}.{ext}" for size in args.sizes.split(",")
               for kind in args.kinds.split(",") for ext in args.formats.split(",")]
     meshes = [m for m in meshes if m.exists()]
@@ -430,6 +503,9 @@ def main() -> None:
         tmp = Path(name)
         if "whole" in sections:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
+        if "first" in sections:
+            first_pictures([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
+                           args.runs, args.peer_python, tmp)
         if "window" in sections:
             window_frames([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
                           tmp)

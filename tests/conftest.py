@@ -17,7 +17,7 @@ def data_dir() -> Path:
 @pytest.fixture(scope="session")
 def offscreen():
     """A headless renderer (real EGL, Mesa llvmpipe here) shared by the render tests."""
-    from orbitview.headless import OffscreenRenderer
+    from orbitview.gl.offscreen import OffscreenRenderer
 
     renderer = OffscreenRenderer((320, 240))
     yield renderer
@@ -27,7 +27,7 @@ def offscreen():
 @pytest.fixture()
 def fresh(offscreen):
     """The shared renderer, reset to the default style and an empty scene."""
-    from orbitview.renderer import RenderStyle
+    from orbitview.gl.renderer import RenderStyle
 
     offscreen.style = RenderStyle()
     offscreen.renderer.set_model(None)
@@ -51,7 +51,7 @@ def xserver():
 @pytest.fixture()
 def egl_viewer(offscreen, tmp_path):
     """A factory of `Viewer`s on the shared EGL context (no window), released afterwards."""
-    from orbitview.viewer import Viewer
+    from orbitview.app.viewer import Viewer
 
     made = []
 

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 import trimesh
 
-from orbitview.background import BackgroundWork
-from orbitview.filelist import FileList
+from orbitview.app.background import BackgroundWork
+from orbitview.app.filelist import FileList
 
 DATA = Path(__file__).parent / "data"
 
@@ -62,7 +62,7 @@ def test_file_list_reports_when_nothing_loads(tmp_path):
 
 @pytest.mark.egl
 def test_viewer_shows_a_big_model_reduced_while_moving_and_full_at_rest(egl_viewer):
-    from orbitview.viewer import Viewer
+    from orbitview.app.viewer import Viewer
 
     big = trimesh.creation.icosphere(subdivisions=7)  # 327,680 triangles
     viewer: Viewer = egl_viewer(files=(), background=True)

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 
 from imagecompare import assert_matches_baseline
-from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.loader import load
-from orbitview.renderer import RenderStyle
-from orbitview.views import standard_orientation
+from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera.views import standard_orientation
+from orbitview.gl.renderer import RenderStyle
+from orbitview.io.loader import load
 
 pytestmark = pytest.mark.egl
 

@@ -11,7 +11,7 @@ import pytest
 from pyglm import glm
 from scipy.spatial.transform import Rotation
 
-from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 
 
 def mat(m) -> np.ndarray:

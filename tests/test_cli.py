@@ -110,8 +110,8 @@ def test_unwritable_output_is_reported(tmp_path):
 
 
 def test_point_size_and_crease_ranges_match_the_renderer():
-    from orbitview.cli import build_parser
-    from orbitview.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+    from orbitview.cli.main import build_parser
+    from orbitview.gl.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 
     parser = build_parser()
     option = next(a for a in parser._actions if "--point-size" in a.option_strings)
@@ -124,7 +124,7 @@ def test_point_size_and_crease_ranges_match_the_renderer():
 
 
 def test_the_usage_line_names_the_batch_command_and_folders():
-    from orbitview.cli import build_parser
+    from orbitview.cli.main import build_parser
 
     usage = build_parser().format_usage()
     assert "orbitview [FILE_OR_FOLDER ...]" in usage
@@ -134,7 +134,7 @@ def test_the_usage_line_names_the_batch_command_and_folders():
 def test_progress_updates_every_10_s_into_a_log_and_often_on_a_terminal(monkeypatch):
     import io
 
-    from orbitview.progress import progress_bar
+    from orbitview.io.progress import progress_bar
 
     for tty, interval in ((False, 10.0), (True, 0.1)):
         stream = io.StringIO()
@@ -147,7 +147,7 @@ def test_progress_updates_every_10_s_into_a_log_and_often_on_a_terminal(monkeypa
 
 
 def test_a_big_file_says_it_is_loading_and_how_long_it_took(monkeypatch, capsys):
-    from orbitview import cli
+    from orbitview.cli import main as cli
 
     monkeypatch.setattr(cli, "BIG_FILE_BYTES", 1)  # the teapot counts as big
     args = cli.build_parser().parse_args([str(DATA / "teapot.stl")])

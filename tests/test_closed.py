@@ -10,8 +10,9 @@ import pytest
 import trimesh
 from pyglm import glm
 
-from orbitview.camera import ORTHOGRAPHIC, Camera
-from orbitview.closed import (
+from orbitview.camera.camera import ORTHOGRAPHIC, Camera
+from orbitview.io.loader import load
+from orbitview.mesh.closed import (
     INWARD,
     NOT_SOLID,
     OUTWARD,
@@ -19,8 +20,7 @@ from orbitview.closed import (
     primitive_orientation,
     solid_orientation,
 )
-from orbitview.loader import load
-from orbitview.weld import position_ids
+from orbitview.mesh.weld import position_ids
 
 
 def orientation(vertices, faces) -> int:
@@ -230,7 +230,7 @@ def test_offscreen_renderer_looks_again_at_a_model_set_again(fresh, data_dir):
 
 
 def test_a_reduced_copy_is_looked_at_on_its_own():
-    from orbitview.lod import reduce_model
+    from orbitview.mesh.lod import reduce_model
 
     model = load(trimesh.creation.icosphere(subdivisions=6))  # 81,920 triangles
     find_solids(model)

@@ -19,7 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from orbitview.errors import LoadError
-from orbitview.loader import load
+from orbitview.io.loader import load
 
 DATA = Path(__file__).parent / "data"
 EXTENSIONS = ["stl", "obj", "ply", "off", "glb", "gltf", "3mf", "dae", "zip", "dxf"]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import glfw
 import pytest
 
-from orbitview import keys, manipulator
+from orbitview.app import keys
+from orbitview.camera import manipulator
 
 
 def test_key_codes_are_glfws():
@@ -116,7 +117,7 @@ def test_the_printed_table_has_every_binding():
 
 
 def test_help_prints_the_table():
-    from orbitview.cli import build_parser
+    from orbitview.cli.main import build_parser
 
     assert keys.bindings_text() in build_parser().format_help()
 

@@ -7,9 +7,9 @@ import pytest
 import trimesh
 
 from orbitview.errors import LoadError
-from orbitview.loader import LINES, POINTS, TRIANGLES, load
-from orbitview.normals import crease_normals
-from orbitview.weld import position_ids, weld
+from orbitview.io.loader import LINES, POINTS, TRIANGLES, load
+from orbitview.mesh.normals import crease_normals
+from orbitview.mesh.weld import position_ids, weld
 
 
 def test_cube_keeps_its_sharp_edges():
@@ -147,14 +147,14 @@ def test_flat_plane_loads():
 
 
 def test_common_formats_are_all_really_supported_by_trimesh():
-    from orbitview.files import COMMON_FORMATS, supported_formats
+    from orbitview.io.files import COMMON_FORMATS, supported_formats
 
     assert set(supported_formats()) >= COMMON_FORMATS
 
 
 @pytest.mark.parametrize("name", ["teapot.stl", "20mm-xyz-cube.stl"])
 def test_binary_stl_fast_path_matches_the_trimesh_path(data_dir, name):
-    from orbitview.loader import from_trimesh
+    from orbitview.io.loader import from_trimesh
 
     fast = load(data_dir / name)
     plain = from_trimesh(trimesh.load(data_dir / name, process=False), name=name)
@@ -176,8 +176,8 @@ def _write_obj(path, vertices, faces, header="# made by a test\no sphere\ns off\
 
 
 def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
-    from orbitview import objfast
-    from orbitview.loader import from_trimesh
+    from orbitview.io import objfast
+    from orbitview.io.loader import from_trimesh
 
     sphere = trimesh.creation.icosphere(subdivisions=3)
     path = tmp_path / "sphere.obj"
@@ -201,7 +201,7 @@ def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
     "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",                        # faces before vertices
 ])
 def test_other_objs_take_the_trimesh_path(tmp_path, text):
-    from orbitview import objfast
+    from orbitview.io import objfast
 
     path = tmp_path / "odd.obj"
     path.write_text(text)
@@ -233,7 +233,7 @@ def test_position_ids_group_exactly_equal_positions(index_bits):
 def test_obj_fast_path_leaves_unparsable_numbers_to_trimesh(tmp_path):
     path = tmp_path / "stray_sign.obj"
     path.write_bytes(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 +")
-    from orbitview import objfast
+    from orbitview.io import objfast
 
     assert objfast.read_simple(path) is None
 
@@ -248,7 +248,7 @@ def test_an_unused_infinite_vertex_leaves_a_huge_part_its_normals():
 
 
 def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path):
-    from orbitview import objfast
+    from orbitview.io import objfast
 
     path = tmp_path / "bare_o.obj"
     path.write_bytes(b"# comment\no\nv 0 0 0\ng\nv 1 0 0\ns 1\nv 0 1 0\nf 1 2 3\n")
@@ -258,7 +258,7 @@ def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path
 
 
 def test_messages_escape_control_characters_a_parser_quotes():
-    from orbitview.files import first_line
+    from orbitview.io.files import first_line
 
     assert first_line(ValueError("bad group code b'\x1b[2J\x07x'\nmore")) == \
         "bad group code b'\\x1b[2J\\x07x'"
@@ -272,7 +272,7 @@ def test_counted_messages():
 
 
 def test_the_supported_list_names_extensions_only():
-    from orbitview.files import supported_formats
+    from orbitview.io.files import supported_formats
 
     assert "stl" in supported_formats() and "stl_ascii" not in supported_formats()
 

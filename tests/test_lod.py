@@ -7,9 +7,9 @@ import pytest
 import trimesh
 
 from imagecompare import difference_fraction
-from orbitview.camera import Camera
-from orbitview.loader import POINTS, TRIANGLES, Model, Primitive, load
-from orbitview.lod import needs_lod, reduce_model, unique_triangles
+from orbitview.camera.camera import Camera
+from orbitview.io.loader import POINTS, TRIANGLES, Model, Primitive, load
+from orbitview.mesh.lod import needs_lod, reduce_model, unique_triangles
 
 
 @pytest.fixture(scope="module")

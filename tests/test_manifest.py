@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from orbitview.errors import LoadError
-from orbitview.loader import load
+from orbitview.io.loader import load
 
 DATA = Path(__file__).parent / "data"
 RENAMED = {

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from pyglm import glm
 
-from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.manipulator import (
+from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera.manipulator import (
     BINDINGS,
     INERTIA_TAU,
     LEFT,

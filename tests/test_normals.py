@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from orbitview.normals import BYTES_PER_FACE, connected_components, crease_normals
-from orbitview.weld import position_ids
+from orbitview.mesh.normals import BYTES_PER_FACE, connected_components, crease_normals
+from orbitview.mesh.weld import position_ids
 
 
 def oracle(vertices: np.ndarray, faces: np.ndarray, crease_deg: float) -> np.ndarray:

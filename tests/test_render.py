@@ -11,8 +11,8 @@ import trimesh
 from PIL import Image
 from pyglm import glm
 
-from orbitview.camera import Camera
-from orbitview.loader import load
+from orbitview.camera.camera import Camera
+from orbitview.io.loader import load
 
 pytestmark = pytest.mark.egl
 
@@ -153,7 +153,7 @@ def _binary_stl(path, triangles: np.ndarray) -> None:
 
 def fast_and_plain_pictures(fresh, path) -> tuple[np.ndarray, np.ndarray]:
     """The picture of `path` through orbitview's fast reader and through plain trimesh."""
-    from orbitview.loader import from_trimesh
+    from orbitview.io.loader import from_trimesh
 
     fresh.resize((320, 240))
     images = []
@@ -201,7 +201,7 @@ def test_plain_obj_fast_path_renders_the_trimesh_picture(fresh, data_dir, tmp_pa
 def test_vertex_colour_shader_variant_matches_the_plain_one(fresh, data_dir):
     """Vertex colours equal to the default surface colour give the plain surface's
     picture: the shader compiled with VERTEX_COLOR lights exactly like the plain one."""
-    from orbitview.model import DEFAULT_COLOR
+    from orbitview.mesh.model import DEFAULT_COLOR
 
     bunny = trimesh.load(data_dir / "bunny.ply")
     fresh.resize((320, 240))
@@ -223,7 +223,7 @@ def test_render_keeps_the_mesh_while_calls_pass_the_same_one(data_dir, tmp_path)
     an edited mesh is loaded again."""
     import os
 
-    from orbitview import headless
+    from orbitview.gl import offscreen as headless
 
     path = tmp_path / "part.stl"
     path.write_bytes((data_dir / "20mm-xyz-cube.stl").read_bytes())
@@ -250,7 +250,7 @@ def test_render_keeps_the_mesh_while_calls_pass_the_same_one(data_dir, tmp_path)
 def test_two_offscreen_renderers_take_turns(data_dir):
     """Each makes its own EGL context current for its calls: drawing with one after the
     other was made (or used) gives its own picture, not garbage from the wrong context."""
-    from orbitview.headless import OffscreenRenderer
+    from orbitview.gl.offscreen import OffscreenRenderer
 
     first = OffscreenRenderer((96, 64))
     try:
@@ -282,7 +282,7 @@ def test_bigger_points_cover_more_pixels(fresh, data_dir):
 
 def test_lines_are_as_bright_supersampled_as_drawn_plain(data_dir):
     """A 1-pixel line in a 2x2 supersampled frame would come out at half brightness."""
-    from orbitview.headless import OffscreenRenderer
+    from orbitview.gl.offscreen import OffscreenRenderer
 
     model = load(data_dir / "wrench.dxf")
     camera = Camera().fit(model.bounds, aspect=320 / 240)

@@ -1,7 +1,7 @@
 """Bad input of every kind: one clear line (or a warning), never a traceback or a hang.
 
 The bad files are written here into tmp_path; none are shipped. Every case goes through
-`orbitview.loader.load`; a representative subset also through the real CLI.
+`orbitview.io.loader.load`; a representative subset also through the real CLI.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import pytest
 import trimesh
 
 from orbitview.errors import LoadError
-from orbitview.loader import LINES, POINTS, TRIANGLES, load
+from orbitview.io.loader import LINES, POINTS, TRIANGLES, load
 
 DATA = Path(__file__).parent / "data"
 GARBAGE = bytes(range(256)) * 8
@@ -285,7 +285,7 @@ def test_some_non_finite_vertices_in_a_file_are_dropped_with_a_warning(tmp_path)
 def test_warnings_are_printed_by_the_cli_with_the_file(tmp_path):
     path = tmp_path / "somenan.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
-    from orbitview.cli import build_parser, load_model
+    from orbitview.cli.main import build_parser, load_model
 
     args = build_parser().parse_args([str(path)])
     stderr = io.StringIO()
@@ -354,12 +354,12 @@ def test_broken_visual_falls_back_to_the_default_colour():
 
 def test_broken_geometry_is_a_load_error_not_a_crash(monkeypatch):
     """Any failure while converting trimesh's objects becomes a LoadError."""
-    import orbitview.surface
+    import orbitview.mesh.surface
 
     def fail(*args, **kwargs):
         raise ValueError("operands could not be broadcast together")
 
-    monkeypatch.setattr(orbitview.surface, "crease_normals", fail)
+    monkeypatch.setattr(orbitview.mesh.surface, "crease_normals", fail)
     with pytest.raises(LoadError, match=r"model: its geometry could not be converted "
                                         r"\(ValueError: operands could not"):
         load(trimesh.creation.box(), name="model")
@@ -388,8 +388,8 @@ def test_missing_egl_names_the_packages_to_install(tmp_path):
 # --- scale ------------------------------------------------------------------------
 
 def _sphere_picture(renderer, scale: float, origin: float) -> np.ndarray:
-    from orbitview.camera import Camera
-    from orbitview.renderer import RenderStyle
+    from orbitview.camera.camera import Camera
+    from orbitview.gl.renderer import RenderStyle
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
     model = load((sphere.vertices * scale + origin, sphere.faces))

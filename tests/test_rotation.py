@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from pyglm import glm
 from scipy.spatial.transform import Rotation, Slerp
 
-from orbitview.rotation import (
+from orbitview.camera.rotation import (
     SquadPath,
     intermediate,
     quat_conj,
@@ -273,7 +273,7 @@ def test_path_accepts_wxyz_sequences():
 
 def test_keys_alternating_with_their_half_turn_give_a_finite_path_through_the_keys():
     """Their control points come out exactly opposite, where glm.mix divides by zero."""
-    from orbitview.rotation import SquadPath
+    from orbitview.camera.rotation import SquadPath
 
     a = glm.quat(0.18111594, -0.67587173, -0.46561652, 0.54184473)
     b = glm.quat(0.46561652, 0.54184473, 0.18111596, 0.67587173)  # a turned half round
@@ -287,7 +287,7 @@ def test_keys_alternating_with_their_half_turn_give_a_finite_path_through_the_ke
 
 
 def test_squad_and_plain_slerp_of_exact_opposites_stay_finite():
-    from orbitview.rotation import quat_slerp_plain
+    from orbitview.camera.rotation import quat_slerp_plain
 
     q = glm.dquat(1.0, 0.0, 0.0, 0.0)
     for t in (0.0, 0.25, 0.5, 1.0):

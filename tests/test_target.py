@@ -7,16 +7,16 @@ import pytest
 import trimesh
 
 from imagecompare import difference_fraction
-from orbitview.camera import Camera
-from orbitview.renderer import Renderer
-from orbitview.target import MULTISAMPLE, NONE, SUPERSAMPLE, OffscreenTarget, default_antialias
+from orbitview.camera.camera import Camera
+from orbitview.gl.renderer import Renderer
+from orbitview.gl.target import MULTISAMPLE, NONE, SUPERSAMPLE, OffscreenTarget, default_antialias
 
 pytestmark = pytest.mark.egl
 
 
 @pytest.fixture(scope="module")
 def scene(offscreen):
-    from orbitview.loader import load
+    from orbitview.io.loader import load
 
     renderer = Renderer(offscreen.ctx)
     box = trimesh.creation.box((1.0, 1.0, 1.0)).apply_transform(
@@ -82,7 +82,7 @@ def test_fast_frames_draw_at_output_size_without_resolve(scene):
     (b"64", "image size must be (width, height) in pixels"),
 ])
 def test_bad_sizes_are_a_clear_value_error(size, message):
-    from orbitview.headless import render
+    from orbitview.gl.offscreen import render
 
     with pytest.raises(ValueError) as caught:
         render(trimesh.creation.box(), size=size)

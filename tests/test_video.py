@@ -15,13 +15,13 @@ from PIL import Image
 from pyglm import glm
 
 from imagecompare import difference_fraction
-from orbitview.camera import Camera
-from orbitview.loader import load
-from orbitview.rotation import slerp
-from orbitview.snapping import rotation_angle
-from orbitview.tour import CameraPath
-from orbitview.video import output_kind, turntable_path
-from orbitview.views import standard_orientation
+from orbitview.camera.camera import Camera
+from orbitview.camera.rotation import slerp
+from orbitview.camera.snapping import rotation_angle
+from orbitview.camera.tour import CameraPath
+from orbitview.camera.views import standard_orientation
+from orbitview.io.loader import load
+from orbitview.io.video import output_kind, turntable_path
 
 DATA = Path(__file__).parent / "data"
 
@@ -92,7 +92,7 @@ def test_tour_velocity_is_continuous_at_keys_but_piecewise_slerp_jumps():
 
 @pytest.mark.egl
 def test_tour_frame_at_each_knot_equals_a_still_render(fresh):
-    from orbitview.video import render_path
+    from orbitview.io.video import render_path
 
     fresh.resize((160, 120))
     fresh.set_model(load(DATA / "fandisk.obj"))
@@ -142,7 +142,7 @@ def test_png_pattern_writes_numbered_frames(tmp_path):
 
 @pytest.mark.egl
 def test_tour_from_a_views_file(tmp_path, fresh):
-    from orbitview.bookmarks import write_views
+    from orbitview.io.bookmarks import write_views
 
     bounds = load(DATA / "bunny.ply").bounds
     views = tmp_path / "views.json"
@@ -224,7 +224,7 @@ def test_render_many_views_of_a_folder(tmp_path):
 
 
 def test_render_uses_a_worker_per_core_by_default(monkeypatch):
-    from orbitview import batch
+    from orbitview.cli import batch
 
     monkeypatch.setattr(batch.os, "sched_getaffinity", lambda _: {0, 1})
     assert [batch.default_jobs(n) for n in (1, 2, 6)] == [1, 2, 2]
@@ -245,7 +245,7 @@ def test_python_render_api_returns_an_image(data_dir):
 
 def test_mp4_without_its_writer_says_what_to_install(monkeypatch):
     from orbitview.errors import OrbitviewError
-    from orbitview.video import check_writer
+    from orbitview.io.video import check_writer
 
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
     with pytest.raises(OrbitviewError, match=r"needs the packages imageio and imageio-ffmpeg"):
@@ -270,7 +270,7 @@ def test_tour_skips_the_empty_slots_the_window_writes(tmp_path):
 
 
 def test_batch_output_names_never_collide():
-    from orbitview.batch import unique_labels
+    from orbitview.cli.batch import unique_labels
 
     labels = unique_labels([Path("a/part.stl"), Path("a/part.obj"), Path("b/x.ply"),
                             Path("c/x.ply"), Path("y.off"), Path("y.off"), Path("z.glb")])
@@ -279,7 +279,7 @@ def test_batch_output_names_never_collide():
 
 @pytest.mark.parametrize("up", ["y", "z"])
 def test_render_views_ring_the_up_axis_at_the_elevation(up):
-    from orbitview.batch import ring_orientations
+    from orbitview.cli.batch import ring_orientations
 
     axis = {"y": 1, "z": 2}[up]
     eyes = [np.array(glm.inverse(q) * glm.vec3(0, 0, 1)) for q in ring_orientations(6, 25.0, up)]

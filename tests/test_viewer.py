@@ -17,9 +17,9 @@ import pytest
 from PIL import Image
 from pyglm import glm
 
-from orbitview.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.manipulator import CameraManipulator, Mode
-from orbitview.views import standard_orientation
+from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera.manipulator import CameraManipulator, Mode
+from orbitview.camera.views import standard_orientation
 
 pytestmark = pytest.mark.egl
 
@@ -479,7 +479,7 @@ def test_a_bad_file_is_reported_and_the_model_stays(egl_viewer, tmp_path, capsys
 
 
 def test_the_window_drop_callback_opens_files(egl_viewer, tmp_path, capsys):
-    from orbitview.window import Window
+    from orbitview.app.window import Window
 
     viewer = egl_viewer()
     model = viewer.model
@@ -617,7 +617,7 @@ def test_pasting_a_non_finite_camera_is_an_error_not_a_crash(egl_viewer, capsys)
 
 
 def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsys):
-    from orbitview.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+    from orbitview.gl.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 
     viewer = egl_viewer()
     style = viewer.renderer.style
@@ -638,7 +638,7 @@ def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsy
 
 def test_paths_that_cannot_be_mesh_files_are_reported_at_the_start(tmp_path, capsys):
     from orbitview.errors import LoadError
-    from orbitview.files import usable_paths
+    from orbitview.io.files import usable_paths
 
     assert usable_paths([tmp_path / "typo.stl", BUNNY, tmp_path]) == [BUNNY]
     err = capsys.readouterr().err
@@ -650,7 +650,7 @@ def test_paths_that_cannot_be_mesh_files_are_reported_at_the_start(tmp_path, cap
 
 
 def test_a_folder_stands_for_the_mesh_files_in_it(tmp_path):
-    from orbitview.files import usable_paths
+    from orbitview.io.files import usable_paths
 
     (tmp_path / "sub").mkdir()
     for name in ("b.stl", "a.ply", "sub/c.obj", "notes.txt"):

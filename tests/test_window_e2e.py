@@ -26,10 +26,10 @@ from PIL import Image
 from pyglm import glm
 
 from imagecompare import difference_fraction
-from orbitview.camera import Camera
-from orbitview.loader import load
-from orbitview.manipulator import LEFT, MOD_CONTROL, PRESS, RELEASE, CameraManipulator
-from orbitview.views import standard_orientation, up_rotation
+from orbitview.camera.camera import Camera
+from orbitview.camera.manipulator import LEFT, MOD_CONTROL, PRESS, RELEASE, CameraManipulator
+from orbitview.camera.views import standard_orientation, up_rotation
+from orbitview.io.loader import load
 from xvfb import missing_tools, wait_for
 
 pytestmark = pytest.mark.display
@@ -192,7 +192,7 @@ def launch(xserver, tmp_path):
 @pytest.fixture(scope="module")
 def headless(offscreen):
     """An OffscreenRenderer of any size on the shared EGL context."""
-    from orbitview.headless import OffscreenRenderer
+    from orbitview.gl.offscreen import OffscreenRenderer
 
     renderer = OffscreenRenderer(SIZE, ctx=offscreen.ctx)
     models: dict[str, object] = {}
@@ -206,7 +206,7 @@ def headless(offscreen):
 
         def render(self, path: Path | None, camera: Camera, size=SIZE,
                    style=None) -> np.ndarray:
-            from orbitview.renderer import RenderStyle
+            from orbitview.gl.renderer import RenderStyle
 
             renderer.style = style if style is not None else RenderStyle()
             renderer.resize(size)
@@ -437,7 +437,7 @@ def test_double_click_sets_the_rotation_centre(launch, headless):
 
 
 def test_keys_toggle_the_style_and_the_views(launch, headless):
-    from orbitview.renderer import RenderStyle
+    from orbitview.gl.renderer import RenderStyle
 
     app = launch([BUNNY])
     home = headless.home(BUNNY)
@@ -616,7 +616,7 @@ def test_wide_lines_only_where_the_context_draws_them(xserver):
     1 (a GL error every frame): the renderer must find that out, not trust the range."""
     script = (
         "import glfw, moderngl\n"
-        "from orbitview.renderer import _widest_line\n"
+        "from orbitview.gl.renderer import _widest_line\n"
         "glfw.init()\n"
         "for forward in (True, False):\n"
         "    glfw.default_window_hints()\n"
@@ -640,7 +640,8 @@ def test_wide_lines_only_where_the_context_draws_them(xserver):
 
 def test_a_callers_own_headless_context_is_current_again_after_show(launch, tmp_path):
     script = ("import numpy as np, trimesh, orbitview\n"
-              "from orbitview.headless import OffscreenRenderer, create_context\n"
+              "from orbitview.gl.context import create_context\n"
+              "from orbitview.gl.offscreen import OffscreenRenderer\n"
               "ctx = create_context()\n"
               "offscreen = OffscreenRenderer((64, 48), ctx=ctx)\n"
               "offscreen.set_model(trimesh.creation.box())\n"

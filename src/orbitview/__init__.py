@@ -12,16 +12,16 @@ from typing import Any
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "Camera": "orbitview.camera",
-    "CameraManipulator": "orbitview.manipulator",
-    "Renderer": "orbitview.renderer",
-    "OffscreenRenderer": "orbitview.headless",
-    "render": "orbitview.headless",
-    "load": "orbitview.loader",
-    "show": "orbitview.window",
-    "slerp": "orbitview.rotation",
-    "squad": "orbitview.rotation",
-    "SquadPath": "orbitview.rotation",
+    "Camera": "orbitview.camera.camera",
+    "CameraManipulator": "orbitview.camera.manipulator",
+    "Renderer": "orbitview.gl.renderer",
+    "OffscreenRenderer": "orbitview.gl.offscreen",
+    "render": "orbitview.gl.offscreen",
+    "load": "orbitview.io.loader",
+    "show": "orbitview.app.window",
+    "slerp": "orbitview.camera.rotation",
+    "squad": "orbitview.camera.rotation",
+    "SquadPath": "orbitview.camera.rotation",
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -1,5 +1,5 @@
 """`python -m orbitview` runs the command-line tool."""
 
-from orbitview.cli import main
+from orbitview.cli.main import main
 
 raise SystemExit(main())

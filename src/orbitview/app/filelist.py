@@ -1,0 +1,142 @@
+"""The files a window steps through, each loaded now or on a background thread.
+
+A file that fails is reported (one line on stderr, once while its error stays the same)
+and skipped: the next one in the same direction is tried, and the model on screen stays
+until another loads. It stays in the list, so once fixed (or fully downloaded) it loads
+when stepped to again.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from typing import Any
+
+from orbitview.app.background import BackgroundWork
+from orbitview.errors import OrbitviewError, print_error, warn
+from orbitview.io.loader import Model, load
+from orbitview.mesh.normals import SMOOTH_DEG
+
+#: Files bigger than this are shown first with smooth vertex normals, then refined with
+#: crease normals in the background (on a scan, crease normals take most of the load).
+PREVIEW_BYTES = 32 << 20
+
+
+def file_size(source: Any) -> int:
+    """Bytes of a file path (0 for anything else, or a file that cannot be read)."""
+    try:
+        return os.stat(source).st_size if isinstance(source, (str, os.PathLike)) else 0
+    except OSError:
+        return 0
+
+
+def report(source: Any, error: BaseException) -> None:
+    if isinstance(error, OrbitviewError):
+        print_error(error)
+    else:
+        print_error(f"{source}: could not be shown: {type(error).__name__}: {error}")
+
+
+class FileList:
+    """`files`, the one shown (`index`), and which is loading (`loading`)."""
+
+    def __init__(self, crease_deg: float, on_loaded: Callable[[Model, Any], None],
+                 work: BackgroundWork | None = None, preview_bytes: int = PREVIEW_BYTES,
+                 ) -> None:
+        self.crease_deg = crease_deg
+        self.preview_bytes = preview_bytes
+        self.on_loaded = on_loaded
+        self.work = work
+        self.files: list[Any] = []
+        self.index = -1
+        self.loading: Any = None
+        #: Set when every file failed before any model was shown.
+        self.nothing_loaded = False
+        #: id(source) -> the error last reported for it (not repeated on every pass).
+        self._reported: dict[int, str] = {}
+
+    def open(self, sources: list[Any]) -> bool:
+        """Add files and show the first of them that loads. While nothing is shown yet
+        (the first file may still have been loading when more were dropped, and its job
+        was cancelled), the earlier files are tried too, after the new ones."""
+        start = len(self.files)
+        self.files.extend(sources)
+        tried: set[int] = set()
+
+        def stop(i: int) -> bool:
+            if self.index >= 0:  # a model is shown: it stays unless a new file loads
+                return i >= len(self.files)
+            source = self.files[i % len(self.files)]
+            if id(source) in tried:
+                return True
+            tried.add(id(source))
+            return False
+
+        return self._attempt(start, +1, stop)
+
+    def step(self, direction: int) -> bool:
+        """Show the next (+1) or previous (-1) file, skipping bad ones."""
+        if len(self.files) < 2 or self.index < 0:
+            return False
+        current = self.files[self.index]
+        return self._attempt((self.index + direction) % len(self.files), direction,
+                             stop=lambda i: self.files[i % len(self.files)] is current)
+
+    def _load(self, source: Any) -> Model:
+        """The model of `source`; a big file in the background comes first with smooth
+        normals, its crease normals marked as still to do (`Model.pending_crease_deg`)."""
+        quick = self.work is not None and self.crease_deg < SMOOTH_DEG and \
+            file_size(source) > self.preview_bytes
+        if not quick:
+            return load(source, crease_deg=self.crease_deg)
+        model = load(source, crease_deg=SMOOTH_DEG)
+        model.pending_crease_deg = self.crease_deg
+        return model
+
+    def _position(self, source: Any) -> int | None:
+        """Where `source` is in the list (by identity: meshes need not compare)."""
+        return next((i for i, item in enumerate(self.files) if item is source), None)
+
+    def _attempt(self, index: int, direction: int, stop: Callable[[int], bool]) -> bool:
+        """Load files[index]; on failure go on in `direction` until `stop`."""
+        if not self.files or stop(index):
+            if self.index < 0:
+                self.nothing_loaded = True
+            return False
+        index %= len(self.files)
+        source = self.files[index]
+        outcome: list[bool] = []
+
+        def done(model: Model) -> None:
+            self.loading = None
+            self._reported.pop(id(source), None)
+            for message in model.warnings:
+                warn(message, source)
+            position = self._position(source)
+            self.index = index if position is None else position
+            self.on_loaded(model, source)
+            outcome.append(True)
+
+        def failed(error: BaseException) -> None:
+            self.loading = None
+            if self._reported.get(id(source)) != str(error):
+                report(source, error)
+                self._reported[id(source)] = str(error)
+            position = self._position(source)
+            if position is None:
+                return
+            outcome.append(self._attempt(position + direction, direction, stop))
+
+        self.loading = source
+        job = lambda: self._load(source)  # noqa: E731
+        if self.work is None:
+            try:
+                model = job()
+            except Exception as error:  # never let a bad file take the window down
+                failed(error)
+            else:
+                done(model)
+            return any(outcome)
+        self.work.cancel_all()
+        self.work.submit(job, done, failed)
+        return True

@@ -1,0 +1,321 @@
+"""The `orbitview` command: open a window, or render headless to a PNG.
+
+Start-up is kept cheap: only argparse is imported up front; trimesh, moderngl and glfw
+load when the command needs them. Every user-facing failure is one line on stderr and
+exit status 2; internal errors exit 1; `--debug` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import traceback
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from orbitview import __version__
+from orbitview.cli.options import (
+    IMAGE_SUFFIXES,
+    Parser,
+    crease_deg,
+    make_style,
+    non_negative_number,
+    number_between,
+    parse_color,
+    parse_size,
+    positive_number,
+)
+from orbitview.errors import (
+    EXIT_INTERNAL,
+    EXIT_OK,
+    OrbitviewError,
+    print_error,
+    warn,
+)
+
+EXAMPLES = """\
+examples:
+  orbitview                               open the bundled model in a window
+  orbitview bunny.ply                     open a mesh (any format trimesh reads)
+  orbitview meshes/                       every mesh in a folder: Left/Right step through
+  orbitview part.stl --view iso           start from a standard view
+  orbitview part.stl --screenshot out.png --size 1280x720
+                                          render headless (EGL) to a PNG, no display needed
+  orbitview scan.ply --screenshot s.png --background white --wireframe
+  orbitview part.stl --turntable --frames 120 --output spin.mp4
+                                          a seamless 360-degree video (also .gif, %04d.png)
+  orbitview scan.ply --tour views.json --frames 180 --output tour.mp4
+                                          a smooth SQUAD tour through saved views
+  orbitview render meshes/ --views 8 --out thumbs/ --jobs 2
+                                          8 views around every mesh in a folder, 2 workers
+"""
+
+def build_parser() -> argparse.ArgumentParser:
+    from orbitview.app.keys import bindings_text
+    from orbitview.camera.views import UP_AXES, VIEW_NAMES
+
+    parser = Parser(
+        prog="orbitview",
+        usage="orbitview [FILE_OR_FOLDER ...] [options]\n"
+              "       orbitview render DIR_OR_FILE ... --out DIR [options]  (batch views; "
+              "orbitview render --help)",
+        description="A fast 3D mesh viewer: quaternion trackball window, headless EGL renders.",
+        epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("files", nargs="*", metavar="FILE",
+                        help="mesh files, or folders of them, to open (default: the bundled "
+                             "model)")
+    parser.add_argument("--screenshot", metavar="PNG", type=Path,
+                        help="render headless to this PNG and exit (no window, no display)")
+    parser.add_argument("--size", type=parse_size, metavar="WxH",
+                        help="window or image size in pixels (default 1280x800 window, "
+                             "1280x720 image)")
+    parser.add_argument("--background", type=parse_color, metavar="COLOR",
+                        help="solid background: a name, #rrggbb or r,g,b (default: gradient)")
+    parser.add_argument("--view", choices=VIEW_NAMES, default=None,
+                        help="the starting standard view (default front; iso for the "
+                             "bundled model)")
+    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
+                        help="the model's up axis (default auto: z for STL/3MF, else y)")
+    parser.add_argument("--crease", type=number_between(0, 180, "degrees"), default=None,
+                        metavar="DEG",
+                        help="edges sharper than this stay sharp (default 35; 180 = smooth)")
+    parser.add_argument("--flat", action="store_true", help="flat shading")
+    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    # The range and default are renderer.POINT_SIZE_RANGE and DEFAULT_POINT_SIZE (not
+    # imported here: the renderer imports moderngl, which --help does not need).
+    parser.add_argument("--point-size", type=number_between(1, 40, "pixels"), default=None,
+                        metavar="PIXELS", help="size of the points of point clouds "
+                        "(default 3; + and - change it in the window)")
+    video = parser.add_argument_group("video (headless)")
+    video.add_argument("--turntable", action="store_true",
+                       help="render a 360-degree turn about the model's up axis to --output")
+    video.add_argument("--tour", type=Path, metavar="VIEWS.json",
+                       help="render a smooth tour through saved views to --output")
+    video.add_argument("--output", type=Path, metavar="FILE",
+                       help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png")
+    video.add_argument("--frames", type=int, default=None, metavar="N",
+                       help="number of frames (default 120)")
+    video.add_argument("--fps", type=positive_number, default=None,
+                       help="frames per second (default 30)")
+    video.add_argument("--loop", action="store_true",
+                       help="close the tour: its end runs back into its first view")
+    window = parser.add_argument_group("window")
+    window.add_argument("--no-inertia", action="store_true",
+                        help="no spinning on after a flick of the mouse")
+    window.add_argument("--transition-ms", type=non_negative_number, default=350.0, metavar="MS",
+                        help="length of animated view changes (default 350, 0 = jump)")
+    window.add_argument("--screenshot-dir", type=Path, metavar="DIR",
+                        help="where the screenshot key writes (default: current folder)")
+    window.add_argument("--views", type=Path, metavar="JSON",
+                        help="bookmarks file: loaded at start, saved on change")
+    parser.add_argument("--debug", action="store_true",
+                        help="show tracebacks of errors (for bug reports)")
+    parser.add_argument("--version", action="version", version=f"orbitview {__version__}")
+    return parser
+
+
+def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Path) -> Any:
+    from orbitview.camera.views import resolve_up, start_camera
+
+    return start_camera(model.bounds, args.view, resolve_up(args.up, path), aspect)
+
+
+#: Files this big say that they are loading, and how long it took (seconds, on stderr).
+BIG_FILE_BYTES = 256 * 2**20
+
+
+def load_model(path: Path, args: argparse.Namespace) -> Any:
+    """Load one file, printing its warnings; raises `LoadError` for bad input."""
+    import time
+
+    from orbitview.io.loader import load
+
+    size = path.stat().st_size if path.is_file() else 0
+    big = size >= BIG_FILE_BYTES
+    if big:
+        print(f"orbitview: loading {path.name} ({size / 2**20:,.0f} MiB)...", file=sys.stderr,
+              flush=True)
+    started = time.perf_counter()
+    model = load(path, crease_deg=crease_deg(args))
+    if big:
+        print(f"orbitview: {path.name}: {model.triangle_count:,} triangles loaded in "
+              f"{time.perf_counter() - started:.1f} s", file=sys.stderr, flush=True)
+    for message in model.warnings:
+        warn(message, path)
+    return model
+
+
+def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tuple[Any, Any]:
+    """(headless renderer holding the loaded file in the command line's style, model)."""
+    from orbitview.gl.offscreen import OffscreenRenderer
+
+    model = load_model(path, args)
+    offscreen = OffscreenRenderer(size)
+    try:
+        offscreen.style = make_style(args)
+        offscreen.set_model(model)
+    except BaseException:
+        offscreen.release()
+        raise
+    return offscreen, model
+
+
+def run_screenshot(path: Path, args: argparse.Namespace) -> int:
+    """Headless: load, render once through EGL, write the PNG."""
+    from orbitview.gl.offscreen import DEFAULT_SIZE
+    from orbitview.io.image import save_png
+
+    size = args.size or DEFAULT_SIZE
+    if args.screenshot.is_dir() or str(args.screenshot) in ("", "."):
+        raise OrbitviewError("is a folder, not an image file name", args.screenshot,
+                             "name the image, e.g. --screenshot out.png")
+    if args.screenshot.suffix.lower() not in IMAGE_SUFFIXES:
+        kind = args.screenshot.suffix or "no extension"
+        raise OrbitviewError(f"cannot write an image as '{kind}'", args.screenshot,
+                             "use .png (or .jpg, .webp)")
+    offscreen, model = _uploaded(path, args, size)
+    with offscreen:
+        image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
+    try:
+        save_png(image, args.screenshot)
+    except OSError as exc:
+        raise OrbitviewError(f"cannot write the image: {exc.strerror or exc}",
+                             args.screenshot, "check the folder is writable") from exc
+    return EXIT_OK
+
+
+def run_video(path: Path, args: argparse.Namespace) -> int:
+    """Headless turntable or tour to a video file or PNG frames."""
+    from orbitview.camera.views import resolve_up
+    from orbitview.gl.offscreen import DEFAULT_SIZE
+    from orbitview.io import video
+
+    if args.output is None:
+        raise OrbitviewError("--turntable and --tour need --output FILE",
+                             hint="e.g. --output spin.mp4")
+    video.check_writer(args.output)  # reject a bad name or a missing writer before any work
+    frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
+    fps = video.DEFAULT_FPS if args.fps is None else args.fps
+    if frames < 1:
+        raise OrbitviewError("--frames must be at least 1")
+    size = args.size or DEFAULT_SIZE
+    views = video.load_views(args.tour) if args.tour is not None else None
+    offscreen, model = _uploaded(path, args, size)
+    if views is not None:
+        camera_path = video.CameraPath(views, loop=args.loop)
+    else:
+        start = _start_camera(model, args, size[0] / size[1], path)
+        camera_path = video.turntable_path(start, resolve_up(args.up, path))
+    with offscreen:
+        try:
+            written = video.write_frames(video.render_path(offscreen, camera_path, frames),
+                                         args.output, fps, frames)
+        except OSError as exc:
+            raise OrbitviewError(f"cannot write the video: {exc.strerror or exc}",
+                                 args.output, "check the folder exists and is writable") from exc
+    print(f"orbitview: wrote {frames} frames to {written}", file=sys.stderr)
+    return EXIT_OK
+
+
+def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Viewer options from the command line."""
+    return {
+        "style": make_style(args),
+        "view": args.view,
+        "up": args.up,
+        "crease_deg": crease_deg(args),
+        "inertia": not args.no_inertia,
+        "transition": args.transition_ms / 1000.0,
+        "screenshot_dir": args.screenshot_dir,
+        "views_file": args.views,
+    }
+
+
+def run_window(paths: list[Path], args: argparse.Namespace) -> int:
+    """Interactive: hand over to the GLFW window."""
+    try:
+        from orbitview.app import window
+    except ImportError:
+        raise OrbitviewError("the interactive window is not available in this build",
+                             hint="use --screenshot OUT.png to render headless") from None
+    return window.run(paths, args.size, **viewer_options(args))
+
+
+def use_one_malloc_arena() -> None:
+    """Have glibc serve every thread from one malloc arena (M_ARENA_MAX = 1).
+
+    The loader splits big meshes into chunks for two threads; with an arena per thread,
+    each thread's scratch memory is fresh memory, and on virtual machines touching fresh
+    pages costs more than the work done in them (a 4M-triangle STL: 2.57 s against 2.17 s
+    and 591 against 526 MiB). Only the CLI does this: it owns its process. No-op off glibc.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import contextlib
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None).mallopt(-8, 1)  # M_ARENA_MAX from <malloc.h>
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of `orbitview`; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    use_one_malloc_arena()
+    if argv[:1] == ["render"]:  # the batch command (a file named render: ./render)
+        return _guarded(lambda: _batch(argv[1:]), debug="--debug" in argv)
+    args = build_parser().parse_args(argv)
+    return _guarded(lambda: _run(args), debug=args.debug)
+
+
+def _batch(argv: list[str]) -> int:
+    from orbitview.cli import batch
+
+    return batch.main([a for a in argv if a != "--debug"])
+
+
+def _run(args: argparse.Namespace) -> int:
+    from orbitview.gl.resources import default_model_path
+
+    paths = [Path(f) for f in args.files] or [default_model_path()]
+    if args.view is None:
+        args.view = "front" if args.files else "iso"
+    headless = args.screenshot is not None or args.turntable or args.tour is not None
+    if headless and len(paths) > 1:
+        raise OrbitviewError("headless output takes one file",
+                             hint="render them one by one, or use orbitview render")
+    if args.turntable or args.tour is not None:
+        return run_video(paths[0], args)
+    if args.output is not None:
+        raise OrbitviewError("--output writes a video: it needs --turntable or --tour",
+                             args.output, "add --turntable, or use --screenshot for a picture")
+    if args.screenshot is not None:
+        return run_screenshot(paths[0], args)
+    return run_window(paths, args)
+
+
+def _guarded(action: Callable[[], int], debug: bool) -> int:
+    """Run `action`, turning every failure into one line on stderr and an exit status."""
+    try:
+        return action()
+    except OrbitviewError as error:
+        if debug:
+            traceback.print_exc()
+        print_error(error)
+        return error.exit_code
+    except KeyboardInterrupt:
+        print("orbitview: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:
+        if debug:
+            traceback.print_exc()
+        print_error(f"internal error: {type(error).__name__}: {error} "
+                           "(run with --debug for the traceback, and please report it)")
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,114 @@
+"""Option parsing shared by `orbitview` and `orbitview render`: a parser whose usage
+errors are one line, and the types and styles both commands' options use."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+from typing import Any
+
+from orbitview.errors import EXIT_BAD_INPUT
+
+NAMED_COLORS = {
+    "white": (1.0, 1.0, 1.0),
+    "black": (0.0, 0.0, 0.0),
+    "grey": (0.5, 0.5, 0.5),
+    "gray": (0.5, 0.5, 0.5),
+    "lightgrey": (0.83, 0.83, 0.83),
+    "darkgrey": (0.25, 0.25, 0.25),
+    "blue": (0.10, 0.20, 0.45),
+}
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        print(f"orbitview: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'1280x720' -> (1280, 720)."""
+    try:
+        width, height = (int(part) for part in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
+    if not (0 < width <= 16384 and 0 < height <= 16384):
+        raise argparse.ArgumentTypeError(f"size must be 1..16384 pixels a side, got {text!r}")
+    return width, height
+
+
+def finite_number(text: str) -> float:
+    """A float that is not NaN or infinite (argparse type)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def number_between(low: float, high: float, unit: str) -> Callable[[str], float]:
+    """An argparse type: a finite number from `low` to `high`."""
+    def parse(text: str) -> float:
+        value = finite_number(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(
+                f"expected {low:g} to {high:g} {unit}, got {text!r}")
+        return value
+    return parse
+
+
+def positive_number(text: str) -> float:
+    value = finite_number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number above 0, got {text!r}")
+    return value
+
+
+def non_negative_number(text: str) -> float:
+    value = finite_number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected 0 or more, got {text!r}")
+    return value
+
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+
+
+def parse_color(text: str) -> tuple[float, float, float]:
+    """'white', '#202830' or '0.1,0.2,0.3' -> an sRGB triple in 0..1."""
+    value = text.strip().lower()
+    if value in NAMED_COLORS:
+        return NAMED_COLORS[value]
+    try:
+        if value.startswith("#") and len(value) == 7:
+            return tuple(int(value[i:i + 2], 16) / 255.0 for i in (1, 3, 5))  # type: ignore
+        parts = tuple(float(p) for p in value.split(","))
+        if len(parts) == 3 and all(0.0 <= p <= 1.0 for p in parts):
+            return parts  # type: ignore[return-value]
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(
+        f"colour must be a name ({', '.join(NAMED_COLORS)}), #rrggbb or r,g,b in 0..1, "
+        f"got {text!r}")
+
+
+def make_style(args: argparse.Namespace) -> Any:
+    from orbitview.gl.renderer import RenderStyle
+
+    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat)
+    if args.point_size is not None:
+        style.point_size = args.point_size
+    return style.with_background(args.background) if args.background else style
+
+
+def crease_deg(args: argparse.Namespace) -> float:
+    """The crease angle `--crease` asks for, or the default."""
+    from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+
+    return DEFAULT_CREASE_DEG if args.crease is None else args.crease

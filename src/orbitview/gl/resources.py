@@ -1,0 +1,33 @@
+"""Where the shaders and the bundled model live, in a wheel and in a source checkout.
+
+A wheel carries them inside the package (`orbitview/shaders`, `orbitview/assets`); an
+editable install or a plain checkout reads the top-level `shaders/` and `assets/`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+_PACKAGE_DIR = Path(__file__).resolve().parent.parent  # orbitview/, above gl/
+_CHECKOUT_DIR = _PACKAGE_DIR.parent.parent
+
+DEFAULT_MODEL_NAME = "fandisk.obj"
+
+
+def resource_dir(name: str) -> Path:
+    """The folder `name` ("shaders" or "assets"), preferring the copy inside the package."""
+    for base in (_PACKAGE_DIR, _CHECKOUT_DIR):
+        candidate = base / name
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError(f"orbitview is installed without its {name}/ folder")
+
+
+def shader_source(filename: str) -> str:
+    """The text of one GLSL file from `shaders/`."""
+    return (resource_dir("shaders") / filename).read_text(encoding="utf-8")
+
+
+def default_model_path() -> Path:
+    """The bundled model that `orbitview` opens without a file argument."""
+    return resource_dir("assets") / DEFAULT_MODEL_NAME

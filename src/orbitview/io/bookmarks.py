@@ -1,0 +1,82 @@
+"""The views file (`--views FILE`, `--tour FILE`): saved cameras that survive a restart.
+
+Format: a JSON list whose entry i is bookmark slot i + 1 (F1 is the first entry, F9 the
+ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing empty slots are left
+out. The window reads it at start and rewrites it (atomically) whenever a bookmark is
+saved, and never overwrites a file it could not read; `--tour` plays its views in order,
+empty slots skipped. `read_views` and `write_views` are the one reader and writer.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+from orbitview.camera.camera import Camera
+from orbitview.errors import OrbitviewError, print_error, warn
+
+SLOTS = range(1, 10)
+
+
+def read_views(path: Path) -> list[Camera | None]:
+    """The cameras of a views file, None for empty slots; `OrbitviewError` if it is bad."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise OrbitviewError(f"cannot read the views file: {exc.strerror or exc}", path,
+                             "check the path") from exc
+    except ValueError as exc:
+        raise OrbitviewError(f"the views file is not valid JSON: {exc}", path,
+                             "it must be a list of camera objects") from exc
+    if not isinstance(data, list):
+        raise OrbitviewError("the views file must hold a JSON list of cameras", path,
+                             "save bookmarks in the window with --views FILE to make one")
+    try:
+        return [None if item is None else Camera.from_dict(item) for item in data]
+    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+        raise OrbitviewError(f"a view in the file is not a camera: {exc}", path,
+                             "each entry needs target, distance and orientation") from exc
+
+
+def write_views(path: Path, views: Sequence[Camera | None]) -> None:
+    """Write a views file atomically: a reader never sees half of it."""
+    path = Path(path)
+    text = json.dumps([None if v is None else v.to_dict() for v in views], indent=2)
+    temporary = path.with_name(path.name + ".tmp")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    temporary.write_text(text + "\n", encoding="utf-8")
+    os.replace(temporary, path)
+
+
+class BookmarkFile:
+    """The window's bookmarks file; `None` as path means bookmarks in memory only."""
+
+    def __init__(self, path: Path | None) -> None:
+        self.path = Path(path) if path is not None else None
+        self.writable = True
+
+    def load(self) -> dict[int, Camera]:
+        """The saved bookmarks; a missing file is none, a broken one is reported."""
+        if self.path is None or not self.path.exists():
+            return {}
+        try:
+            views = read_views(self.path)
+        except OrbitviewError as error:
+            self.writable = False
+            print_error(f"{self.path}: cannot read the bookmarks: {error.message} "
+                               "(it is left as it is; saved views are not written)")
+            return {}
+        if len(views) > len(SLOTS):
+            warn(f"only the first {len(SLOTS)} views are bookmarks", self.path)
+        return {slot: camera for slot, camera in zip(SLOTS, views) if camera is not None}
+
+    def save(self, bookmarks: dict[int, Camera]) -> None:
+        if self.path is None or not self.writable:
+            return
+        last = max(bookmarks, default=0)
+        try:
+            write_views(self.path, [bookmarks.get(slot) for slot in range(1, last + 1)])
+        except OSError as error:
+            print_error(f"{self.path}: cannot save the bookmarks: {error}")

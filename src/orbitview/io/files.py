@@ -1,0 +1,179 @@
+"""Mesh files -> trimesh objects, with every failure explained in one line.
+
+`check_path` rejects paths that cannot be a mesh (missing, a folder, a pipe, unreadable,
+unknown type, empty); `read_file` runs trimesh and turns its many exception types into a
+`LoadError` that says what is wrong in words.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import re
+import struct
+import zipfile
+import zlib
+from pathlib import Path
+from typing import Any
+
+from orbitview.errors import LoadError, OrbitviewError, print_error
+from orbitview.io.paths import extension, first_line, read_head
+
+#: Formats trimesh reads with orbitview's dependencies installed. Checking a name against
+#: this list costs nothing; asking trimesh costs its import (half a second), so that is
+#: only done for names not on it.
+COMMON_FORMATS = frozenset({"3dxml", "3mf", "dae", "dxf", "glb", "gltf", "obj", "off", "ply",
+                            "stl", "xaml", "xyz", "zae", "zip", "tar.gz", "tar.bz2", "bz2"})
+
+
+def supported_formats() -> list[str]:
+    """File extensions trimesh can read here (without the dot)."""
+    import trimesh
+
+    return sorted(f for f in trimesh.available_formats() if "_" not in f)  # not 'stl_ascii'
+
+
+def mesh_files_in(folder: Path) -> list[Path]:
+    """The files in `folder` and below with an extension orbitview reads, sorted."""
+    formats = set(supported_formats())
+    return sorted(p for p in folder.rglob("*") if p.is_file() and extension(p) in formats)
+
+
+def is_supported(ext: str) -> bool:
+    return ext in COMMON_FORMATS or ext in supported_formats()
+
+
+def check_path(path: str | os.PathLike) -> Path:
+    """Fail early, with a useful line, for paths that cannot be a mesh file."""
+    p = Path(path)
+    if not p.exists():
+        raise LoadError("no such file", p, "check the path and the spelling")
+    if p.is_dir():
+        raise LoadError("is a directory, not a mesh file", p, "pass a file inside it")
+    if not p.is_file():  # a FIFO or a device would block or never end
+        raise LoadError("is not a regular file (a pipe, socket or device)", p,
+                        "save the data to a file first")
+    ext = extension(p)
+    if not is_supported(ext):
+        from orbitview.io.headers import rename_hint, sniff_format
+
+        what = f"unknown file type '.{ext}'" if ext else "no file extension"
+        sniffed = sniff_format(read_head(p), p.stat().st_size)
+        if sniffed is not None:
+            raise LoadError(f"{what}, but its first bytes say it is {sniffed[0]}", p,
+                            rename_hint(sniffed[1]))
+        raise LoadError(what, p, "supported: " + ", ".join(supported_formats()))
+    if not os.access(p, os.R_OK):
+        raise LoadError("permission denied", p, "check the file's read permissions")
+    read_head(p, 1)  # permissions as the kernel sees them, and files whose read fails
+    if p.stat().st_size == 0:
+        raise LoadError("the file is empty", p, "it may not have finished downloading")
+    return p
+
+
+def usable_paths(paths: list[Path]) -> list[Path]:
+    """The paths that can be mesh files, a folder standing for the mesh files in it; each
+    other path is reported now (a typo, an unknown extension: not worth a window's wait).
+    None at all is the first one's error."""
+    usable, errors = [], []
+    for path in paths:
+        if path.is_dir():
+            inside = mesh_files_in(path)
+            usable.extend(inside)
+            if not inside:
+                errors.append(LoadError("a folder with no mesh files in it", path,
+                                        "supported: " + ", ".join(supported_formats())))
+            continue
+        try:
+            usable.append(check_path(path))
+        except OrbitviewError as error:
+            errors.append(error)
+    if not usable:
+        raise errors[0]
+    for error in errors:
+        print_error(f"{error}; skipped")
+    return usable
+
+
+def read_file(path: Path, data: bytes | None = None) -> Any:
+    """trimesh.load with every failure turned into a `LoadError` naming the file.
+
+    `data`, when given, is read instead of the file (a repaired copy of it). Meshes are
+    loaded unprocessed: `from_trimesh` drops and reports what is broken, where trimesh
+    would drop it silently.
+    """
+    import trimesh
+
+    ext = extension(path)
+    try:
+        if data is not None:
+            return trimesh.load(io.BytesIO(data), file_type=ext, process=False)
+        return trimesh.load(str(path), process=False)
+    except MemoryError:
+        raise LoadError("too large to load into memory", path,
+                        "try a smaller or decimated copy") from None
+    except (ImportError, ModuleNotFoundError) as exc:
+        raise LoadError(f"reading .{ext} needs the Python package '{exc.name}'", path,
+                        f"pip install {exc.name}") from exc
+    except RecursionError:
+        raise LoadError(f"could not be read as .{ext}: it is nested too deeply", path,
+                        "the file is corrupt") from None
+    except Exception as exc:  # trimesh raises many kinds for corrupt input
+        detail, hint = _explain(exc, ext)
+        raise LoadError(f"could not be read as .{ext}: {detail}", path, hint) from exc
+
+
+_OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)")
+_RECORDS = "its numbers do not add up to whole records"
+#: Raw numpy / Python messages from parsing corrupt text, and what they mean.
+_PARSE_ERRORS = [
+    (re.compile(r"could not convert string to float: (.{0,40})"),
+     lambda m: f"expected a number, found {m.group(1)}"),
+    (re.compile(r"invalid literal for int\(\) with base 10: (.{0,40})"),
+     lambda m: f"expected a whole number, found {m.group(1)}"),
+    (re.compile(r"cannot reshape array of size (\d+) into shape"),
+     lambda m: f"{_RECORDS} ({int(m.group(1)):,} values)"),
+    (re.compile(r"could not be read to its end due to unmatched data|setting an array "
+                r"element with a sequence|inhomogeneous shape|not enough values to unpack"),
+     lambda m: _RECORDS),
+    (re.compile(r"PLY is unexpected length"),
+     lambda m: "the data after the PLY header does not have the length it describes"),
+]
+
+
+def _explain(exc: Exception, ext: str) -> tuple[str, str]:
+    """What went wrong in trimesh, in words, and what to try."""
+    corrupt = f"the file may be truncated, corrupt or not really .{ext}"
+    match = _OUT_OF_BOUNDS.search(str(exc)) if isinstance(exc, IndexError) else None
+    if match:
+        index, size = int(match.group(1)), int(match.group(2))
+        what = "an entity refers to a point" if ext == "dxf" else "face indices point"
+        return (f"{what} past the {size:,} vertices (index {index:,}, counting from 0)",
+                "the file is corrupt or was cut short")
+    if isinstance(exc, UnicodeDecodeError):
+        return (f"not valid text: a byte that is not UTF-8 at offset {exc.start:,}", corrupt)
+    if isinstance(exc, zipfile.BadZipFile):
+        return f"not a valid zip archive ({first_line(exc)})", corrupt
+    if isinstance(exc, zlib.error):
+        return f"a compressed part of it is corrupt ({first_line(exc)})", corrupt
+    if isinstance(exc, json.JSONDecodeError):
+        return (f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
+                corrupt)
+    if isinstance(exc, KeyError):
+        key = exc.args[0] if exc.args else "?"
+        return f"an entry it needs is missing ({key!r})", corrupt
+    if isinstance(exc, struct.error):
+        return f"it ends in the middle of a record ({first_line(exc)})", corrupt
+    detail = first_line(exc)
+    for pattern, meaning in _PARSE_ERRORS:
+        found = pattern.search(detail)
+        if found:
+            return meaning(found), corrupt
+    if "XML" in detail or "xml" in type(exc).__module__:
+        detail = re.sub(r"\s*\(<string>, line \d+\)", "", detail.split("Error: ")[-1])
+        return f"not valid XML: {detail}", corrupt
+    if not detail or len(detail.split()) < 2:
+        detail = f"{type(exc).__name__}: {detail}" if detail else type(exc).__name__
+    return detail, corrupt
+

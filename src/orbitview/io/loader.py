@@ -1,0 +1,214 @@
+"""Mesh files and trimesh objects -> GPU-ready numpy arrays. No GL here.
+
+Everything trimesh reads becomes a `Model`: a list of `Primitive`s (triangles, points
+or lines) in one scene-local frame. Each scene-graph transform is applied in float64,
+then the whole scene is centred on its bounding-box centre before the cast to float32,
+so a part modelled 1e7 units from the origin renders as crisply as one at the origin.
+`Model.offset` keeps what was subtracted. `scene.py` turns trimesh's objects into
+world-space parts; `surface.py` turns centred triangles into GPU vertices.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from orbitview.errors import LoadError
+from orbitview.io import objfast, stl
+from orbitview.io.files import check_path, extension, first_line, read_file, supported_formats
+from orbitview.io.headers import TRUNCATED, check_header
+from orbitview.io.scene import triangle_part, world_parts
+from orbitview.mesh.chunks import chunks, column_bounds
+from orbitview.mesh.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
+from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+from orbitview.mesh.surface import surface
+
+
+def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
+    """A `Model` from a path, a trimesh object, or a (vertices, faces) pair."""
+    if isinstance(source, (str, os.PathLike)):
+        path = check_path(source)
+        notes, repaired = check_header(path)
+        try:
+            model = _from_path(path, repaired, crease_deg, name or path.name)
+        except LoadError as error:
+            truncated = [note for note in notes if note.startswith(TRUNCATED)]
+            if truncated:  # the header check's "looks truncated" explains it best
+                error.hint = "; ".join(truncated)
+            raise
+        model.warnings[:0] = notes
+        return model
+    import trimesh
+
+    if isinstance(source, tuple) and len(source) == 2:
+        vertices, faces = _checked_arrays(*source)
+        source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    if not isinstance(source, trimesh.parent.Geometry):  # Trimesh, Scene, PointCloud, Path
+        raise LoadError(f"cannot draw an object of type {type(source).__name__}",
+                        hint="pass a file path, a trimesh object or a (vertices, faces) pair")
+    return from_trimesh(source, crease_deg, name or type(source).__name__)
+
+
+def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A (vertices, faces) pair as arrays, or a `LoadError` saying what is wrong with it."""
+    def bad(what: str) -> LoadError:
+        return LoadError(f"bad (vertices, faces) pair: {what}",
+                         hint="vertices: (N, 3) numbers; faces: (M, 3) or (M, 4) indices "
+                         "from 0 to N-1")
+
+    try:
+        vertices = np.asarray(vertices, dtype=np.float64)
+        faces = np.asarray(faces)
+    except (TypeError, ValueError) as exc:
+        raise bad(first_line(exc)) from None
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        raise bad(f"vertices have shape {vertices.shape}, not (N, 3)")
+    if np.issubdtype(faces.dtype, np.floating) and np.array_equal(faces, np.round(faces)):
+        faces = faces.astype(np.int64)  # whole numbers read as floats (np.loadtxt)
+    if faces.ndim != 2 or faces.shape[1] not in (3, 4) or not np.issubdtype(faces.dtype,
+                                                                            np.integer):
+        raise bad(f"faces are {faces.dtype} of shape {faces.shape}, not (M, 3) whole numbers")
+    return vertices, faces  # faces past the vertices are dropped later, with a warning
+
+
+def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str) -> Model:
+    """Read a checked file by the fastest path its format has."""
+    simple = objfast.read_simple(path) if extension(path) == "obj" else None
+    if extension(path) == "stl" and stl.is_binary(path, repaired):
+        return _from_binary_stl(path, repaired, crease_deg, name)
+    if simple is not None:
+        return _from_arrays(*simple, crease_deg, name, path)
+    return from_trimesh(read_file(path, repaired), crease_deg, name, path)
+
+
+def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, name: str,
+                 path: Path) -> Model:
+    """A model from plain vertex and face arrays read by a fast path (no trimesh)."""
+    warnings: list[str] = []
+    part = triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
+    return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
+
+
+def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: str) -> Model:
+    """The fast path for the most common big file: numpy reads the triangles directly,
+    without importing trimesh (half a second) or building its mesh object, and they are
+    centred and welded in place: no second copy of a big mesh."""
+    try:
+        vertices = stl.read_binary(path, data).reshape(-1, 3)
+        lo, hi = column_bounds(vertices)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
+            faces = np.arange(len(vertices)).reshape(-1, 3)
+            return _from_arrays(vertices, faces, crease_deg, name, path)
+        # A float32 offset makes the float32 subtraction exact-rounded, as float64 would be.
+        offset = _frame(lo.astype(np.float64), hi.astype(np.float64), path, path)
+        offset = offset.astype(np.float32)
+        vertices -= offset
+        for axis in np.flatnonzero(offset == 0):
+            vertices[:, axis] += np.float32(0.0)  # -0.0 -> +0.0, so equal positions weld
+        primitive = surface(vertices, None, {"base_color": DEFAULT_COLOR}, crease_deg)
+        bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
+        return Model([primitive], bounds, offset.astype(np.float64), name, [])
+    except MemoryError:
+        raise LoadError("too large to load into memory", path,
+                        "try a smaller or decimated copy") from None
+
+
+__all__ = ["DEFAULT_COLOR", "LINES", "POINTS", "TRIANGLES", "WHITE", "Model", "Primitive",
+           "check_path", "from_trimesh", "load", "read_file", "supported_formats"]
+
+
+# --- world-space parts -> a centred model ---------------------------------------------
+_NO_GEOMETRY_HINTS = {
+    "obj": "an OBJ file needs 'v' and 'f' lines; is it really .obj?",
+    "stl": "an ASCII STL needs 'facet' blocks; is it really .stl?",
+    "zip": "the archive holds no mesh file orbitview reads",
+}
+
+
+def from_trimesh(obj: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str = "model",
+                 path: Path | None = None) -> Model:
+    """Turn anything trimesh returns into a centred `Model`; raise `LoadError` if empty.
+
+    Geometry that cannot be converted (a corrupt file can give trimesh objects with odd
+    shapes) is a `LoadError` naming the file, never another exception.
+    """
+    where = path if path is not None else name
+    try:
+        return _from_trimesh(obj, crease_deg, name, path, where)
+    except LoadError as error:
+        if error.path is None:
+            error.path = str(where)
+        raise
+    except MemoryError:
+        raise LoadError("too large to convert in memory", where,
+                        "try a smaller or decimated copy") from None
+    except Exception as exc:
+        detail = first_line(exc) or type(exc).__name__
+        raise LoadError(f"its geometry could not be converted ({type(exc).__name__}: "
+                        f"{detail})", where, "the file is corrupt; --debug shows the details"
+                        ) from exc
+
+
+def _from_trimesh(obj: Any, crease_deg: float, name: str, path: Path | None,
+                  where: Any) -> Model:
+    parts, warnings = world_parts(obj)
+    return _centred_model(parts, warnings, crease_deg, name, path, where)
+
+
+def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, name: str,
+                   path: Path | None, where: Any) -> Model:
+    """Frame the world-space parts: centre them in float64, then build the primitives."""
+    finite = [p["positions"] for p in parts if len(p["positions"])]
+    if not finite and any("non-finite" in w for w in warnings):
+        raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
+    if not finite and warnings:  # everything was dropped: the warnings say why
+        raise LoadError("contains no geometry to draw", where, "; ".join(warnings))
+    bounds = [column_bounds(p) for p in finite] or [(np.full(3, np.inf), np.full(3, -np.inf))]
+    lo, hi = np.min([b[0] for b in bounds], axis=0), np.max([b[1] for b in bounds], axis=0)
+    offset = _frame(lo, hi, path, where)
+    del finite  # let each part's world-space arrays go as soon as it is converted
+    primitives = [_primitive(part, offset, crease_deg) for part in parts]
+    bounds = np.array([lo - offset, hi - offset])
+    return Model([p for p in primitives if p is not None], bounds, offset, name, warnings)
+
+
+def _frame(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> np.ndarray:
+    """The centre to subtract, once the bounds show there is something drawable."""
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        ext = extension(path) if path is not None else ""
+        raise LoadError("contains no geometry to draw", where, _NO_GEOMETRY_HINTS.get(
+            ext, "the file is empty or holds only materials, cameras or metadata"))
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = hi - lo
+    if not np.isfinite(extent).all() or extent.max() > 1e37:
+        raise LoadError(f"the geometry spans {float(extent.max()):.3g} units, more than "
+                        "32-bit floats can draw", where, "check the file's units")
+    if np.all(extent <= np.maximum(np.abs(lo), np.abs(hi)) * 1e-12):
+        raise LoadError("all geometry is at a single point, there is nothing to frame", where,
+                        "check the file's units and contents")
+    return lo / 2.0 + hi / 2.0
+
+
+def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive | None:
+    if part["mode"] != TRIANGLES:
+        positions = (part["positions"] - offset).astype(np.float32)
+        colors = part.get("colors")
+        return Primitive(part["mode"], positions, colors=colors,
+                         base_color=DEFAULT_COLOR if colors is None else WHITE)
+    vertices = _centred_float32(part.pop("vertices"), offset)
+    part.pop("positions", None)  # the world-space copy is not needed any more: free it
+    vertices += np.float32(0.0)  # -0.0 -> +0.0, so equal positions have equal bits
+    return surface(vertices, part["faces"], part, crease_deg)
+
+
+def _centred_float32(vertices: np.ndarray, offset: np.ndarray,
+                     chunk: int = 1 << 20) -> np.ndarray:
+    """vertices - offset, computed in float64 and stored as float32, a chunk at a time
+    (no full-size float64 copy of a big mesh): all later arithmetic is near the origin."""
+    out = np.empty(vertices.shape, dtype=np.float32)
+    for part in chunks(len(vertices), chunk):
+        np.subtract(vertices[part], offset, out=out[part], casting="unsafe", dtype=np.float64)
+    return out

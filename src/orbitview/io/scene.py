@@ -1,0 +1,222 @@
+"""trimesh's objects -> world-space parts: what each geometry of a scene contributes.
+
+A part is a dict of float64 world-space arrays (scene-graph transform applied, faces
+with bad indices or non-finite vertices dropped and reported) plus its colours, UVs and
+texture. The loader centres the parts and turns them into `Primitive`s.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from orbitview.errors import LoadError, counted
+from orbitview.io.files import first_line
+from orbitview.mesh.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE
+
+
+def world_parts(obj: Any) -> tuple[list[dict], list[str]]:
+    """(parts, warnings) of anything trimesh returns: a scene, a mesh, a path, points."""
+    import trimesh
+
+    if isinstance(obj, trimesh.path.path.Path2D) and not isinstance(obj, trimesh.Scene):
+        obj = obj.to_3D()
+    parts = []
+    warnings: list[str] = []
+    for matrix, geom in _geometries(obj):
+        if not np.isfinite(matrix).all():
+            warnings.append("a part with a NaN or infinite transform skipped")
+            continue
+        part = _raw_part(geom, matrix, warnings)
+        if part is not None:
+            parts.append(part)
+    return parts, warnings
+
+
+def _geometries(obj: Any) -> list[tuple[np.ndarray, Any]]:
+    """(world transform, geometry) for every instance in a scene or a lone geometry."""
+    import trimesh
+
+    if isinstance(obj, trimesh.Scene):
+        out = []
+        for node in obj.graph.nodes_geometry:
+            transform, geom_name = obj.graph[node]
+            geom = obj.geometry.get(geom_name)
+            if geom is not None:
+                out.append((np.asarray(transform, dtype=np.float64), geom))
+        return out
+    return [(np.eye(4), obj)]
+
+
+def _xyz(vertices: Any) -> np.ndarray:
+    """Vertices as (n, 3) float64; a `LoadError` (named by the caller) if they are not."""
+    array = np.asarray(vertices, dtype=np.float64)
+    if array.ndim != 2 or array.shape[1] != 3:
+        width = array.shape[1] if array.ndim == 2 else "?"
+        raise LoadError(f"its vertices have {width} coordinates each, not 3",
+                        hint="the file is corrupt")
+    return array
+
+
+def _transform(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    if np.allclose(matrix, np.eye(4)):
+        return points
+    return points @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
+    """World-space float64 arrays of one geometry, with non-finite parts dropped."""
+    import trimesh
+
+    if isinstance(geom, trimesh.Trimesh):
+        return _raw_triangles(geom, matrix, warnings)
+    if isinstance(geom, trimesh.PointCloud):
+        positions = _transform(_xyz(geom.vertices), matrix)
+        good = np.isfinite(positions).all(axis=1)
+        colors = _point_colors(geom, len(positions))
+        if not good.all():
+            warnings.append(f"{counted(int((~good).sum()), 'point')} with non-finite "
+                            "coordinates skipped")
+            positions = positions[good]
+            colors = None if colors is None else colors[good]
+        return {"mode": POINTS, "positions": positions, "colors": colors}
+    if isinstance(geom, trimesh.path.path.Path):
+        return _raw_lines(geom, matrix, warnings)
+    return None
+
+
+def _rgba_array(colors: Any, n: int) -> np.ndarray | None:
+    """(n, 4) uint8 colours from what trimesh gives, or None if they do not fit."""
+    if colors is None:
+        return None
+    colors = np.asarray(colors)
+    if colors.ndim != 2 or len(colors) != n or colors.shape[1] not in (3, 4):
+        return None
+    if colors.dtype.kind == "f":
+        colors = np.nan_to_num(colors, nan=1.0)
+        colors = colors * 255.0 if colors.max(initial=0.0) <= 1.0 else colors
+    colors = np.clip(colors, 0, 255).astype(np.uint8)
+    if colors.shape[1] == 3:
+        colors = np.column_stack([colors, np.full(n, 255, dtype=np.uint8)])
+    return np.ascontiguousarray(colors)
+
+
+def _rgba(color: Any, default: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    """One sRGB 0-255 colour, or `default` if `color` is not one."""
+    try:
+        array = _rgba_array(np.reshape(np.asarray(color), (1, -1)), 1)
+    except (TypeError, ValueError):
+        return default
+    return default if array is None else tuple(int(c) for c in array[0])  # type: ignore
+
+
+def _point_colors(geom: Any, n: int) -> np.ndarray | None:
+    return _rgba_array(getattr(geom, "colors", None), n)
+
+
+def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
+    segments = []
+    for polyline in geom.discrete:
+        pts = np.asarray(polyline, dtype=np.float64).reshape(len(polyline), -1)
+        if pts.shape[1] == 2:
+            pts = np.column_stack([pts, np.zeros(len(pts))])
+        if len(pts) >= 2:
+            segments.append(np.stack([pts[:-1], pts[1:]], axis=1).reshape(-1, 3))
+    if not segments:
+        return None
+    positions = _transform(np.concatenate(segments), matrix)
+    good = np.isfinite(positions).reshape(-1, 2, 3).all(axis=(1, 2))
+    if not good.all():
+        warnings.append(f"{counted(int((~good).sum()), 'line segment')} with non-finite "
+                        "coordinates skipped")
+    positions = positions.reshape(-1, 2, 3)[good].reshape(-1, 3)
+    return {"mode": LINES, "positions": positions}
+
+
+def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
+    vertices = _transform(_xyz(geom.vertices), matrix)
+    faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
+    visual = _visual(geom, len(vertices), len(faces), warnings)
+    mirrored = bool(np.linalg.det(matrix[:3, :3]) < 0)
+    return triangle_part(vertices, faces, visual, mirrored, warnings)
+
+
+def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirrored: bool,
+                   warnings: list[str]) -> dict | None:
+    """World-space triangles with bad faces dropped (and reported)."""
+    all_in_range = faces.size == 0 or (faces.min() >= 0 and faces.max() < len(vertices))
+    if all_in_range and np.isfinite(vertices).all():  # the usual case: two flat passes
+        return _used_part(vertices, faces, visual, mirrored)
+    in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)
+    if not in_range.all():
+        warnings.append(f"{counted(int((~in_range).sum()), 'face')} with out-of-range "
+                        "vertex indices skipped")
+    finite_vertex = np.isfinite(vertices).all(axis=1)
+    good = in_range.copy()
+    good[in_range] = finite_vertex[faces[in_range]].all(axis=1)
+    if (in_range & ~good).any():
+        warnings.append(f"{counted(int((in_range & ~good).sum()), 'face')} with non-finite "
+                        "vertices skipped")
+    if not good.all():
+        faces = faces[good]
+        if visual.get("face_colors") is not None:
+            visual["face_colors"] = visual["face_colors"][good]
+    return _used_part(vertices, faces, visual, mirrored)
+
+
+def _used_part(vertices: np.ndarray, faces: np.ndarray, visual: dict,
+               mirrored: bool) -> dict | None:
+    if mirrored:
+        faces = faces[:, ::-1]  # a mirroring transform flips the winding
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces.ravel()] = True
+    if not used.any():
+        return None
+    return {"mode": TRIANGLES, "positions": vertices if used.all() else vertices[used],
+            "vertices": vertices, "faces": faces, **visual}
+
+
+def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> dict:
+    """Colours, UVs and texture of a mesh; the default colour, with a warning, if broken."""
+    try:
+        return _read_visual(geom, n_vertices, n_faces)
+    except Exception as exc:
+        detail = first_line(exc) or type(exc).__name__
+        warnings.append(f"colours or texture could not be read ({detail[:80]}); drawn in the "
+                        "default colour")
+        return {"base_color": DEFAULT_COLOR}
+
+
+def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> dict:
+    """Colours, UVs and texture of a mesh, in the shapes the renderer wants."""
+    visual = geom.visual
+    kind = getattr(visual, "kind", None)
+    out: dict = {"base_color": DEFAULT_COLOR}
+    if kind == "vertex":
+        colors = _rgba_array(visual.vertex_colors, n_vertices)
+        if colors is not None:
+            out["vertex_colors"] = colors
+    elif kind == "face":
+        colors = _rgba_array(visual.face_colors, n_faces)
+        if colors is not None:
+            out["face_colors"] = colors
+    elif kind == "texture":
+        material = visual.material
+        image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
+        factor = getattr(material, "baseColorFactor", None)
+        uv = getattr(visual, "uv", None)
+        uv = None if uv is None else np.asarray(uv, dtype=np.float64)
+        if (image is not None and uv is not None and uv.shape == (n_vertices, 2)
+                and hasattr(image, "convert")):
+            out["uvs"] = np.nan_to_num(uv, nan=0.0, posinf=0.0, neginf=0.0)
+            texture = np.asarray(image.convert("RGBA"))
+            if texture.ndim != 3 or 0 in texture.shape:
+                raise ValueError(f"texture image of shape {texture.shape}")
+            out["texture"] = np.ascontiguousarray(np.flipud(texture))
+            out["base_color"] = WHITE if factor is None else _rgba(factor, WHITE)
+        else:
+            out["base_color"] = _rgba(getattr(material, "main_color", DEFAULT_COLOR),
+                                      DEFAULT_COLOR)
+    return out

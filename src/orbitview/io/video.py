@@ -1,0 +1,171 @@
+"""Headless camera animations to files: turntables and SQUAD tours as MP4, GIF or PNGs.
+
+Frames come from one `OffscreenRenderer` (the mesh is uploaded once). Writers never leave
+a broken file: MP4 and GIF go to a temporary name beside the target and are renamed only
+when complete, so Ctrl-C leaves no file; numbered PNGs are each written whole.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pyglm import glm
+
+from orbitview.camera.camera import Camera
+from orbitview.camera.tour import CameraPath
+from orbitview.camera.views import up_vector
+from orbitview.errors import OrbitviewError, counted, warn
+from orbitview.io.bookmarks import read_views
+
+DEFAULT_FRAMES = 120
+DEFAULT_FPS = 30
+TURNTABLE_KEYS = 4  # quarter turns: SQUAD through them is a uniform spin
+
+
+def turntable_path(start: Camera, up: str = "y") -> CameraPath:
+    """A seamless 360-degree loop about the model's up axis, starting at `start`."""
+    axis = up_vector(up)
+    keys = [replace(start, orientation=glm.normalize(
+        start.orientation * glm.angleAxis(2.0 * math.pi * k / TURNTABLE_KEYS, axis)))
+        for k in range(TURNTABLE_KEYS)]
+    return CameraPath(keys, loop=True)
+
+
+def load_views(path: Path) -> list[Camera]:
+    """The views of a views file (see bookmarks.py) in order, empty slots skipped."""
+    views = [v for v in read_views(path) if v is not None]
+    if not views:
+        raise OrbitviewError("the views file holds only empty slots", path,
+                             "save bookmarks in the window with Ctrl+F1-F9 first")
+    return views
+
+
+# --- writers -------------------------------------------------------------------------
+
+def output_kind(output: Path) -> str:
+    """'mp4', 'gif' or 'png' (a numbered pattern), from the output name."""
+    name = str(output)
+    if "%" in name:
+        try:
+            name % 0
+        except (TypeError, ValueError):
+            raise OrbitviewError("the frame pattern must hold one %d or %04d", output,
+                                 "e.g. frames/spin_%04d.png") from None
+        if not name.lower().endswith(".png"):
+            raise OrbitviewError("numbered frames are written as PNG", output,
+                                 "end the pattern with .png")
+        return "png"
+    suffix = Path(name).suffix.lower()
+    if suffix in (".mp4", ".gif"):
+        return suffix[1:]
+    raise OrbitviewError(f"cannot write video as '{suffix or 'no extension'}'", output,
+                         "use .mp4, .gif or a %04d.png pattern")
+
+
+def check_writer(output: Path) -> str:
+    """The output kind, after checking that what writes it is installed."""
+    kind = output_kind(output)
+    if kind == "mp4":
+        try:
+            import imageio  # noqa: F401
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise OrbitviewError("writing .mp4 needs the packages imageio and imageio-ffmpeg",
+                                 output, "pip install 'orbitview[video]', or write .gif or "
+                                 "a %04d.png pattern") from None
+    return kind
+
+
+def _temporary(output: Path) -> Path:
+    return output.with_name(f".{output.stem}.partial{output.suffix}")
+
+
+def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: int) -> Path:
+    """Write (h, w, 3) uint8 frames to `output`; a progress bar goes to stderr."""
+    from orbitview.io.progress import progress_bar
+
+    output = Path(output)
+    kind = output_kind(output)
+    first = Path(str(output) % 0) if kind == "png" else output
+    first.parent.mkdir(parents=True, exist_ok=True)
+    progress = progress_bar(frames, total, f"orbitview: {output.name}", "frame")
+    tmp = _temporary(output)
+    try:
+        if kind == "png":
+            return _write_pngs(progress, output, total)
+        if kind == "mp4":
+            _write_mp4(progress, tmp, fps)
+        else:
+            _write_gif(progress, tmp, fps)
+        os.replace(tmp, output)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        progress.close()
+    return output
+
+
+def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path:
+    index = -1
+    try:
+        for index, frame in enumerate(frames):
+            _write_png(frame, Path(str(pattern) % index))
+    except KeyboardInterrupt:  # unlike a video, the frames written so far are usable
+        written = sum(Path(str(pattern) % i).exists() for i in range(index + 1))
+        warn(f"interrupted after {written:,} of {counted(total, 'frame')}; those stay",
+             pattern)
+        raise
+    return pattern
+
+
+def _write_png(frame: np.ndarray, path: Path) -> None:
+    """One frame, whole or not at all: written beside it, then renamed into place."""
+    from PIL import Image
+
+    tmp = _temporary(path)
+    try:
+        Image.fromarray(frame).save(tmp, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
+    import imageio.v2 as imageio
+
+    # H.264 wants even sizes; macro_block_size=2 pads odd ones instead of rescaling.
+    writer = imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps,
+                                codec="libx264", quality=8, pixelformat="yuv420p",
+                                macro_block_size=2, ffmpeg_log_level="error")
+    try:
+        for frame in frames:
+            writer.append_data(frame)
+    finally:
+        writer.close()
+
+
+def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(f).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+              for f in frames]
+    if not images:
+        raise OrbitviewError("no frames to write", path)
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
+                   duration=max(round(1000.0 / fps), 20), loop=0, disposal=1)
+
+
+# --- rendering -----------------------------------------------------------------------
+
+def render_path(offscreen: Any, path: CameraPath, frames: int) -> Iterator[np.ndarray]:
+    """Frames along `path`, all cameras sampled at once (SquadPath's vectorised form)."""
+    for camera in path.cameras(path.frame_fractions(frames)):
+        yield offscreen.render(camera)

@@ -1,0 +1,82 @@
+"""The arrays orbitview draws: a `Model` is a list of `Primitive`s in one centred frame.
+
+Plain numpy data, no GL and no trimesh: the loader fills these, the renderer uploads them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+TRIANGLES = "triangles"
+POINTS = "points"
+LINES = "lines"
+
+#: `Primitive.solid` values: a closed surface wound outward or inward, or not a solid.
+OUTWARD, NOT_SOLID, INWARD = 1, 0, -1
+
+#: The colour of a surface whose file gives none (sRGB, 0-255).
+DEFAULT_COLOR = (196, 200, 210, 255)
+WHITE = (255, 255, 255, 255)
+
+
+@dataclass
+class Primitive:
+    """One draw call's worth of geometry; attributes are per vertex, None when absent."""
+
+    mode: str
+    positions: np.ndarray  # (n, 3) float32, scene-local
+    indices: np.ndarray | None = None  # (m,) uint32
+    normals: np.ndarray | None = None  # (n, 3) float32, unit
+    colors: np.ndarray | None = None  # (n, 4) uint8, sRGB
+    uvs: np.ndarray | None = None  # (n, 2) float32, OpenGL convention (v up)
+    texture: np.ndarray | None = None  # (h, w, 4) uint8 sRGB, first row = bottom
+    base_color: tuple[int, int, int, int] = DEFAULT_COLOR
+    #: For surfaces: OUTWARD / INWARD when it bounds solids (so back faces may be
+    #: skipped), NOT_SOLID when not, None until `closed.find_solids` has looked.
+    solid: int | None = None
+
+    @property
+    def element_count(self) -> int:
+        """Triangles, points or line segments this primitive draws."""
+        n = len(self.indices) if self.indices is not None else len(self.positions)
+        return {TRIANGLES: n // 3, LINES: n // 2}.get(self.mode, n)
+
+
+@dataclass
+class Model:
+    """A whole scene ready to upload: primitives plus where they sit."""
+
+    primitives: list[Primitive]
+    bounds: np.ndarray  # (2, 3) float64, scene-local
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world centre
+    name: str = "model"
+    warnings: list[str] = field(default_factory=list)
+    #: Set on a quick first version (smooth vertex normals) of a big file shown in the
+    #: window: the crease angle still to apply, in the background (surface.with_crease).
+    pending_crease_deg: float | None = None
+
+    @property
+    def centre(self) -> np.ndarray:
+        """The bounding-box centre (scene-local): where the camera looks at first."""
+        return (self.bounds[0] + self.bounds[1]) / 2.0
+
+    @property
+    def radius(self) -> float:
+        """Half the bounding-box diagonal: the bounding sphere the camera frames."""
+        return float(np.linalg.norm(self.bounds[1] - self.bounds[0]) / 2.0)
+
+    def count(self, mode: str) -> int:
+        return sum(p.element_count for p in self.primitives if p.mode == mode)
+
+    @property
+    def triangle_count(self) -> int:
+        return self.count(TRIANGLES)
+
+    def summary(self) -> str:
+        """`12,345 triangles` or `70,051 points`, for titles and logs."""
+        parts = [f"{self.count(m):,} {label}" for m, label in
+                 ((TRIANGLES, "triangles"), (POINTS, "points"), (LINES, "line segments"))
+                 if self.count(m)]
+        return ", ".join(parts) or "empty"

@@ -1,0 +1,143 @@
+"""Centred float32 triangles -> one GPU-ready `Primitive`: crease normals, and vertices
+shared wherever position, normal and attributes allow (which welds an STL's soup).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from orbitview.mesh.chunks import chunks
+from orbitview.mesh.model import TRIANGLES, WHITE, Primitive
+from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
+from orbitview.mesh.weld import weld
+
+
+def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
+             crease_deg: float) -> Primitive:
+    """The triangles primitive: crease normals, and vertices shared wherever they can be.
+
+    `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
+    """
+    ids, first_vertex = weld(vertices, copy=False)
+    normals = crease_normals(vertices, faces, crease_deg, ids)
+    pid = corner_ids(ids, faces)
+    del ids
+    # Vertices without attributes of their own are shared by position: this welds the
+    # triangle soup of STL files. With UVs or colours, seams must stay split.
+    has_own_attributes = part.get("uvs") is not None or part.get("vertex_colors") is not None
+    corner_vertex = faces.ravel() if faces is not None else None
+    welded = corner_vertex if has_own_attributes else pid
+    face_colors = part.get("face_colors")
+    # A soup's every vertex is a corner: each id is used, and its first vertex stands for it.
+    first = first_vertex if faces is None and not has_own_attributes else None
+    representative, indices, gpu_normals = _share_vertices(welded, pid, normals, face_colors,
+                                                           first)
+    del pid, welded, normals
+    source = representative if corner_vertex is None else corner_vertex[representative]
+    colors = None
+    if part.get("vertex_colors") is not None:
+        colors = part["vertex_colors"][source]
+    elif face_colors is not None:
+        colors = face_colors[representative // 3]
+    uvs = part.get("uvs")
+    return Primitive(
+        TRIANGLES,
+        positions=vertices[source],
+        indices=indices,
+        normals=gpu_normals,
+        colors=colors,
+        uvs=None if uvs is None else uvs[source].astype(np.float32),
+        texture=part.get("texture"),
+        base_color=part["base_color"] if colors is None else WHITE,
+    )
+
+
+def with_crease(primitive: Primitive, crease_deg: float) -> Primitive:
+    """The triangles primitive again with crease normals: same positions and bounds, so
+    a picture drawn with it replaces the quick one without the camera moving."""
+    if primitive.mode != TRIANGLES or primitive.indices is None:
+        return primitive
+    part = {"uvs": primitive.uvs, "vertex_colors": primitive.colors,
+            "texture": primitive.texture, "base_color": primitive.base_color}
+    faces = primitive.indices.reshape(-1, 3).astype(np.int64)
+    refined = surface(primitive.positions + np.float32(0.0), faces, part, crease_deg)
+    refined.solid = primitive.solid
+    return refined
+
+
+def _as_indices(numbers: np.ndarray) -> np.ndarray:
+    """An index buffer (uint32) of non-negative `numbers`, without a copy when int32."""
+    if numbers.dtype == np.int32:
+        return numbers.view(np.uint32)
+    return numbers.astype(np.uint32)
+
+
+def _first_of_each(weld: np.ndarray, group: np.ndarray, by_position: bool,
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(first entry of each distinct (weld, group) key, key number of every entry).
+
+    Groups (dense numbers) never span two positions, so when `weld` is the position id
+    the group alone is the key: no sort.
+    """
+    if not by_position:
+        key = weld.astype(np.int64) * (int(group.max()) + 1) + group
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        return first, inverse
+    first = np.empty(int(group.max()) + 1, dtype=np.int64)
+    first[group[::-1]] = np.arange(len(group) - 1, -1, -1)  # the last write wins
+    return first, group
+
+
+def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
+                    face_colors: np.ndarray | None, first: np.ndarray | None = None,
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge corners into GPU vertices: (one corner per vertex, index buffer, normals).
+
+    Smooth corners share one vertex per `weld` key; split (sharp) corners share only with
+    corners of the same key, normal and face colour. `first`, when given, says that the
+    keys are dense (0 to len(first) - 1, each used) and which corner has each key first.
+    """
+    n = len(weld)
+    split, split_normals = normals.sharp, normals.sharp_normals
+    if face_colors is not None:  # a vertex between two colours is two vertices
+        split, split_normals = np.arange(n), normals.per_corner(pid)
+    if first is not None and not len(split):  # the usual case for big meshes: no work
+        return first, _as_indices(weld), normals.vertex[pid[first]]
+    smooth_corners, smooth_weld = None, weld
+    if len(split):
+        smooth = np.ones(n, dtype=bool)
+        smooth[split] = False
+        smooth_corners = np.flatnonzero(smooth)
+        smooth_weld = weld[smooth_corners]
+    used = np.zeros(int(weld.max()) + 1 if n else 0, dtype=bool)
+    used[smooth_weld] = True
+    n_smooth = int(np.count_nonzero(used))
+    if n_smooth < len(used):  # number the used keys 0, 1, 2, ...
+        smooth_weld = (np.cumsum(used, dtype=np.int64) - 1)[smooth_weld]
+    del used
+    representative = np.empty(n_smooth, dtype=np.int64)
+    if smooth_corners is None:  # every corner smooth
+        indices = _as_indices(smooth_weld)
+        for part in chunks(n, 1 << 20):  # in order (later corners win): no corner-sized arange
+            representative[smooth_weld[part]] = np.arange(part.start, part.stop)
+    else:
+        indices = np.empty(n, dtype=np.uint32)
+        indices[smooth_corners] = smooth_weld
+        representative[smooth_weld] = smooth_corners
+    gpu_normals = normals.vertex[pid[representative]] if n_smooth else np.zeros((0, 3), "f4")
+    if len(split):
+        if face_colors is not None:  # key: position (or vertex), normal and colour
+            columns = [weld[split].astype(np.uint32)[:, None], split_normals.view(np.uint32),
+                       face_colors.view(np.uint32).reshape(-1)[split // 3][:, None]]
+            key = np.ascontiguousarray(np.hstack(columns))
+            rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
+            _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+            new_normals = split_normals[first]
+        else:  # key: the smoothing group, which is at one position, and the vertex
+            first, inverse = _first_of_each(weld[split], normals.sharp_group,
+                                            weld is pid)
+            new_normals = normals.group_normals[normals.sharp_group[first]]
+        indices[split] = n_smooth + inverse.ravel()
+        representative = np.concatenate([representative, split[first]])
+        gpu_normals = np.concatenate([gpu_normals, new_normals])
+    return representative, indices, gpu_normals
