@@ -373,3 +373,54 @@ def test_an_unrelated_note_does_not_replace_the_error_hint(tmp_path):
     with pytest.raises(LoadError) as caught:
         load(path)
     assert "all vertices are NaN or infinite (the file is corrupt)" in str(caught.value)
+
+
+def _write_binary_ply(path, vertices, faces, extra=(), colours=None, count="uchar"):
+    props = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), *[(name, "<f4") for name in extra]]
+    if colours is not None:
+        props += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
+    header = ["ply", "format binary_little_endian 1.0", "comment made by a test",
+              f"element vertex {len(vertices)}"]
+    header += [f"property {'float' if t == '<f4' else 'uchar'} {n}" for n, t in props]
+    header += [f"element face {len(faces)}", f"property list {count} int vertex_indices",
+               "end_header"]
+    record = np.zeros(len(vertices), dtype=props)
+    for axis, name in enumerate("xyz"):
+        record[name] = vertices[:, axis]
+    if colours is not None:
+        for channel, name in enumerate(("red", "green", "blue")):
+            record[name] = colours[:, channel]
+    count_type = {"uchar": "u1", "int": "<i4"}[count]
+    face = np.zeros(len(faces), dtype=[("n", count_type), ("i", "<i4", 3)])
+    face["n"], face["i"] = 3, faces
+    path.write_bytes(("\n".join(header) + "\n").encode() + record.tobytes() + face.tobytes())
+
+
+@pytest.mark.parametrize("extra", [(), ("confidence", "intensity")])
+@pytest.mark.parametrize("count", ["uchar", "int"])
+def test_fast_binary_ply_path_reads_what_trimesh_reads(tmp_path, extra, count):
+    from orbitview.io import plyfast
+    from orbitview.io.files import read_file
+    from orbitview.io.loader import from_trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    path = tmp_path / "scan.ply"
+    _write_binary_ply(path, sphere.vertices, sphere.faces, extra, count=count)
+    assert plyfast.read_simple(path) is not None
+    fast = load(path).primitives[0]
+    slow = from_trimesh(read_file(path), name="scan.ply", path=path).primitives[0]
+    np.testing.assert_array_equal(fast.positions, slow.positions)
+    np.testing.assert_array_equal(fast.indices, slow.indices)
+    np.testing.assert_allclose(fast.normals, slow.normals, atol=1e-6)
+
+
+def test_binary_ply_with_colours_or_polygons_goes_through_trimesh(tmp_path, data_dir):
+    from orbitview.io import plyfast
+
+    box = trimesh.creation.box()
+    coloured = tmp_path / "coloured.ply"
+    _write_binary_ply(coloured, box.vertices, box.faces, colours=np.full((8, 3), 200))
+    assert plyfast.read_simple(coloured) is None
+    assert load(coloured).primitives[0].colors is not None  # the colours are kept
+    assert plyfast.read_simple(data_dir / "cube_quads.ply") is None
+    assert plyfast.read_simple(data_dir / "bunny.ply") is None  # ASCII

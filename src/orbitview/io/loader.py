@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from orbitview.errors import LoadError
-from orbitview.io import objfast, stl
+from orbitview.io import objfast, plyfast, stl
 from orbitview.io.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.io.headers import TRUNCATED, check_header
 from orbitview.io.scene import triangle_part, world_parts
@@ -76,7 +76,8 @@ def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str) -> Model:
     """Read a checked file by the fastest path its format has."""
-    simple = objfast.read_simple(path) if extension(path) == "obj" else None
+    fast_reader = {"obj": objfast.read_simple, "ply": plyfast.read_simple}.get(extension(path))
+    simple = fast_reader(path) if fast_reader is not None and repaired is None else None
     if extension(path) == "stl" and stl.is_binary(path, repaired):
         return _from_binary_stl(path, repaired, crease_deg, name)
     if simple is not None:
