@@ -259,12 +259,12 @@ def phases(mesh: Path) -> None:
 
     import orbitview.gl.offscreen as headless
     from orbitview.gl.context import create_context
-    from orbitview.io import files, loader, objfast, stl
+    from orbitview.io import files, loader, objfast, plyfast, stl
     from orbitview.io.image import save_png
     from orbitview.mesh import surface
     mark("import orbitview.gl.offscreen")
     steps = {"read the file": [_timing(stl, "read_binary"), _timing(objfast, "read_simple"),
-                               _timing(files, "read_file")],
+                               _timing(plyfast, "read_simple"), _timing(files, "read_file")],
              "weld (one id per position)": [_timing(surface, "weld")],
              "crease normals": [_timing(surface, "crease_normals")],
              "GPU vertices (sharing)": [_timing(surface, "_share_vertices")]}

@@ -144,3 +144,25 @@ def test_a_big_file_shows_first_with_smooth_normals_then_refines_in_place(egl_vi
     direct = egl_viewer(files=(DATA / "fandisk.obj",), background=False)
     direct.render_frame()
     assert np.abs(direct.image().astype(int) - refined).mean() < 0.5  # the same picture
+
+
+def test_a_list_of_600_bad_files_is_a_loop_not_a_recursion(tmp_path, capsys):
+    import sys
+
+    bad = []
+    for k in range(600):
+        path = tmp_path / f"bad{k}.stl"
+        path.write_bytes(b"not a mesh at all")
+        bad.append(path)
+    depth, frame = 0, sys._getframe()
+    while frame is not None:
+        depth, frame = depth + 1, frame.f_back
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(depth + 150)  # far fewer frames than files: recursion would fail
+    try:
+        files = FileList(35.0, lambda *_: None)  # no background worker: all in this call
+        assert files.open([*bad, DATA / "teapot.stl"])
+    finally:
+        sys.setrecursionlimit(limit)
+    assert files.index == 600  # the teapot, after 600 reported failures
+    assert capsys.readouterr().err.count("bad") >= 600

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from orbitview.mesh.normals import BYTES_PER_FACE, connected_components, crease_normals
+from orbitview.mesh.graph import connected_components
+from orbitview.mesh.normals import BYTES_PER_FACE, crease_normals
 from orbitview.mesh.weld import position_ids
 
 

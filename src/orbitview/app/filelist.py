@@ -98,45 +98,52 @@ class FileList:
         return next((i for i, item in enumerate(self.files) if item is source), None)
 
     def _attempt(self, index: int, direction: int, stop: Callable[[int], bool]) -> bool:
-        """Load files[index]; on failure go on in `direction` until `stop`."""
-        if not self.files or stop(index):
-            if self.index < 0:
-                self.nothing_loaded = True
-            return False
-        index %= len(self.files)
-        source = self.files[index]
-        outcome: list[bool] = []
-
-        def done(model: Model) -> None:
-            self.loading = None
-            self._reported.pop(id(source), None)
-            for message in model.warnings:
-                warn(message, source)
-            position = self._position(source)
-            self.index = index if position is None else position
-            self.on_loaded(model, source)
-            outcome.append(True)
-
-        def failed(error: BaseException) -> None:
-            self.loading = None
-            if self._reported.get(id(source)) != str(error):
-                report(source, error)
-                self._reported[id(source)] = str(error)
-            position = self._position(source)
-            if position is None:
-                return
-            outcome.append(self._attempt(position + direction, direction, stop))
-
-        self.loading = source
-        job = lambda: self._load(source)  # noqa: E731
-        if self.work is None:
+        """Load files[index]; on failure go on in `direction` until `stop`. A loop, not a
+        recursion: a folder of 600 bad files is 600 turns, not 600 stack frames."""
+        while self.files and not stop(index):
+            index %= len(self.files)
+            source = self.files[index]
+            self.loading = source
+            if self.work is not None:  # the outcome comes later, through collect()
+                self.work.cancel_all()
+                self.work.submit(lambda source=source: self._load(source),
+                                 lambda model, i=index, s=source: self._shown(i, s, model),
+                                 lambda error, s=source: self._next_after_failure(
+                                     s, error, direction, stop))
+                return True
             try:
-                model = job()
+                model = self._load(source)
             except Exception as error:  # never let a bad file take the window down
-                failed(error)
-            else:
-                done(model)
-            return any(outcome)
-        self.work.cancel_all()
-        self.work.submit(job, done, failed)
-        return True
+                position = self._failed(source, error)
+                if position is None:
+                    break
+                index = position + direction
+                continue
+            self._shown(index, source, model)
+            return True
+        if self.index < 0:
+            self.nothing_loaded = True
+        return False
+
+    def _shown(self, index: int, source: Any, model: Model) -> None:
+        self.loading = None
+        self._reported.pop(id(source), None)
+        for message in model.warnings:
+            warn(message, source)
+        position = self._position(source)
+        self.index = index if position is None else position
+        self.on_loaded(model, source)
+
+    def _failed(self, source: Any, error: BaseException) -> int | None:
+        """Report the failure (once while it stays the same); where `source` is now."""
+        self.loading = None
+        if self._reported.get(id(source)) != str(error):
+            report(source, error)
+            self._reported[id(source)] = str(error)
+        return self._position(source)
+
+    def _next_after_failure(self, source: Any, error: BaseException, direction: int,
+                            stop: Callable[[int], bool]) -> None:
+        position = self._failed(source, error)
+        if position is not None:
+            self._attempt(position + direction, direction, stop)

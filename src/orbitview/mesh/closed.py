@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from orbitview.mesh.chunks import CHUNK, column_bounds, each_chunk
+from orbitview.mesh.graph import connected_components
 from orbitview.mesh.model import INWARD, NOT_SOLID, OUTWARD, TRIANGLES, Model
 from orbitview.mesh.normals import cross_rows
 from orbitview.mesh.weld import position_ids
@@ -44,7 +45,8 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
     partners = _edge_partners(corners) if len(corners) else None
     if partners is None:
         return NOT_SOLID
-    piece = _components(len(corners), partners // 3)
+    links = partners // 3
+    piece = connected_components(len(corners), links[:, 0], links[:, 1])
     low, high = column_bounds(vertices)
     volumes, areas = _volumes_and_areas(vertices, faces, (low + high) / 2)
     if not all_proper:
@@ -131,23 +133,3 @@ def _volumes_and_areas(vertices: np.ndarray, faces: np.ndarray | None,
     about = np.asarray(centre, dtype=np.float64)[:, None]
     each_chunk(measure, count, CHUNK // 4)  # 64k triangles: the float64 temporaries fit
     return volumes, areas
-
-
-def _components(count: int, links: np.ndarray) -> np.ndarray:
-    """A label per node (0..count-1: the smallest node of its connected piece) from the
-    (n, 2) `links`: each link hooks the larger of its two roots onto the smaller, then every
-    node jumps to its root, until no link joins two labels (at most log2(count) rounds)."""
-    label = np.arange(count)
-    a, b = links[:, 0], links[:, 1]
-    while True:
-        label_a, label_b = label[a], label[b]
-        differ = label_a != label_b
-        if not differ.any():
-            return label
-        label_a, label_b = label_a[differ], label_b[differ]
-        np.minimum.at(label, np.maximum(label_a, label_b), np.minimum(label_a, label_b))
-        while True:  # point every node at its root
-            jumped = label[label]
-            if np.array_equal(jumped, label):
-                break
-            label = jumped
