@@ -17,10 +17,10 @@ DATA = Path(__file__).parent / "data"
 
 def wait_collect(work: BackgroundWork, timeout: float = 60.0) -> None:
     deadline = time.monotonic() + timeout
-    while work.busy and time.monotonic() < deadline:
+    while work._jobs and time.monotonic() < deadline:
         work.collect()
         time.sleep(0.01)
-    assert not work.busy, "background work did not finish"
+    assert not work._jobs, "background work did not finish"
 
 
 def test_background_work_runs_off_thread_and_reports_on_collect():
@@ -69,7 +69,7 @@ def test_viewer_shows_a_big_model_reduced_while_moving_and_full_at_rest(egl_view
     viewer.open_files([big])
     wait_collect(viewer.work)
     viewer.advance(0.0)
-    assert viewer.model is not None and viewer.renderer.has_reduced_detail
+    assert viewer.model is not None and viewer.renderer._gpu_reduced
     viewer.render_frame()  # at rest: full detail (and it records how long that takes)
     assert not viewer.renderer.reduced_detail
     viewer._full_frame_seconds = 1.0  # as if full frames were slow

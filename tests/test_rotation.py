@@ -11,17 +11,8 @@ from hypothesis import strategies as st
 from pyglm import glm
 from scipy.spatial.transform import Rotation, Slerp
 
-from orbitview.camera.rotation import (
-    SquadPath,
-    intermediate,
-    quat_conj,
-    quat_exp,
-    quat_log,
-    quat_mul,
-    quat_slerp,
-    slerp,
-    squad,
-)
+from orbitview.camera.rotation import SquadPath, intermediate, quat_slerp, slerp, squad
+from quaternions import quat_conj, quat_exp, quat_log, quat_mul
 
 # --- helpers ----------------------------------------------------------------------------
 _unit = st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False)] * 4).filter(

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +32,82 @@ DATA = Path(__file__).parent / "data"
 def orbitview(*args: str, **kwargs) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
                           text=True, timeout=300, **kwargs)
+
+
+#: Runs `python ARGS` with SIGINT's default disposition. A signal ignored in a parent stays
+#: ignored across fork and exec, and Python started with SIGINT ignored installs no
+#: KeyboardInterrupt handler: where pytest runs with SIGINT ignored (under nohup, on some CI
+#: runners) the orbitview under test would ignore the tests' Ctrl-C and they would wait out
+#: their timeouts. Reset in a wrapper that execs, not in a preexec_fn: that is unsafe once
+#: this process has threads (llvmpipe's, from the session's EGL context).
+DEFAULT_SIGINT = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+                  "os.execv(sys.executable, [sys.executable, *sys.argv[1:]])")
+
+
+def _proc_stat(pid: int) -> list[str] | None:
+    """The fields of /proc/PID/stat after the command name (state, ppid, pgrp, ...), or
+    None for a process that is gone."""
+    try:
+        text = Path(f"/proc/{pid}/stat").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    return text[text.rindex(")") + 2:].split()
+
+
+def alive(pid: int) -> bool:
+    """Whether `pid` runs (a zombie, ended and not yet reaped, does not)."""
+    fields = _proc_stat(pid)
+    return fields is not None and fields[0] != "Z"
+
+
+def group_members(pgid: int) -> list[int]:
+    """The live processes of process group `pgid`."""
+    members = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            fields = _proc_stat(int(entry.name))
+            if fields is not None and fields[0] != "Z" and int(fields[2]) == pgid:
+                members.append(int(entry.name))
+    return members
+
+
+def ignores_sigint(pid: int) -> bool:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    ignored = next(line for line in status.splitlines() if line.startswith("SigIgn:"))
+    return bool(int(ignored.split()[1], 16) & (1 << (signal.SIGINT - 1)))
+
+
+@contextlib.contextmanager
+def interruptible(*args: str) -> Iterator[subprocess.Popen]:
+    """`orbitview ARGS`, running, in a process group of its own (as a terminal's foreground
+    job) and with Ctrl-C's default handling (`DEFAULT_SIGINT`). Whatever is left of its
+    group afterwards, pass or fail, is killed: no 100,000-frame export goes on."""
+    process = subprocess.Popen([sys.executable, "-c", DEFAULT_SIGINT, "-m", "orbitview", *args],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        yield process
+    finally:
+        for pid in group_members(process.pid):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        process.communicate()
+
+
+def wait_until(ready: Callable[[], object], process: subprocess.Popen, what: str,
+               timeout: float = 120.0) -> None:
+    """Poll `ready` until it is true; fail if `process` ends first or `timeout` passes."""
+    deadline = time.monotonic() + timeout
+    while not ready():
+        if process.poll() is not None:
+            pytest.fail(f"orbitview ended (status {process.returncode}) before {what}:\n"
+                        f"{process.stderr.read()}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"not {what} after {timeout:.0f} s")
+        time.sleep(0.05)
 
 
 def tour_views() -> list[Camera]:
@@ -175,34 +254,26 @@ def test_video_usage_errors(tmp_path, args, message):
 @pytest.mark.egl
 def test_ctrl_c_leaves_no_broken_video(tmp_path):
     out = tmp_path / "long.mp4"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "orbitview", str(DATA / "bunny.ply"), "--turntable", "--frames",
-         "100000", "--output", str(out), "--size", "320x240"],
-        stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 120
-    partial = []
-    while time.monotonic() < deadline and not partial:  # wait until frames are being written
-        partial = list(tmp_path.glob(".*partial*"))
-        time.sleep(0.1)
-    assert partial, "the export never started"
-    process.send_signal(signal.SIGINT)
-    process.wait(timeout=60)
-    assert process.returncode == 130
+    with interruptible(str(DATA / "bunny.ply"), "--turntable", "--frames", "100000", "--output",
+                       str(out), "--size", "320x240") as process:
+        # ffmpeg opens the temporary file once it has frames: the export loop is running.
+        wait_until(lambda: list(tmp_path.glob(".*partial*")), process,
+                   "writing the video (its temporary file)")
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
     assert not out.exists() and not list(tmp_path.glob(".*partial*"))
 
 
 @pytest.mark.egl
 def test_ctrl_c_keeps_the_png_frames_written_and_says_how_many(tmp_path):
-    process = subprocess.Popen(
-        [sys.executable, "-m", "orbitview", str(DATA / "bunny.ply"), "--turntable", "--frames",
-         "100000", "--output", str(tmp_path / "f_%06d.png"), "--size", "64x48"],
-        stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list(tmp_path.glob("f_*.png"))) < 3:
-        time.sleep(0.1)  # wait until frames are being written
-    process.send_signal(signal.SIGINT)
-    _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130
+    with interruptible(str(DATA / "bunny.ply"), "--turntable", "--frames", "100000", "--output",
+                       str(tmp_path / "f_%06d.png"), "--size", "64x48") as process:
+        wait_until(lambda: len(list(tmp_path.glob("f_*.png"))) >= 3, process,
+                   "writing frames (3 PNGs)")
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr
     written = len(list(tmp_path.glob("f_*.png")))
     assert written >= 3 and not list(tmp_path.glob(".*partial*"))
     assert f"interrupted after {written:,} of 100,000 frames; those stay" in stderr
@@ -296,27 +367,33 @@ def test_ctrl_c_twice_stops_a_render_with_worker_processes(tmp_path):
     """A terminal's Ctrl-C reaches the whole process group, workers too, and impatient
     users press it twice: the workers ignore it, the parent ends them, and nothing hangs
     or goes on rendering queued meshes."""
-    import os
-
     meshes = tmp_path / "meshes"
     meshes.mkdir()
     for k in range(6):
         (meshes / f"bunny{k}.ply").write_bytes((DATA / "bunny.ply").read_bytes())
     out = tmp_path / "thumbs"
-    process = subprocess.Popen(
-        [sys.executable, "-m", "orbitview", "render", str(meshes), "--views", "400", "--out",
-         str(out), "--size", "128x128", "--jobs", "2"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list(out.glob("*.png")):
-        time.sleep(0.1)  # until views are being written
-    assert list(out.glob("*.png")), "the render never started"
-    os.killpg(process.pid, signal.SIGINT)
-    time.sleep(0.3)  # the second press, a moment later
-    if process.poll() is None:
+    with interruptible("render", str(meshes), "--views", "400", "--out", str(out), "--size",
+                       "128x128", "--jobs", "2") as process:
+        workers: list[int] = []
+
+        def rendering() -> bool:  # views are being written, and both workers ignore Ctrl-C
+            workers[:] = [pid for pid in group_members(process.pid) if pid != process.pid]
+            return (len(workers) >= 2 and all(map(ignores_sigint, workers))
+                    and bool(list(out.glob("*.png"))))
+
+        wait_until(rendering, process, "rendering views with 2 workers")
         os.killpg(process.pid, signal.SIGINT)
-    process.wait(timeout=60)
-    assert process.returncode == 130
+        # The second press comes while the parent is stopping: once it has ended a worker
+        # (or already ended itself).
+        wait_until(lambda: process.poll() is not None or not all(map(alive, workers)),
+                   process, "stopping the workers", timeout=60)
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+        # 130 from the parent's KeyboardInterrupt, or killed by SIGINT itself where the
+        # second press found Python finishing, its handler gone (a shell's $? is 130 too).
+        assert process.returncode in (130, -signal.SIGINT), stderr
+        assert not any(map(alive, workers)) and not group_members(process.pid)
     written = len(list(out.glob("*.png")))
     assert written < 2 * 400  # the meshes still queued were not rendered
 

@@ -26,10 +26,6 @@ class BackgroundWork:
             future.add_done_callback(lambda _future: self._wake())
         self._jobs.append((future, on_done, on_error))
 
-    @property
-    def busy(self) -> bool:
-        return bool(self._jobs)
-
     def collect(self) -> bool:
         """Run the callbacks of finished jobs, in order; True if any finished."""
         finished, pending = [], []

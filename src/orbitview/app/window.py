@@ -27,10 +27,6 @@ ANIMATION_TICK = 1.0 / 120.0  # how often to wake while something animates
 MAX_STEP = 0.25  # seconds: the most one frame moves an animation on (after a stall)
 
 
-class _GlfwError(Exception):
-    pass
-
-
 def _no_display_error(detail: str) -> ContextError:
     hint = ("set DISPLAY or run under Xvfb (xvfb-run orbitview FILE), "
             "or render headless with --screenshot OUT.png")

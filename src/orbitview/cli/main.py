@@ -249,8 +249,8 @@ def use_one_malloc_arena() -> None:
 
     The loader splits big meshes into chunks for two threads; with an arena per thread,
     each thread's scratch memory is fresh memory, and on virtual machines touching fresh
-    pages costs more than the work done in them (a 4M-triangle STL: 2.57 s against 2.17 s
-    and 591 against 526 MiB). Only the CLI does this: it owns its process. No-op off glibc.
+    pages costs more than the work done in them (slower and bigger; see the benchmarks).
+    Only the CLI does this: it owns its process. No-op off glibc.
     """
     if not sys.platform.startswith("linux"):
         return

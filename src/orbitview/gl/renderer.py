@@ -202,10 +202,6 @@ class Renderer:
         self._gpu_reduced = [] if reduced is None else [
             self._upload(p) for p in reduced.primitives if len(p.positions)]
 
-    @property
-    def has_reduced_detail(self) -> bool:
-        return bool(self._gpu_reduced)
-
     def _upload(self, primitive: Primitive) -> _GpuPrimitive:
         ctx = self.ctx
         is_surface = primitive.mode == TRIANGLES

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
-#: literal first character lets the regex engine jump from line to line (2-3x faster).
+#: literal first character lets the regex engine jump from line to line (much faster).
 _SKIPPED_LINES = re.compile(rb"\n(?:#|[ogs](?=[ \t\r\n]))[^\n]*")
 _NUMBER_BYTES = b"0123456789.-+eE \t\r\n"
 _KEYWORDS_TO_SPACES = bytes.maketrans(b"vf", b"  ")

@@ -64,7 +64,7 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
 def find_solids(model: Model) -> None:
     """Set `solid` on each surface of `model` that has not been looked at yet.
 
-    Slow for big meshes (about 0.5 s a million triangles here), so callers run it where it
+    Slow for big meshes (a weld and an edge sort), so callers run it where it
     pays: after the first picture, before the next ones.
     """
     for primitive in model.primitives:

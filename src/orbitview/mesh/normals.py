@@ -106,7 +106,7 @@ def face_normals(positions: np.ndarray, faces: np.ndarray | None,
 
 def cross_rows(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Cross products of vectors laid out as (3, n) rows, one per axis: contiguous rows
-    make the arithmetic fast (np.cross on (n, 3) rows is about 2x slower)."""
+    make the arithmetic fast (np.cross on (n, 3) rows is much slower)."""
     cross = np.empty_like(u)
     for axis in range(3):
         a, b = (axis + 1) % 3, (axis + 2) % 3

@@ -41,7 +41,7 @@ def weld(positions: np.ndarray, copy: bool = True, *,
     Ids are dense (0 to distinct positions - 1), numbered in order of first use (but for
     the few split off below), and exact: equal ids mean equal bits.
     The grouping sorts a 64-bit hash of each position with the vertex's index packed into
-    its low bits: a plain integer sort (vectorised, about 8x faster than the argsort it
+    its low bits: a plain integer sort (vectorised, several times faster than the argsort it
     replaces). Each run of equal top bits is taken for one position, then every vertex is
     checked bit for bit against the first vertex of its run; the few that differ (another
     position whose hash shares those bits) get ids of their own.
@@ -158,7 +158,7 @@ def _run_starts(key: np.ndarray, shift: int) -> np.ndarray:
 def _first_use_numbers(first_use: np.ndarray, id_type: type) -> np.ndarray:
     """New numbers for positions whose first vertices are `first_use`: 0 for the position
     used first, and so on. Hash order scatters neighbours all over the vertex buffer;
-    first-use order keeps them near, and llvmpipe draws a 4M-triangle soup 35% faster."""
+    first-use order keeps them near, and llvmpipe draws a big soup faster."""
     count = len(first_use)
     rank_bits = max((count - 1).bit_length(), 1)
     if int(first_use.max()).bit_length() + rank_bits > 64:
