@@ -127,3 +127,15 @@ def test_the_readme_has_the_table_as_the_code_prints_it():
 
     readme = (Path(__file__).parent.parent / "README.md").read_text()
     assert keys.bindings_markdown() in readme  # refresh: paste keys.bindings_markdown()
+
+
+@pytest.mark.egl
+def test_the_viewer_has_everything_the_commands_use(egl_viewer):
+    from orbitview.app.commands import COMMANDS, ViewerLike
+
+    viewer = egl_viewer()
+    wanted = set(ViewerLike.__annotations__) | {
+        name for name in vars(ViewerLike) if not name.startswith("_")}
+    assert wanted and all(hasattr(viewer, name) for name in wanted), \
+        sorted(name for name in wanted if not hasattr(viewer, name))
+    assert viewer.commands is COMMANDS

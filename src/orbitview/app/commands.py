@@ -1,7 +1,9 @@
 """What each key of the window does: the command table and the commands behind it.
 
-A mixin of `Viewer` (viewer.py), kept apart so that the viewer itself holds the state,
-the events and the drawing; every command here is named in `keys.KEY_BINDINGS`.
+`COMMANDS` maps every command named in `keys.KEY_BINDINGS` to a function of the viewer;
+the functions see the viewer only through `ViewerLike`, the part of `Viewer` (viewer.py)
+they use, so the viewer holds the state, the events and the drawing, and this table is
+plain data a test (or another front end) can check.
 """
 
 from __future__ import annotations
@@ -9,6 +11,8 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from dataclasses import replace
+from pathlib import Path
+from typing import Any, Protocol
 
 from orbitview.app import keys
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
@@ -21,132 +25,168 @@ MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 POINT_SIZE_STEP = 1.25
 
 
-class ViewerCommands:
-    """The keyboard commands; they use the `Viewer`'s state (camera, style, bookmarks)."""
+class ViewerLike(Protocol):
+    """What the commands use of the viewer."""
 
-    def _command_table(self) -> dict[str, Callable[[], None]]:
-        table: dict[str, Callable[[], None]] = {
-            "reset": lambda: self.animate_to(self.manipulator.home),
-            "fit": lambda: self.animate_to(self.fitted(self.camera)),
-            "projection": self.toggle_projection,
-            "mode": self.cycle_mode,
-            "wireframe": lambda: self._toggle_style("wireframe"),
-            "shading": lambda: self._toggle_style("flat_shading"),
-            "culling": lambda: self._toggle_style("cull_backfaces"),
-            "axes": lambda: self._toggle_style("show_axes"),
-            "grid": lambda: self._toggle_style("show_grid"),
-            "inertia": self.toggle_inertia,
-            "bigger points": lambda: self.scale_points(POINT_SIZE_STEP),
-            "smaller points": lambda: self.scale_points(1.0 / POINT_SIZE_STEP),
-            "screenshot": self.screenshot,
-            "copy camera": self.copy_camera,
-            "paste camera": self.paste_camera,
-            "undo": lambda: self._history_step(self.history.undo()),
-            "redo": lambda: self._history_step(self.history.redo()),
-            "tour": self.toggle_tour,
-            "snap": self.toggle_snap,
-            "next": lambda: self.step_file(+1),
-            "previous": lambda: self.step_file(-1),
-            "help": lambda: print(f"orbitview controls:\n{keys.bindings_text()}", flush=True),
-            "quit": self.on_quit,
-        }
-        for name in VIEW_NAMES:
-            table[f"view {name}"] = lambda n=name: self.view(n)
-        for n in range(1, 10):
-            table[f"save {n}"] = lambda n=n: self.save_bookmark(n)
-            table[f"recall {n}"] = lambda n=n: self.recall_bookmark(n)
-        return table
+    manipulator: Any  # camera.manipulator.CameraManipulator
+    renderer: Any  # gl.renderer.Renderer
+    history: Any  # camera.history.CameraHistory
+    bookmarks: dict[int, Camera]
+    bookmark_file: Any  # io.bookmarks.BookmarkFile
+    clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None
+    model: Any  # mesh.model.Model or None
+    snap: bool
+    tour: Any
+    transition: Any
+    on_quit: Callable[[], None]
 
-    def run_command(self, name: str) -> None:
-        command = self.commands.get(name)
-        if command is not None:
-            command()
-            self.dirty = True
+    @property
+    def camera(self) -> Camera: ...
 
-    def _toggle_style(self, field_name: str) -> None:
-        style = self.renderer.style
-        setattr(style, field_name, not getattr(style, field_name))
-        print(f"orbitview: {field_name.replace('_', ' ')} "
-              f"{'on' if getattr(style, field_name) else 'off'}")
+    def animate_to(self, camera: Camera, record: bool = True) -> None: ...
 
-    def toggle_projection(self) -> None:
-        projection = ORTHOGRAPHIC if self.camera.projection == PERSPECTIVE else PERSPECTIVE
-        self.manipulator.camera = replace(self.camera, projection=projection)
-        self.history.push(self.camera)
-        print(f"orbitview: {projection} projection")
+    def fitted(self, camera: Camera) -> Camera: ...
 
-    def cycle_mode(self) -> None:
-        mode = MODES[(MODES.index(self.manipulator.mode) + 1) % len(MODES)]
-        self.manipulator.set_mode(mode)
-        print(f"orbitview: {mode.name.lower()} rotation")
+    def view(self, name: str) -> None: ...
 
-    def scale_points(self, factor: float) -> None:
-        style = self.renderer.style
-        low, high = POINT_SIZE_RANGE
-        style.point_size = min(max(style.point_size * factor, low), high)
-        print(f"orbitview: point size {style.point_size:.1f} pixels")
+    def step_file(self, direction: int) -> bool: ...
 
-    def toggle_inertia(self) -> None:
-        self.manipulator.inertia_enabled = not self.manipulator.inertia_enabled
-        self.manipulator.stop_inertia()
-        print(f"orbitview: inertia {'on' if self.manipulator.inertia_enabled else 'off'}")
+    def screenshot(self, path: Path | None = None) -> Path | None: ...
 
-    def toggle_snap(self) -> None:
-        self.snap = not self.snap
-        print(f"orbitview: snap to standard views {'on' if self.snap else 'off'}")
 
-    def _history_step(self, camera: Camera | None) -> None:
-        if camera is not None:
-            self.animate_to(camera, record=False)
+def toggle_style(viewer: ViewerLike, field_name: str) -> None:
+    style = viewer.renderer.style
+    setattr(style, field_name, not getattr(style, field_name))
+    print(f"orbitview: {field_name.replace('_', ' ')} "
+          f"{'on' if getattr(style, field_name) else 'off'}")
 
-    def copy_camera(self) -> None:
-        if self.clipboard is not None:
-            self.clipboard[1](json.dumps(self.camera.to_dict()))
-            print("orbitview: camera copied to the clipboard")
 
-    def paste_camera(self) -> None:
-        if self.clipboard is None:
-            return
-        text = self.clipboard[0]() or ""
-        try:
-            camera = Camera.from_dict(json.loads(text))
-        except (ValueError, TypeError, KeyError) as error:
-            print_error(f"the clipboard holds no camera: {error} (copy one with Ctrl+C, or "
-                        "paste JSON like the views file's)")
-            return
-        if self.model is not None and not self._sees_model(camera):
-            print("orbitview: the pasted camera does not look at the model; F fits it back")
-        self.animate_to(camera)
+def toggle_projection(viewer: ViewerLike) -> None:
+    projection = ORTHOGRAPHIC if viewer.camera.projection == PERSPECTIVE else PERSPECTIVE
+    viewer.manipulator.camera = replace(viewer.camera, projection=projection)
+    viewer.history.push(viewer.camera)
+    print(f"orbitview: {projection} projection")
 
-    def _sees_model(self, camera: Camera) -> bool:
-        """Whether the model's bounding sphere is in front of `camera` and not lost in
-        the distance (farther than 1000 of its radii)."""
-        radius = max(self.model.radius, 1e-30)
-        return -radius < camera.depth_of(self.model.centre) < 1000.0 * radius
 
-    def save_bookmark(self, slot: int) -> None:
-        self.bookmarks[slot] = self.camera
-        print(f"orbitview: view saved as bookmark {slot}")
-        self.bookmark_file.save(self.bookmarks)
+def cycle_mode(viewer: ViewerLike) -> None:
+    mode = MODES[(MODES.index(viewer.manipulator.mode) + 1) % len(MODES)]
+    viewer.manipulator.set_mode(mode)
+    print(f"orbitview: {mode.name.lower()} rotation")
 
-    def recall_bookmark(self, slot: int) -> None:
-        camera = self.bookmarks.get(slot)
-        if camera is None:
-            print(f"orbitview: no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
-            return
-        self.animate_to(camera)
 
-    def toggle_tour(self) -> None:
-        """Play (or stop) a looped SQUAD tour through the bookmarks; it needs two or more."""
-        from orbitview.camera.tour import LoopedTour
+def scale_points(viewer: ViewerLike, factor: float) -> None:
+    style = viewer.renderer.style
+    low, high = POINT_SIZE_RANGE
+    style.point_size = min(max(style.point_size * factor, low), high)
+    print(f"orbitview: point size {style.point_size:.1f} pixels")
 
-        if self.tour is not None:
-            self.tour = None
-            return
-        cameras = [self.bookmarks[k] for k in sorted(self.bookmarks)]
-        if len(cameras) < 2:
-            print("orbitview: a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
-            return
-        self.manipulator.stop_inertia()
-        self.transition = None
-        self.tour = LoopedTour(cameras)
+
+def toggle_inertia(viewer: ViewerLike) -> None:
+    viewer.manipulator.inertia_enabled = not viewer.manipulator.inertia_enabled
+    viewer.manipulator.stop_inertia()
+    print(f"orbitview: inertia {'on' if viewer.manipulator.inertia_enabled else 'off'}")
+
+
+def toggle_snap(viewer: ViewerLike) -> None:
+    viewer.snap = not viewer.snap
+    print(f"orbitview: snap to standard views {'on' if viewer.snap else 'off'}")
+
+
+def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
+    if camera is not None:
+        viewer.animate_to(camera, record=False)
+
+
+def copy_camera(viewer: ViewerLike) -> None:
+    if viewer.clipboard is not None:
+        viewer.clipboard[1](json.dumps(viewer.camera.to_dict()))
+        print("orbitview: camera copied to the clipboard")
+
+
+def paste_camera(viewer: ViewerLike) -> None:
+    if viewer.clipboard is None:
+        return
+    text = viewer.clipboard[0]() or ""
+    try:
+        camera = Camera.from_dict(json.loads(text))
+    except (ValueError, TypeError, KeyError) as error:
+        print_error(f"the clipboard holds no camera: {error} (copy one with Ctrl+C, or "
+                    "paste JSON like the views file's)")
+        return
+    if viewer.model is not None and not sees_model(viewer, camera):
+        print("orbitview: the pasted camera does not look at the model; F fits it back")
+    viewer.animate_to(camera)
+
+
+def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
+    """Whether the model's bounding sphere is in front of `camera` and not lost in
+    the distance (farther than 1000 of its radii)."""
+    radius = max(viewer.model.radius, 1e-30)
+    return -radius < camera.depth_of(viewer.model.centre) < 1000.0 * radius
+
+
+def save_bookmark(viewer: ViewerLike, slot: int) -> None:
+    viewer.bookmarks[slot] = viewer.camera
+    print(f"orbitview: view saved as bookmark {slot}")
+    viewer.bookmark_file.save(viewer.bookmarks)
+
+
+def recall_bookmark(viewer: ViewerLike, slot: int) -> None:
+    camera = viewer.bookmarks.get(slot)
+    if camera is None:
+        print(f"orbitview: no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
+        return
+    viewer.animate_to(camera)
+
+
+def toggle_tour(viewer: ViewerLike) -> None:
+    """Play (or stop) a looped SQUAD tour through the bookmarks; it needs two or more."""
+    from orbitview.camera.tour import LoopedTour
+
+    if viewer.tour is not None:
+        viewer.tour = None
+        return
+    cameras = [viewer.bookmarks[k] for k in sorted(viewer.bookmarks)]
+    if len(cameras) < 2:
+        print("orbitview: a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
+        return
+    viewer.manipulator.stop_inertia()
+    viewer.transition = None
+    viewer.tour = LoopedTour(cameras)
+
+
+def _print_help(_viewer: ViewerLike) -> None:
+    print(f"orbitview controls:\n{keys.bindings_text()}", flush=True)
+
+
+Command = Callable[[ViewerLike], None]
+
+#: Every command a key can run, by the name `keys.KEY_BINDINGS` gives it.
+COMMANDS: dict[str, Command] = {
+    "reset": lambda v: v.animate_to(v.manipulator.home),
+    "fit": lambda v: v.animate_to(v.fitted(v.camera)),
+    "projection": toggle_projection,
+    "mode": cycle_mode,
+    "wireframe": lambda v: toggle_style(v, "wireframe"),
+    "shading": lambda v: toggle_style(v, "flat_shading"),
+    "culling": lambda v: toggle_style(v, "cull_backfaces"),
+    "axes": lambda v: toggle_style(v, "show_axes"),
+    "grid": lambda v: toggle_style(v, "show_grid"),
+    "inertia": toggle_inertia,
+    "bigger points": lambda v: scale_points(v, POINT_SIZE_STEP),
+    "smaller points": lambda v: scale_points(v, 1.0 / POINT_SIZE_STEP),
+    "screenshot": lambda v: v.screenshot(),
+    "copy camera": copy_camera,
+    "paste camera": paste_camera,
+    "undo": lambda v: history_step(v, v.history.undo()),
+    "redo": lambda v: history_step(v, v.history.redo()),
+    "tour": toggle_tour,
+    "snap": toggle_snap,
+    "next": lambda v: v.step_file(+1),
+    "previous": lambda v: v.step_file(-1),
+    "help": _print_help,
+    "quit": lambda v: v.on_quit(),
+    **{f"view {name}": (lambda v, n=name: v.view(n)) for name in VIEW_NAMES},
+    **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},
+    **{f"recall {n}": (lambda v, n=n: recall_bookmark(v, n)) for n in range(1, 10)},
+}

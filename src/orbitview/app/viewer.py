@@ -19,7 +19,7 @@ from pyglm import glm
 
 from orbitview.app import keys
 from orbitview.app.background import BackgroundWork
-from orbitview.app.commands import ViewerCommands
+from orbitview.app.commands import COMMANDS
 from orbitview.app.filelist import FileList
 from orbitview.camera.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.camera.camera import Camera
@@ -54,7 +54,7 @@ DOUBLE_CLICK_PIXELS = 5.0
 _KEEP_TOUR = ("tour", "screenshot", "help", "copy camera")
 
 
-class Viewer(ViewerCommands):
+class Viewer:
     """The viewer's state and behaviour; `draw` renders into the caller's framebuffer."""
 
     def __init__(self, ctx: moderngl.Context, framebuffer_size: tuple[int, int],
@@ -101,7 +101,7 @@ class Viewer(ViewerCommands):
         self.interacting = False
         self._last_click: tuple[float, float, float] | None = None
         self._cursor = (0.0, 0.0)
-        self.commands: dict[str, Callable[[], None]] = self._command_table()
+        self.commands = COMMANDS
 
     # --- files -------------------------------------------------------------------------
     @property
@@ -319,6 +319,13 @@ class Viewer(ViewerCommands):
             self.stop_tour()  # any input stops the tour
         if command is not None:
             self.run_command(command)
+
+    def run_command(self, name: str) -> None:
+        """Run the command `name` of the table (commands.COMMANDS), if there is one."""
+        command = self.commands.get(name)
+        if command is not None:
+            command(self)
+            self.dirty = True
 
     def stop_tour(self) -> None:
         if self.tour is not None:
