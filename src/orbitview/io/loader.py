@@ -1,11 +1,20 @@
 """Mesh files and trimesh objects -> GPU-ready numpy arrays. No GL here.
 
-Everything trimesh reads becomes a `Model`: a list of `Primitive`s (triangles, points
-or lines) in one scene-local frame. Each scene-graph transform is applied in float64,
-then the whole scene is centred on its bounding-box centre before the cast to float32,
-so a part modelled 1e7 units from the origin renders as crisply as one at the origin.
-`Model.offset` keeps what was subtracted. `scene.py` turns trimesh's objects into
-world-space parts; `surface.py` turns centred triangles into GPU vertices.
+The pipeline, top to bottom (each step a function of this module or the one named):
+1. `load`: check the path (`files.check_path`) and its header (`headers.check_header`);
+2. `_from_path`: read by the fastest path the format has: `stl.read_binary`,
+   `objfast.read_simple` or `plyfast.read_simple` give plain arrays, anything else goes
+   through trimesh (`files.read_file`);
+3. parts: `scene.world_parts` (or `scene.triangle_part` for plain arrays) gives `Part`s,
+   float64 world-space arrays with the scene-graph transforms applied and bad faces
+   dropped (and reported);
+4. `_centred_model`: the whole scene is centred on its bounding-box centre in float64,
+   then cast to float32, so a part modelled 1e7 units from the origin renders as crisply
+   as one at the origin (`Model.offset` keeps what was subtracted);
+5. `mesh.surface.surface`: welding and crease normals turn centred triangles into GPU
+   vertices; the `Model` holds the resulting `Primitive`s.
+A big binary STL takes a shortcut through steps 3-4 (`_from_binary_stl`): it is centred
+in place, without a second copy.
 """
 
 from __future__ import annotations
@@ -20,9 +29,18 @@ from orbitview.errors import LoadError
 from orbitview.io import objfast, plyfast, stl
 from orbitview.io.files import check_path, extension, first_line, read_file, supported_formats
 from orbitview.io.headers import TRUNCATED, check_header
-from orbitview.io.scene import triangle_part, world_parts
+from orbitview.io.scene import Part, triangle_part, world_parts
 from orbitview.mesh.chunks import chunks, column_bounds
-from orbitview.mesh.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Model, Primitive
+from orbitview.mesh.model import (
+    DEFAULT_COLOR,
+    LINES,
+    POINTS,
+    TRIANGLES,
+    WHITE,
+    Appearance,
+    Model,
+    Primitive,
+)
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 from orbitview.mesh.surface import surface
 
@@ -89,7 +107,7 @@ def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, nam
                  path: Path) -> Model:
     """A model from plain vertex and face arrays read by a fast path (no trimesh)."""
     warnings: list[str] = []
-    part = triangle_part(vertices, faces, {"base_color": DEFAULT_COLOR}, False, warnings)
+    part = triangle_part(vertices, faces, Appearance(), False, warnings)
     return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
 
@@ -109,7 +127,7 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
         vertices -= offset
         for axis in np.flatnonzero(offset == 0):
             vertices[:, axis] += np.float32(0.0)  # -0.0 -> +0.0, so equal positions weld
-        primitive = surface(vertices, None, {"base_color": DEFAULT_COLOR}, crease_deg)
+        primitive = surface(vertices, None, Appearance(), crease_deg)
         bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
         return Model([primitive], bounds, offset.astype(np.float64), name, [])
     except MemoryError:
@@ -159,10 +177,10 @@ def _from_trimesh(obj: Any, crease_deg: float, name: str, path: Path | None,
     return _centred_model(parts, warnings, crease_deg, name, path, where)
 
 
-def _centred_model(parts: list[dict], warnings: list[str], crease_deg: float, name: str,
+def _centred_model(parts: list[Part], warnings: list[str], crease_deg: float, name: str,
                    path: Path | None, where: Any) -> Model:
     """Frame the world-space parts: centre them in float64, then build the primitives."""
-    finite = [p["positions"] for p in parts if len(p["positions"])]
+    finite = [p.positions for p in parts if len(p.positions)]
     if not finite and any("non-finite" in w for w in warnings):
         raise LoadError("all vertices are NaN or infinite", where, "the file is corrupt")
     if not finite and warnings:  # everything was dropped: the warnings say why
@@ -193,16 +211,16 @@ def _frame(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> np.
     return lo / 2.0 + hi / 2.0
 
 
-def _primitive(part: dict, offset: np.ndarray, crease_deg: float) -> Primitive | None:
-    if part["mode"] != TRIANGLES:
-        positions = (part["positions"] - offset).astype(np.float32)
-        colors = part.get("colors")
-        return Primitive(part["mode"], positions, colors=colors,
+def _primitive(part: Part, offset: np.ndarray, crease_deg: float) -> Primitive | None:
+    if part.mode != TRIANGLES:
+        positions = (part.positions - offset).astype(np.float32)
+        colors = part.colors
+        return Primitive(part.mode, positions, colors=colors,
                          base_color=DEFAULT_COLOR if colors is None else WHITE)
-    vertices = _centred_float32(part.pop("vertices"), offset)
-    part.pop("positions", None)  # the world-space copy is not needed any more: free it
+    vertices = _centred_float32(part.vertices, offset)
+    part.vertices = part.positions = None  # the world-space copies: free them
     vertices += np.float32(0.0)  # -0.0 -> +0.0, so equal positions have equal bits
-    return surface(vertices, part["faces"], part, crease_deg)
+    return surface(vertices, part.faces, part.look, crease_deg)
 
 
 def _centred_float32(vertices: np.ndarray, offset: np.ndarray,

@@ -1,22 +1,36 @@
 """trimesh's objects -> world-space parts: what each geometry of a scene contributes.
 
-A part is a dict of float64 world-space arrays (scene-graph transform applied, faces
-with bad indices or non-finite vertices dropped and reported) plus its colours, UVs and
-texture. The loader centres the parts and turns them into `Primitive`s.
+A `Part` holds float64 world-space arrays (scene-graph transform applied, faces with bad
+indices or non-finite vertices dropped and reported) and its colours, UVs and texture.
+The loader centres the parts and turns them into `Primitive`s.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from orbitview.errors import LoadError, counted
 from orbitview.io.files import first_line
-from orbitview.mesh.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE
+from orbitview.mesh.model import DEFAULT_COLOR, LINES, POINTS, TRIANGLES, WHITE, Appearance
 
 
-def world_parts(obj: Any) -> tuple[list[dict], list[str]]:
+@dataclass
+class Part:
+    """One geometry of a file in world space, before centring."""
+
+    mode: str  # TRIANGLES, POINTS or LINES
+    positions: np.ndarray  # (n, 3) float64: the points that count for the bounds
+    #: Triangles: every vertex (faces index these; `positions` are the used ones).
+    vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None  # (m, 3) int64
+    look: Appearance = field(default_factory=Appearance)
+    colors: np.ndarray | None = None  # points: (n, 4) uint8
+
+
+def world_parts(obj: Any) -> tuple[list[Part], list[str]]:
     """(parts, warnings) of anything trimesh returns: a scene, a mesh, a path, points."""
     import trimesh
 
@@ -66,7 +80,7 @@ def _transform(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
     return points @ matrix[:3, :3].T + matrix[:3, 3]
 
 
-def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
+def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None:
     """World-space float64 arrays of one geometry, with non-finite parts dropped."""
     import trimesh
 
@@ -81,7 +95,7 @@ def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None
                             "coordinates skipped")
             positions = positions[good]
             colors = None if colors is None else colors[good]
-        return {"mode": POINTS, "positions": positions, "colors": colors}
+        return Part(POINTS, positions, colors=colors)
     if isinstance(geom, trimesh.path.path.Path):
         return _raw_lines(geom, matrix, warnings)
     return None
@@ -116,7 +130,7 @@ def _point_colors(geom: Any, n: int) -> np.ndarray | None:
     return _rgba_array(getattr(geom, "colors", None), n)
 
 
-def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
+def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None:
     segments = []
     for polyline in geom.discrete:
         pts = np.asarray(polyline, dtype=np.float64).reshape(len(polyline), -1)
@@ -132,10 +146,10 @@ def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | Non
         warnings.append(f"{counted(int((~good).sum()), 'line segment')} with non-finite "
                         "coordinates skipped")
     positions = positions.reshape(-1, 2, 3)[good].reshape(-1, 3)
-    return {"mode": LINES, "positions": positions}
+    return Part(LINES, positions)
 
 
-def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict | None:
+def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None:
     vertices = _transform(_xyz(geom.vertices), matrix)
     faces = np.asarray(geom.faces, dtype=np.int64).reshape(-1, 3)
     visual = _visual(geom, len(vertices), len(faces), warnings)
@@ -143,8 +157,8 @@ def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> dict |
     return triangle_part(vertices, faces, visual, mirrored, warnings)
 
 
-def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirrored: bool,
-                   warnings: list[str]) -> dict | None:
+def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: Appearance,
+                  mirrored: bool, warnings: list[str]) -> Part | None:
     """World-space triangles with bad faces dropped (and reported)."""
     all_in_range = faces.size == 0 or (faces.min() >= 0 and faces.max() < len(vertices))
     if all_in_range and np.isfinite(vertices).all():  # the usual case: two flat passes
@@ -161,24 +175,24 @@ def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: dict, mirrore
                         "vertices skipped")
     if not good.all():
         faces = faces[good]
-        if visual.get("face_colors") is not None:
-            visual["face_colors"] = visual["face_colors"][good]
+        if visual.face_colors is not None:
+            visual.face_colors = visual.face_colors[good]
     return _used_part(vertices, faces, visual, mirrored)
 
 
-def _used_part(vertices: np.ndarray, faces: np.ndarray, visual: dict,
-               mirrored: bool) -> dict | None:
+def _used_part(vertices: np.ndarray, faces: np.ndarray, visual: Appearance,
+               mirrored: bool) -> Part | None:
     if mirrored:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     used = np.zeros(len(vertices), dtype=bool)
     used[faces.ravel()] = True
     if not used.any():
         return None
-    return {"mode": TRIANGLES, "positions": vertices if used.all() else vertices[used],
-            "vertices": vertices, "faces": faces, **visual}
+    return Part(TRIANGLES, vertices if used.all() else vertices[used], vertices, faces,
+                visual)
 
 
-def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> dict:
+def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> Appearance:
     """Colours, UVs and texture of a mesh; the default colour, with a warning, if broken."""
     try:
         return _read_visual(geom, n_vertices, n_faces)
@@ -186,22 +200,18 @@ def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> di
         detail = first_line(exc) or type(exc).__name__
         warnings.append(f"colours or texture could not be read ({detail[:80]}); drawn in the "
                         "default colour")
-        return {"base_color": DEFAULT_COLOR}
+        return Appearance()
 
 
-def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> dict:
+def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> Appearance:
     """Colours, UVs and texture of a mesh, in the shapes the renderer wants."""
     visual = geom.visual
     kind = getattr(visual, "kind", None)
-    out: dict = {"base_color": DEFAULT_COLOR}
+    out = Appearance()
     if kind == "vertex":
-        colors = _rgba_array(visual.vertex_colors, n_vertices)
-        if colors is not None:
-            out["vertex_colors"] = colors
+        out.vertex_colors = _rgba_array(visual.vertex_colors, n_vertices)
     elif kind == "face":
-        colors = _rgba_array(visual.face_colors, n_faces)
-        if colors is not None:
-            out["face_colors"] = colors
+        out.face_colors = _rgba_array(visual.face_colors, n_faces)
     elif kind == "texture":
         material = visual.material
         image = getattr(material, "baseColorTexture", None) or getattr(material, "image", None)
@@ -210,13 +220,13 @@ def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> dict:
         uv = None if uv is None else np.asarray(uv, dtype=np.float64)
         if (image is not None and uv is not None and uv.shape == (n_vertices, 2)
                 and hasattr(image, "convert")):
-            out["uvs"] = np.nan_to_num(uv, nan=0.0, posinf=0.0, neginf=0.0)
+            out.uvs = np.nan_to_num(uv, nan=0.0, posinf=0.0, neginf=0.0)
             texture = np.asarray(image.convert("RGBA"))
             if texture.ndim != 3 or 0 in texture.shape:
                 raise ValueError(f"texture image of shape {texture.shape}")
-            out["texture"] = np.ascontiguousarray(np.flipud(texture))
-            out["base_color"] = WHITE if factor is None else _rgba(factor, WHITE)
+            out.texture = np.ascontiguousarray(np.flipud(texture))
+            out.base_color = WHITE if factor is None else _rgba(factor, WHITE)
         else:
-            out["base_color"] = _rgba(getattr(material, "main_color", DEFAULT_COLOR),
-                                      DEFAULT_COLOR)
+            out.base_color = _rgba(getattr(material, "main_color", DEFAULT_COLOR),
+                                   DEFAULT_COLOR)
     return out

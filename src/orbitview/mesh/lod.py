@@ -18,7 +18,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from orbitview.mesh.model import POINTS, TRIANGLES, Model, Primitive
+from orbitview.mesh.model import POINTS, TRIANGLES, Appearance, Model, Primitive
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 from orbitview.mesh.surface import surface
 
@@ -111,14 +111,14 @@ def cluster(primitive: Primitive, cells: int, crease_deg: float = DEFAULT_CREASE
     # The same cell triangle can come from many input triangles: keep one of each, with
     # the winding of the first.
     faces = faces[unique_triangles(faces)]
-    part = {"base_color": primitive.base_color, "texture": primitive.texture,
-            "uvs": None if primitive.uvs is None else
-            _cell_means(cell_of, n_cells, primitive.uvs).astype(np.float32),
-            "vertex_colors": None if primitive.colors is None else
-            np.clip(np.rint(_cell_means(cell_of, n_cells, primitive.colors)), 0,
-                    255).astype(np.uint8)}
+    look = Appearance(
+        primitive.base_color, texture=primitive.texture,
+        uvs=None if primitive.uvs is None else
+        _cell_means(cell_of, n_cells, primitive.uvs).astype(np.float32),
+        vertex_colors=None if primitive.colors is None else
+        np.clip(np.rint(_cell_means(cell_of, n_cells, primitive.colors)), 0, 255).astype(np.uint8))
     vertices = centres.astype(np.float32) + np.float32(0.0)  # no -0.0, as surface() wants
-    return surface(vertices, faces, part, crease_deg)
+    return surface(vertices, faces, look, crease_deg)
 
 
 def thin_points(primitive: Primitive, target: int) -> Primitive:

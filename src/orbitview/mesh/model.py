@@ -22,6 +22,18 @@ WHITE = (255, 255, 255, 255)
 
 
 @dataclass
+class Appearance:
+    """How a surface is coloured: per vertex, per face or by a texture (with its UVs), else
+    in one base colour. Arrays are per vertex or per face of the mesh they come with."""
+
+    base_color: tuple[int, int, int, int] = DEFAULT_COLOR
+    vertex_colors: np.ndarray | None = None  # (n, 4) uint8
+    face_colors: np.ndarray | None = None  # (m, 4) uint8
+    uvs: np.ndarray | None = None  # (n, 2)
+    texture: np.ndarray | None = None  # (h, w, 4) uint8, first row = bottom
+
+
+@dataclass
 class Primitive:
     """One draw call's worth of geometry; attributes are per vertex, None when absent."""
 

@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 
 from orbitview.mesh.chunks import chunks
-from orbitview.mesh.model import TRIANGLES, WHITE, Primitive
+from orbitview.mesh.model import TRIANGLES, WHITE, Appearance, Primitive
 from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
 from orbitview.mesh.weld import weld
 
 
-def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
-             crease_deg: float) -> Primitive:
+def surface(vertices: np.ndarray, faces: np.ndarray | None, look: Appearance,
+            crease_deg: float) -> Primitive:
     """The triangles primitive: crease normals, and vertices shared wherever they can be.
 
     `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
@@ -24,10 +24,10 @@ def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
     del ids
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.
-    has_own_attributes = part.get("uvs") is not None or part.get("vertex_colors") is not None
+    has_own_attributes = look.uvs is not None or look.vertex_colors is not None
     corner_vertex = faces.ravel() if faces is not None else None
     welded = corner_vertex if has_own_attributes else pid
-    face_colors = part.get("face_colors")
+    face_colors = look.face_colors
     # A soup's every vertex is a corner: each id is used, and its first vertex stands for it.
     first = first_vertex if faces is None and not has_own_attributes else None
     representative, indices, gpu_normals = _share_vertices(welded, pid, normals, face_colors,
@@ -35,11 +35,11 @@ def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
     del pid, welded, normals
     source = representative if corner_vertex is None else corner_vertex[representative]
     colors = None
-    if part.get("vertex_colors") is not None:
-        colors = part["vertex_colors"][source]
+    if look.vertex_colors is not None:
+        colors = look.vertex_colors[source]
     elif face_colors is not None:
         colors = face_colors[representative // 3]
-    uvs = part.get("uvs")
+    uvs = look.uvs
     return Primitive(
         TRIANGLES,
         positions=vertices[source],
@@ -47,8 +47,8 @@ def surface(vertices: np.ndarray, faces: np.ndarray | None, part: dict,
         normals=gpu_normals,
         colors=colors,
         uvs=None if uvs is None else uvs[source].astype(np.float32),
-        texture=part.get("texture"),
-        base_color=part["base_color"] if colors is None else WHITE,
+        texture=look.texture,
+        base_color=look.base_color if colors is None else WHITE,
     )
 
 
@@ -57,10 +57,10 @@ def with_crease(primitive: Primitive, crease_deg: float) -> Primitive:
     a picture drawn with it replaces the quick one without the camera moving."""
     if primitive.mode != TRIANGLES or primitive.indices is None:
         return primitive
-    part = {"uvs": primitive.uvs, "vertex_colors": primitive.colors,
-            "texture": primitive.texture, "base_color": primitive.base_color}
+    look = Appearance(primitive.base_color, vertex_colors=primitive.colors,
+                      uvs=primitive.uvs, texture=primitive.texture)
     faces = primitive.indices.reshape(-1, 3).astype(np.int64)
-    refined = surface(primitive.positions + np.float32(0.0), faces, part, crease_deg)
+    refined = surface(primitive.positions + np.float32(0.0), faces, look, crease_deg)
     refined.solid = primitive.solid
     return refined
 
