@@ -190,5 +190,21 @@ def test_connected_components_on_a_long_path_and_a_cycle():
     assert set(labels[n:]) == {n}
 
 
-def test_bytes_per_face_bound_is_stated_and_small():
-    assert BYTES_PER_FACE <= 256
+def test_smoothing_groups_stay_within_the_stated_bytes_per_face():
+    import tracemalloc
+
+    from orbitview.mesh.normals import face_normals, smoothing_groups
+
+    vertices, faces = noisy_patch(300, seed=5)  # 178,802 faces, nearly every vertex bent
+    ids = position_ids(vertices)
+    pid = ids[faces.ravel()]
+    weighted, unit = face_normals(vertices.astype(np.float32), faces)
+    bent = np.ones(int(ids.max()) + 1, dtype=bool)
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        smoothing_groups(pid, bent, weighted, unit, 35.0)
+        peak = tracemalloc.get_traced_memory()[1] - before
+    finally:
+        tracemalloc.stop()
+    assert peak <= BYTES_PER_FACE * len(faces), peak / len(faces)

@@ -284,10 +284,11 @@ def _dense(labels: np.ndarray) -> tuple[int, np.ndarray]:
     return int(number[-1]) + 1, number[labels]
 
 
-#: Bytes of arrays per face at the peak of `smoothing_groups`: 3 edges a face, each with
-#: two 4-byte nodes, an 8-byte key and the sort's 8-byte packed copy; then 6 joins a face
-#: of two 4-byte nodes, the 4-byte labels of 3 nodes, and 8-byte corner indices.
-BYTES_PER_FACE = 3 * (4 + 4 + 8 + 8) + 6 * (4 + 4) + 3 * (4 + 8)
+#: Bytes of arrays per face at the peak of `smoothing_groups`, its result included (the
+#: 3 edges of each face with two 4-byte nodes and an 8-byte key, the sort's keys, the
+#: pairs, the labels; measured on a noisy scan, where every corner is bent: 203).
+#: tests/test_normals.py measures it.
+BYTES_PER_FACE = 224
 
 
 def _edges_at(tri: np.ndarray, bent: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
