@@ -33,14 +33,19 @@ Mesh = tuple[np.ndarray, np.ndarray]  # (vertices float64 (n, 3), faces int64 (m
 
 def grid_faces(n_u: int, n_v: int, wrap_u: bool, wrap_v: bool) -> np.ndarray:
     """Two triangles per quad of an n_u x n_v vertex grid (wrapping where asked)."""
-    i, j = np.meshgrid(np.arange(n_u if wrap_u else n_u - 1),
-                       np.arange(n_v if wrap_v else n_v - 1), indexing="ij")
+    i, j = np.meshgrid(
+        np.arange(n_u if wrap_u else n_u - 1), np.arange(n_v if wrap_v else n_v - 1), indexing="ij"
+    )
     a = i * n_v + j
     b = ((i + 1) % n_u) * n_v + j
     c = ((i + 1) % n_u) * n_v + (j + 1) % n_v
     d = i * n_v + (j + 1) % n_v
-    return np.concatenate([np.column_stack([a.ravel(), b.ravel(), c.ravel()]),
-                           np.column_stack([a.ravel(), c.ravel(), d.ravel()])])
+    return np.concatenate(
+        [
+            np.column_stack([a.ravel(), b.ravel(), c.ravel()]),
+            np.column_stack([a.ravel(), c.ravel(), d.ravel()]),
+        ]
+    )
 
 
 def smooth_torus(triangles: int) -> Mesh:
@@ -64,20 +69,24 @@ def noisy_knot(triangles: int, seed: int = 1) -> Mesh:
     n_u = max(triangles // (2 * n_v), 8)
     t = np.linspace(0, 2 * np.pi, n_u, endpoint=False)[:, None]
     s = np.linspace(0, 2 * np.pi, n_v, endpoint=False)[None, :]
-    centre = np.stack([(2 + np.cos(3 * t)) * np.cos(2 * t), (2 + np.cos(3 * t)) * np.sin(2 * t),
-                       np.sin(3 * t)], -1)
+    centre = np.stack(
+        [(2 + np.cos(3 * t)) * np.cos(2 * t), (2 + np.cos(3 * t)) * np.sin(2 * t), np.sin(3 * t)],
+        -1,
+    )
     # The knot lies on a torus: that torus's normal is perpendicular to the knot's tangent,
     # periodic, and gives a twist-free frame for the tube.
-    normal = np.stack([np.cos(3 * t) * np.cos(2 * t), np.cos(3 * t) * np.sin(2 * t),
-                       np.sin(3 * t)], -1)
+    normal = np.stack(
+        [np.cos(3 * t) * np.cos(2 * t), np.cos(3 * t) * np.sin(2 * t), np.sin(3 * t)], -1
+    )
     tangent = np.gradient(centre, axis=0)
     binormal = np.cross(tangent, normal)
     binormal /= np.linalg.norm(binormal, axis=-1, keepdims=True)
     rng = np.random.default_rng(seed)
     radius = 0.45 + 0.05 * np.sin(40 * t) * np.cos(6 * s)
     radius = radius + rng.normal(0.0, 0.004 * 6.0, (n_u, n_v))  # the knot is ~6 units wide
-    points = centre + radius[..., None] * (np.cos(s)[..., None] * normal +
-                                           np.sin(s)[..., None] * binormal)
+    points = centre + radius[..., None] * (
+        np.cos(s)[..., None] * normal + np.sin(s)[..., None] * binormal
+    )
     return points.reshape(-1, 3), grid_faces(n_u, n_v, True, True)
 
 
@@ -113,17 +122,35 @@ def _prism(sections: int) -> Mesh:
     k = np.arange(sections)
     k1 = (k + 1) % sections
     bottom, top = 2 * sections, 2 * sections + 1
-    faces = np.concatenate([
-        np.column_stack([k, k1, k1 + sections]), np.column_stack([k, k1 + sections, k + sections]),
-        np.column_stack([np.full(sections, bottom), k1, k]),
-        np.column_stack([np.full(sections, top), k + sections, k1 + sections])])
+    faces = np.concatenate(
+        [
+            np.column_stack([k, k1, k1 + sections]),
+            np.column_stack([k, k1 + sections, k + sections]),
+            np.column_stack([np.full(sections, bottom), k1, k]),
+            np.column_stack([np.full(sections, top), k + sections, k1 + sections]),
+        ]
+    )
     return vertices, faces
 
 
 def _box() -> Mesh:
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (0, 1)], float)
-    faces = np.array([[0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3], [0, 4, 5], [0, 5, 1],
-                      [2, 3, 7], [2, 7, 6], [0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5]])
+    faces = np.array(
+        [
+            [0, 2, 6],
+            [0, 6, 4],
+            [1, 5, 7],
+            [1, 7, 3],
+            [0, 4, 5],
+            [0, 5, 1],
+            [2, 3, 7],
+            [2, 7, 6],
+            [0, 1, 3],
+            [0, 3, 2],
+            [4, 6, 7],
+            [4, 7, 5],
+        ]
+    )
     return corners, faces
 
 
@@ -136,12 +163,41 @@ def cad_parts(triangles: int, seed: int = 3) -> list[Mesh]:
     sizes = np.array([len(templates[k][1]) for k in kinds])
     kinds = kinds[np.cumsum(sizes) <= triangles - 12] if sizes.sum() > triangles else kinds
     side = int(np.ceil(np.sqrt(len(kinds))))
-    parts = [(np.array([[-1, -1, -0.2], [1, -1, -0.2], [1, 1, -0.2], [-1, 1, -0.2],
-                        [-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]) * [side, side, 1],
-              np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
-                        [1, 2, 6], [1, 6, 5], [2, 3, 7], [2, 7, 6], [3, 0, 4], [3, 4, 7]]))]
+    parts = [
+        (
+            np.array(
+                [
+                    [-1, -1, -0.2],
+                    [1, -1, -0.2],
+                    [1, 1, -0.2],
+                    [-1, 1, -0.2],
+                    [-1, -1, 0],
+                    [1, -1, 0],
+                    [1, 1, 0],
+                    [-1, 1, 0],
+                ]
+            )
+            * [side, side, 1],
+            np.array(
+                [
+                    [0, 2, 1],
+                    [0, 3, 2],
+                    [4, 5, 6],
+                    [4, 6, 7],
+                    [0, 1, 5],
+                    [0, 5, 4],
+                    [1, 2, 6],
+                    [1, 6, 5],
+                    [2, 3, 7],
+                    [2, 7, 6],
+                    [3, 0, 4],
+                    [3, 4, 7],
+                ]
+            ),
+        )
+    ]
     cells = np.stack(np.meshgrid(np.arange(side), np.arange(side), indexing="ij"), -1)
-    cells = cells.reshape(-1, 2)[:len(kinds)] * 2.0 - side + 1.0
+    cells = cells.reshape(-1, 2)[: len(kinds)] * 2.0 - side + 1.0
     scale = rng.uniform([0.3, 0.3, 0.3], [0.9, 0.9, 2.5], (len(kinds), 3))
     turn = rng.uniform(0, np.pi, len(kinds))
     for kind in range(3):
@@ -160,29 +216,36 @@ def cad_parts(triangles: int, seed: int = 3) -> list[Mesh]:
 def cad_soup(triangles: int) -> Mesh:
     parts = cad_parts(triangles)
     offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
-    return (np.vstack([v for v, _ in parts]),
-            np.vstack([f + o for (_, f), o in zip(parts, offsets)]))
+    return (
+        np.vstack([v for v, _ in parts]),
+        np.vstack([f + o for (_, f), o in zip(parts, offsets)]),
+    )
 
 
 KINDS: dict[str, Callable[[int], Mesh]] = {
-    "smooth": smooth_torus, "scan": noisy_knot, "partial": partial_scan, "cad": cad_soup}
+    "smooth": smooth_torus,
+    "scan": noisy_knot,
+    "partial": partial_scan,
+    "cad": cad_soup,
+}
 
 
 def write_binary_stl(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     record = np.zeros(len(faces), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")])
     for part in range(0, len(faces), 1 << 20):  # chunks: a 16M soup in float64 is 1 GB
-        tri = vertices[faces[part:part + (1 << 20)]].astype(np.float32)
+        tri = vertices[faces[part : part + (1 << 20)]].astype(np.float32)
         normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
-        record["n"][part:part + len(tri)], record["v"][part:part + len(tri)] = normals, tri
+        record["n"][part : part + len(tri)], record["v"][part : part + len(tri)] = normals, tri
     with open(path, "wb") as handle:
         handle.write(b"orbitview benchmark mesh".ljust(80, b" "))
         handle.write(np.uint32(len(faces)).tobytes())
         handle.write(record.tobytes())
 
 
-def write_binary_ply(path: Path, vertices: np.ndarray, faces: np.ndarray | None,
-                     colors: np.ndarray | None = None) -> None:
+def write_binary_ply(
+    path: Path, vertices: np.ndarray, faces: np.ndarray | None, colors: np.ndarray | None = None
+) -> None:
     """Little-endian binary PLY: float vertices (with uchar colours if given), and faces
     as a uchar count and three int indices."""
     vertex_type = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
@@ -232,14 +295,18 @@ def plan(sizes: list[str], huge: bool) -> list[tuple[Path, Callable[[Path], None
     for size in sizes:
         for kind, make in KINDS.items():
             for ext in FORMATS:
+
                 def write(path: Path, make=make, size=size, ext=ext) -> None:
                     WRITERS[ext](path, *make(SIZES[size]))
+
                 jobs.append((OUT / f"{kind}_{size}.{ext}", write))
     if huge:
-        jobs.append((OUT / "scan_16m.stl",
-                     lambda path: write_binary_stl(path, *noisy_knot(SIZES["16m"]))))
-    jobs.append((OUT / "cloud_10m.ply",
-                 lambda path: write_binary_ply(path, *_cloud_parts(10_000_000))))
+        jobs.append(
+            (OUT / "scan_16m.stl", lambda path: write_binary_stl(path, *noisy_knot(SIZES["16m"])))
+        )
+    jobs.append(
+        (OUT / "cloud_10m.ply", lambda path: write_binary_ply(path, *_cloud_parts(10_000_000)))
+    )
     return jobs
 
 
@@ -250,8 +317,9 @@ def _cloud_parts(points: int) -> tuple[np.ndarray, None, np.ndarray]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="1m,4m",
-                        help="comma-separated sizes from " + ", ".join(SIZES))
+    parser.add_argument(
+        "--sizes", default="1m,4m", help="comma-separated sizes from " + ", ".join(SIZES)
+    )
     parser.add_argument("--huge", action="store_true", help="also scan_16m.stl (800 MB)")
     parser.add_argument("--list", action="store_true", help="print the files, write nothing")
     args = parser.parse_args()

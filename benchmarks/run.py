@@ -133,8 +133,9 @@ def timed_run(command: list[str]) -> tuple[float, float, bool]:
     return elapsed, usage.ru_maxrss / 1024.0, process.returncode == 0
 
 
-def take_turns(commands: dict[str, list[str]], runs: int,
-               run_one: Callable[[list[str]], T]) -> dict[str, list[T]]:
+def take_turns(
+    commands: dict[str, list[str]], runs: int, run_one: Callable[[list[str]], T]
+) -> dict[str, list[T]]:
     """`run_one(command)` `runs` times for each command, the commands taking turns run by
     run (in alternating order), so that a machine that slows down or warms up during the
     benchmark weighs on all of them alike."""
@@ -146,15 +147,18 @@ def take_turns(commands: dict[str, list[str]], runs: int,
     return results
 
 
-def interleaved_runs(commands: dict[str, list[str]], runs: int,
-                     ) -> dict[str, tuple[float, float] | None]:
+def interleaved_runs(
+    commands: dict[str, list[str]],
+    runs: int,
+) -> dict[str, tuple[float, float] | None]:
     """Median seconds and peak MiB of each command, taking turns (`take_turns`)."""
     results = take_turns(commands, runs, timed_run)
     summary: dict[str, tuple[float, float] | None] = {}
     for name, values in results.items():
         ok = all(good for _, _, good in values)
-        summary[name] = (statistics.median(v[0] for v in values),
-                         max(v[1] for v in values)) if ok else None
+        summary[name] = (
+            (statistics.median(v[0] for v in values), max(v[1] for v in values)) if ok else None
+        )
     return summary
 
 
@@ -196,13 +200,13 @@ def verdict(ours: tuple[float, float] | None, theirs: tuple[float, float] | None
     if ours is None or theirs is None:
         return ""
     time_ratio, memory_ratio = ours[0] / theirs[0], ours[1] / theirs[1]
-    lost = [what for what, ratio in (("time", time_ratio), ("memory", memory_ratio))
-            if ratio > 1.0]
+    lost = [what for what, ratio in (("time", time_ratio), ("memory", memory_ratio)) if ratio > 1.0]
     return "wins" if not lost else "**loses** (" + ", ".join(lost) + ")"
 
 
-def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path,
-               small_peers_up_to: int = 1_000_000) -> None:
+def whole_runs(
+    meshes: list[Path], runs: int, peer: str, tmp: Path, small_peers_up_to: int = 1_000_000
+) -> None:
     out = str(tmp / "out.png")
     have_f3d = has_modules(peer, "f3d")
     have_pyrender = has_modules(peer, "pyrender", "trimesh")
@@ -215,16 +219,34 @@ def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path,
     rows = []
     for mesh in meshes:
         small = mesh_size(mesh) <= small_peers_up_to  # the slow peers only on small meshes
-        commands = {"ours": [sys.executable, "-m", "orbitview", str(mesh), "--screenshot", out,
-                             "--size", SIZE]}
+        commands = {
+            "ours": [
+                sys.executable,
+                "-m",
+                "orbitview",
+                str(mesh),
+                "--screenshot",
+                out,
+                "--size",
+                SIZE,
+            ]
+        }
         if have_f3d:
             commands["f3d"] = [peer, script(tmp, "shot_with_f3d.py", F3D), str(mesh), out]
         if have_pyrender and small:
-            commands["pyrender"] = [peer, script(tmp, "shot_with_pyrender.py", PYRENDER_SHOT),
-                                    str(mesh), out]
+            commands["pyrender"] = [
+                peer,
+                script(tmp, "shot_with_pyrender.py", PYRENDER_SHOT),
+                str(mesh),
+                out,
+            ]
         if small:
-            commands["naive"] = [sys.executable, script(tmp, "shot_naive.py", NAIVE), str(mesh),
-                                 out]
+            commands["naive"] = [
+                sys.executable,
+                script(tmp, "shot_naive.py", NAIVE),
+                str(mesh),
+                out,
+            ]
         result = interleaved_runs(commands, runs)
         row = [triangles_label(mesh), fmt(result["ours"], result.get("f3d"))]
         if have_f3d:
@@ -234,9 +256,13 @@ def whole_runs(meshes: list[Path], runs: int, peer: str, tmp: Path,
         row.append(fmt(result["naive"]) if "naive" in result else "(not run)")
         rows.append(row)
         print(" | ".join(row), file=sys.stderr)  # progress: one mesh at a time
-    print_table(f"Whole runs: process start to {SIZE} PNG, median of {runs}, the programs "
-                "taking turns (pyrender and the naive path only up to "
-                f"{small_peers_up_to:,} triangles)", header, rows)
+    print_table(
+        f"Whole runs: process start to {SIZE} PNG, median of {runs}, the programs "
+        "taking turns (pyrender and the naive path only up to "
+        f"{small_peers_up_to:,} triangles)",
+        header,
+        rows,
+    )
 
 
 def mesh_size(mesh: Path) -> int:
@@ -262,12 +288,19 @@ def phases(mesh: Path) -> None:
     from orbitview.io import files, loader, objfast, plyfast, stl
     from orbitview.io.image import save_png
     from orbitview.mesh import surface
+
     mark("import orbitview.gl.offscreen")
-    steps = {"read the file": [_timing(stl, "read_binary"), _timing(objfast, "read_simple"),
-                               _timing(plyfast, "read_simple"), _timing(files, "read_file")],
-             "weld (one id per position)": [_timing(surface, "weld")],
-             "crease normals": [_timing(surface, "crease_normals")],
-             "GPU vertices (sharing)": [_timing(surface, "_share_vertices")]}
+    steps = {
+        "read the file": [
+            _timing(stl, "read_binary"),
+            _timing(objfast, "read_simple"),
+            _timing(plyfast, "read_simple"),
+            _timing(files, "read_file"),
+        ],
+        "weld (one id per position)": [_timing(surface, "weld")],
+        "crease normals": [_timing(surface, "crease_normals")],
+        "GPU vertices (sharing)": [_timing(surface, "_share_vertices")],
+    }
     loader.read_file = files.read_file  # the loader imported its own name
     model = loader.load(mesh)
     total = time.perf_counter() - start
@@ -287,8 +320,7 @@ def phases(mesh: Path) -> None:
     mark("first frame + read-back")
     save_png(image, Path(tempfile.gettempdir()) / "orbitview-phases.png")
     mark("PNG")
-    print_table(f"Phases for {triangles_label(mesh)} (one process)", ["phase", "time"],
-                timings)
+    print_table(f"Phases for {triangles_label(mesh)} (one process)", ["phase", "time"], timings)
 
 
 def _timing(module: object, name: str) -> list[float]:
@@ -311,23 +343,49 @@ def render_many(mesh: Path, views: int, peer: str, tmp: Path, rounds: int = 3) -
     """Views per second, median of `rounds`, the renderers taking turns round by round
     (this machine's speed drifts by 30% within minutes)."""
     ours = script(tmp, "many_with_orbitview.py", ORBITVIEW_MANY)
-    commands = {"orbitview OffscreenRenderer (2x2 supersampling)":
-                [sys.executable, ours, str(mesh), str(views), "auto"],
-                "orbitview OffscreenRenderer, antialias='none'":
-                [sys.executable, ours, str(mesh), str(views), "none"],
-                "orbitview.render(path, camera) in a loop (2x2 supersampling)":
-                [sys.executable, ours, str(mesh), str(views), "function"]}
+    commands = {
+        "orbitview OffscreenRenderer (2x2 supersampling)": [
+            sys.executable,
+            ours,
+            str(mesh),
+            str(views),
+            "auto",
+        ],
+        "orbitview OffscreenRenderer, antialias='none'": [
+            sys.executable,
+            ours,
+            str(mesh),
+            str(views),
+            "none",
+        ],
+        "orbitview.render(path, camera) in a loop (2x2 supersampling)": [
+            sys.executable,
+            ours,
+            str(mesh),
+            str(views),
+            "function",
+        ],
+    }
     baseline = "pyrender OffscreenRenderer (4x MSAA)"
     if has_modules(peer, "pyrender"):
-        commands[baseline] = [peer, script(tmp, "many_with_pyrender.py", PYRENDER_MANY),
-                              str(mesh), str(views)]
+        commands[baseline] = [
+            peer,
+            script(tmp, "many_with_pyrender.py", PYRENDER_MANY),
+            str(mesh),
+            str(views),
+        ]
     rates = take_turns(commands, rounds, lambda command: float(subprocess.check_output(command)))
     median = {label: statistics.median(values) for label, values in rates.items()}
     theirs = median.get(baseline)
-    rows = [[label, f"{rate:.1f}", f"{rate / theirs:.2f}x pyrender" if theirs else ""]
-            for label, rate in median.items()]
-    print_table(f"Render many: {views} views of {mesh.name} at 512x512, median of {rounds}",
-                ["renderer", "views/s", "ratio"], rows)
+    rows = [
+        [label, f"{rate:.1f}", f"{rate / theirs:.2f}x pyrender" if theirs else ""]
+        for label, rate in median.items()
+    ]
+    print_table(
+        f"Render many: {views} views of {mesh.name} at 512x512, median of {rounds}",
+        ["renderer", "views/s", "ratio"],
+        rows,
+    )
 
 
 def window_frames(meshes: list[Path], tmp: Path) -> None:
@@ -338,8 +396,11 @@ def window_frames(meshes: list[Path], tmp: Path) -> None:
         print("\n(window: skipped, needs Xvfb and xdotool)")
         return
     display = ":77"
-    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "1600x1000x24"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    xvfb = subprocess.Popen(
+        ["Xvfb", display, "-screen", "0", "1600x1000x24"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     env = {**os.environ, "DISPLAY": display}
     rows = []
     try:
@@ -348,18 +409,28 @@ def window_frames(meshes: list[Path], tmp: Path) -> None:
             rows.append([mesh.name, *_drag_in_window(mesh, env, tmp)])
     finally:
         xvfb.terminate()
-    print_table("Window at 1280x800 under Xvfb: a 3 s left drag, then rest",
-                ["mesh", "reduced detail", "moving: frames/s (render + present)",
-                 "first full frame", "full frame at rest (back faces culled if closed)"],
-                rows)
+    print_table(
+        "Window at 1280x800 under Xvfb: a 3 s left drag, then rest",
+        [
+            "mesh",
+            "reduced detail",
+            "moving: frames/s (render + present)",
+            "first full frame",
+            "full frame at rest (back faces culled if closed)",
+        ],
+        rows,
+    )
 
 
 def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
     log = tmp / f"{mesh.stem}.frames"
     log.unlink(missing_ok=True)
-    app = subprocess.Popen([sys.executable, "-m", "orbitview", str(mesh), "--size", "1280x800",
-                            "--no-inertia"], env={**env, "ORBITVIEW_FRAME_LOG": str(log)},
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    app = subprocess.Popen(
+        [sys.executable, "-m", "orbitview", str(mesh), "--size", "1280x800", "--no-inertia"],
+        env={**env, "ORBITVIEW_FRAME_LOG": str(log)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
     def lines() -> list[list[str]]:
         return [line.split() for line in log.read_text().splitlines()] if log.exists() else []
@@ -369,15 +440,24 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
         # The drag starts when the background work is done: the reduced level of detail,
         # then the check for closed solids (whose back faces are culled from then on).
         while time.monotonic() < deadline and not {"reduced-detail", "solids"} <= {
-                r[1] for r in lines()}:
+            r[1] for r in lines()
+        }:
             time.sleep(0.2)
-        window = subprocess.check_output(["xdotool", "search", "--sync", "--pid",
-                                          str(app.pid)], env=env, text=True).split()[0]
+        window = subprocess.check_output(
+            ["xdotool", "search", "--sync", "--pid", str(app.pid)], env=env, text=True
+        ).split()[0]
         # One xdotool process for the whole drag: 300 moves 10 ms apart (about 3 s).
         xdo = ["xdotool", "mousemove", "--window", window, "300", "300", "mousedown", "1"]
         for step in range(1, 301):
-            xdo += ["mousemove", "--window", window, str(300 + step), str(300 + step // 3),
-                    "sleep", "0.01"]
+            xdo += [
+                "mousemove",
+                "--window",
+                window,
+                str(300 + step),
+                str(300 + step // 3),
+                "sleep",
+                "0.01",
+            ]
         subprocess.run([*xdo, "mouseup", "1"], env=env, check=False)
         time.sleep(3.0)
     finally:
@@ -402,9 +482,12 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
         cost = statistics.median(moving_present)
         drawn = 1.0 / statistics.median(gaps)
         moving = f"{1.0 / cost:.0f} ({cost * 1000:.0f} ms a frame; {drawn:.0f} drawn/s)"
-    return [f"{int(reduced):,} triangles" if reduced != "none" else reduced, moving,
-            f"{rest_render[0] * 1000:.0f} ms" if rest_render else "n/a",
-            f"{rest_render[-1] * 1000:.0f} ms" if rest_render else "n/a"]
+    return [
+        f"{int(reduced):,} triangles" if reduced != "none" else reduced,
+        moving,
+        f"{rest_render[0] * 1000:.0f} ms" if rest_render else "n/a",
+        f"{rest_render[-1] * 1000:.0f} ms" if rest_render else "n/a",
+    ]
 
 
 def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
@@ -416,8 +499,11 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
         print("\n(first pictures: skipped, needs Xvfb)")
         return
     display = ":78"
-    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "1600x1000x24"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    xvfb = subprocess.Popen(
+        ["Xvfb", display, "-screen", "0", "1600x1000x24"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     env = {**os.environ, "DISPLAY": display}
     have_f3d = has_modules(peer, "f3d")
     rows = []
@@ -430,8 +516,16 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
                 firsts.append(first)
                 refined.append(done)
                 if have_f3d:
-                    theirs.append(timed_run([peer, script(tmp, "shot_with_f3d.py", F3D),
-                                             str(mesh), str(tmp / "f3d.png")])[0])
+                    theirs.append(
+                        timed_run(
+                            [
+                                peer,
+                                script(tmp, "shot_with_f3d.py", F3D),
+                                str(mesh),
+                                str(tmp / "f3d.png"),
+                            ]
+                        )[0]
+                    )
             first, done = statistics.median(firsts), statistics.median(refined)
             row = [triangles_label(mesh), f"{first:.2f} s", f"{done:.2f} s"]
             if theirs:
@@ -442,9 +536,17 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
             print(" | ".join(row), file=sys.stderr)
     finally:
         xvfb.terminate()
-    print_table(f"Window: process start to the first picture of the model, median of {runs}",
-                ["mesh", "first picture", "refined (crease normals, reduced detail)",
-                 "f3d: process start to PNG", "first picture vs f3d (target <= 1.2x)"], rows)
+    print_table(
+        f"Window: process start to the first picture of the model, median of {runs}",
+        [
+            "mesh",
+            "first picture",
+            "refined (crease normals, reduced detail)",
+            "f3d: process start to PNG",
+            "first picture vs f3d (target <= 1.2x)",
+        ],
+        rows,
+    )
 
 
 def _first_picture(mesh: Path, env: dict, tmp: Path) -> tuple[float, float]:
@@ -452,15 +554,17 @@ def _first_picture(mesh: Path, env: dict, tmp: Path) -> tuple[float, float]:
     log = tmp / f"{mesh.stem}.first"
     log.unlink(missing_ok=True)
     start = time.monotonic()
-    app = subprocess.Popen([sys.executable, "-m", "orbitview", str(mesh), "--size", "1280x720"],
-                           env={**env, "ORBITVIEW_FRAME_LOG": str(log)},
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    app = subprocess.Popen(
+        [sys.executable, "-m", "orbitview", str(mesh), "--size", "1280x720"],
+        env={**env, "ORBITVIEW_FRAME_LOG": str(log)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     first = done = float("nan")
     try:
         deadline = time.monotonic() + 300
         while time.monotonic() < deadline:
-            rows = [line.split() for line in log.read_text().splitlines()] \
-                if log.exists() else []
+            rows = [line.split() for line in log.read_text().splitlines()] if log.exists() else []
             names = [r[1] for r in rows]
             if "model" in names and first != first:
                 after = names.index("model")
@@ -480,35 +584,55 @@ def _first_picture(mesh: Path, env: dict, tmp: Path) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
-    parser.add_argument("--only", choices=("phases", "whole", "many", "window", "first"),
-                        action="append")
-    parser.add_argument("--peer-python", default=sys.executable,
-                        help="a Python with f3d / pyrender installed (optional)")
-    parser.add_argument("--sizes", default="1m,4m,16m,10m",
-                        help="sizes to measure (default: all that make_meshes.py wrote)")
+    parser.add_argument(
+        "--only", choices=("phases", "whole", "many", "window", "first"), action="append"
+    )
+    parser.add_argument(
+        "--peer-python",
+        default=sys.executable,
+        help="a Python with f3d / pyrender installed (optional)",
+    )
+    parser.add_argument(
+        "--sizes",
+        default="1m,4m,16m,10m",
+        help="sizes to measure (default: all that make_meshes.py wrote)",
+    )
     parser.add_argument("--kinds", default="smooth,scan,partial,cad,cloud")
     parser.add_argument("--formats", default="stl,ply,obj")
-    parser.add_argument("--phases-of", action="append", default=[],
-                        help="file names for the phase table (default: one of each kind)")
+    parser.add_argument(
+        "--phases-of",
+        action="append",
+        default=[],
+        help="file names for the phase table (default: one of each kind)",
+    )
     args = parser.parse_args()
     sections = set(args.only or ("phases", "whole", "first", "many", "window"))
-    meshes = [DATA / f"{kind}_{size}.{ext}" for size in args.sizes.split(",")
-              for kind in args.kinds.split(",") for ext in args.formats.split(",")]
+    meshes = [
+        DATA / f"{kind}_{size}.{ext}"
+        for size in args.sizes.split(",")
+        for kind in args.kinds.split(",")
+        for ext in args.formats.split(",")
+    ]
     meshes = [m for m in meshes if m.exists()]
     if not meshes:
         sys.exit("no benchmark meshes: run python benchmarks/make_meshes.py first")
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}"
+    )
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
         if "whole" in sections:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
         if "first" in sections:
-            first_pictures([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
-                           args.runs, args.peer_python, tmp)
+            first_pictures(
+                [m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
+                args.runs,
+                args.peer_python,
+                tmp,
+            )
         if "window" in sections:
-            window_frames([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
-                          tmp)
+            window_frames([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6], tmp)
         if "many" in sections:
             # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
             for name in ("bunny.ply", "fandisk.obj"):
@@ -517,7 +641,8 @@ def main() -> None:
         # report this process's peak memory as its own (Linux keeps ru_maxrss across exec).
         if "phases" in sections:
             chosen = [DATA / name for name in args.phases_of] or [
-                m for m in meshes if m.suffix == ".stl" and "4m" in m.stem]
+                m for m in meshes if m.suffix == ".stl" and "4m" in m.stem
+            ]
             for mesh in chosen:
                 phases(mesh)
 

@@ -62,8 +62,9 @@ def _abs_difference(actual: np.ndarray, expected: np.ndarray) -> np.ndarray:
     return np.abs(actual.astype(np.int16) - expected.astype(np.int16))
 
 
-def difference_fraction(actual: np.ndarray, expected: np.ndarray,
-                        tolerance: int = PIXEL_TOLERANCE) -> float:
+def difference_fraction(
+    actual: np.ndarray, expected: np.ndarray, tolerance: int = PIXEL_TOLERANCE
+) -> float:
     """Share of pixels whose largest channel difference exceeds `tolerance`
     (0 = none, 1 = all, or different shapes)."""
     if actual.shape != expected.shape:
@@ -79,8 +80,9 @@ def mean_absolute_error(actual: np.ndarray, expected: np.ndarray) -> float:
     return float(_abs_difference(actual, expected).mean())
 
 
-def comparison_failures(actual: np.ndarray, expected: np.ndarray,
-                        threshold: float = DEFAULT_THRESHOLD) -> list[str]:
+def comparison_failures(
+    actual: np.ndarray, expected: np.ndarray, threshold: float = DEFAULT_THRESHOLD
+) -> list[str]:
     """Why `actual` does not match the baseline `expected`; empty when it matches."""
     if actual.shape != expected.shape:
         return [f"shape {actual.shape} instead of {expected.shape}"]
@@ -90,8 +92,10 @@ def comparison_failures(actual: np.ndarray, expected: np.ndarray,
         failures.append(f"mean absolute error {error:.3f}/255 (cap {MAE_CAP})")
     fraction = difference_fraction(actual, expected, BASELINE_TOLERANCE)
     if fraction > threshold:
-        failures.append(f"{fraction:.4%} of the pixels off by more than "
-                        f"{BASELINE_TOLERANCE}/255 (threshold {threshold:.2%})")
+        failures.append(
+            f"{fraction:.4%} of the pixels off by more than "
+            f"{BASELINE_TOLERANCE}/255 (threshold {threshold:.2%})"
+        )
     return failures
 
 
@@ -99,9 +103,12 @@ def load_baseline(name: str) -> np.ndarray:
     return np.asarray(Image.open(BASELINES / f"{name}.png").convert("RGB"))
 
 
-def assert_matches_baseline(name: str, actual: np.ndarray,
-                            threshold: float = DEFAULT_THRESHOLD,
-                            renderer: dict[str, str] | None = None) -> None:
+def assert_matches_baseline(
+    name: str,
+    actual: np.ndarray,
+    threshold: float = DEFAULT_THRESHOLD,
+    renderer: dict[str, str] | None = None,
+) -> None:
     """Compare with tests/baselines/`name`.png (or rewrite it, see the module docstring).
     `renderer` (from `renderer_info`) explains a failure on another renderer."""
     path = BASELINES / f"{name}.png"
@@ -112,8 +119,10 @@ def assert_matches_baseline(name: str, actual: np.ndarray,
     if not path.exists():
         OUTPUT.mkdir(exist_ok=True)
         Image.fromarray(actual).save(OUTPUT / f"{name}.png")
-        raise AssertionError(f"no baseline {path}: the rendered image is in {OUTPUT}; look at "
-                             "it, and if it is right, refresh the baselines (imagecompare.py)")
+        raise AssertionError(
+            f"no baseline {path}: the rendered image is in {OUTPUT}; look at "
+            "it, and if it is right, refresh the baselines (imagecompare.py)"
+        )
     expected = load_baseline(name)
     failures = comparison_failures(actual, expected, threshold)
     if failures:
@@ -122,24 +131,31 @@ def assert_matches_baseline(name: str, actual: np.ndarray,
         if actual.shape == expected.shape:
             diff = _abs_difference(actual, expected)
             Image.fromarray(np.clip(diff * 4, 0, 255).astype(np.uint8)).save(
-                OUTPUT / f"{name}.diff.png")
+                OUTPUT / f"{name}.diff.png"
+            )
         note = renderer_note(renderer) if renderer is not None else None
-        raise AssertionError(f"{name} differs from {path}: {'; '.join(failures)}; see {OUTPUT}"
-                             + (f"\n{note}" if note else ""))
+        raise AssertionError(
+            f"{name} differs from {path}: {'; '.join(failures)}; see {OUTPUT}"
+            + (f"\n{note}" if note else "")
+        )
 
 
 def renderer_info(ctx: Any, antialias: str) -> dict[str, str]:
     """What decides the baselines' pixels: the GL renderer and version strings of the
     moderngl context (they name the Mesa and LLVM builds) and the anti-aliasing mode."""
-    return {"GL_RENDERER": str(ctx.info["GL_RENDERER"]),
-            "GL_VERSION": str(ctx.info["GL_VERSION"]),
-            "antialias": antialias}
+    return {
+        "GL_RENDERER": str(ctx.info["GL_RENDERER"]),
+        "GL_VERSION": str(ctx.info["GL_VERSION"]),
+        "antialias": antialias,
+    }
 
 
 def write_renderer(info: dict[str, str]) -> None:
     BASELINES.mkdir(exist_ok=True)
-    lines = ["# The renderer that drew these baselines; written by refreshing them",
-             f"# ({UPDATE_VARIABLE}=1 python -m pytest tests/test_baselines.py)."]
+    lines = [
+        "# The renderer that drew these baselines; written by refreshing them",
+        f"# ({UPDATE_VARIABLE}=1 python -m pytest tests/test_baselines.py).",
+    ]
     lines += [f"{key}: {info[key]}" for key in _RENDERER_KEYS]
     RENDERER_FILE.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
@@ -159,13 +175,18 @@ def renderer_note(current: dict[str, str]) -> str | None:
     """A note when `current` is not the renderer that drew the baselines, else None."""
     recorded = recorded_renderer()
     if recorded is None:
-        return (f"note: {RENDERER_FILE} is missing, so it is unknown which renderer drew "
-                "the baselines; refreshing them writes it")
+        return (
+            f"note: {RENDERER_FILE} is missing, so it is unknown which renderer drew "
+            "the baselines; refreshing them writes it"
+        )
     changed = [key for key in _RENDERER_KEYS if recorded.get(key) != current.get(key)]
     if not changed:
         return None
-    details = "; ".join(f"{key} {current.get(key)!r}, baselines {recorded.get(key)!r}"
-                        for key in changed)
-    return (f"note: this renderer is not the one that drew the baselines ({details}); "
-            "the comparison is tight enough that pixels may differ between Mesa/LLVM "
-            "builds, so a failure here may be the renderer, not the code")
+    details = "; ".join(
+        f"{key} {current.get(key)!r}, baselines {recorded.get(key)!r}" for key in changed
+    )
+    return (
+        f"note: this renderer is not the one that drew the baselines ({details}); "
+        "the comparison is tight enough that pixels may differ between Mesa/LLVM "
+        "builds, so a failure here may be the renderer, not the code"
+    )

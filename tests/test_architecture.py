@@ -38,9 +38,11 @@ def imports_of(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             found.add(node.module)
             # `from orbitview.io import stl` imports the module orbitview.io.stl
-            found |= {f"{node.module}.{alias.name}" for alias in node.names
-                      if (PACKAGE.parent / node.module.replace(".", "/") /
-                          f"{alias.name}.py").exists()}
+            found |= {
+                f"{node.module}.{alias.name}"
+                for alias in node.names
+                if (PACKAGE.parent / node.module.replace(".", "/") / f"{alias.name}.py").exists()
+            }
     return found
 
 
@@ -69,8 +71,9 @@ def test_each_module_imports_only_its_layer_and_those_below(module):
         if own in ("camera", "mesh"):
             assert theirs == own, f"{module} ({own}) imports {target} ({theirs})"
         else:
-            assert LAYERS[theirs] <= LAYERS[own], \
+            assert LAYERS[theirs] <= LAYERS[own], (
                 f"{module} ({own}) imports {target} from the higher layer {theirs}"
+            )
 
 
 def test_there_are_no_import_circles():
@@ -83,7 +86,7 @@ def test_there_are_no_import_circles():
             if target == "orbitview" or target == module:
                 continue
             if state.get(target) == 1:
-                circles.append(" -> ".join([*path[path.index(target):], target]))
+                circles.append(" -> ".join([*path[path.index(target) :], target]))
             elif target not in state:
                 visit(target, [*path, target])
         state[module] = 2
@@ -94,14 +97,20 @@ def test_there_are_no_import_circles():
     assert not circles, "import circles:\n" + "\n".join(circles)
 
 
-@pytest.mark.parametrize(("library", "allowed"), [
-    ("glfw", {"orbitview.app.window"}),
-    ("moderngl", {"orbitview.gl", "orbitview.app"}),
-    ("trimesh", {"orbitview.io"}),
-])
+@pytest.mark.parametrize(
+    ("library", "allowed"),
+    [
+        ("glfw", {"orbitview.app.window"}),
+        ("moderngl", {"orbitview.gl", "orbitview.app"}),
+        ("trimesh", {"orbitview.io"}),
+    ],
+)
 def test_libraries_are_imported_only_by_their_layer(library, allowed):
-    users = {name for name, path in MODULES.items()
-             if any(m == library or m.startswith(library + ".") for m in imports_of(path))}
+    users = {
+        name
+        for name, path in MODULES.items()
+        if any(m == library or m.startswith(library + ".") for m in imports_of(path))
+    }
     strays = {u for u in users if not any(u == a or u.startswith(a + ".") for a in allowed)}
     assert not strays, f"{library} imported outside {sorted(allowed)}: {sorted(strays)}"
 

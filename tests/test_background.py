@@ -27,8 +27,9 @@ def test_background_work_runs_off_thread_and_reports_on_collect():
     woken = threading.Event()
     work = BackgroundWork(wake=woken.set)
     results, errors, threads = [], [], []
-    work.submit(lambda: threads.append(threading.current_thread()) or 42, results.append,
-                errors.append)
+    work.submit(
+        lambda: threads.append(threading.current_thread()) or 42, results.append, errors.append
+    )
     work.submit(lambda: 1 / 0, results.append, errors.append)
     assert woken.wait(30)
     wait_collect(work)

@@ -61,8 +61,11 @@ def _render_case(renderer, data_dir, filename, view, up, crease_deg=None, turn_d
     """The picture a case's baseline holds; `crease_deg` and `turn_deg` (about the world's
     vertical axis) perturb it."""
     renderer.resize(SIZE)
-    model = load(data_dir / filename) if crease_deg is None else load(
-        data_dir / filename, crease_deg=crease_deg)
+    model = (
+        load(data_dir / filename)
+        if crease_deg is None
+        else load(data_dir / filename, crease_deg=crease_deg)
+    )
     model = renderer.set_model(model)
     orientation = standard_orientation(view, up)
     if turn_deg:
@@ -71,8 +74,9 @@ def _render_case(renderer, data_dir, filename, view, up, crease_deg=None, turn_d
     return renderer.render(camera)
 
 
-@pytest.mark.parametrize(("name", "filename", "view", "up", "threshold"), CASES,
-                         ids=[c[0] for c in CASES])
+@pytest.mark.parametrize(
+    ("name", "filename", "view", "up", "threshold"), CASES, ids=[c[0] for c in CASES]
+)
 def test_mesh_matches_baseline(fresh, renderer, data_dir, name, filename, view, up, threshold):
     image = _render_case(fresh, data_dir, filename, view, up)
     if threshold is None:
@@ -86,22 +90,30 @@ STYLE_CASES = [
     # compiled shader variant, so each gets a picture.
     ("fandisk_flat", "fandisk.obj", "iso", PERSPECTIVE, RenderStyle(flat_shading=True)),
     ("bunny_orthographic", "bunny.ply", "front", ORTHOGRAPHIC, RenderStyle()),
-    ("fandisk_flat_orthographic", "fandisk.obj", "iso", ORTHOGRAPHIC,
-     RenderStyle(flat_shading=True)),
+    (
+        "fandisk_flat_orthographic",
+        "fandisk.obj",
+        "iso",
+        ORTHOGRAPHIC,
+        RenderStyle(flat_shading=True),
+    ),
     ("fandisk_wireframe", "fandisk.obj", "iso", PERSPECTIVE, RenderStyle(wireframe=True)),
     ("duck_textured_flat", "Duck.glb", "front", PERSPECTIVE, RenderStyle(flat_shading=True)),
 ]
 
 
-@pytest.mark.parametrize(("name", "filename", "view", "projection", "style"), STYLE_CASES,
-                         ids=[c[0] for c in STYLE_CASES])
-def test_style_matches_baseline(fresh, renderer, data_dir, name, filename, view, projection,
-                                style):
+@pytest.mark.parametrize(
+    ("name", "filename", "view", "projection", "style"),
+    STYLE_CASES,
+    ids=[c[0] for c in STYLE_CASES],
+)
+def test_style_matches_baseline(fresh, renderer, data_dir, name, filename, view, projection, style):
     fresh.resize(SIZE)
     fresh.style = style
     model = fresh.set_model(load(data_dir / filename))
     camera = Camera(orientation=standard_orientation(view, "y"), projection=projection).fit(
-        model.bounds, aspect=SIZE[0] / SIZE[1])
+        model.bounds, aspect=SIZE[0] / SIZE[1]
+    )
     assert_matches_baseline(name, fresh.render(camera), renderer=renderer)
 
 
@@ -158,4 +170,5 @@ def test_unperturbed_render_passes(fresh, data_dir):
 def test_perturbed_render_fails(fresh, data_dir, perturbation):
     image = PERTURBATIONS[perturbation](fresh, data_dir)
     assert comparison_failures(image, load_baseline("fandisk_iso")), (
-        f"fandisk_iso {perturbation.replace('_', ' ')} still matches its baseline")
+        f"fandisk_iso {perturbation.replace('_', ' ')} still matches its baseline"
+    )

@@ -159,12 +159,15 @@ def test_camera_is_immutable_and_normalises():
     assert cam.projection == PERSPECTIVE
 
 
-@pytest.mark.parametrize("changes", [
-    {"target": (float("nan"), 0.0, 0.0)},
-    {"target": (0.0, float("inf"), 0.0)},
-    {"orientation": (float("nan"), 0.0, 0.0, 0.0)},
-    {"orientation": (0.0, 0.0, 0.0, 0.0)},
-])
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"target": (float("nan"), 0.0, 0.0)},
+        {"target": (0.0, float("inf"), 0.0)},
+        {"orientation": (float("nan"), 0.0, 0.0, 0.0)},
+        {"orientation": (0.0, 0.0, 0.0, 0.0)},
+    ],
+)
 def test_camera_rejects_non_finite_or_zero_values(changes):
     with pytest.raises(ValueError):
         Camera(**changes)
@@ -176,8 +179,11 @@ def test_from_dict_rejects_what_is_not_an_object():
 
 
 def test_depth_of_a_point_agrees_with_the_view_matrix():
-    camera = Camera(target=(0.3, -0.2, 0.1), distance=4.0,
-                    orientation=glm.angleAxis(0.7, glm.normalize(glm.vec3(1, 2, 3))))
+    camera = Camera(
+        target=(0.3, -0.2, 0.1),
+        distance=4.0,
+        orientation=glm.angleAxis(0.7, glm.normalize(glm.vec3(1, 2, 3))),
+    )
     for point in ((0, 0, 0), (1.0, -2.0, 0.5), (0.3, -0.2, 0.1)):
         expected = -(camera.view_matrix() * glm.vec4(*point, 1.0)).z
         assert abs(camera.depth_of(point) - expected) < 1e-5

@@ -15,8 +15,9 @@ DATA = Path(__file__).parent / "data"
 
 
 def orbitview(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "orbitview", *args], capture_output=True, text=True, timeout=timeout
+    )
 
 
 def test_version():
@@ -41,13 +42,25 @@ def test_screenshot_of_the_bundled_model(tmp_path):
 
 
 @pytest.mark.egl
-@pytest.mark.parametrize("name", ["teapot.stl", "HalfDonut.stl", "fuze.obj", "cube_quads.ply",
-                                  "pond.0.ply", "ballA.off", "BoxTextured.glb",
-                                  "pyramids.3mf", "blue_cube.dae"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "teapot.stl",
+        "HalfDonut.stl",
+        "fuze.obj",
+        "cube_quads.ply",
+        "pond.0.ply",
+        "ballA.off",
+        "BoxTextured.glb",
+        "pyramids.3mf",
+        "blue_cube.dae",
+    ],
+)
 def test_screenshot_of_each_format(tmp_path, name):
     out = tmp_path / "shot.png"
-    result = orbitview(str(DATA / name), "--screenshot", str(out), "--size", "200x150",
-                       "--background", "black")
+    result = orbitview(
+        str(DATA / name), "--screenshot", str(out), "--size", "200x150", "--background", "black"
+    )
     assert result.returncode == 0, result.stderr
     image = np.asarray(Image.open(out))
     assert image.shape == (150, 200, 3)
@@ -67,28 +80,40 @@ def test_screenshot_from_a_zip_archive(tmp_path):
     assert out.exists()
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["missing.stl", "--screenshot", "x.png"], "missing.stl: no such file"),
-    ([str(DATA / "empty.stl"), "--screenshot", "x.png"], "contains no geometry"),
-    ([str(DATA / "malformed.obj"), "--screenshot", "x.png"], "could not be read as .obj"),
-    ([str(DATA / "README.md"), "--screenshot", "x.png"], "unknown file type '.md'"),
-    ([str(DATA), "--screenshot", "x.png"], "is a directory"),
-    (["--size", "12", "--screenshot", "x.png"], "size must look like 1280x720"),
-    (["--background", "nocolour", "--screenshot", "x.png"], "colour must be"),
-    ([str(DATA / "teapot.stl"), "--screenshot", "x.xyz"], "cannot write an image as '.xyz'"),
-    ([str(DATA / "teapot.stl"), "--screenshot", str(DATA)], "is a folder, not an image file"),
-    ([str(DATA / "teapot.stl"), "--crease", "nan"], "expected a finite number"),
-    ([str(DATA / "teapot.stl"), "--crease", "-5"], "expected 0 to 180 degrees, got '-5'"),
-    ([str(DATA / "teapot.stl"), "--point-size", "0"], "expected 1 to 40 pixels, got '0'"),
-    ([str(DATA / "teapot.stl"), "--transition-ms", "nan"], "expected a finite number"),
-    ([str(DATA / "teapot.stl"), "--turntable", "--fps", "inf", "--output", "x.gif"],
-     "expected a finite number"),
-    (["render", str(DATA / "teapot.stl"), "--out", str(DATA / "teapot.stl") + "/x"],
-     "cannot make the output folder"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["missing.stl", "--screenshot", "x.png"], "missing.stl: no such file"),
+        ([str(DATA / "empty.stl"), "--screenshot", "x.png"], "contains no geometry"),
+        ([str(DATA / "malformed.obj"), "--screenshot", "x.png"], "could not be read as .obj"),
+        ([str(DATA / "README.md"), "--screenshot", "x.png"], "unknown file type '.md'"),
+        ([str(DATA), "--screenshot", "x.png"], "is a directory"),
+        (["--size", "12", "--screenshot", "x.png"], "size must look like 1280x720"),
+        (["--background", "nocolour", "--screenshot", "x.png"], "colour must be"),
+        ([str(DATA / "teapot.stl"), "--screenshot", "x.xyz"], "cannot write an image as '.xyz'"),
+        ([str(DATA / "teapot.stl"), "--screenshot", str(DATA)], "is a folder, not an image file"),
+        ([str(DATA / "teapot.stl"), "--crease", "nan"], "expected a finite number"),
+        ([str(DATA / "teapot.stl"), "--crease", "-5"], "expected 0 to 180 degrees, got '-5'"),
+        ([str(DATA / "teapot.stl"), "--point-size", "0"], "expected 1 to 40 pixels, got '0'"),
+        ([str(DATA / "teapot.stl"), "--transition-ms", "nan"], "expected a finite number"),
+        (
+            [str(DATA / "teapot.stl"), "--turntable", "--fps", "inf", "--output", "x.gif"],
+            "expected a finite number",
+        ),
+        (
+            ["render", str(DATA / "teapot.stl"), "--out", str(DATA / "teapot.stl") + "/x"],
+            "cannot make the output folder",
+        ),
+    ],
+)
 def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
-    result = subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
-                            text=True, timeout=120, cwd=tmp_path)
+    result = subprocess.run(
+        [sys.executable, "-m", "orbitview", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
@@ -97,15 +122,17 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
 
 
 def test_debug_shows_the_traceback(tmp_path):
-    result = orbitview(str(DATA / "malformed.obj"), "--screenshot", str(tmp_path / "x.png"),
-                       "--debug")
+    result = orbitview(
+        str(DATA / "malformed.obj"), "--screenshot", str(tmp_path / "x.png"), "--debug"
+    )
     assert result.returncode == 2 and "Traceback" in result.stderr
 
 
 @pytest.mark.egl
 def test_unwritable_output_is_reported(tmp_path):
-    result = orbitview(str(DATA / "teapot.stl"), "--screenshot", "/proc/nope/x.png",
-                       "--size", "64x64")
+    result = orbitview(
+        str(DATA / "teapot.stl"), "--screenshot", "/proc/nope/x.png", "--size", "64x64"
+    )
     assert result.returncode == 2 and "cannot write the image" in result.stderr
 
 

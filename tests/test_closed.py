@@ -42,9 +42,11 @@ def test_a_cube_is_an_outward_solid_and_flipped_an_inward_one():
 @pytest.mark.parametrize("damage", ["hole", "one face flipped", "face twice"])
 def test_a_damaged_cube_is_not_solid(damage):
     vertices, faces = cube()
-    faces = {"hole": faces[1:],
-             "one face flipped": np.vstack([faces[:1, ::-1], faces[1:]]),
-             "face twice": np.vstack([faces, faces[:1]])}[damage]
+    faces = {
+        "hole": faces[1:],
+        "one face flipped": np.vstack([faces[:1, ::-1], faces[1:]]),
+        "face twice": np.vstack([faces, faces[:1]]),
+    }[damage]
     assert orientation(vertices, faces) == NOT_SOLID
 
 
@@ -103,9 +105,21 @@ def test_a_soup_is_welded_by_position_first():
     assert orientation(soup, np.arange(len(soup))) == OUTWARD
 
 
-@pytest.mark.parametrize("name", ["fandisk.obj", "ballA.off", "Duck.glb", "fuze.obj",
-                                  "20mm-xyz-cube.stl", "bunny.ply", "cycloidal.ply",
-                                  "monkey.glb", "HalfDonut.stl", "cube_quads.ply"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "fandisk.obj",
+        "ballA.off",
+        "Duck.glb",
+        "fuze.obj",
+        "20mm-xyz-cube.stl",
+        "bunny.ply",
+        "cycloidal.ply",
+        "monkey.glb",
+        "HalfDonut.stl",
+        "cube_quads.ply",
+    ],
+)
 def test_solids_are_what_trimesh_calls_watertight_consistent_volumes(data_dir, name):
     """The loaded primitives (crease- and seam-split vertices) agree with trimesh on the
     plain mesh welded by position: watertight, consistently wound, positive volume."""
@@ -113,8 +127,11 @@ def test_solids_are_what_trimesh_calls_watertight_consistent_volumes(data_dir, n
     welded = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
     welded.merge_vertices(merge_tex=True, merge_norm=True)
     pieces = welded.split(only_watertight=False)
-    expected = (welded.is_watertight and welded.is_winding_consistent
-                and all(piece.volume > 0 for piece in pieces))
+    expected = (
+        welded.is_watertight
+        and welded.is_winding_consistent
+        and all(piece.volume > 0 for piece in pieces)
+    )
     model = load(data_dir / name)
     find_solids(model)
     found = {p.solid for p in model.primitives if p.mode == "triangles"}
@@ -141,14 +158,15 @@ def pictures(fresh, model, cameras, solid):
         primitive.solid = solid
     fresh.resize(SIZE)
     fresh.renderer.set_model(model)
-    return [fresh.target.draw(fresh.renderer, camera) or fresh.target.read()
-            for camera in cameras]
+    return [fresh.target.draw(fresh.renderer, camera) or fresh.target.read() for camera in cameras]
 
 
 def cameras_around(model, inside: bool = False):
     base = Camera().fit(model.bounds, aspect=SIZE[0] / SIZE[1])
-    turns = [glm.angleAxis(angle, glm.normalize(glm.vec3(0.3, 1.0, 0.2)))
-             for angle in (0.0, 1.3, 2.9, 4.4)]
+    turns = [
+        glm.angleAxis(angle, glm.normalize(glm.vec3(0.3, 1.0, 0.2)))
+        for angle in (0.0, 1.3, 2.9, 4.4)
+    ]
     cameras = [replace(base, orientation=turn) for turn in turns]
     cameras.append(replace(base, projection=ORTHOGRAPHIC, orientation=turns[1]))
     if inside:  # zoomed so far in that the near plane cuts the model open
@@ -171,8 +189,9 @@ def assert_culling_changes_nothing(fresh, model, expected: int) -> None:
     find_solids(model)
     assert model.primitives[0].solid == expected
     cameras = cameras_around(model, inside=True)
-    assert_same_pictures(pictures(fresh, model, cameras, expected),
-                         pictures(fresh, model, cameras, NOT_SOLID))
+    assert_same_pictures(
+        pictures(fresh, model, cameras, expected), pictures(fresh, model, cameras, NOT_SOLID)
+    )
 
 
 @pytest.mark.parametrize("name", ["fandisk.obj", "ballA.off", "Duck.glb"])
@@ -191,8 +210,9 @@ def test_nothing_is_culled_under_the_wireframe_overlay(fresh, data_dir):
     model = load(data_dir / "fandisk.obj")
     fresh.style = replace(fresh.style, wireframe=True)
     cameras = cameras_around(model)[:2]
-    for a, b in zip(pictures(fresh, model, cameras, OUTWARD),
-                    pictures(fresh, model, cameras, NOT_SOLID)):
+    for a, b in zip(
+        pictures(fresh, model, cameras, OUTWARD), pictures(fresh, model, cameras, NOT_SOLID)
+    ):
         assert np.array_equal(a, b)
 
 
@@ -200,10 +220,15 @@ def test_the_solid_mark_drives_culling(fresh, data_dir):
     """The open bunny wrongly marked solid loses the back faces seen through its holes:
     so the tests above compare culled pictures with unculled ones."""
     model = load(data_dir / "bunny.ply")
-    from_below = [replace(Camera().fit(model.bounds, aspect=SIZE[0] / SIZE[1]),
-                          orientation=glm.angleAxis(-1.4, glm.vec3(1.0, 0.0, 0.0)))]
-    (culled,), (plain,) = (pictures(fresh, model, from_below, mark)
-                           for mark in (OUTWARD, NOT_SOLID))
+    from_below = [
+        replace(
+            Camera().fit(model.bounds, aspect=SIZE[0] / SIZE[1]),
+            orientation=glm.angleAxis(-1.4, glm.vec3(1.0, 0.0, 0.0)),
+        )
+    ]
+    (culled,), (plain,) = (
+        pictures(fresh, model, from_below, mark) for mark in (OUTWARD, NOT_SOLID)
+    )
     assert (np.abs(culled.astype(int) - plain.astype(int)).max(axis=2) > 24).sum() > 50
 
 

@@ -28,10 +28,14 @@ def test_letters_and_digits_are_their_ascii_codes_as_in_glfw():
 
 def test_modifier_keys_hold_their_glfw_bits():
     expected = {
-        glfw.KEY_LEFT_SHIFT: glfw.MOD_SHIFT, glfw.KEY_RIGHT_SHIFT: glfw.MOD_SHIFT,
-        glfw.KEY_LEFT_CONTROL: glfw.MOD_CONTROL, glfw.KEY_RIGHT_CONTROL: glfw.MOD_CONTROL,
-        glfw.KEY_LEFT_ALT: glfw.MOD_ALT, glfw.KEY_RIGHT_ALT: glfw.MOD_ALT,
-        glfw.KEY_LEFT_SUPER: glfw.MOD_SUPER, glfw.KEY_RIGHT_SUPER: glfw.MOD_SUPER,
+        glfw.KEY_LEFT_SHIFT: glfw.MOD_SHIFT,
+        glfw.KEY_RIGHT_SHIFT: glfw.MOD_SHIFT,
+        glfw.KEY_LEFT_CONTROL: glfw.MOD_CONTROL,
+        glfw.KEY_RIGHT_CONTROL: glfw.MOD_CONTROL,
+        glfw.KEY_LEFT_ALT: glfw.MOD_ALT,
+        glfw.KEY_RIGHT_ALT: glfw.MOD_ALT,
+        glfw.KEY_LEFT_SUPER: glfw.MOD_SUPER,
+        glfw.KEY_RIGHT_SUPER: glfw.MOD_SUPER,
     }
     assert expected == keys.MODIFIER_KEYS
 
@@ -47,41 +51,44 @@ def test_manipulator_codes_are_glfws():
     assert manipulator.MOD_SUPER == glfw.MOD_SUPER
 
 
-@pytest.mark.parametrize(("key", "mods", "command"), [
-    (glfw.KEY_R, 0, "reset"),
-    (glfw.KEY_F, 0, "fit"),
-    (glfw.KEY_1, 0, "view front"),
-    (glfw.KEY_1, glfw.MOD_CONTROL, "view back"),
-    (glfw.KEY_KP_7, 0, "view top"),
-    (glfw.KEY_9, 0, "view iso"),
-    (glfw.KEY_O, 0, "projection"),
-    (glfw.KEY_M, 0, "mode"),
-    (glfw.KEY_W, 0, "wireframe"),
-    (glfw.KEY_S, 0, "shading"),
-    (glfw.KEY_C, 0, "culling"),
-    (glfw.KEY_C, glfw.MOD_CONTROL, "copy camera"),
-    (glfw.KEY_V, glfw.MOD_CONTROL, "paste camera"),
-    (glfw.KEY_Z, glfw.MOD_CONTROL, "undo"),
-    (glfw.KEY_Y, glfw.MOD_CONTROL, "redo"),
-    (glfw.KEY_Z, glfw.MOD_CONTROL | glfw.MOD_SHIFT, "redo"),
-    (glfw.KEY_F3, 0, "recall 3"),
-    (glfw.KEY_F3, glfw.MOD_CONTROL, "save 3"),
-    (glfw.KEY_P, 0, "screenshot"),
-    (glfw.KEY_T, 0, "tour"),
-    (glfw.KEY_N, 0, "snap"),
-    (glfw.KEY_I, 0, "inertia"),
-    (glfw.KEY_X, 0, "axes"),
-    (glfw.KEY_G, 0, "grid"),
-    (glfw.KEY_RIGHT, 0, "next"),
-    (glfw.KEY_PAGE_DOWN, 0, "next"),
-    (glfw.KEY_LEFT, 0, "previous"),
-    (glfw.KEY_PAGE_UP, 0, "previous"),
-    (glfw.KEY_H, 0, "help"),
-    (glfw.KEY_Q, 0, "quit"),
-    (glfw.KEY_ESCAPE, 0, "quit"),
-    # caps lock and num lock bits do not change what a key does
-    (glfw.KEY_R, glfw.MOD_CAPS_LOCK | glfw.MOD_NUM_LOCK, "reset"),
-])
+@pytest.mark.parametrize(
+    ("key", "mods", "command"),
+    [
+        (glfw.KEY_R, 0, "reset"),
+        (glfw.KEY_F, 0, "fit"),
+        (glfw.KEY_1, 0, "view front"),
+        (glfw.KEY_1, glfw.MOD_CONTROL, "view back"),
+        (glfw.KEY_KP_7, 0, "view top"),
+        (glfw.KEY_9, 0, "view iso"),
+        (glfw.KEY_O, 0, "projection"),
+        (glfw.KEY_M, 0, "mode"),
+        (glfw.KEY_W, 0, "wireframe"),
+        (glfw.KEY_S, 0, "shading"),
+        (glfw.KEY_C, 0, "culling"),
+        (glfw.KEY_C, glfw.MOD_CONTROL, "copy camera"),
+        (glfw.KEY_V, glfw.MOD_CONTROL, "paste camera"),
+        (glfw.KEY_Z, glfw.MOD_CONTROL, "undo"),
+        (glfw.KEY_Y, glfw.MOD_CONTROL, "redo"),
+        (glfw.KEY_Z, glfw.MOD_CONTROL | glfw.MOD_SHIFT, "redo"),
+        (glfw.KEY_F3, 0, "recall 3"),
+        (glfw.KEY_F3, glfw.MOD_CONTROL, "save 3"),
+        (glfw.KEY_P, 0, "screenshot"),
+        (glfw.KEY_T, 0, "tour"),
+        (glfw.KEY_N, 0, "snap"),
+        (glfw.KEY_I, 0, "inertia"),
+        (glfw.KEY_X, 0, "axes"),
+        (glfw.KEY_G, 0, "grid"),
+        (glfw.KEY_RIGHT, 0, "next"),
+        (glfw.KEY_PAGE_DOWN, 0, "next"),
+        (glfw.KEY_LEFT, 0, "previous"),
+        (glfw.KEY_PAGE_UP, 0, "previous"),
+        (glfw.KEY_H, 0, "help"),
+        (glfw.KEY_Q, 0, "quit"),
+        (glfw.KEY_ESCAPE, 0, "quit"),
+        # caps lock and num lock bits do not change what a key does
+        (glfw.KEY_R, glfw.MOD_CAPS_LOCK | glfw.MOD_NUM_LOCK, "reset"),
+    ],
+)
 def test_glfw_keys_map_to_commands(key, mods, command):
     assert keys.command_for(key, mods) == command
 
@@ -111,8 +118,14 @@ def test_the_printed_table_has_every_binding():
     for binding in keys.KEY_BINDINGS:
         assert binding.label in text and binding.description in text
         assert binding.description in markdown
-    for row in ("left drag", "right drag", "middle drag", "Shift+left drag", "Ctrl+wheel",
-                "double-click"):
+    for row in (
+        "left drag",
+        "right drag",
+        "middle drag",
+        "Shift+left drag",
+        "Ctrl+wheel",
+        "double-click",
+    ):
         assert row in text and row in markdown
 
 
@@ -135,7 +148,9 @@ def test_the_viewer_has_everything_the_commands_use(egl_viewer):
 
     viewer = egl_viewer()
     wanted = set(ViewerLike.__annotations__) | {
-        name for name in vars(ViewerLike) if not name.startswith("_")}
-    assert wanted and all(hasattr(viewer, name) for name in wanted), \
-        sorted(name for name in wanted if not hasattr(viewer, name))
+        name for name in vars(ViewerLike) if not name.startswith("_")
+    }
+    assert wanted and all(hasattr(viewer, name) for name in wanted), sorted(
+        name for name in wanted if not hasattr(viewer, name)
+    )
     assert viewer.commands is COMMANDS

@@ -40,8 +40,11 @@ def test_crease_angle_controls_splitting():
 
 def test_triangle_soup_is_smoothed_across_duplicate_vertices():
     sphere = trimesh.creation.icosphere(subdivisions=2)
-    soup = trimesh.Trimesh(sphere.vertices[sphere.faces].reshape(-1, 3),
-                           np.arange(len(sphere.faces) * 3).reshape(-1, 3), process=False)
+    soup = trimesh.Trimesh(
+        sphere.vertices[sphere.faces].reshape(-1, 3),
+        np.arange(len(sphere.faces) * 3).reshape(-1, 3),
+        process=False,
+    )
     (prim,) = load(soup).primitives
     assert len(prim.positions) == len(sphere.vertices)
 
@@ -53,15 +56,16 @@ def test_geometry_far_from_origin_is_centred_in_float64():
     np.testing.assert_allclose(model.offset, (1e7, -2e7, 3e7))
     np.testing.assert_allclose(model.bounds, [[-0.5, -1, -1.5], [0.5, 1, 1.5]], atol=1e-6)
     assert model.primitives[0].positions.dtype == np.float32
-    np.testing.assert_allclose(np.abs(model.primitives[0].positions), [[0.5, 1, 1.5]] * 24,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        np.abs(model.primitives[0].positions), [[0.5, 1, 1.5]] * 24, atol=1e-6
+    )
 
 
 def test_scene_graph_transforms_are_applied(data_dir):
     model = load(data_dir / "nested.glb")
     assert len(model.primitives) == 3
     centres = [p.positions.mean(axis=0) for p in model.primitives]
-    assert min(np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1:]) > 0.5
+    assert min(np.linalg.norm(a - b) for i, a in enumerate(centres) for b in centres[i + 1 :]) > 0.5
 
 
 def test_mirroring_transform_keeps_normals_outward():
@@ -76,14 +80,17 @@ def test_mirroring_transform_keeps_normals_outward():
     assert (outward > 0).all()
 
 
-@pytest.mark.parametrize(("name", "check"), [
-    ("cycloidal.ply", lambda p: p.colors is not None and p.texture is None),
-    ("cube_with_vertexcolors.obj", lambda p: p.colors is not None),
-    ("Duck.glb", lambda p: p.texture is not None and p.uvs is not None),
-    ("fuze.obj", lambda p: p.texture is not None and p.texture.shape == (1024, 1024, 4)),
-    ("BoxTextured-embedded.gltf", lambda p: p.texture is not None),
-    ("blue_cube.dae", lambda p: p.base_color[2] > p.base_color[0]),
-])
+@pytest.mark.parametrize(
+    ("name", "check"),
+    [
+        ("cycloidal.ply", lambda p: p.colors is not None and p.texture is None),
+        ("cube_with_vertexcolors.obj", lambda p: p.colors is not None),
+        ("Duck.glb", lambda p: p.texture is not None and p.uvs is not None),
+        ("fuze.obj", lambda p: p.texture is not None and p.texture.shape == (1024, 1024, 4)),
+        ("BoxTextured-embedded.gltf", lambda p: p.texture is not None),
+        ("blue_cube.dae", lambda p: p.base_color[2] > p.base_color[0]),
+    ],
+)
 def test_colours_and_textures_are_kept(data_dir, name, check):
     model = load(data_dir / name)
     assert any(check(p) for p in model.primitives)
@@ -122,10 +129,13 @@ def test_out_of_range_faces_are_dropped_with_a_warning():
     assert any("out-of-range" in w for w in model.warnings)
 
 
-@pytest.mark.parametrize(("name", "message"), [
-    ("empty.stl", "contains no geometry"),
-    ("malformed.obj", "could not be read as .obj"),
-])
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("empty.stl", "contains no geometry"),
+        ("malformed.obj", "could not be read as .obj"),
+    ],
+)
 def test_unusable_files_raise_load_error(data_dir, name, message):
     with pytest.raises(LoadError, match=message):
         load(data_dir / name)
@@ -161,10 +171,10 @@ def test_binary_stl_fast_path_matches_the_trimesh_path(data_dir, name):
     np.testing.assert_allclose(fast.bounds, plain.bounds, atol=1e-5)
     (a,), (b,) = fast.primitives, plain.primitives
     assert len(a.positions) == len(b.positions) and a.element_count == b.element_count
-    np.testing.assert_allclose(np.sort(a.positions, axis=0), np.sort(b.positions, axis=0),
-                               atol=1e-5)
-    np.testing.assert_allclose(np.sort(a.normals, axis=0), np.sort(b.normals, axis=0),
-                               atol=1e-5)
+    np.testing.assert_allclose(
+        np.sort(a.positions, axis=0), np.sort(b.positions, axis=0), atol=1e-5
+    )
+    np.testing.assert_allclose(np.sort(a.normals, axis=0), np.sort(b.normals, axis=0), atol=1e-5)
 
 
 def _write_obj(path, vertices, faces, header="# made by a test\no sphere\ns off\n"):
@@ -192,14 +202,17 @@ def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
     np.testing.assert_allclose(a.normals, b.normals, atol=1e-5)
 
 
-@pytest.mark.parametrize("text", [
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",            # a quad
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",               # UVs
-    "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n",     # vertex colours
-    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",                    # relative indices
-    "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",  # materials
-    "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",                        # faces before vertices
-])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",  # a quad
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",  # UVs
+        "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n",  # vertex colours
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",  # relative indices
+        "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",  # materials
+        "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",  # faces before vertices
+    ],
+)
 def test_other_objs_take_the_trimesh_path(tmp_path, text):
     from orbitview.io import objfast
 
@@ -260,15 +273,21 @@ def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path
 def test_messages_escape_control_characters_a_parser_quotes():
     from orbitview.io.files import first_line
 
-    assert first_line(ValueError("bad group code b'\x1b[2J\x07x'\nmore")) == \
-        "bad group code b'\\x1b[2J\\x07x'"
+    assert (
+        first_line(ValueError("bad group code b'\x1b[2J\x07x'\nmore"))
+        == "bad group code b'\\x1b[2J\\x07x'"
+    )
 
 
 def test_counted_messages():
     from orbitview.errors import counted
 
-    assert [counted(1, "view"), counted(2, "view"), counted(0, "mesh"), counted(1200, "file")] \
-        == ["1 view", "2 views", "0 meshes", "1,200 files"]
+    assert [counted(1, "view"), counted(2, "view"), counted(0, "mesh"), counted(1200, "file")] == [
+        "1 view",
+        "2 views",
+        "0 meshes",
+        "1,200 files",
+    ]
 
 
 def test_the_supported_list_names_extensions_only():
@@ -277,19 +296,30 @@ def test_the_supported_list_names_extensions_only():
     assert "stl" in supported_formats() and "stl_ascii" not in supported_formats()
 
 
-@pytest.mark.parametrize(("source", "name", "message"), [
-    ("Duck.glb", "duck.stl", "duck.stl: is really a binary glTF file, not .stl (rename it to "
-     ".glb)"),
-    ("bunny.ply", "bunny.off", "is really a PLY file, not .off (rename it to .ply)"),
-    ("teapot.stl", "teapot.ply", "is really a binary STL file, not .ply (rename it to .stl)"),
-    ("pyramids.3mf", "p.stl", "is really a zip archive, not .stl (rename it to .zip or .3mf)"),
-    ("fuze uv.jpg", "fuze.obj", "is really a JPEG image, not .obj (that is not a mesh"),
-    ("Duck.glb", "duck", "duck: no file extension, but its first bytes say it is a binary "
-     "glTF file (rename it to .glb)"),
-    ("teapot.stl", "teapot", "its first bytes say it is a binary STL file (rename it to .stl)"),
-])
-def test_a_file_of_another_format_is_named_for_what_it_is(data_dir, tmp_path, source, name,
-                                                          message):
+@pytest.mark.parametrize(
+    ("source", "name", "message"),
+    [
+        (
+            "Duck.glb",
+            "duck.stl",
+            "duck.stl: is really a binary glTF file, not .stl (rename it to .glb)",
+        ),
+        ("bunny.ply", "bunny.off", "is really a PLY file, not .off (rename it to .ply)"),
+        ("teapot.stl", "teapot.ply", "is really a binary STL file, not .ply (rename it to .stl)"),
+        ("pyramids.3mf", "p.stl", "is really a zip archive, not .stl (rename it to .zip or .3mf)"),
+        ("fuze uv.jpg", "fuze.obj", "is really a JPEG image, not .obj (that is not a mesh"),
+        (
+            "Duck.glb",
+            "duck",
+            "duck: no file extension, but its first bytes say it is a binary "
+            "glTF file (rename it to .glb)",
+        ),
+        ("teapot.stl", "teapot", "its first bytes say it is a binary STL file (rename it to .stl)"),
+    ],
+)
+def test_a_file_of_another_format_is_named_for_what_it_is(
+    data_dir, tmp_path, source, name, message
+):
     path = tmp_path / name
     path.write_bytes((data_dir / source).read_bytes())
     with pytest.raises(LoadError) as caught:
@@ -309,7 +339,7 @@ def test_a_valid_binary_stl_whose_header_starts_like_another_format_still_loads(
 def _cut(data_dir, tmp_path, name: str, fraction: float):
     data = (data_dir / name).read_bytes()
     path = tmp_path / name
-    path.write_bytes(data[:int(len(data) * fraction)])
+    path.write_bytes(data[: int(len(data) * fraction)])
     return path
 
 
@@ -318,12 +348,14 @@ def test_a_truncated_ascii_stl_is_called_truncated(data_dir, tmp_path):
         load(_cut(data_dir, tmp_path, "HalfDonut.stl", 0.5))
 
 
-@pytest.mark.parametrize(("name", "says"), [
-    ("bunny.ply", "header says 8,171 vertices and 16,301 faces, a line each, but only"),
-    ("ballA.off", "header says 1,900 vertices and 3,796 faces, at least 20,884 numbers, but"),
-])
-def test_a_truncated_text_ply_or_off_warns_or_says_why_it_is_empty(data_dir, tmp_path, name,
-                                                                   says):
+@pytest.mark.parametrize(
+    ("name", "says"),
+    [
+        ("bunny.ply", "header says 8,171 vertices and 16,301 faces, a line each, but only"),
+        ("ballA.off", "header says 1,900 vertices and 3,796 faces, at least 20,884 numbers, but"),
+    ],
+)
+def test_a_truncated_text_ply_or_off_warns_or_says_why_it_is_empty(data_dir, tmp_path, name, says):
     assert not load(data_dir / name).warnings  # the whole file: no warning
     model = load(_cut(data_dir, tmp_path, name, 0.9))  # most of it: read, with a warning
     assert any(says in w and "looks truncated" in w for w in model.warnings)
@@ -332,14 +364,19 @@ def test_a_truncated_text_ply_or_off_warns_or_says_why_it_is_empty(data_dir, tmp
             load(_cut(data_dir, tmp_path, name, 0.5))
 
 
-@pytest.mark.parametrize(("source", "message"), [
-    (42, "cannot draw an object of type int"),
-    ((np.eye(3), [[0, 1, 5]]), "contains no geometry to draw (1 face with out-of-range vertex "
-     "indices skipped)"),
-    ((np.eye(3)[:, :2], [[0, 1, 2]]), "vertices have shape (3, 2), not (N, 3)"),
-    ((np.eye(3), [[0.5, 1, 2]]), "faces are float64 of shape (1, 3), not (M, 3) whole numbers"),
-    (([[0, 0, "x"]], [[0, 0, 0]]), "could not convert string to float"),
-])
+@pytest.mark.parametrize(
+    ("source", "message"),
+    [
+        (42, "cannot draw an object of type int"),
+        (
+            (np.eye(3), [[0, 1, 5]]),
+            "contains no geometry to draw (1 face with out-of-range vertex indices skipped)",
+        ),
+        ((np.eye(3)[:, :2], [[0, 1, 2]]), "vertices have shape (3, 2), not (N, 3)"),
+        ((np.eye(3), [[0.5, 1, 2]]), "faces are float64 of shape (1, 3), not (M, 3) whole numbers"),
+        (([[0, 0, "x"]], [[0, 0, 0]]), "could not convert string to float"),
+    ],
+)
 def test_bad_python_sources_say_what_is_wrong(source, message):
     with pytest.raises(LoadError) as caught:
         load(source)
@@ -379,11 +416,18 @@ def _write_binary_ply(path, vertices, faces, extra=(), colours=None, count="ucha
     props = [("x", "<f4"), ("y", "<f4"), ("z", "<f4"), *[(name, "<f4") for name in extra]]
     if colours is not None:
         props += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
-    header = ["ply", "format binary_little_endian 1.0", "comment made by a test",
-              f"element vertex {len(vertices)}"]
+    header = [
+        "ply",
+        "format binary_little_endian 1.0",
+        "comment made by a test",
+        f"element vertex {len(vertices)}",
+    ]
     header += [f"property {'float' if t == '<f4' else 'uchar'} {n}" for n, t in props]
-    header += [f"element face {len(faces)}", f"property list {count} int vertex_indices",
-               "end_header"]
+    header += [
+        f"element face {len(faces)}",
+        f"property list {count} int vertex_indices",
+        "end_header",
+    ]
     record = np.zeros(len(vertices), dtype=props)
     for axis, name in enumerate("xyz"):
         record[name] = vertices[:, axis]

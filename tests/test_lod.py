@@ -71,13 +71,21 @@ def test_reduced_copy_keeps_the_crease_angle():
 def test_textured_meshes_are_reduced_and_keep_their_texture():
     sphere = trimesh.creation.icosphere(subdivisions=7)
     direction = sphere.vertices / np.linalg.norm(sphere.vertices, axis=1, keepdims=True)
-    uvs = np.column_stack([np.arctan2(direction[:, 1], direction[:, 0]) / (2 * np.pi) + 0.5,
-                           np.arccos(np.clip(direction[:, 2], -1, 1)) / np.pi])
+    uvs = np.column_stack(
+        [
+            np.arctan2(direction[:, 1], direction[:, 0]) / (2 * np.pi) + 0.5,
+            np.arccos(np.clip(direction[:, 2], -1, 1)) / np.pi,
+        ]
+    )
     texture = np.zeros((2, 2, 4), np.uint8)
-    prim = Primitive(TRIANGLES, sphere.vertices.astype(np.float32),
-                     sphere.faces.astype(np.uint32).ravel(),
-                     normals=direction.astype(np.float32), uvs=uvs.astype(np.float32),
-                     texture=texture)
+    prim = Primitive(
+        TRIANGLES,
+        sphere.vertices.astype(np.float32),
+        sphere.faces.astype(np.uint32).ravel(),
+        normals=direction.astype(np.float32),
+        uvs=uvs.astype(np.float32),
+        texture=texture,
+    )
     model = Model([prim], np.array([[-1.0] * 3, [1.0] * 3]))
     assert needs_lod(model)
     (reduced,) = reduce_model(model, target=20_000).primitives

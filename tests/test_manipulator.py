@@ -53,8 +53,9 @@ def drag(m, path, button=LEFT, mods=0, t0=None, dt=1 / 120, release=True) -> Non
 
 
 def line(start, delta, steps=10):
-    return [(start[0] + delta[0] * i / steps, start[1] + delta[1] * i / steps)
-            for i in range(steps + 1)]
+    return [
+        (start[0] + delta[0] * i / steps, start[1] + delta[1] * i / steps) for i in range(steps + 1)
+    ]
 
 
 def qarr(q) -> np.ndarray:
@@ -256,8 +257,11 @@ def test_wheel_zooms_per_notch(notches):
 @pytest.mark.parametrize("projection", [PERSPECTIVE, ORTHOGRAPHIC])
 @pytest.mark.parametrize(("button", "mods"), [(MIDDLE, 0), (LEFT, MOD_SHIFT)])
 def test_pan_keeps_the_point_under_the_cursor(projection, button, mods):
-    start = Camera(orientation=glm.angleAxis(0.7, glm.normalize(glm.vec3(1, 1, 0))),
-                   target=(0.5, -1, 2), projection=projection)
+    start = Camera(
+        orientation=glm.angleAxis(0.7, glm.normalize(glm.vec3(1, 1, 0))),
+        target=(0.5, -1, 2),
+        projection=projection,
+    )
     m = make(camera=start)
     grab = point_at_target_depth(start, 300, 200)
     assert np.allclose(pixel_of(start, grab), [300, 200], atol=1e-3)
@@ -298,8 +302,14 @@ def test_button_state_machine_and_first_event_moves_nothing():
 
 def test_release_without_press_and_unknown_codes_are_ignored():
     m = make()
-    for args in [(LEFT, RELEASE, 0), (RIGHT, RELEASE, 0), (7, PRESS, 0), (LEFT, 2, 0),
-                 (-1, PRESS, 0), (LEFT, RELEASE, 255)]:
+    for args in [
+        (LEFT, RELEASE, 0),
+        (RIGHT, RELEASE, 0),
+        (7, PRESS, 0),
+        (LEFT, 2, 0),
+        (-1, PRESS, 0),
+        (LEFT, RELEASE, 255),
+    ]:
         m.mouse_button(*args)
     m.cursor_pos(100, 100)
     assert m.camera == Camera() and m.version == 0
@@ -378,8 +388,9 @@ def test_random_hostile_events_keep_the_camera_sane():
         k, (a, b) = kinds[i], vals[i]
         t += 0.004
         if k == 0:
-            m.mouse_button(int(ints[i, 0]), int(ints[i, 1]) % 3 - (ints[i, 2] < 0), int(mods[i]),
-                           time=t)
+            m.mouse_button(
+                int(ints[i, 0]), int(ints[i, 1]) % 3 - (ints[i, 2] < 0), int(mods[i]), time=t
+            )
         elif k == 1:
             m.cursor_pos(a, b, time=t)
         elif k == 2:

@@ -95,8 +95,12 @@ def noisy_patch(n: int = 14, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     vertices = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
     i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1), indexing="ij")
     a, b, c, d = i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1
-    faces = np.concatenate([np.column_stack([a.ravel(), b.ravel(), c.ravel()]),
-                            np.column_stack([a.ravel(), c.ravel(), d.ravel()])])
+    faces = np.concatenate(
+        [
+            np.column_stack([a.ravel(), b.ravel(), c.ravel()]),
+            np.column_stack([a.ravel(), c.ravel(), d.ravel()]),
+        ]
+    )
     return vertices, faces
 
 
@@ -107,8 +111,18 @@ def cone(sections: int) -> tuple[np.ndarray, np.ndarray]:
 
 def non_manifold() -> tuple[np.ndarray, np.ndarray]:
     """Three fins on one edge (two nearly coplanar, one at 90 degrees), and a bowtie."""
-    vertices = np.array([[0, 0, 0], [0, 1, 0], [1, 0.5, 0], [-1, 0.5, 0.05], [0, 0.5, 1],
-                         [1, 2, 0], [0.5, 2.5, 0.2]], float)
+    vertices = np.array(
+        [
+            [0, 0, 0],
+            [0, 1, 0],
+            [1, 0.5, 0],
+            [-1, 0.5, 0.05],
+            [0, 0.5, 1],
+            [1, 2, 0],
+            [0.5, 2.5, 0.2],
+        ],
+        float,
+    )
     faces = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4], [1, 5, 6]])
     return vertices, faces
 
@@ -130,17 +144,18 @@ MESHES = {
 @pytest.mark.parametrize("name", list(MESHES))
 def test_crease_normals_match_the_oracle(name, crease_deg):
     vertices, faces = MESHES[name]
-    np.testing.assert_allclose(ours(vertices, faces, crease_deg),
-                               oracle(vertices, faces, crease_deg), atol=2e-5)
+    np.testing.assert_allclose(
+        ours(vertices, faces, crease_deg), oracle(vertices, faces, crease_deg), atol=2e-5
+    )
 
 
-@pytest.mark.parametrize("name", ["fandisk.obj", "bunny.ply", "20mm-xyz-cube.stl",
-                                  "teapot.stl"])
+@pytest.mark.parametrize("name", ["fandisk.obj", "bunny.ply", "20mm-xyz-cube.stl", "teapot.stl"])
 def test_shared_meshes_match_the_oracle(data_dir, name):
     mesh = trimesh.load(data_dir / name, process=False)
     vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    np.testing.assert_allclose(ours(vertices, faces, 35.0), oracle(vertices, faces, 35.0),
-                               atol=2e-5)
+    np.testing.assert_allclose(
+        ours(vertices, faces, 35.0), oracle(vertices, faces, 35.0), atol=2e-5
+    )
 
 
 def test_a_scan_takes_the_cheap_path_at_most_vertices(data_dir):
@@ -154,8 +169,9 @@ def test_triangle_soup_gets_the_same_normals_as_the_indexed_mesh():
     soup = vertices[faces].reshape(-1, 3)
     soup_normals = crease_normals(soup.astype(np.float32), None, 35.0)
     pid = position_ids(soup)
-    np.testing.assert_allclose(soup_normals.per_corner(pid), oracle(vertices, faces, 35.0),
-                               atol=2e-5)
+    np.testing.assert_allclose(
+        soup_normals.per_corner(pid), oracle(vertices, faces, 35.0), atol=2e-5
+    )
 
 
 def test_a_big_fan_apex_gets_the_axis_not_a_flat_face_normal():

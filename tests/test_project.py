@@ -11,8 +11,12 @@ ROOT = Path(__file__).parent.parent
 def readme_commands() -> list[str]:
     """The one-line shell commands of README.md's ```sh blocks."""
     blocks = re.findall(r"```sh\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
-    return [line.strip() for block in blocks for line in block.splitlines()
-            if line.strip() and not line.startswith("#")]
+    return [
+        line.strip()
+        for block in blocks
+        for line in block.splitlines()
+        if line.strip() and not line.startswith("#")
+    ]
 
 
 def test_ci_runs_the_readme_test_command_verbatim():
@@ -22,5 +26,7 @@ def test_ci_runs_the_readme_test_command_verbatim():
 
 
 def test_the_readme_install_and_run_command_starts_the_bundled_viewer():
-    assert "python3 -m venv .venv && . .venv/bin/activate && pip install . && orbitview" \
+    assert (
+        "python3 -m venv .venv && . .venv/bin/activate && pip install . && orbitview"
         in readme_commands()
+    )

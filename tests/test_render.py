@@ -62,23 +62,37 @@ def test_nearer_sphere_hides_the_farther_one_whatever_the_draw_order(fresh):
 
 def test_textured_quad_shows_its_texture_colours(fresh):
     fresh.resize(SIZE)
-    texels = np.array([[[255, 0, 0], [0, 255, 0]],
-                       [[0, 0, 255], [255, 255, 0]]], dtype=np.uint8)  # top row first
+    texels = np.array(
+        [[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [255, 255, 0]]], dtype=np.uint8
+    )  # top row first
     vertices = [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]
     uv = [[0, 0], [1, 0], [1, 1], [0, 1]]
-    quad = trimesh.Trimesh(vertices, [[0, 1, 2], [0, 2, 3]], process=False,
-                           visual=trimesh.visual.TextureVisuals(uv=uv, image=Image.fromarray(
-                               texels)))
+    quad = trimesh.Trimesh(
+        vertices,
+        [[0, 1, 2], [0, 2, 3]],
+        process=False,
+        visual=trimesh.visual.TextureVisuals(uv=uv, image=Image.fromarray(texels)),
+    )
     fresh.set_model(quad)
     half_height = 1.25  # of the view at the quad: the quad fills 80% of the image
     image = fresh.render(Camera(distance=half_height / math.tan(math.radians(22.5))))
     lo, hi = (int(SIZE[0] / 2 * (1 + s * 0.5 / half_height)) for s in (-1, 1))
-    picks = {"top-left": image[lo, lo], "top-right": image[lo, hi],
-             "bottom-left": image[hi, lo], "bottom-right": image[hi, hi]}
-    dominant = {name: tuple(int(c > 0.5 * max(px)) for px in [pixel] for c in px)
-                for name, pixel in picks.items()}
-    assert dominant == {"top-left": (1, 0, 0), "top-right": (0, 1, 0),
-                        "bottom-left": (0, 0, 1), "bottom-right": (1, 1, 0)}
+    picks = {
+        "top-left": image[lo, lo],
+        "top-right": image[lo, hi],
+        "bottom-left": image[hi, lo],
+        "bottom-right": image[hi, hi],
+    }
+    dominant = {
+        name: tuple(int(c > 0.5 * max(px)) for px in [pixel] for c in px)
+        for name, pixel in picks.items()
+    }
+    assert dominant == {
+        "top-left": (1, 0, 0),
+        "top-right": (0, 1, 0),
+        "bottom-left": (0, 0, 1),
+        "bottom-right": (1, 1, 0),
+    }
 
 
 def test_mesh_far_from_the_origin_renders_as_at_the_origin(fresh, data_dir):
@@ -100,8 +114,9 @@ def test_orientation_turns_the_picture(fresh, data_dir):
     fresh.resize((320, 240))
     model = fresh.set_model(load(data_dir / "fandisk.obj"))
     front = fresh.render(Camera().fit(model.bounds))
-    turned = fresh.render(Camera(orientation=glm.angleAxis(math.pi / 2, glm.vec3(0, 1, 0)))
-                          .fit(model.bounds))
+    turned = fresh.render(
+        Camera(orientation=glm.angleAxis(math.pi / 2, glm.vec3(0, 1, 0))).fit(model.bounds)
+    )
     assert (np.abs(front.astype(int) - turned.astype(int)).max(axis=2) > 24).mean() > 0.05
 
 
@@ -124,8 +139,11 @@ def test_wireframe_overlay_darkens_edges(fresh, data_dir):
 
 def test_msaa_smooths_silhouette_edges(fresh):
     fresh.resize(SIZE)
-    fresh.set_model(trimesh.creation.box((1.0, 1.0, 1.0)).apply_transform(
-        trimesh.transformations.rotation_matrix(0.3, (0, 0, 1))))
+    fresh.set_model(
+        trimesh.creation.box((1.0, 1.0, 1.0)).apply_transform(
+            trimesh.transformations.rotation_matrix(0.3, (0, 0, 1))
+        )
+    )
     image = fresh.render(Camera(distance=3.0))
     levels = np.unique(image[:, :, 0])
     assert len(levels) > 20  # in-between shades along the edges, not just two colours
@@ -136,16 +154,18 @@ def test_open_mesh_is_lit_from_behind_too(fresh):
     triangle = trimesh.Trimesh([[-1, -1, 0], [1, -1, 0], [0, 1, 0]], [[0, 1, 2]], process=False)
     model = fresh.set_model(triangle)
     front = fresh.render(Camera().fit(model.bounds))
-    back = fresh.render(Camera(orientation=glm.angleAxis(math.pi, glm.vec3(0, 1, 0)))
-                        .fit(model.bounds))
+    back = fresh.render(
+        Camera(orientation=glm.angleAxis(math.pi, glm.vec3(0, 1, 0))).fit(model.bounds)
+    )
     centre_front, centre_back = front[110, 100].astype(int), back[110, 100].astype(int)
     assert centre_back.mean() > 0.8 * centre_front.mean() > 60  # not a black back side
 
 
 def _binary_stl(path, triangles: np.ndarray) -> None:
-    records = np.zeros(len(triangles), dtype=[("normal", "<f4", (3,)),
-                                              ("vertices", "<f4", (3, 3)),
-                                              ("attribute", "<u2")])
+    records = np.zeros(
+        len(triangles),
+        dtype=[("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")],
+    )
     records["vertices"] = triangles
     with open(path, "wb") as handle:
         handle.write(b"\0" * 80 + np.uint32(len(triangles)).tobytes() + records.tobytes())

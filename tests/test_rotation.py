@@ -159,9 +159,7 @@ def test_uniform_path_controls_are_intermediate():
 
 
 # --- SquadPath ----------------------------------------------------------------------------
-path_cases = st.tuples(
-    st.integers(0, 2**32 - 1), st.integers(3, 7), st.booleans()
-)
+path_cases = st.tuples(st.integers(0, 2**32 - 1), st.integers(3, 7), st.booleans())
 
 
 def make_path(seed: int, n: int, uneven: bool) -> SquadPath:

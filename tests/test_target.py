@@ -20,7 +20,8 @@ def scene(offscreen):
 
     renderer = Renderer(offscreen.ctx)
     box = trimesh.creation.box((1.0, 1.0, 1.0)).apply_transform(
-        trimesh.transformations.rotation_matrix(0.4, (0.3, 1.0, 0.2)))
+        trimesh.transformations.rotation_matrix(0.4, (0.3, 1.0, 0.2))
+    )
     renderer.set_model(load(box))
     yield offscreen.ctx, renderer
     renderer.release()
@@ -36,8 +37,10 @@ def picture(ctx, renderer, mode: str, size=(200, 150)) -> np.ndarray:
 
 
 def test_software_opengl_supersamples(offscreen):
-    assert "llvmpipe" not in offscreen.ctx.info["GL_RENDERER"] or \
-        default_antialias(offscreen.ctx) == SUPERSAMPLE
+    assert (
+        "llvmpipe" not in offscreen.ctx.info["GL_RENDERER"]
+        or default_antialias(offscreen.ctx) == SUPERSAMPLE
+    )
 
 
 def test_supersampling_and_multisampling_agree(scene):
@@ -73,14 +76,17 @@ def test_fast_frames_draw_at_output_size_without_resolve(scene):
         target.close()
 
 
-@pytest.mark.parametrize(("size", "message"), [
-    ("64", "image size must be (width, height) in pixels, got '64'"),
-    ((64,), "image size must be (width, height) in pixels"),
-    ((100000, 64), "image size 100000x64 is larger than this OpenGL allows"),
-    ((0, 64), "image size must be positive, got 0x64"),
-    ((float("inf"), 64), "image size must be (width, height) in pixels"),
-    (b"64", "image size must be (width, height) in pixels"),
-])
+@pytest.mark.parametrize(
+    ("size", "message"),
+    [
+        ("64", "image size must be (width, height) in pixels, got '64'"),
+        ((64,), "image size must be (width, height) in pixels"),
+        ((100000, 64), "image size 100000x64 is larger than this OpenGL allows"),
+        ((0, 64), "image size must be positive, got 0x64"),
+        ((float("inf"), 64), "image size must be (width, height) in pixels"),
+        (b"64", "image size must be (width, height) in pixels"),
+    ],
+)
 def test_bad_sizes_are_a_clear_value_error(size, message):
     from orbitview.gl.offscreen import render
 

@@ -30,8 +30,13 @@ DATA = Path(__file__).parent / "data"
 
 
 def orbitview(*args: str, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "orbitview", *args], capture_output=True,
-                          text=True, timeout=300, **kwargs)
+    return subprocess.run(
+        [sys.executable, "-m", "orbitview", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        **kwargs,
+    )
 
 
 #: Runs `python ARGS` with SIGINT's default disposition. A signal ignored in a parent stays
@@ -40,8 +45,10 @@ def orbitview(*args: str, **kwargs) -> subprocess.CompletedProcess:
 #: runners) the orbitview under test would ignore the tests' Ctrl-C and they would wait out
 #: their timeouts. Reset in a wrapper that execs, not in a preexec_fn: that is unsafe once
 #: this process has threads (llvmpipe's, from the session's EGL context).
-DEFAULT_SIGINT = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
-                  "os.execv(sys.executable, [sys.executable, *sys.argv[1:]])")
+DEFAULT_SIGINT = (
+    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+    "os.execv(sys.executable, [sys.executable, *sys.argv[1:]])"
+)
 
 
 def _proc_stat(pid: int) -> list[str] | None:
@@ -51,7 +58,7 @@ def _proc_stat(pid: int) -> list[str] | None:
         text = Path(f"/proc/{pid}/stat").read_text()
     except (FileNotFoundError, ProcessLookupError):
         return None
-    return text[text.rindex(")") + 2:].split()
+    return text[text.rindex(")") + 2 :].split()
 
 
 def alive(pid: int) -> bool:
@@ -85,9 +92,13 @@ def interruptible(*args: str) -> Iterator[subprocess.Popen]:
     """`orbitview ARGS`, running, in a process group of its own (as a terminal's foreground
     job) and with Ctrl-C's default handling (`DEFAULT_SIGINT`). Whatever is left of its
     group afterwards, pass or fail, is killed: no 100,000-frame export goes on."""
-    process = subprocess.Popen([sys.executable, "-c", DEFAULT_SIGINT, "-m", "orbitview", *args],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+    process = subprocess.Popen(
+        [sys.executable, "-c", DEFAULT_SIGINT, "-m", "orbitview", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         yield process
     finally:
@@ -97,14 +108,17 @@ def interruptible(*args: str) -> Iterator[subprocess.Popen]:
         process.communicate()
 
 
-def wait_until(ready: Callable[[], object], process: subprocess.Popen, what: str,
-               timeout: float = 120.0) -> None:
+def wait_until(
+    ready: Callable[[], object], process: subprocess.Popen, what: str, timeout: float = 120.0
+) -> None:
     """Poll `ready` until it is true; fail if `process` ends first or `timeout` passes."""
     deadline = time.monotonic() + timeout
     while not ready():
         if process.poll() is not None:
-            pytest.fail(f"orbitview ended (status {process.returncode}) before {what}:\n"
-                        f"{process.stderr.read()}")
+            pytest.fail(
+                f"orbitview ended (status {process.returncode}) before {what}:\n"
+                f"{process.stderr.read()}"
+            )
         if time.monotonic() > deadline:
             pytest.fail(f"not {what} after {timeout:.0f} s")
         time.sleep(0.05)
@@ -137,8 +151,10 @@ def test_turntable_is_a_uniform_seamless_loop():
     path = turntable_path(start, up="y")
     frames = 36
     cameras = path.cameras(path.frame_fractions(frames))
-    steps = [rotation_angle(a.orientation, b.orientation)
-             for a, b in zip(cameras, [*cameras[1:], cameras[0]])]
+    steps = [
+        rotation_angle(a.orientation, b.orientation)
+        for a, b in zip(cameras, [*cameras[1:], cameras[0]])
+    ]
     # Every step, including last -> first, turns by the same 10 degrees.
     np.testing.assert_allclose(steps, math.radians(360 / frames), atol=2e-4)
     up_in_eye = [c.orientation * glm.vec3(0, 1, 0) for c in cameras]
@@ -158,11 +174,14 @@ def test_tour_velocity_is_continuous_at_keys_but_piecewise_slerp_jumps():
         q = slerp(keys[i], keys[i + 1], u * 3 - i)
         piecewise.append([q.w, q.x, q.y, q.z])
     dt = us[1] - us[0]
-    for name, samples, continuous in (("squad", squad, True),
-                                      ("slerp", np.array(piecewise), False)):
+    for name, samples, continuous in (
+        ("squad", squad, True),
+        ("slerp", np.array(piecewise), False),
+    ):
         speed = angular_speeds(samples, dt)
-        jumps = [abs(speed[k * per_segment] - speed[k * per_segment - 1]) / speed.mean()
-                 for k in (1, 2)]
+        jumps = [
+            abs(speed[k * per_segment] - speed[k * per_segment - 1]) / speed.mean() for k in (1, 2)
+        ]
         if continuous:
             assert max(jumps) < 0.02, (name, jumps)
         else:
@@ -176,8 +195,10 @@ def test_tour_frame_at_each_knot_equals_a_still_render(fresh):
     fresh.resize((160, 120))
     fresh.set_model(load(DATA / "fandisk.obj"))
     views = [v.fit(fresh.model.bounds) if i % 2 == 0 else v for i, v in enumerate(tour_views())]
-    views = [Camera(target=v.target, distance=max(v.distance, 3.0),
-                    orientation=v.orientation) for v in views]
+    views = [
+        Camera(target=v.target, distance=max(v.distance, 3.0), orientation=v.orientation)
+        for v in views
+    ]
     path = CameraPath(views)
     frames = 3 * 4 + 1  # knots at frames 0, 4, 8, 12
     rendered = list(render_path(fresh, path, frames))
@@ -190,8 +211,16 @@ def test_mp4_decodes_with_the_expected_frames_and_size(tmp_path):
     import imageio.v2 as imageio
 
     out = tmp_path / "spin.mp4"
-    result = orbitview(str(DATA / "teapot.stl"), "--turntable", "--frames", "24", "--output",
-                       str(out), "--size", "160x120")
+    result = orbitview(
+        str(DATA / "teapot.stl"),
+        "--turntable",
+        "--frames",
+        "24",
+        "--output",
+        str(out),
+        "--size",
+        "160x120",
+    )
     assert result.returncode == 0, result.stderr
     reader = imageio.get_reader(str(out), format="FFMPEG")
     assert reader.count_frames() == 24
@@ -203,8 +232,18 @@ def test_mp4_decodes_with_the_expected_frames_and_size(tmp_path):
 @pytest.mark.egl
 def test_gif_decodes_with_the_expected_frames_and_size(tmp_path):
     out = tmp_path / "spin.gif"
-    result = orbitview(str(DATA / "fandisk.obj"), "--turntable", "--frames", "12", "--output",
-                       str(out), "--size", "96x72", "--view", "iso")
+    result = orbitview(
+        str(DATA / "fandisk.obj"),
+        "--turntable",
+        "--frames",
+        "12",
+        "--output",
+        str(out),
+        "--size",
+        "96x72",
+        "--view",
+        "iso",
+    )
     assert result.returncode == 0, result.stderr
     with Image.open(out) as gif:
         assert gif.n_frames == 12 and gif.size == (96, 72)
@@ -212,11 +251,18 @@ def test_gif_decodes_with_the_expected_frames_and_size(tmp_path):
 
 @pytest.mark.egl
 def test_png_pattern_writes_numbered_frames(tmp_path):
-    result = orbitview(str(DATA / "Duck.glb"), "--turntable", "--frames", "5", "--output",
-                       str(tmp_path / "f_%03d.png"), "--size", "64x48")
+    result = orbitview(
+        str(DATA / "Duck.glb"),
+        "--turntable",
+        "--frames",
+        "5",
+        "--output",
+        str(tmp_path / "f_%03d.png"),
+        "--size",
+        "64x48",
+    )
     assert result.returncode == 0, result.stderr
-    assert sorted(p.name for p in tmp_path.glob("f_*.png")) == [f"f_{i:03d}.png"
-                                                                  for i in range(5)]
+    assert sorted(p.name for p in tmp_path.glob("f_*.png")) == [f"f_{i:03d}.png" for i in range(5)]
 
 
 @pytest.mark.egl
@@ -227,11 +273,22 @@ def test_tour_from_a_views_file(tmp_path, fresh):
     views = tmp_path / "views.json"
     write_views(views, [view.fit(bounds, aspect=64 / 48) for view in tour_views()])
     out = tmp_path / "tour_%02d.png"
-    result = orbitview(str(DATA / "bunny.ply"), "--tour", str(views), "--frames", "7",
-                       "--output", str(out), "--size", "64x48", "--loop")
+    result = orbitview(
+        str(DATA / "bunny.ply"),
+        "--tour",
+        str(views),
+        "--frames",
+        "7",
+        "--output",
+        str(out),
+        "--size",
+        "64x48",
+        "--loop",
+    )
     assert result.returncode == 0, result.stderr
-    frames = [np.asarray(Image.open(path).convert("RGB"))
-              for path in sorted(tmp_path.glob("tour_*.png"))]
+    frames = [
+        np.asarray(Image.open(path).convert("RGB")) for path in sorted(tmp_path.glob("tour_*.png"))
+    ]
     assert len(frames) == 7
     fresh.resize((64, 48))
     empty = fresh.render(Camera()).astype(int)  # no model: the background alone
@@ -240,12 +297,15 @@ def test_tour_from_a_views_file(tmp_path, fresh):
     assert all(np.abs(a.astype(int) - b).max() > 24 for a, b in zip(frames, frames[1:]))
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["--turntable"], "need --output"),
-    (["--turntable", "--output", "x.avi"], "cannot write video as '.avi'"),
-    (["--output", "x.gif"], "x.gif: --output writes a video: it needs --turntable or --tour"),
-    (["--tour", "missing.json", "--output", "x.mp4"], "cannot read the views file"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--turntable"], "need --output"),
+        (["--turntable", "--output", "x.avi"], "cannot write video as '.avi'"),
+        (["--output", "x.gif"], "x.gif: --output writes a video: it needs --turntable or --tour"),
+        (["--tour", "missing.json", "--output", "x.mp4"], "cannot read the views file"),
+    ],
+)
 def test_video_usage_errors(tmp_path, args, message):
     result = orbitview(str(DATA / "teapot.stl"), *args, cwd=tmp_path)
     assert result.returncode == 2 and message in result.stderr
@@ -254,11 +314,22 @@ def test_video_usage_errors(tmp_path, args, message):
 @pytest.mark.egl
 def test_ctrl_c_leaves_no_broken_video(tmp_path):
     out = tmp_path / "long.mp4"
-    with interruptible(str(DATA / "bunny.ply"), "--turntable", "--frames", "100000", "--output",
-                       str(out), "--size", "320x240") as process:
+    with interruptible(
+        str(DATA / "bunny.ply"),
+        "--turntable",
+        "--frames",
+        "100000",
+        "--output",
+        str(out),
+        "--size",
+        "320x240",
+    ) as process:
         # ffmpeg opens the temporary file once it has frames: the export loop is running.
-        wait_until(lambda: list(tmp_path.glob(".*partial*")), process,
-                   "writing the video (its temporary file)")
+        wait_until(
+            lambda: list(tmp_path.glob(".*partial*")),
+            process,
+            "writing the video (its temporary file)",
+        )
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
@@ -267,10 +338,19 @@ def test_ctrl_c_leaves_no_broken_video(tmp_path):
 
 @pytest.mark.egl
 def test_ctrl_c_keeps_the_png_frames_written_and_says_how_many(tmp_path):
-    with interruptible(str(DATA / "bunny.ply"), "--turntable", "--frames", "100000", "--output",
-                       str(tmp_path / "f_%06d.png"), "--size", "64x48") as process:
-        wait_until(lambda: len(list(tmp_path.glob("f_*.png"))) >= 3, process,
-                   "writing frames (3 PNGs)")
+    with interruptible(
+        str(DATA / "bunny.ply"),
+        "--turntable",
+        "--frames",
+        "100000",
+        "--output",
+        str(tmp_path / "f_%06d.png"),
+        "--size",
+        "64x48",
+    ) as process:
+        wait_until(
+            lambda: len(list(tmp_path.glob("f_*.png"))) >= 3, process, "writing frames (3 PNGs)"
+        )
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
     assert process.returncode == 130, stderr
@@ -286,8 +366,9 @@ def test_render_many_views_of_a_folder(tmp_path):
     for name in ("teapot.stl", "Duck.glb", "malformed.obj"):
         (meshes / name).write_bytes((DATA / name).read_bytes())
     out = tmp_path / "thumbs"
-    result = orbitview("render", str(meshes), "--views", "3", "--out", str(out), "--size",
-                       "64x64", "--jobs", "2")
+    result = orbitview(
+        "render", str(meshes), "--views", "3", "--out", str(out), "--size", "64x64", "--jobs", "2"
+    )
     assert result.returncode == 2  # one file was bad
     assert len(list(out.glob("*.png"))) == 6
     assert "malformed.obj" in result.stderr
@@ -331,20 +412,47 @@ def test_tour_skips_the_empty_slots_the_window_writes(tmp_path):
     views = tmp_path / "views.json"
     cameras = [v.to_dict() for v in tour_views()[:2]]
     views.write_text(json.dumps([None, cameras[0], None, cameras[1]]))
-    result = orbitview(str(DATA / "teapot.stl"), "--tour", str(views), "--frames", "3",
-                       "--output", str(tmp_path / "t_%d.png"), "--size", "48x32")
+    result = orbitview(
+        str(DATA / "teapot.stl"),
+        "--tour",
+        str(views),
+        "--frames",
+        "3",
+        "--output",
+        str(tmp_path / "t_%d.png"),
+        "--size",
+        "48x32",
+    )
     assert result.returncode == 0, result.stderr
     views.write_text("[null, null]")
-    result = orbitview(str(DATA / "teapot.stl"), "--tour", str(views), "--frames", "3",
-                       "--output", str(tmp_path / "t_%d.png"), "--size", "48x32")
+    result = orbitview(
+        str(DATA / "teapot.stl"),
+        "--tour",
+        str(views),
+        "--frames",
+        "3",
+        "--output",
+        str(tmp_path / "t_%d.png"),
+        "--size",
+        "48x32",
+    )
     assert result.returncode == 2 and "only empty slots" in result.stderr
 
 
 def test_batch_output_names_never_collide():
     from orbitview.cli.batch import unique_labels
 
-    labels = unique_labels([Path("a/part.stl"), Path("a/part.obj"), Path("b/x.ply"),
-                            Path("c/x.ply"), Path("y.off"), Path("y.off"), Path("z.glb")])
+    labels = unique_labels(
+        [
+            Path("a/part.stl"),
+            Path("a/part.obj"),
+            Path("b/x.ply"),
+            Path("c/x.ply"),
+            Path("y.off"),
+            Path("y.off"),
+            Path("z.glb"),
+        ]
+    )
     assert len(set(labels)) == len(labels) and labels[-1] == "z"
 
 
@@ -357,8 +465,10 @@ def test_render_views_ring_the_up_axis_at_the_elevation(up):
     for eye in eyes:  # every eye above the model by 25 degrees
         assert np.degrees(np.arcsin(eye[axis])) == pytest.approx(25.0, abs=1e-4)
     flat = [np.delete(eye, axis) for eye in eyes]
-    turns = [np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
-             for a, b in zip(flat, flat[1:] + flat[:1])]
+    turns = [
+        np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
+        for a, b in zip(flat, flat[1:] + flat[:1])
+    ]
     assert turns == pytest.approx([60.0] * 6, abs=1e-3)  # evenly around it
 
 
@@ -372,21 +482,38 @@ def test_ctrl_c_twice_stops_a_render_with_worker_processes(tmp_path):
     for k in range(6):
         (meshes / f"bunny{k}.ply").write_bytes((DATA / "bunny.ply").read_bytes())
     out = tmp_path / "thumbs"
-    with interruptible("render", str(meshes), "--views", "400", "--out", str(out), "--size",
-                       "128x128", "--jobs", "2") as process:
+    with interruptible(
+        "render",
+        str(meshes),
+        "--views",
+        "400",
+        "--out",
+        str(out),
+        "--size",
+        "128x128",
+        "--jobs",
+        "2",
+    ) as process:
         workers: list[int] = []
 
         def rendering() -> bool:  # views are being written, and both workers ignore Ctrl-C
             workers[:] = [pid for pid in group_members(process.pid) if pid != process.pid]
-            return (len(workers) >= 2 and all(map(ignores_sigint, workers))
-                    and bool(list(out.glob("*.png"))))
+            return (
+                len(workers) >= 2
+                and all(map(ignores_sigint, workers))
+                and bool(list(out.glob("*.png")))
+            )
 
         wait_until(rendering, process, "rendering views with 2 workers")
         os.killpg(process.pid, signal.SIGINT)
         # The second press comes while the parent is stopping: once it has ended a worker
         # (or already ended itself).
-        wait_until(lambda: process.poll() is not None or not all(map(alive, workers)),
-                   process, "stopping the workers", timeout=60)
+        wait_until(
+            lambda: process.poll() is not None or not all(map(alive, workers)),
+            process,
+            "stopping the workers",
+            timeout=60,
+        )
         if process.poll() is None:
             os.killpg(process.pid, signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
@@ -409,8 +536,20 @@ def test_render_usage_errors_name_the_render_help_and_the_folder(tmp_path):
 @pytest.mark.egl
 def test_render_thumbnails_on_a_solid_background(tmp_path):
     out = tmp_path / "thumbs"
-    result = orbitview("render", str(DATA / "teapot.stl"), "--views", "2", "--out", str(out),
-                       "--size", "48x32", "--background", "white", "--jobs", "1")
+    result = orbitview(
+        "render",
+        str(DATA / "teapot.stl"),
+        "--views",
+        "2",
+        "--out",
+        str(out),
+        "--size",
+        "48x32",
+        "--background",
+        "white",
+        "--jobs",
+        "1",
+    )
     assert result.returncode == 0, result.stderr
     for path in sorted(out.glob("*.png")):
         image = np.asarray(Image.open(path).convert("RGB"))

@@ -51,10 +51,12 @@ def line(start, end, steps=10):
 
 
 def same_camera(a: Camera, b: Camera, tol: float = 1e-5) -> bool:
-    return (abs(abs(glm.dot(a.orientation, b.orientation)) - 1.0) < tol
-            and glm.length(a.target - b.target) < tol * max(1.0, a.distance)
-            and math.isclose(a.distance, b.distance, rel_tol=tol)
-            and a.projection == b.projection)
+    return (
+        abs(abs(glm.dot(a.orientation, b.orientation)) - 1.0) < tol
+        and glm.length(a.target - b.target) < tol * max(1.0, a.distance)
+        and math.isclose(a.distance, b.distance, rel_tol=tol)
+        and a.projection == b.projection
+    )
 
 
 # --- mouse -------------------------------------------------------------------------------
@@ -73,8 +75,9 @@ def test_left_drag_rotates_exactly_like_the_manipulator(egl_viewer):
     assert not viewer.manipulator.spinning  # held still before the release: no spin
 
 
-@pytest.mark.parametrize(("button", "mods"), [(glfw.MOUSE_BUTTON_LEFT, glfw.MOD_SHIFT),
-                                              (glfw.MOUSE_BUTTON_MIDDLE, 0)])
+@pytest.mark.parametrize(
+    ("button", "mods"), [(glfw.MOUSE_BUTTON_LEFT, glfw.MOD_SHIFT), (glfw.MOUSE_BUTTON_MIDDLE, 0)]
+)
 def test_shift_left_and_middle_drag_pan(egl_viewer, button, mods):
     viewer = egl_viewer()
     home = viewer.camera
@@ -121,12 +124,10 @@ def test_inertia_spins_on_and_slows_down_by_time(egl_viewer):
     assert viewer.manipulator.spinning and viewer.animating
     released = viewer.camera
     viewer.advance(0.05)
-    first = math.degrees(glm.angle(viewer.camera.orientation * glm.inverse(
-        released.orientation)))
+    first = math.degrees(glm.angle(viewer.camera.orientation * glm.inverse(released.orientation)))
     moved = viewer.camera
     viewer.advance(0.05)
-    second = math.degrees(glm.angle(viewer.camera.orientation * glm.inverse(
-        moved.orientation)))
+    second = math.degrees(glm.angle(viewer.camera.orientation * glm.inverse(moved.orientation)))
     assert first > 0 and 0 < second < first  # spinning, and slowing
     for _ in range(200):
         viewer.advance(0.05)
@@ -152,8 +153,11 @@ def test_double_click_on_the_surface_sets_the_rotation_centre(egl_viewer):
     point = viewer.pick(*pixel)
     assert point is not None
     # the picked point is drawn at the clicked pixel
-    clip = (home.projection_matrix(SIZE[0] / SIZE[1], *viewer.renderer.clip_planes(home))
-            * home.view_matrix() * glm.vec4(point, 1.0))
+    clip = (
+        home.projection_matrix(SIZE[0] / SIZE[1], *viewer.renderer.clip_planes(home))
+        * home.view_matrix()
+        * glm.vec4(point, 1.0)
+    )
     x = (clip.x / clip.w + 1) / 2 * SIZE[0]
     y = (1 - (clip.y / clip.w + 1) / 2) * SIZE[1]
     assert abs(x - (pixel[0] + 0.5)) < 1.0 and abs(y - (pixel[1] + 0.5)) < 1.0
@@ -228,8 +232,7 @@ def test_view_changes_animate_along_a_slerp(egl_viewer):
     press(viewer, glfw.KEY_3)
     assert viewer.animating and viewer.camera == home
     viewer.advance(0.2)
-    halfway = math.degrees(glm.angle(viewer.camera.orientation * glm.inverse(
-        home.orientation)))
+    halfway = math.degrees(glm.angle(viewer.camera.orientation * glm.inverse(home.orientation)))
     assert halfway == pytest.approx(45.0, abs=0.5)  # smoothstep(0.5) = 0.5 of 90 degrees
     viewer.advance(0.25)
     assert not viewer.animating
@@ -249,9 +252,13 @@ def test_input_stops_a_transition_where_it_is(egl_viewer):
 def test_toggle_keys(egl_viewer, capsys):
     viewer = egl_viewer()
     style = viewer.renderer.style
-    for key, field in ((glfw.KEY_W, "wireframe"), (glfw.KEY_S, "flat_shading"),
-                       (glfw.KEY_C, "cull_backfaces"), (glfw.KEY_X, "show_axes"),
-                       (glfw.KEY_G, "show_grid")):
+    for key, field in (
+        (glfw.KEY_W, "wireframe"),
+        (glfw.KEY_S, "flat_shading"),
+        (glfw.KEY_C, "cull_backfaces"),
+        (glfw.KEY_X, "show_axes"),
+        (glfw.KEY_G, "show_grid"),
+    ):
         before = getattr(style, field)
         press(viewer, key)
         assert getattr(style, field) is (not before), field
@@ -323,8 +330,7 @@ def test_copy_and_paste_the_camera_as_json(egl_viewer, capsys):
     assert "the clipboard holds no camera" in capsys.readouterr().err
     board["text"] = json.dumps({**copied.to_dict(), "distance": 1e30})
     press(viewer, glfw.KEY_V, glfw.MOD_CONTROL)
-    assert "the pasted camera does not look at the model; F fits it back" in \
-        capsys.readouterr().out
+    assert "the pasted camera does not look at the model; F fits it back" in capsys.readouterr().out
 
 
 def test_undo_and_redo_walk_the_camera_history(egl_viewer):
@@ -389,8 +395,7 @@ def test_bookmarks_file_is_saved_on_change_and_loaded_at_start(egl_viewer, tmp_p
     assert again.camera.orientation == standard_orientation("top")
 
 
-def test_an_unreadable_bookmarks_file_is_reported_and_not_overwritten(egl_viewer, tmp_path,
-                                                                     capsys):
+def test_an_unreadable_bookmarks_file_is_reported_and_not_overwritten(egl_viewer, tmp_path, capsys):
     views = tmp_path / "views.json"
     views.write_text("{ this is not json")
     viewer = egl_viewer(views_file=views)
@@ -405,8 +410,11 @@ def test_tour_loops_through_the_bookmarks_until_any_input(egl_viewer, capsys):
     press(viewer, glfw.KEY_T)
     assert viewer.tour is None  # needs two bookmarks
     assert "two or more bookmarks" in capsys.readouterr().out
-    for key, slot in ((glfw.KEY_1, glfw.KEY_F1), (glfw.KEY_3, glfw.KEY_F2),
-                      (glfw.KEY_7, glfw.KEY_F3)):
+    for key, slot in (
+        (glfw.KEY_1, glfw.KEY_F1),
+        (glfw.KEY_3, glfw.KEY_F2),
+        (glfw.KEY_7, glfw.KEY_F3),
+    ):
         press(viewer, key)
         press(viewer, slot, glfw.MOD_CONTROL)
     press(viewer, glfw.KEY_T)
@@ -417,8 +425,9 @@ def test_tour_loops_through_the_bookmarks_until_any_input(egl_viewer, capsys):
         seen.append(viewer.camera.orientation)
     assert len({tuple(q) for q in seen}) > 20  # it moves
     # at the start of its second lap it is back at the first bookmark
-    assert abs(glm.dot(viewer.tour.path.at(0.0).orientation, viewer.bookmarks[1].orientation)) \
-        == pytest.approx(1.0)
+    assert abs(
+        glm.dot(viewer.tour.path.at(0.0).orientation, viewer.bookmarks[1].orientation)
+    ) == pytest.approx(1.0)
     viewer.key(glfw.KEY_LEFT_SHIFT, glfw.PRESS, 0)  # a modifier alone does not stop it
     press(viewer, glfw.KEY_P)  # nor does a screenshot of it
     assert viewer.tour is not None
@@ -444,8 +453,9 @@ def test_snap_lands_a_drag_near_a_standard_view_on_it(egl_viewer):
     assert viewer.camera.orientation != standard_orientation("front")
     assert viewer.transition is not None  # SLERPing onto it
     viewer.advance(0.3)
-    assert abs(glm.dot(viewer.camera.orientation, standard_orientation("front"))) \
-        == pytest.approx(1.0, abs=1e-6)
+    assert abs(glm.dot(viewer.camera.orientation, standard_orientation("front"))) == pytest.approx(
+        1.0, abs=1e-6
+    )
     drag(viewer, glfw.MOUSE_BUTTON_LEFT, line((100, 150), (250, 150)), t0=10.0)  # far away
     assert viewer.transition is None
     press(viewer, glfw.KEY_R)
@@ -509,8 +519,7 @@ def test_next_and_previous_skip_bad_files(egl_viewer, tmp_path, capsys):
     press(viewer, glfw.KEY_PAGE_UP)
     assert viewer.model.name == "bunny.ply"
     assert capsys.readouterr().err == ""  # each bad file is reported once
-    assert [Path(f).name for f in viewer.files] == ["bunny.ply", "bad.stl", "box.obj",
-                                                     "gone.ply"]
+    assert [Path(f).name for f in viewer.files] == ["bunny.ply", "bad.stl", "box.obj", "gone.ply"]
     bad.write_bytes((DATA / "teapot.stl").read_bytes())  # it finished downloading
     press(viewer, glfw.KEY_RIGHT)
     assert viewer.model.name == "bad.stl" and capsys.readouterr().err == ""
@@ -627,7 +636,7 @@ def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsy
     assert "point size 3.8 pixels" in capsys.readouterr().out
     press(viewer, glfw.KEY_KP_ADD)  # '+' on the keypad, and Shift+'=' (the '+' of US keyboards)
     press(viewer, glfw.KEY_EQUAL, mods=glfw.MOD_SHIFT)
-    assert style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25 ** 3)
+    assert style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25**3)
     for _ in range(40):
         press(viewer, glfw.KEY_MINUS)
     assert style.point_size == POINT_SIZE_RANGE[0]
@@ -655,5 +664,8 @@ def test_a_folder_stands_for_the_mesh_files_in_it(tmp_path):
     (tmp_path / "sub").mkdir()
     for name in ("b.stl", "a.ply", "sub/c.obj", "notes.txt"):
         (tmp_path / name).write_bytes(b"x")
-    assert usable_paths([tmp_path]) == [tmp_path / "a.ply", tmp_path / "b.stl",
-                                        tmp_path / "sub" / "c.obj"]
+    assert usable_paths([tmp_path]) == [
+        tmp_path / "a.ply",
+        tmp_path / "b.stl",
+        tmp_path / "sub" / "c.obj",
+    ]

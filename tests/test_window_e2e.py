@@ -44,29 +44,53 @@ CLOSE = 0.01  # after real mouse events: allow a few edge pixels to differ
 class App:
     """One running `orbitview` process and its window."""
 
-    def __init__(self, xserver, tmp_path: Path, files: list, *options: str,
-                 size: tuple[int, int] = SIZE, command: list[str] | None = None,
-                 inertia: bool = False) -> None:
+    def __init__(
+        self,
+        xserver,
+        tmp_path: Path,
+        files: list,
+        *options: str,
+        size: tuple[int, int] = SIZE,
+        command: list[str] | None = None,
+        inertia: bool = False,
+    ) -> None:
         self.env = xserver.env()
         self.shots = tmp_path / "shots"
         self.shots.mkdir(exist_ok=True)
         self.stdout_path = tmp_path / "stdout.txt"
         self.stderr_path = tmp_path / "stderr.txt"
         if command is None:
-            command = [sys.executable, "-m", "orbitview", *map(str, files),
-                       "--size", f"{size[0]}x{size[1]}", "--transition-ms", "0",
-                       "--screenshot-dir", str(self.shots), *options]
+            command = [
+                sys.executable,
+                "-m",
+                "orbitview",
+                *map(str, files),
+                "--size",
+                f"{size[0]}x{size[1]}",
+                "--transition-ms",
+                "0",
+                "--screenshot-dir",
+                str(self.shots),
+                *options,
+            ]
             command += [] if inertia else ["--no-inertia"]
         with open(self.stdout_path, "w") as out, open(self.stderr_path, "w") as err:
-            self.process = subprocess.Popen(command, cwd=tmp_path, env=self.env,
-                                            stdout=out, stderr=err)
+            self.process = subprocess.Popen(
+                command, cwd=tmp_path, env=self.env, stdout=out, stderr=err
+            )
         self.window = ""
         self._taken: set[str] = set()
 
     # --- X helpers ------------------------------------------------------------------
     def xdo(self, *args: object, check: bool = True) -> str:
-        result = subprocess.run(["xdotool", *map(str, args)], env=self.env, text=True,
-                                capture_output=True, timeout=TIMEOUT, check=False)
+        result = subprocess.run(
+            ["xdotool", *map(str, args)],
+            env=self.env,
+            text=True,
+            capture_output=True,
+            timeout=TIMEOUT,
+            check=False,
+        )
         if check and result.returncode != 0:
             raise AssertionError(f"xdotool {args} failed: {result.stderr}")
         return result.stdout
@@ -82,15 +106,18 @@ class App:
 
     def _check_alive(self) -> None:
         if not self.alive():
-            raise AssertionError(f"orbitview exited with {self.process.returncode}:\n"
-                                 f"{self.stderr()}")
+            raise AssertionError(
+                f"orbitview exited with {self.process.returncode}:\n{self.stderr()}"
+            )
 
     def wait_window(self, name: str) -> App:
         """Wait until the app's window shows `name` in its title (its first frame)."""
+
         def found() -> str:
             self._check_alive()
-            ids = self.xdo("search", "--all", "--pid", self.process.pid, "--name",
-                           re.escape(name), check=False).split()
+            ids = self.xdo(
+                "search", "--all", "--pid", self.process.pid, "--name", re.escape(name), check=False
+            ).split()
             return ids[0] if ids else ""
 
         self.window = wait_for(found, TIMEOUT, f"the window of {name}")
@@ -115,8 +142,14 @@ class App:
 
     def drag(self, button: int, points: list[tuple[int, int]]) -> None:
         """Press at points[0], move through the rest, release: one xdotool chain."""
-        chain: list[object] = ["mousemove", "--window", self.window, *points[0],
-                               "mousedown", button]
+        chain: list[object] = [
+            "mousemove",
+            "--window",
+            self.window,
+            *points[0],
+            "mousedown",
+            button,
+        ]
         for x, y in points[1:]:
             chain += ["mousemove", "--window", self.window, x, y]
         chain += ["mouseup", button]
@@ -124,8 +157,13 @@ class App:
 
     def window_image(self) -> np.ndarray:
         """What X shows in the window (ImageMagick's `import`)."""
-        result = subprocess.run(["import", "-window", self.window, "png:-"], env=self.env,
-                                capture_output=True, timeout=TIMEOUT, check=True)
+        result = subprocess.run(
+            ["import", "-window", self.window, "png:-"],
+            env=self.env,
+            capture_output=True,
+            timeout=TIMEOUT,
+            check=True,
+        )
         from io import BytesIO
 
         return np.asarray(Image.open(BytesIO(result.stdout)).convert("RGB"))
@@ -178,8 +216,7 @@ def launch(xserver, tmp_path):
     def start(files, *options, size=SIZE, name=None, command=None, inertia=False):
         folder = tmp_path / f"app{len(apps)}"
         folder.mkdir()
-        app = App(xserver, folder, files, *options, size=size, command=command,
-                  inertia=inertia)
+        app = App(xserver, folder, files, *options, size=size, command=command, inertia=inertia)
         apps.append(app)
         return app.wait_window(name or Path(files[0]).name)
 
@@ -204,8 +241,7 @@ def headless(offscreen):
                 models[key] = load(path)
             return models[key]
 
-        def render(self, path: Path | None, camera: Camera, size=SIZE,
-                   style=None) -> np.ndarray:
+        def render(self, path: Path | None, camera: Camera, size=SIZE, style=None) -> np.ndarray:
             from orbitview.gl.renderer import RenderStyle
 
             renderer.style = style if style is not None else RenderStyle()
@@ -229,9 +265,12 @@ def headless(offscreen):
             return camera.fit(self.model(path).bounds, aspect=size[0] / size[1])
 
         def manipulator(self, path: Path, size=SIZE, up: str = "y") -> CameraManipulator:
-            return CameraManipulator(self.home(path, size, up=up), *size,
-                                     scene_radius=self.model(path).radius,
-                                     up_rotation=up_rotation(up))
+            return CameraManipulator(
+                self.home(path, size, up=up),
+                *size,
+                scene_radius=self.model(path).radius,
+                up_rotation=up_rotation(up),
+            )
 
     yield Headless()
     renderer.release()
@@ -244,8 +283,10 @@ def foreground(image: np.ndarray, background: np.ndarray) -> np.ndarray:
 
 def drag_path(start: tuple[int, int], end: tuple[int, int], steps: int = 12):
     (x0, y0), (x1, y1) = start, end
-    return [(round(x0 + (x1 - x0) * i / steps), round(y0 + (y1 - y0) * i / steps))
-            for i in range(steps + 1)]
+    return [
+        (round(x0 + (x1 - x0) * i / steps), round(y0 + (y1 - y0) * i / steps))
+        for i in range(steps + 1)
+    ]
 
 
 def feed_drag(manipulator: CameraManipulator, button: int, points, mods: int = 0) -> Camera:
@@ -361,8 +402,20 @@ def test_resize_keeps_a_sphere_round(launch, headless, tmp_path):
 def test_resize_storm_and_minimise_restore_survive(launch, headless):
     app = launch([BUNNY])
     storm: list[object] = []
-    for size in ((1, 1), (300, 200), (2, 2), (1, 600), (1200, 1), (50, 50), (1500, 950),
-                 (1, 1), (333, 777), (10, 10), (800, 600), (1, 2)) * 3:
+    for size in (
+        (1, 1),
+        (300, 200),
+        (2, 2),
+        (1, 600),
+        (1200, 1),
+        (50, 50),
+        (1500, 950),
+        (1, 1),
+        (333, 777),
+        (10, 10),
+        (800, 600),
+        (1, 2),
+    ) * 3:
         storm += ["windowsize", app.window, *size]
     app.xdo(*storm)
     app.xdo("windowminimize", app.window, check=False)  # a no-op without a window manager
@@ -416,21 +469,23 @@ def test_double_click_sets_the_rotation_centre(launch, headless):
     pixel = (330, 280)  # on the bunny, off the centre
     depth = headless.depth_at(BUNNY, home, SIZE, (pixel[0], SIZE[1] - 1 - pixel[1]))
     assert depth is not None and depth < 1.0
-    app.xdo("mousemove", "--window", app.window, *pixel, "click", "--repeat", 2,
-            "--delay", 60, 1)
+    app.xdo("mousemove", "--window", app.window, *pixel, "click", "--repeat", 2, "--delay", 60, 1)
     shot = app.screenshot(SIZE)
     near, far = headless.clip_planes(BUNNY, home)
     projection = home.projection_matrix(SIZE[0] / SIZE[1], near, far)
-    ndc = glm.vec4(2 * (pixel[0] + 0.5) / SIZE[0] - 1,
-                   2 * (SIZE[1] - 1 - pixel[1] + 0.5) / SIZE[1] - 1, 2 * depth - 1, 1)
+    ndc = glm.vec4(
+        2 * (pixel[0] + 0.5) / SIZE[0] - 1,
+        2 * (SIZE[1] - 1 - pixel[1] + 0.5) / SIZE[1] - 1,
+        2 * depth - 1,
+        1,
+    )
     world = glm.inverse(projection * home.view_matrix()) * ndc
     point = glm.vec3(world) / world.w
     expected = replace(home, target=point, distance=glm.length(home.eye - point))
     assert difference_fraction(shot, headless.render(BUNNY, expected)) <= CLOSE
     assert difference_fraction(shot, headless.render(BUNNY, home)) > 10 * CLOSE
     # double-click on the background: back to the model's centre, same distance
-    app.xdo("mousemove", "--window", app.window, 20, 20, "click", "--repeat", 2,
-            "--delay", 60, 1)
+    app.xdo("mousemove", "--window", app.window, 20, 20, "click", "--repeat", 2, "--delay", 60, 1)
     bounds = headless.model(BUNNY).bounds
     centred = replace(expected, target=glm.vec3(*((bounds[0] + bounds[1]) / 2)))
     assert difference_fraction(app.screenshot(SIZE), headless.render(BUNNY, centred)) <= CLOSE
@@ -470,12 +525,20 @@ def test_tour_plays_through_the_bookmarks_until_a_key(launch, headless):
     app = launch([BUNNY])
     app.key("1", "ctrl+F1", "3", "ctrl+F2", "7", "ctrl+F3", "t")
     first = app.window_image()
-    wait_for(lambda: not np.array_equal(app.window_image(), first), TIMEOUT,
-             "the tour to move the camera", interval=0.2)
+    wait_for(
+        lambda: not np.array_equal(app.window_image(), first),
+        TIMEOUT,
+        "the tour to move the camera",
+        interval=0.2,
+    )
     app.wait_title("ms/frame")  # animating: the title shows the frame time
     moving = app.screenshot(SIZE)  # P takes a picture of the tour and does not stop it
-    wait_for(lambda: not np.array_equal(app.window_image(), moving), TIMEOUT,
-             "the tour to go on after the screenshot", interval=0.2)
+    wait_for(
+        lambda: not np.array_equal(app.window_image(), moving),
+        TIMEOUT,
+        "the tour to go on after the screenshot",
+        interval=0.2,
+    )
     app.key("a")  # any other input stops it
     stopped = _until_still(app, "the tour to stop")
     app.wait_title(r"orbitview$")
@@ -507,8 +570,14 @@ def test_copy_and_paste_the_camera_through_the_x_clipboard(launch, headless):
     env = app.env
 
     def clipboard_camera() -> Camera | None:
-        result = subprocess.run(["xclip", "-o", "-selection", "clipboard"], env=env,
-                                capture_output=True, text=True, timeout=TIMEOUT, check=False)
+        result = subprocess.run(
+            ["xclip", "-o", "-selection", "clipboard"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+            check=False,
+        )
         try:
             return Camera.from_dict(json.loads(result.stdout))
         except (ValueError, TypeError):
@@ -520,9 +589,13 @@ def test_copy_and_paste_the_camera_through_the_x_clipboard(launch, headless):
     assert copied.distance == pytest.approx(expected.distance, rel=1e-6)
     # paste a camera another program put on the clipboard
     wanted = replace(headless.home(BUNNY), orientation=standard_orientation("iso"))
-    owner = subprocess.Popen(["xclip", "-quiet", "-i", "-selection", "clipboard"], env=env,
-                             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)
+    owner = subprocess.Popen(
+        ["xclip", "-quiet", "-i", "-selection", "clipboard"],
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         owner.stdin.write(json.dumps(wanted.to_dict()).encode())
         owner.stdin.close()
@@ -539,8 +612,11 @@ def test_bookmarks_survive_a_restart(launch, headless, tmp_path):
     views = tmp_path / "views.json"
     app = launch([BUNNY], "--views", str(views))
     app.key("3", "ctrl+F2")  # right view into slot 2
-    wait_for(lambda: views.exists() and views.read_text().strip().endswith("]"), TIMEOUT,
-             "the bookmarks file")
+    wait_for(
+        lambda: views.exists() and views.read_text().strip().endswith("]"),
+        TIMEOUT,
+        "the bookmarks file",
+    )
     saved = json.loads(views.read_text())
     assert saved[0] is None and len(saved) == 2
     right = replace(headless.home(BUNNY), orientation=standard_orientation("right"))
@@ -579,12 +655,14 @@ def test_an_idle_window_uses_next_to_no_cpu(launch):
 
 
 def test_show_from_python_opens_the_window_and_returns_when_closed(launch, tmp_path):
-    script = ("import trimesh, orbitview\n"
-              "orbitview.show(trimesh.creation.annulus(0.5, 1.0, 0.5), size=(640, 480))\n"
-              "print('closed', flush=True)\n"
-              "box = trimesh.creation.box()\n"
-              "orbitview.show((box.vertices, box.faces), size=(320, 240))\n"
-              "print('closed again', flush=True)\n")
+    script = (
+        "import trimesh, orbitview\n"
+        "orbitview.show(trimesh.creation.annulus(0.5, 1.0, 0.5), size=(640, 480))\n"
+        "print('closed', flush=True)\n"
+        "box = trimesh.creation.box()\n"
+        "orbitview.show((box.vertices, box.faces), size=(320, 240))\n"
+        "print('closed again', flush=True)\n"
+    )
     app = launch([], name="Trimesh", command=[sys.executable, "-c", script])
     assert "triangles" in app.title()
     app.key("q")
@@ -602,9 +680,13 @@ def test_the_readme_python_example_runs_as_written(launch, tmp_path):
     example = re.search(r"```python\n(import orbitview\n.*?)```", readme, re.S).group(1)
     (tmp_path / "bunny.ply").write_bytes((DATA / "bunny.ply").read_bytes())
     (tmp_path / "example.py").write_text(
-        example + "print('shapes', image.shape, len(images), images[0].shape, flush=True)\n")
-    command = [sys.executable, "-c",
-               f"import os; os.chdir({str(tmp_path)!r}); exec(open('example.py').read())"]
+        example + "print('shapes', image.shape, len(images), images[0].shape, flush=True)\n"
+    )
+    command = [
+        sys.executable,
+        "-c",
+        f"import os; os.chdir({str(tmp_path)!r}); exec(open('example.py').read())",
+    ]
     app = launch([], name="bunny.ply", command=command)
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
@@ -629,9 +711,15 @@ def test_wide_lines_only_where_the_context_draws_them(xserver):
         "    glfw.make_context_current(window)\n"
         "    ctx = moderngl.create_context(require=330)\n"
         "    print(forward, _widest_line(ctx), ctx.error)\n"
-        "    glfw.destroy_window(window)\n")
-    result = subprocess.run([sys.executable, "-c", script], env=xserver.env(), text=True,
-                            capture_output=True, timeout=TIMEOUT)
+        "    glfw.destroy_window(window)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", script],
+        env=xserver.env(),
+        text=True,
+        capture_output=True,
+        timeout=TIMEOUT,
+    )
     assert result.returncode == 0, result.stderr
     forward, plain = result.stdout.splitlines()
     assert forward == "True 1.0 GL_NO_ERROR"
@@ -639,16 +727,18 @@ def test_wide_lines_only_where_the_context_draws_them(xserver):
 
 
 def test_a_callers_own_headless_context_is_current_again_after_show(launch, tmp_path):
-    script = ("import numpy as np, trimesh, orbitview\n"
-              "from orbitview.gl.context import create_context\n"
-              "from orbitview.gl.offscreen import OffscreenRenderer\n"
-              "ctx = create_context()\n"
-              "offscreen = OffscreenRenderer((64, 48), ctx=ctx)\n"
-              "offscreen.set_model(trimesh.creation.box())\n"
-              "before = offscreen.render()\n"
-              "orbitview.show(trimesh.creation.annulus(0.5, 1.0, 0.5), size=(320, 240))\n"
-              "after = offscreen.render()\n"
-              "print('same', np.array_equal(before, after), before.mean() > 20, flush=True)\n")
+    script = (
+        "import numpy as np, trimesh, orbitview\n"
+        "from orbitview.gl.context import create_context\n"
+        "from orbitview.gl.offscreen import OffscreenRenderer\n"
+        "ctx = create_context()\n"
+        "offscreen = OffscreenRenderer((64, 48), ctx=ctx)\n"
+        "offscreen.set_model(trimesh.creation.box())\n"
+        "before = offscreen.render()\n"
+        "orbitview.show(trimesh.creation.annulus(0.5, 1.0, 0.5), size=(320, 240))\n"
+        "after = offscreen.render()\n"
+        "print('same', np.array_equal(before, after), before.mean() > 20, flush=True)\n"
+    )
     app = launch([], name="Trimesh", command=[sys.executable, "-c", script])
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()

@@ -21,8 +21,7 @@ START_TIMEOUT = 60.0
 T = TypeVar("T")
 
 
-def wait_for(condition: Callable[[], T], timeout: float, what: str,
-             interval: float = 0.05) -> T:
+def wait_for(condition: Callable[[], T], timeout: float, what: str, interval: float = 0.05) -> T:
     """Poll `condition` until it returns something truthy; fail after `timeout` seconds."""
     deadline = time.monotonic() + timeout
     while True:
@@ -53,9 +52,21 @@ class Xvfb:
         self.log = tempfile.TemporaryFile()  # noqa: SIM115 - closed in stop()
         try:
             self.process = subprocess.Popen(
-                ["Xvfb", "-displayfd", str(write_fd), "-screen", "0", self.screen,
-                 "-nolisten", "tcp", "-noreset"],
-                pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=self.log)
+                [
+                    "Xvfb",
+                    "-displayfd",
+                    str(write_fd),
+                    "-screen",
+                    "0",
+                    self.screen,
+                    "-nolisten",
+                    "tcp",
+                    "-noreset",
+                ],
+                pass_fds=(write_fd,),
+                stdout=subprocess.DEVNULL,
+                stderr=self.log,
+            )
         finally:
             os.close(write_fd)
         number = b""
@@ -90,9 +101,12 @@ class Xvfb:
         return self
 
     def _answers(self) -> bool:
-        result = subprocess.run(["xdpyinfo", "-display", self.display],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                check=False)
+        result = subprocess.run(
+            ["xdpyinfo", "-display", self.display],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            check=False,
+        )
         return result.returncode == 0
 
     def env(self) -> dict[str, str]:

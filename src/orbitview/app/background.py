@@ -19,8 +19,12 @@ class BackgroundWork:
         self._jobs: list[tuple[Future, Callable[[Any], None], Callable[[BaseException], None]]] = []
         self._wake = wake
 
-    def submit(self, work: Callable[[], Any], on_done: Callable[[Any], None],
-               on_error: Callable[[BaseException], None]) -> None:
+    def submit(
+        self,
+        work: Callable[[], Any],
+        on_done: Callable[[Any], None],
+        on_error: Callable[[BaseException], None],
+    ) -> None:
         future = self._executor.submit(work)
         if self._wake is not None:
             future.add_done_callback(lambda _future: self._wake())

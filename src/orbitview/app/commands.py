@@ -57,8 +57,9 @@ class ViewerLike(Protocol):
 def toggle_style(viewer: ViewerLike, field_name: str) -> None:
     style = viewer.renderer.style
     setattr(style, field_name, not getattr(style, field_name))
-    print(f"orbitview: {field_name.replace('_', ' ')} "
-          f"{'on' if getattr(style, field_name) else 'off'}")
+    print(
+        f"orbitview: {field_name.replace('_', ' ')} {'on' if getattr(style, field_name) else 'off'}"
+    )
 
 
 def toggle_projection(viewer: ViewerLike) -> None:
@@ -110,8 +111,10 @@ def paste_camera(viewer: ViewerLike) -> None:
     try:
         camera = Camera.from_dict(json.loads(text))
     except (ValueError, TypeError, KeyError) as error:
-        print_error(f"the clipboard holds no camera: {error} (copy one with Ctrl+C, or "
-                    "paste JSON like the views file's)")
+        print_error(
+            f"the clipboard holds no camera: {error} (copy one with Ctrl+C, or "
+            "paste JSON like the views file's)"
+        )
         return
     if viewer.model is not None and not sees_model(viewer, camera):
         print("orbitview: the pasted camera does not look at the model; F fits it back")

@@ -40,9 +40,13 @@ def report(source: Any, error: BaseException) -> None:
 class FileList:
     """`files`, the one shown (`index`), and which is loading (`loading`)."""
 
-    def __init__(self, crease_deg: float, on_loaded: Callable[[Model, Any], None],
-                 work: BackgroundWork | None = None, preview_bytes: int = PREVIEW_BYTES,
-                 ) -> None:
+    def __init__(
+        self,
+        crease_deg: float,
+        on_loaded: Callable[[Model, Any], None],
+        work: BackgroundWork | None = None,
+        preview_bytes: int = PREVIEW_BYTES,
+    ) -> None:
         self.crease_deg = crease_deg
         self.preview_bytes = preview_bytes
         self.on_loaded = on_loaded
@@ -79,14 +83,20 @@ class FileList:
         if len(self.files) < 2 or self.index < 0:
             return False
         current = self.files[self.index]
-        return self._attempt((self.index + direction) % len(self.files), direction,
-                             stop=lambda i: self.files[i % len(self.files)] is current)
+        return self._attempt(
+            (self.index + direction) % len(self.files),
+            direction,
+            stop=lambda i: self.files[i % len(self.files)] is current,
+        )
 
     def _load(self, source: Any) -> Model:
         """The model of `source`; a big file in the background comes first with smooth
         normals, its crease normals marked as still to do (`Model.pending_crease_deg`)."""
-        quick = self.work is not None and self.crease_deg < SMOOTH_DEG and \
-            file_size(source) > self.preview_bytes
+        quick = (
+            self.work is not None
+            and self.crease_deg < SMOOTH_DEG
+            and file_size(source) > self.preview_bytes
+        )
         if not quick:
             return load(source, crease_deg=self.crease_deg)
         model = load(source, crease_deg=SMOOTH_DEG)
@@ -106,10 +116,11 @@ class FileList:
             self.loading = source
             if self.work is not None:  # the outcome comes later, through collect()
                 self.work.cancel_all()
-                self.work.submit(lambda source=source: self._load(source),
-                                 lambda model, i=index, s=source: self._shown(i, s, model),
-                                 lambda error, s=source: self._next_after_failure(
-                                     s, error, direction, stop))
+                self.work.submit(
+                    lambda source=source: self._load(source),
+                    lambda model, i=index, s=source: self._shown(i, s, model),
+                    lambda error, s=source: self._next_after_failure(s, error, direction, stop),
+                )
                 return True
             try:
                 model = self._load(source)
@@ -142,8 +153,9 @@ class FileList:
             self._reported[id(source)] = str(error)
         return self._position(source)
 
-    def _next_after_failure(self, source: Any, error: BaseException, direction: int,
-                            stop: Callable[[int], bool]) -> None:
+    def _next_after_failure(
+        self, source: Any, error: BaseException, direction: int, stop: Callable[[int], bool]
+    ) -> None:
         position = self._failed(source, error)
         if position is not None:
             self._attempt(position + direction, direction, stop)

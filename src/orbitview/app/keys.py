@@ -34,10 +34,14 @@ KEY_RIGHT_SHIFT, KEY_RIGHT_CONTROL, KEY_RIGHT_ALT, KEY_RIGHT_SUPER = 344, 345, 3
 
 #: The modifier keys and the GLFW modifier bit each one holds down.
 MODIFIER_KEYS = {
-    KEY_LEFT_SHIFT: MOD_SHIFT, KEY_RIGHT_SHIFT: MOD_SHIFT,
-    KEY_LEFT_CONTROL: MOD_CONTROL, KEY_RIGHT_CONTROL: MOD_CONTROL,
-    KEY_LEFT_ALT: MOD_ALT, KEY_RIGHT_ALT: MOD_ALT,
-    KEY_LEFT_SUPER: MOD_SUPER, KEY_RIGHT_SUPER: MOD_SUPER,
+    KEY_LEFT_SHIFT: MOD_SHIFT,
+    KEY_RIGHT_SHIFT: MOD_SHIFT,
+    KEY_LEFT_CONTROL: MOD_CONTROL,
+    KEY_RIGHT_CONTROL: MOD_CONTROL,
+    KEY_LEFT_ALT: MOD_ALT,
+    KEY_RIGHT_ALT: MOD_ALT,
+    KEY_LEFT_SUPER: MOD_SUPER,
+    KEY_RIGHT_SUPER: MOD_SUPER,
 }
 
 
@@ -66,22 +70,28 @@ def _view_bindings() -> list[KeyBinding]:
     out = []
     for digit, view in _VIEW_KEYS:
         out.append(KeyBinding(_k(digit), 0, f"view {view}", digit, f"{view} view"))
-        out.append(KeyBinding(KEY_KP_0 + int(digit), 0, f"view {view}", f"keypad {digit}",
-                              f"{view} view"))
+        out.append(
+            KeyBinding(KEY_KP_0 + int(digit), 0, f"view {view}", f"keypad {digit}", f"{view} view")
+        )
         if view in _OPPOSITE:
             other = _OPPOSITE[view]
-            out.append(KeyBinding(_k(digit), MOD_CONTROL, f"view {other}", f"Ctrl+{digit}",
-                                  f"{other} view"))
+            out.append(
+                KeyBinding(
+                    _k(digit), MOD_CONTROL, f"view {other}", f"Ctrl+{digit}", f"{other} view"
+                )
+            )
     return out
 
 
 def _bookmark_bindings() -> list[KeyBinding]:
     out = []
     for n in range(1, 10):
-        out.append(KeyBinding(fkey(n), 0, f"recall {n}", "F1-F9",
-                              "recall a bookmark (animated)"))
-        out.append(KeyBinding(fkey(n), MOD_CONTROL, f"save {n}", "Ctrl+F1-F9",
-                              "save the view as a bookmark"))
+        out.append(KeyBinding(fkey(n), 0, f"recall {n}", "F1-F9", "recall a bookmark (animated)"))
+        out.append(
+            KeyBinding(
+                fkey(n), MOD_CONTROL, f"save {n}", "Ctrl+F1-F9", "save the view as a bookmark"
+            )
+        )
     return out
 
 

@@ -57,15 +57,25 @@ _KEEP_TOUR = ("tour", "screenshot", "help", "copy camera")
 class Viewer:
     """The viewer's state and behaviour; `draw` renders into the caller's framebuffer."""
 
-    def __init__(self, ctx: moderngl.Context, framebuffer_size: tuple[int, int],
-                 window_size: tuple[int, int] | None = None, *,
-                 style: RenderStyle | None = None, view: str = "front", up: str = "auto",
-                 crease_deg: float = DEFAULT_CREASE_DEG, inertia: bool = True,
-                 transition: float = DEFAULT_DURATION, screenshot_dir: Path | None = None,
-                 clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None = None,
-                 on_quit: Callable[[], None] | None = None,
-                 views_file: Path | None = None, background: bool = False,
-                 wake: Callable[[], None] | None = None) -> None:
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        framebuffer_size: tuple[int, int],
+        window_size: tuple[int, int] | None = None,
+        *,
+        style: RenderStyle | None = None,
+        view: str = "front",
+        up: str = "auto",
+        crease_deg: float = DEFAULT_CREASE_DEG,
+        inertia: bool = True,
+        transition: float = DEFAULT_DURATION,
+        screenshot_dir: Path | None = None,
+        clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None = None,
+        on_quit: Callable[[], None] | None = None,
+        views_file: Path | None = None,
+        background: bool = False,
+        wake: Callable[[], None] | None = None,
+    ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
         self.renderer.style = style or RenderStyle()
@@ -84,8 +94,9 @@ class Viewer:
         self.model: Model | None = None
         self._summary = ""
         self.up = "y"
-        self.manipulator = CameraManipulator(Camera(), *self.framebuffer_size,
-                                             inertia_enabled=inertia)
+        self.manipulator = CameraManipulator(
+            Camera(), *self.framebuffer_size, inertia_enabled=inertia
+        )
         self.history = CameraHistory(self.manipulator.camera)
         self.transition: CameraTransition | None = None
         self.transition_clock = 0.0
@@ -135,10 +146,14 @@ class Viewer:
         home = start_camera(model.bounds, self.start_view, self.up, width / height)
         inertia = self.manipulator.inertia_enabled
         mode = self.manipulator.mode
-        self.manipulator = CameraManipulator(home, *self.framebuffer_size,
-                                             scene_radius=model.radius, mode=mode,
-                                             inertia_enabled=inertia,
-                                             up_rotation=up_rotation(self.up))
+        self.manipulator = CameraManipulator(
+            home,
+            *self.framebuffer_size,
+            scene_radius=model.radius,
+            mode=mode,
+            inertia_enabled=inertia,
+            up_rotation=up_rotation(self.up),
+        )
         self.history = CameraHistory(home)
         self.transition = None
         self.tour = None
@@ -164,8 +179,12 @@ class Viewer:
             self.dirty = True
             self.log("crease-normals")
 
-        self._refine(model, lambda: [with_crease(p, crease) for p in model.primitives],
-                     ready, "the model keeps smooth normals")
+        self._refine(
+            model,
+            lambda: [with_crease(p, crease) for p in model.primitives],
+            ready,
+            "the model keeps smooth normals",
+        )
 
     def _build_reduced_detail(self, model: Model) -> None:
         """Big models get a simplified copy for moving frames, built in the background."""
@@ -186,6 +205,7 @@ class Viewer:
     def _look_for_solids(self, model: Model) -> None:
         """Closed meshes are drawn without their hidden back faces once this check, slow
         for big meshes, is done; the frames before it are the same pixels, only slower."""
+
         def look() -> list:
             shown = Model(list(model.primitives), model.bounds)  # as they are now
             find_solids(shown)
@@ -199,11 +219,13 @@ class Viewer:
 
         self._refine(model, look, found, "back faces stay drawn")
 
-    def _refine(self, model: Model, work: Callable[[], Any], ready: Callable[[Any], None],
-                fallback: str) -> None:
+    def _refine(
+        self, model: Model, work: Callable[[], Any], ready: Callable[[Any], None], fallback: str
+    ) -> None:
         """`ready(work())` for `model`, the work in the background: skipped, and its result
         dropped, once another model is shown; a failure is a warning (`fallback`: what the
         user gets instead)."""
+
         def guarded() -> tuple[bool, Any]:
             if self.model is not model:
                 return False, None  # another file came first: the worker moves on to it
@@ -275,8 +297,9 @@ class Viewer:
         near, far = self.renderer.clip_planes(self.camera)
         projection = self.camera.projection_matrix(width / height, near, far)
         inverse = glm.inverse(projection * self.camera.view_matrix())
-        ndc = glm.vec4(2.0 * (px + 0.5) / width - 1.0, 2.0 * (py + 0.5) / height - 1.0,
-                       2.0 * depth - 1.0, 1.0)
+        ndc = glm.vec4(
+            2.0 * (px + 0.5) / width - 1.0, 2.0 * (py + 0.5) / height - 1.0, 2.0 * depth - 1.0, 1.0
+        )
         world = inverse * ndc
         if world.w == 0:
             return None
@@ -345,8 +368,9 @@ class Viewer:
         elif action == RELEASE:
             action_name = self.manipulator.drag_action(button)
         self.manipulator.mouse_button(button, action, mods, now)
-        self.interacting = any(self.manipulator.button_state(b).name != "IDLE"
-                               for b in (LEFT, RIGHT, MIDDLE))
+        self.interacting = any(
+            self.manipulator.button_state(b).name != "IDLE" for b in (LEFT, RIGHT, MIDDLE)
+        )
         if action == RELEASE and action_name is not None:
             self._finish_move(rotated=action_name is Action.ROTATE)
 
@@ -354,9 +378,11 @@ class Viewer:
         if self._last_click is None:
             return False
         t, x, y = self._last_click
-        return (now - t <= DOUBLE_CLICK_SECONDS
-                and abs(x - self._cursor[0]) <= DOUBLE_CLICK_PIXELS
-                and abs(y - self._cursor[1]) <= DOUBLE_CLICK_PIXELS)
+        return (
+            now - t <= DOUBLE_CLICK_SECONDS
+            and abs(x - self._cursor[0]) <= DOUBLE_CLICK_PIXELS
+            and abs(y - self._cursor[1]) <= DOUBLE_CLICK_PIXELS
+        )
 
     def _finish_move(self, rotated: bool = True) -> None:
         """A drag (or its spin) ended: snap onto a nearby standard view, record for undo."""
@@ -446,8 +472,10 @@ class Viewer:
             self._full_frame_seconds = self.last_frame_seconds
         self._last_frame_fast = fast
         if self.frame_log is not None:
-            self.log(f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
-                      f"{self.last_frame_seconds:.4f}")
+            self.log(
+                f"{'moving' if self.moving else 'rest'} {'fast' if fast else 'full'} "
+                f"{self.last_frame_seconds:.4f}"
+            )
 
     def log(self, line: str) -> None:
         """One line to the frame log (ORBITVIEW_FRAME_LOG), for the benchmarks."""

@@ -28,8 +28,10 @@ MAX_STEP = 0.25  # seconds: the most one frame moves an animation on (after a st
 
 
 def _no_display_error(detail: str) -> ContextError:
-    hint = ("set DISPLAY or run under Xvfb (xvfb-run orbitview FILE), "
-            "or render headless with --screenshot OUT.png")
+    hint = (
+        "set DISPLAY or run under Xvfb (xvfb-run orbitview FILE), "
+        "or render headless with --screenshot OUT.png"
+    )
     return ContextError(f"cannot open a window: {detail}", hint=hint)
 
 
@@ -49,8 +51,10 @@ def _create_window(size: tuple[int, int], title: str) -> Any:
     window = glfw.create_window(size[0], size[1], title, None, None)
     if not window:
         glfw.terminate()
-        raise ContextError("cannot create an OpenGL 3.3 window",
-                           hint="update the graphics driver, or use --screenshot OUT.png")
+        raise ContextError(
+            "cannot create an OpenGL 3.3 window",
+            hint="update the graphics driver, or use --screenshot OUT.png",
+        )
     glfw.make_context_current(window)
     glfw.swap_interval(1)
     return window
@@ -59,8 +63,13 @@ def _create_window(size: tuple[int, int], title: str) -> Any:
 class Window:
     """A GLFW window showing a `Viewer`; `run()` loops until it is closed."""
 
-    def __init__(self, sources: list[Any], size: tuple[int, int] = DEFAULT_SIZE,
-                 title: str = "orbitview", **viewer_options: Any) -> None:
+    def __init__(
+        self,
+        sources: list[Any],
+        size: tuple[int, int] = DEFAULT_SIZE,
+        title: str = "orbitview",
+        **viewer_options: Any,
+    ) -> None:
         glfw.ERROR_REPORTING = "ignore"
         # A headless render's EGL context, current on this thread, would make GLX fail.
         self._resume_headless = suspend_current_context()
@@ -81,10 +90,15 @@ class Window:
 
     def _make_viewer(self, viewer_options: dict[str, Any]) -> Viewer:
         return Viewer(
-            self.ctx, glfw.get_framebuffer_size(self.window), glfw.get_window_size(self.window),
+            self.ctx,
+            glfw.get_framebuffer_size(self.window),
+            glfw.get_window_size(self.window),
             clipboard=(self._get_clipboard, self._set_clipboard),
             on_quit=lambda: glfw.set_window_should_close(self.window, True),
-            background=True, wake=glfw.post_empty_event, **viewer_options)
+            background=True,
+            wake=glfw.post_empty_event,
+            **viewer_options,
+        )
 
     def _finish_setup(self, sources: list[Any]) -> None:
         log = os.environ.get("ORBITVIEW_FRAME_LOG")
@@ -121,8 +135,11 @@ class Window:
 
         glfw.set_cursor_pos_callback(w, on_cursor)
         glfw.set_mouse_button_callback(
-            w, lambda _w, button, action, mods: viewer.mouse_button(button, action, mods,
-                                                                    time.monotonic()))
+            w,
+            lambda _w, button, action, mods: viewer.mouse_button(
+                button, action, mods, time.monotonic()
+            ),
+        )
         glfw.set_scroll_callback(w, lambda _w, dx, dy: viewer.scroll(dx, dy, self._mods()))
         glfw.set_key_callback(w, lambda _w, key, _sc, action, mods: viewer.key(key, action, mods))
         glfw.set_framebuffer_size_callback(w, lambda _w, fw, fh: self._resized())
@@ -140,8 +157,9 @@ class Window:
 
     def _resized(self) -> None:
         self._measure_scale()
-        self.viewer.resize(glfw.get_framebuffer_size(self.window),
-                           glfw.get_window_size(self.window))
+        self.viewer.resize(
+            glfw.get_framebuffer_size(self.window), glfw.get_window_size(self.window)
+        )
 
     def _dropped(self, paths: list[str]) -> None:
         self.viewer.open_files([Path(p) for p in paths])
@@ -182,8 +200,9 @@ class Window:
 
     def _minimised(self) -> bool:
         width, height = glfw.get_framebuffer_size(self.window)
-        return width <= 0 or height <= 0 or bool(glfw.get_window_attrib(self.window,
-                                                                          glfw.ICONIFIED))
+        return (
+            width <= 0 or height <= 0 or bool(glfw.get_window_attrib(self.window, glfw.ICONIFIED))
+        )
 
     def _update_title(self) -> None:
         title = self.viewer.title()
@@ -204,11 +223,11 @@ class Window:
             self._resume_headless()  # as it was before the window: a caller's context
 
 
-def run(paths: list[Path], size: tuple[int, int] | None = None,
-        **viewer_options: Any) -> int:
+def run(paths: list[Path], size: tuple[int, int] | None = None, **viewer_options: Any) -> int:
     """`orbitview FILE...`: open the window on the files; returns the exit status."""
-    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
-                                                 or os.environ.get("WAYLAND_DISPLAY")):
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
         raise _no_display_error("no display (DISPLAY is not set)")
     from orbitview.io.files import usable_paths
 

@@ -50,8 +50,7 @@ _DEFAULT_TABLE = {(b.input, b.mods): b.action for b in BINDINGS}
 def binding_for(input_name: str, mods: int) -> Action:
     """The action for an input under modifier bits: an exact match, else the plain binding."""
     mods &= MOD_MASK
-    return _DEFAULT_TABLE.get((input_name, mods),
-                              _DEFAULT_TABLE.get((input_name, 0), Action.NONE))
+    return _DEFAULT_TABLE.get((input_name, mods), _DEFAULT_TABLE.get((input_name, 0), Action.NONE))
 
 
 def mods_label(mods: int) -> str:

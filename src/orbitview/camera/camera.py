@@ -169,6 +169,9 @@ class Camera:
         """The inverse of `to_dict`; missing keys take the defaults."""
         if not isinstance(data, dict):
             raise TypeError(f"a camera is a JSON object, got {type(data).__name__}")
-        known = {k: data[k] for k in ("target", "distance", "orientation", "fov_y", "projection")
-                 if k in data}
+        known = {
+            k: data[k]
+            for k in ("target", "distance", "orientation", "fov_y", "projection")
+            if k in data
+        }
         return cls(**known)

@@ -26,7 +26,7 @@ class CameraHistory:
         if merge and self._merging and self.position > 0:
             self.entries[self.position] = camera
         else:
-            del self.entries[self.position + 1:]
+            del self.entries[self.position + 1 :]
             self.entries.append(camera)
             if len(self.entries) > MAX_ENTRIES:
                 del self.entries[0]

@@ -20,8 +20,9 @@ MAX_SPEED = 10.0  #: window heights per second, at most
 Velocity = tuple[float, float]
 
 
-def release_velocity(history: Sequence[tuple[float, float, float]], now: float,
-                     height: float) -> Velocity | None:
+def release_velocity(
+    history: Sequence[tuple[float, float, float]], now: float, height: float
+) -> Velocity | None:
     """Pixels/second over the last INERTIA_WINDOW of (time, x, y) samples, or None when the
     cursor was still (or rested before the release)."""
     if len(history) < 2 or not math.isfinite(now) or now - history[-1][0] > INERTIA_STILL:

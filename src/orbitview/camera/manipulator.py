@@ -402,8 +402,9 @@ class CameraManipulator:
         yaw = math.remainder(yaw + rate * dx, 2.0 * math.pi)
         pitch = min(max(pitch + rate * dy, -math.pi / 2.0), math.pi / 2.0)
         roll *= math.exp(-LEVEL_RATE * math.hypot(dx, dy) / self.height)
-        self._replace(orientation=glm.normalize(turntable_quat(yaw, pitch, roll)
-                                                * self.up_rotation))
+        self._replace(
+            orientation=glm.normalize(turntable_quat(yaw, pitch, roll) * self.up_rotation)
+        )
         return yaw, pitch, roll
 
     def _turntable_angles(self) -> tuple[float, float, float]:

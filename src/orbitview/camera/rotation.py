@@ -69,8 +69,9 @@ def squad(q1: Quat, q2: Quat, s1: Quat, s2: Quat, t: float) -> Quat:
     between a pose and its half turn).
     """
     a, b, c, d = (_to_array(q) for q in (q1, q2, s1, s2))
-    w, x, y, z = quat_slerp_plain(quat_slerp_plain(a, b, t), quat_slerp_plain(c, d, t),
-                                  2.0 * t * (1.0 - t))
+    w, x, y, z = quat_slerp_plain(
+        quat_slerp_plain(a, b, t), quat_slerp_plain(c, d, t), 2.0 * t * (1.0 - t)
+    )
     return type(q1)(w, x, y, z)
 
 

@@ -18,8 +18,9 @@ def rotation_angle(a: glm.quat, b: glm.quat) -> float:
     return 2.0 * math.acos(dot)
 
 
-def nearest_standard_view(orientation: glm.quat, up: str = "y",
-                          limit_deg: float = SNAP_DEGREES) -> glm.quat | None:
+def nearest_standard_view(
+    orientation: glm.quat, up: str = "y", limit_deg: float = SNAP_DEGREES
+) -> glm.quat | None:
     """The standard view within `limit_deg` of `orientation`, if there is one."""
     best, best_angle = None, math.radians(limit_deg)
     for name in VIEW_NAMES:

@@ -24,8 +24,12 @@ def _catmull_rom(points: np.ndarray, segment: np.ndarray, u: np.ndarray) -> np.n
     """Uniform Catmull-Rom through `points` (padded: one extra at each end)."""
     p0, p1, p2, p3 = (points[segment + k] for k in range(4))
     u = u[:, None]
-    return 0.5 * ((2 * p1) + (-p0 + p2) * u + (2 * p0 - 5 * p1 + 4 * p2 - p3) * u**2
-                  + (-p0 + 3 * p1 - 3 * p2 + p3) * u**3)
+    return 0.5 * (
+        (2 * p1)
+        + (-p0 + p2) * u
+        + (2 * p0 - 5 * p1 + 4 * p2 - p3) * u**2
+        + (-p0 + 3 * p1 - 3 * p2 + p3) * u**3
+    )
 
 
 class CameraPath:
@@ -62,8 +66,11 @@ class CameraPath:
         if len(self.views) == 1:
             n = len(segment)
             q = self._template.orientation
-            return (np.tile([q.w, q.x, q.y, q.z], (n, 1)), np.tile(self._targets[1], (n, 1)),
-                    np.full(n, self._template.distance))
+            return (
+                np.tile([q.w, q.x, q.y, q.z], (n, 1)),
+                np.tile(self._targets[1], (n, 1)),
+                np.full(n, self._template.distance),
+            )
         orientations = self._squad.sample(segment + 1 + local)
         targets = _catmull_rom(self._targets, segment, local)
         distances = np.exp(_catmull_rom(self._log_distances, segment, local)[:, 0])
@@ -71,8 +78,10 @@ class CameraPath:
 
     def cameras(self, us: Sequence[float]) -> list[Camera]:
         orientations, targets, distances = self.sample(us)
-        return [replace(self._template, target=tuple(t), distance=float(d), orientation=tuple(q))
-                for q, t, d in zip(orientations, targets, distances)]
+        return [
+            replace(self._template, target=tuple(t), distance=float(d), orientation=tuple(q))
+            for q, t, d in zip(orientations, targets, distances)
+        ]
 
     def at(self, u: float) -> Camera:
         return self.cameras([u])[0]

@@ -36,16 +36,19 @@ DEFAULT_ELEVATION_DEG = 25.0
 MAX_DEFAULT_JOBS = 8
 
 
-def ring_orientations(count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG,
-                      up: str = "y") -> list[glm.quat]:
+def ring_orientations(
+    count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG, up: str = "y"
+) -> list[glm.quat]:
     """`count` views evenly around the up axis, looking down at `elevation_deg`: the
     turntable's yaw and pitch, with the model's up axis turned to +y first."""
     from orbitview.camera.trackball import turntable_quat
     from orbitview.camera.views import up_rotation
 
     pitch = math.radians(elevation_deg)
-    return [glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * up_rotation(up))
-            for k in range(count)]
+    return [
+        glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * up_rotation(up))
+        for k in range(count)
+    ]
 
 
 @dataclass
@@ -162,22 +165,46 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 def build_parser() -> argparse.ArgumentParser:
     from orbitview.cli.options import Parser, finite_number, parse_color, parse_size
 
-    parser = Parser(prog="orbitview render",
-                     description="Render N views around each mesh into a folder of PNGs.")
+    parser = Parser(
+        prog="orbitview render",
+        description="Render N views around each mesh into a folder of PNGs.",
+    )
     parser.add_argument("inputs", nargs="+", type=Path, metavar="DIR_OR_FILE")
     parser.add_argument("--views", type=int, default=8, help="views per mesh (default 8)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH",
-                        help="image size (default 512x512)")
-    parser.add_argument("--jobs", type=int, default=None,
-                        help=f"worker processes (default: one per core, at most "
-                             f"{MAX_DEFAULT_JOBS} and one per mesh)")
-    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
-                        help="the models' up axis (default auto: z for STL and 3MF, else y)")
-    parser.add_argument("--elevation", type=finite_number, default=DEFAULT_ELEVATION_DEG,
-                        metavar="DEG", help="camera height above the equator (default 25)")
-    parser.add_argument("--background", type=parse_color, metavar="COLOR",
-                        help="solid background: a name, #rrggbb or r,g,b (default: gradient)")
+    parser.add_argument(
+        "--size",
+        type=parse_size,
+        default=(512, 512),
+        metavar="WxH",
+        help="image size (default 512x512)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help=f"worker processes (default: one per core, at most "
+        f"{MAX_DEFAULT_JOBS} and one per mesh)",
+    )
+    parser.add_argument(
+        "--up",
+        choices=("auto", *UP_AXES),
+        default="auto",
+        help="the models' up axis (default auto: z for STL and 3MF, else y)",
+    )
+    parser.add_argument(
+        "--elevation",
+        type=finite_number,
+        default=DEFAULT_ELEVATION_DEG,
+        metavar="DEG",
+        help="camera height above the equator (default 25)",
+    )
+    parser.add_argument(
+        "--background",
+        type=parse_color,
+        metavar="COLOR",
+        help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
+    )
     return parser
 
 
@@ -196,20 +223,31 @@ def main(argv: list[str]) -> int:
         from orbitview.io.files import supported_formats
 
         names = ", ".join(str(p) for p in args.inputs)
-        print_error(f"no mesh files found in {names} (looked for the extensions "
-                    f"{', '.join(supported_formats())})")
+        print_error(
+            f"no mesh files found in {names} (looked for the extensions "
+            f"{', '.join(supported_formats())})"
+        )
         return EXIT_BAD_INPUT
     try:
         args.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise OrbitviewError(f"cannot make the output folder: {exc.strerror or exc}", args.out,
-                             "give a folder that can be created or written") from None
-    jobs = [Job(s, label, args.out, args.views, args.size, args.up, args.elevation,
-                args.background)
-            for s, label in zip(sources, unique_labels(sources))]
+        raise OrbitviewError(
+            f"cannot make the output folder: {exc.strerror or exc}",
+            args.out,
+            "give a folder that can be created or written",
+        ) from None
+    jobs = [
+        Job(s, label, args.out, args.views, args.size, args.up, args.elevation, args.background)
+        for s, label in zip(sources, unique_labels(sources))
+    ]
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
-    pool = None if workers == 1 else ProcessPoolExecutor(
-        max_workers=workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN))
+    pool = (
+        None
+        if workers == 1
+        else ProcessPoolExecutor(
+            max_workers=workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN)
+        )
+    )
     results = map(render_job, jobs) if pool is None else pool.map(render_job, jobs)
     failed, written, done = [], 0, 0
     try:
@@ -221,8 +259,10 @@ def main(argv: list[str]) -> int:
             written += len(result.written)
     except BrokenProcessPool:  # a worker was killed (the OOM killer?): the rest is lost
         failed += [Result(job.source, [], "not rendered") for job in jobs[done:]]
-        print_error(f"a worker process died (out of memory?): "
-                    f"{counted(len(jobs) - done, 'mesh')} not rendered (try fewer --jobs)")
+        print_error(
+            f"a worker process died (out of memory?): "
+            f"{counted(len(jobs) - done, 'mesh')} not rendered (try fewer --jobs)"
+        )
     except KeyboardInterrupt:
         if pool is not None:  # the workers ignore Ctrl-C: the parent stops them, at once
             _stop_workers(pool)
@@ -231,7 +271,9 @@ def main(argv: list[str]) -> int:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
     ok = len(jobs) - len(failed)
-    print(f"orbitview: rendered {counted(written, 'view')} of {counted(ok, 'mesh')} into "
-          f"{args.out}" + (f"; {counted(len(failed), 'file')} skipped" if failed else ""),
-          file=sys.stderr)
+    print(
+        f"orbitview: rendered {counted(written, 'view')} of {counted(ok, 'mesh')} into "
+        f"{args.out}" + (f"; {counted(len(failed), 'file')} skipped" if failed else ""),
+        file=sys.stderr,
+    )
     return EXIT_BAD_INPUT if failed else EXIT_OK

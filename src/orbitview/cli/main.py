@@ -51,6 +51,7 @@ examples:
                                           8 views around every mesh in a folder, 2 workers
 """
 
+
 def build_parser() -> argparse.ArgumentParser:
     from orbitview.app.keys import bindings_text
     from orbitview.camera.views import UP_AXES, VIEW_NAMES
@@ -58,61 +59,119 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="orbitview",
         usage="orbitview [FILE_OR_FOLDER ...] [options]\n"
-              "       orbitview render DIR_OR_FILE ... --out DIR [options]  (batch views; "
-              "orbitview render --help)",
+        "       orbitview render DIR_OR_FILE ... --out DIR [options]  (batch views; "
+        "orbitview render --help)",
         description="A fast 3D mesh viewer: quaternion trackball window, headless EGL renders.",
         epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("files", nargs="*", metavar="FILE",
-                        help="mesh files, or folders of them, to open (default: the bundled "
-                             "model)")
-    parser.add_argument("--screenshot", metavar="PNG", type=Path,
-                        help="render headless to this PNG and exit (no window, no display)")
-    parser.add_argument("--size", type=parse_size, metavar="WxH",
-                        help="window or image size in pixels (default 1280x800 window, "
-                             "1280x720 image)")
-    parser.add_argument("--background", type=parse_color, metavar="COLOR",
-                        help="solid background: a name, #rrggbb or r,g,b (default: gradient)")
-    parser.add_argument("--view", choices=VIEW_NAMES, default=None,
-                        help="the starting standard view (default front; iso for the "
-                             "bundled model)")
-    parser.add_argument("--up", choices=("auto", *UP_AXES), default="auto",
-                        help="the model's up axis (default auto: z for STL/3MF, else y)")
-    parser.add_argument("--crease", type=number_between(0, 180, "degrees"), default=None,
-                        metavar="DEG",
-                        help="edges sharper than this stay sharp (default 35; 180 = smooth)")
+    parser.add_argument(
+        "files",
+        nargs="*",
+        metavar="FILE",
+        help="mesh files, or folders of them, to open (default: the bundled model)",
+    )
+    parser.add_argument(
+        "--screenshot",
+        metavar="PNG",
+        type=Path,
+        help="render headless to this PNG and exit (no window, no display)",
+    )
+    parser.add_argument(
+        "--size",
+        type=parse_size,
+        metavar="WxH",
+        help="window or image size in pixels (default 1280x800 window, 1280x720 image)",
+    )
+    parser.add_argument(
+        "--background",
+        type=parse_color,
+        metavar="COLOR",
+        help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
+    )
+    parser.add_argument(
+        "--view",
+        choices=VIEW_NAMES,
+        default=None,
+        help="the starting standard view (default front; iso for the bundled model)",
+    )
+    parser.add_argument(
+        "--up",
+        choices=("auto", *UP_AXES),
+        default="auto",
+        help="the model's up axis (default auto: z for STL/3MF, else y)",
+    )
+    parser.add_argument(
+        "--crease",
+        type=number_between(0, 180, "degrees"),
+        default=None,
+        metavar="DEG",
+        help="edges sharper than this stay sharp (default 35; 180 = smooth)",
+    )
     parser.add_argument("--flat", action="store_true", help="flat shading")
     parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
     # The range and default are renderer.POINT_SIZE_RANGE and DEFAULT_POINT_SIZE (not
     # imported here: the renderer imports moderngl, which --help does not need).
-    parser.add_argument("--point-size", type=number_between(1, 40, "pixels"), default=None,
-                        metavar="PIXELS", help="size of the points of point clouds "
-                        "(default 3; + and - change it in the window)")
+    parser.add_argument(
+        "--point-size",
+        type=number_between(1, 40, "pixels"),
+        default=None,
+        metavar="PIXELS",
+        help="size of the points of point clouds (default 3; + and - change it in the window)",
+    )
     video = parser.add_argument_group("video (headless)")
-    video.add_argument("--turntable", action="store_true",
-                       help="render a 360-degree turn about the model's up axis to --output")
-    video.add_argument("--tour", type=Path, metavar="VIEWS.json",
-                       help="render a smooth tour through saved views to --output")
-    video.add_argument("--output", type=Path, metavar="FILE",
-                       help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png")
-    video.add_argument("--frames", type=int, default=None, metavar="N",
-                       help="number of frames (default 120)")
-    video.add_argument("--fps", type=positive_number, default=None,
-                       help="frames per second (default 30)")
-    video.add_argument("--loop", action="store_true",
-                       help="close the tour: its end runs back into its first view")
+    video.add_argument(
+        "--turntable",
+        action="store_true",
+        help="render a 360-degree turn about the model's up axis to --output",
+    )
+    video.add_argument(
+        "--tour",
+        type=Path,
+        metavar="VIEWS.json",
+        help="render a smooth tour through saved views to --output",
+    )
+    video.add_argument(
+        "--output",
+        type=Path,
+        metavar="FILE",
+        help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png",
+    )
+    video.add_argument(
+        "--frames", type=int, default=None, metavar="N", help="number of frames (default 120)"
+    )
+    video.add_argument(
+        "--fps", type=positive_number, default=None, help="frames per second (default 30)"
+    )
+    video.add_argument(
+        "--loop", action="store_true", help="close the tour: its end runs back into its first view"
+    )
     window = parser.add_argument_group("window")
-    window.add_argument("--no-inertia", action="store_true",
-                        help="no spinning on after a flick of the mouse")
-    window.add_argument("--transition-ms", type=non_negative_number, default=350.0, metavar="MS",
-                        help="length of animated view changes (default 350, 0 = jump)")
-    window.add_argument("--screenshot-dir", type=Path, metavar="DIR",
-                        help="where the screenshot key writes (default: current folder)")
-    window.add_argument("--views", type=Path, metavar="JSON",
-                        help="bookmarks file: loaded at start, saved on change")
-    parser.add_argument("--debug", action="store_true",
-                        help="show tracebacks of errors (for bug reports)")
+    window.add_argument(
+        "--no-inertia", action="store_true", help="no spinning on after a flick of the mouse"
+    )
+    window.add_argument(
+        "--transition-ms",
+        type=non_negative_number,
+        default=350.0,
+        metavar="MS",
+        help="length of animated view changes (default 350, 0 = jump)",
+    )
+    window.add_argument(
+        "--screenshot-dir",
+        type=Path,
+        metavar="DIR",
+        help="where the screenshot key writes (default: current folder)",
+    )
+    window.add_argument(
+        "--views",
+        type=Path,
+        metavar="JSON",
+        help="bookmarks file: loaded at start, saved on change",
+    )
+    parser.add_argument(
+        "--debug", action="store_true", help="show tracebacks of errors (for bug reports)"
+    )
     parser.add_argument("--version", action="version", version=f"orbitview {__version__}")
     return parser
 
@@ -136,13 +195,20 @@ def load_model(path: Path, args: argparse.Namespace) -> Any:
     size = path.stat().st_size if path.is_file() else 0
     big = size >= BIG_FILE_BYTES
     if big:
-        print(f"orbitview: loading {path.name} ({size / 2**20:,.0f} MiB)...", file=sys.stderr,
-              flush=True)
+        print(
+            f"orbitview: loading {path.name} ({size / 2**20:,.0f} MiB)...",
+            file=sys.stderr,
+            flush=True,
+        )
     started = time.perf_counter()
     model = load(path, crease_deg=crease_deg(args))
     if big:
-        print(f"orbitview: {path.name}: {model.triangle_count:,} triangles loaded in "
-              f"{time.perf_counter() - started:.1f} s", file=sys.stderr, flush=True)
+        print(
+            f"orbitview: {path.name}: {model.triangle_count:,} triangles loaded in "
+            f"{time.perf_counter() - started:.1f} s",
+            file=sys.stderr,
+            flush=True,
+        )
     for message in model.warnings:
         warn(message, path)
     return model
@@ -170,20 +236,27 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
 
     size = args.size or DEFAULT_SIZE
     if args.screenshot.is_dir() or str(args.screenshot) in ("", "."):
-        raise OrbitviewError("is a folder, not an image file name", args.screenshot,
-                             "name the image, e.g. --screenshot out.png")
+        raise OrbitviewError(
+            "is a folder, not an image file name",
+            args.screenshot,
+            "name the image, e.g. --screenshot out.png",
+        )
     if args.screenshot.suffix.lower() not in IMAGE_SUFFIXES:
         kind = args.screenshot.suffix or "no extension"
-        raise OrbitviewError(f"cannot write an image as '{kind}'", args.screenshot,
-                             "use .png (or .jpg, .webp)")
+        raise OrbitviewError(
+            f"cannot write an image as '{kind}'", args.screenshot, "use .png (or .jpg, .webp)"
+        )
     offscreen, model = _uploaded(path, args, size)
     with offscreen:
         image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
     try:
         save_png(image, args.screenshot)
     except OSError as exc:
-        raise OrbitviewError(f"cannot write the image: {exc.strerror or exc}",
-                             args.screenshot, "check the folder is writable") from exc
+        raise OrbitviewError(
+            f"cannot write the image: {exc.strerror or exc}",
+            args.screenshot,
+            "check the folder is writable",
+        ) from exc
     return EXIT_OK
 
 
@@ -194,8 +267,9 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     from orbitview.io import video
 
     if args.output is None:
-        raise OrbitviewError("--turntable and --tour need --output FILE",
-                             hint="e.g. --output spin.mp4")
+        raise OrbitviewError(
+            "--turntable and --tour need --output FILE", hint="e.g. --output spin.mp4"
+        )
     video.check_writer(args.output)  # reject a bad name or a missing writer before any work
     frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
     fps = video.DEFAULT_FPS if args.fps is None else args.fps
@@ -211,11 +285,15 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
         camera_path = video.turntable_path(start, resolve_up(args.up, path))
     with offscreen:
         try:
-            written = video.write_frames(video.render_path(offscreen, camera_path, frames),
-                                         args.output, fps, frames)
+            written = video.write_frames(
+                video.render_path(offscreen, camera_path, frames), args.output, fps, frames
+            )
         except OSError as exc:
-            raise OrbitviewError(f"cannot write the video: {exc.strerror or exc}",
-                                 args.output, "check the folder exists and is writable") from exc
+            raise OrbitviewError(
+                f"cannot write the video: {exc.strerror or exc}",
+                args.output,
+                "check the folder exists and is writable",
+            ) from exc
     print(f"orbitview: wrote {frames} frames to {written}", file=sys.stderr)
     return EXIT_OK
 
@@ -239,8 +317,10 @@ def run_window(paths: list[Path], args: argparse.Namespace) -> int:
     try:
         from orbitview.app import window
     except ImportError:
-        raise OrbitviewError("the interactive window is not available in this build",
-                             hint="use --screenshot OUT.png to render headless") from None
+        raise OrbitviewError(
+            "the interactive window is not available in this build",
+            hint="use --screenshot OUT.png to render headless",
+        ) from None
     return window.run(paths, args.size, **viewer_options(args))
 
 
@@ -285,13 +365,17 @@ def _run(args: argparse.Namespace) -> int:
         args.view = "front" if args.files else "iso"
     headless = args.screenshot is not None or args.turntable or args.tour is not None
     if headless and len(paths) > 1:
-        raise OrbitviewError("headless output takes one file",
-                             hint="render them one by one, or use orbitview render")
+        raise OrbitviewError(
+            "headless output takes one file", hint="render them one by one, or use orbitview render"
+        )
     if args.turntable or args.tour is not None:
         return run_video(paths[0], args)
     if args.output is not None:
-        raise OrbitviewError("--output writes a video: it needs --turntable or --tour",
-                             args.output, "add --turntable, or use --screenshot for a picture")
+        raise OrbitviewError(
+            "--output writes a video: it needs --turntable or --tour",
+            args.output,
+            "add --turntable, or use --screenshot for a picture",
+        )
     if args.screenshot is not None:
         return run_screenshot(paths[0], args)
     return run_window(paths, args)
@@ -312,8 +396,10 @@ def _guarded(action: Callable[[], int], debug: bool) -> int:
     except Exception as error:
         if debug:
             traceback.print_exc()
-        print_error(f"internal error: {type(error).__name__}: {error} "
-                           "(run with --debug for the traceback, and please report it)")
+        print_error(
+            f"internal error: {type(error).__name__}: {error} "
+            "(run with --debug for the traceback, and please report it)"
+        )
         return EXIT_INTERNAL
 
 

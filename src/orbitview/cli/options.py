@@ -54,12 +54,13 @@ def finite_number(text: str) -> float:
 
 def number_between(low: float, high: float, unit: str) -> Callable[[str], float]:
     """An argparse type: a finite number from `low` to `high`."""
+
     def parse(text: str) -> float:
         value = finite_number(text)
         if not low <= value <= high:
-            raise argparse.ArgumentTypeError(
-                f"expected {low:g} to {high:g} {unit}, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected {low:g} to {high:g} {unit}, got {text!r}")
         return value
+
     return parse
 
 
@@ -87,15 +88,15 @@ def parse_color(text: str) -> tuple[float, float, float]:
         return NAMED_COLORS[value]
     try:
         if value.startswith("#") and len(value) == 7:
-            return tuple(int(value[i:i + 2], 16) / 255.0 for i in (1, 3, 5))  # type: ignore
+            return tuple(int(value[i : i + 2], 16) / 255.0 for i in (1, 3, 5))  # type: ignore
         parts = tuple(float(p) for p in value.split(","))
         if len(parts) == 3 and all(0.0 <= p <= 1.0 for p in parts):
             return parts  # type: ignore[return-value]
     except ValueError:
         pass
     raise argparse.ArgumentTypeError(
-        f"colour must be a name ({', '.join(NAMED_COLORS)}), #rrggbb or r,g,b in 0..1, "
-        f"got {text!r}")
+        f"colour must be a name ({', '.join(NAMED_COLORS)}), #rrggbb or r,g,b in 0..1, got {text!r}"
+    )
 
 
 def make_style(args: argparse.Namespace) -> Any:

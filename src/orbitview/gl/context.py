@@ -14,8 +14,10 @@ from orbitview.errors import ContextError
 from orbitview.io.paths import first_line
 
 _EGL_DRAW, _EGL_READ = 0x3059, 0x305A
-_EGL_HINT = ("install Mesa's EGL and DRI drivers, e.g. on Debian/Ubuntu: "
-             "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri")
+_EGL_HINT = (
+    "install Mesa's EGL and DRI drivers, e.g. on Debian/Ubuntu: "
+    "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri"
+)
 
 
 def create_context() -> moderngl.Context:
@@ -26,8 +28,9 @@ def create_context() -> moderngl.Context:
     except Exception as exc:
         detail = first_line(exc) or type(exc).__name__
         hint = _EGL_HINT if backend else "update the graphics driver (OpenGL 3.3 is needed)"
-        raise ContextError(f"no headless OpenGL context could be created: {detail}",
-                           hint=hint) from exc
+        raise ContextError(
+            f"no headless OpenGL context could be created: {detail}", hint=hint
+        ) from exc
 
 
 def suspend_current_context() -> Callable[[], None]:

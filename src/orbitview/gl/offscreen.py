@@ -28,8 +28,12 @@ DEFAULT_SIZE = (1280, 720)
 class OffscreenRenderer:
     """A reusable headless renderer: `set_model` once, `render(camera)` many times."""
 
-    def __init__(self, size: tuple[int, int] = DEFAULT_SIZE,
-                 ctx: moderngl.Context | None = None, antialias: str = AUTO) -> None:
+    def __init__(
+        self,
+        size: tuple[int, int] = DEFAULT_SIZE,
+        ctx: moderngl.Context | None = None,
+        antialias: str = AUTO,
+    ) -> None:
         self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_context()
         try:
@@ -122,8 +126,12 @@ _shared: OffscreenRenderer | None = None
 _shared_source: tuple[tuple, Any] | None = None
 
 
-def render(mesh_or_path: Any, camera: Camera | None = None,
-           size: tuple[int, int] = DEFAULT_SIZE, style: RenderStyle | None = None) -> np.ndarray:
+def render(
+    mesh_or_path: Any,
+    camera: Camera | None = None,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    style: RenderStyle | None = None,
+) -> np.ndarray:
     """One headless picture of a mesh file, trimesh object, (vertices, faces) or Model.
 
     Returns (height, width, 3) uint8. The EGL context is made on the first call and kept;

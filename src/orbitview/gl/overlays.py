@@ -56,7 +56,7 @@ def _axes_lines() -> tuple[np.ndarray, np.ndarray]:
     colors = np.zeros((6, 4), dtype=np.uint8)
     for axis in range(3):
         positions[2 * axis + 1, axis] = 1.0
-        colors[2 * axis: 2 * axis + 2] = AXIS_COLORS[axis]
+        colors[2 * axis : 2 * axis + 2] = AXIS_COLORS[axis]
     return positions, colors
 
 
@@ -74,8 +74,9 @@ class Overlays:
     def _lines(self, positions: np.ndarray, colors: np.ndarray) -> tuple:
         vbo = self.ctx.buffer(np.ascontiguousarray(positions, dtype="f4"))
         cbo = self.ctx.buffer(np.ascontiguousarray(colors, dtype="u1"))
-        vao = self.ctx.vertex_array(self.program, [(vbo, "3f4", "in_position"),
-                                                   (cbo, "4f1", "in_color")])
+        vao = self.ctx.vertex_array(
+            self.program, [(vbo, "3f4", "in_position"), (cbo, "4f1", "in_color")]
+        )
         return vao, vbo, cbo
 
     def _use_colors(self) -> None:
@@ -95,8 +96,9 @@ class Overlays:
         self._use_colors()
         self._grid[0].render(moderngl.LINES)
 
-    def draw_axes(self, orientation: glm.quat, framebuffer_size: tuple[int, int],
-                  scale: float = 1.0) -> None:
+    def draw_axes(
+        self, orientation: glm.quat, framebuffer_size: tuple[int, int], scale: float = 1.0
+    ) -> None:
         """The gizmo in the lower-left corner: x red, y green, z blue, turning with the model."""
         side = int(GIZMO_PIXELS * scale)
         width, height = framebuffer_size
@@ -105,7 +107,8 @@ class Overlays:
         self.ctx.viewport = (0, 0, side, side)
         self.ctx.disable(moderngl.DEPTH_TEST)
         view = glm.lookAt(glm.vec3(0, 0, 3), glm.vec3(0), glm.vec3(0, 1, 0)) * glm.mat4_cast(
-            orientation)
+            orientation
+        )
         self.program["u_view"].write(view)
         self.program["u_proj"].write(glm.ortho(-1.3, 1.3, -1.3, 1.3, 0.1, 10.0))
         self._use_colors()

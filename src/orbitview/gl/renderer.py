@@ -113,10 +113,10 @@ class _GpuPrimitive:
         """The buffers bound to `program`'s inputs (those it uses: a variant may drop
         some, e.g. flat shading the normals), made on first use."""
         if program.glo not in self._arrays:
-            content = [(buf, fmt, name) for buf, fmt, name in self.attributes
-                       if name in program]
+            content = [(buf, fmt, name) for buf, fmt, name in self.attributes if name in program]
             self._arrays[program.glo] = program.ctx.vertex_array(
-                program, content, index_buffer=self.index_buffer, index_element_size=4)
+                program, content, index_buffer=self.index_buffer, index_element_size=4
+            )
         return self._arrays[program.glo]
 
     def release(self) -> None:
@@ -160,12 +160,18 @@ class Renderer:
         self._line_width = 1.0
 
     def _program(self, name: str, defines: tuple[str, ...] = ()) -> moderngl.Program:
-        return self.ctx.program(vertex_shader=with_defines(shader_source(f"{name}.vert"), defines),
-                                fragment_shader=with_defines(shader_source(f"{name}.frag"),
-                                                             defines))
+        return self.ctx.program(
+            vertex_shader=with_defines(shader_source(f"{name}.vert"), defines),
+            fragment_shader=with_defines(shader_source(f"{name}.frag"), defines),
+        )
 
-    def mesh_program(self, vertex_colors: bool = False, texture: bool = False,
-                     flat: bool = False, orthographic: bool = False) -> moderngl.Program:
+    def mesh_program(
+        self,
+        vertex_colors: bool = False,
+        texture: bool = False,
+        flat: bool = False,
+        orthographic: bool = False,
+    ) -> moderngl.Program:
         """The surface shader for one kind of primitive (vertex colours, a texture) and
         one way of drawing it (flat shading, an orthographic camera), compiled on first
         use: on software GL a branch not taken costs about as much as one taken."""
@@ -192,33 +198,46 @@ class Renderer:
         keeping the reduced copy and everything else."""
         for gpu in self._gpu:
             gpu.release()
-        self._gpu = [] if self.model is None else [
-            self._upload(p) for p in self.model.primitives if len(p.positions)]
+        self._gpu = (
+            []
+            if self.model is None
+            else [self._upload(p) for p in self.model.primitives if len(p.positions)]
+        )
 
     def set_reduced_model(self, reduced: Model | None) -> None:
         """Upload a simplified copy of the current model (see lod.py) for moving frames."""
         for gpu in self._gpu_reduced:
             gpu.release()
-        self._gpu_reduced = [] if reduced is None else [
-            self._upload(p) for p in reduced.primitives if len(p.positions)]
+        self._gpu_reduced = (
+            []
+            if reduced is None
+            else [self._upload(p) for p in reduced.primitives if len(p.positions)]
+        )
 
     def _upload(self, primitive: Primitive) -> _GpuPrimitive:
         ctx = self.ctx
         is_surface = primitive.mode == TRIANGLES
-        attributes = [(ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
-                       "3f4", "in_position")]
+        attributes = [
+            (
+                ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
+                "3f4",
+                "in_position",
+            )
+        ]
         if is_surface:
             normals = primitive.normals
             if normals is None:
                 normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
             attributes.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
         if primitive.colors is not None:
-            attributes.append((ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")),
-                               "4f1", "in_color"))
+            attributes.append(
+                (ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")), "4f1", "in_color")
+            )
         texture = None
         if is_surface and primitive.texture is not None and primitive.uvs is not None:
-            attributes.append((ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")),
-                               "2f4", "in_uv"))
+            attributes.append(
+                (ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")), "2f4", "in_uv")
+            )
             image = primitive.texture
             texture = ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes())
             texture.build_mipmaps()
@@ -238,9 +257,14 @@ class Renderer:
         radius = model_radius + glm.length(camera.target - centre)
         return camera.clip_planes(max(radius, 1e-30))
 
-    def render(self, camera: Camera, framebuffer: moderngl.Framebuffer,
-               size: tuple[int, int] | None = None, pixel_scale: float = 1.0,
-               background: bool = True) -> None:
+    def render(
+        self,
+        camera: Camera,
+        framebuffer: moderngl.Framebuffer,
+        size: tuple[int, int] | None = None,
+        pixel_scale: float = 1.0,
+        background: bool = True,
+    ) -> None:
         """Draw the background and the model into `framebuffer` (its whole viewport).
 
         `pixel_scale` is framebuffer pixels per output pixel (2 when supersampling), so
@@ -276,11 +300,13 @@ class Renderer:
         if self.style.show_grid and self.model is not None:
             self.overlays.draw_grid(self.model.bounds, self.style.up, view, projection)
         if self.style.show_axes:
-            self.overlays.draw_axes(camera.orientation, (width, height),
-                                    self.style.ui_scale * pixel_scale)
+            self.overlays.draw_axes(
+                camera.orientation, (width, height), self.style.ui_scale * pixel_scale
+            )
 
-    def depth_at(self, camera: Camera, size: tuple[int, int],
-                 pixel: tuple[int, int]) -> float | None:
+    def depth_at(
+        self, camera: Camera, size: tuple[int, int], pixel: tuple[int, int]
+    ) -> float | None:
         """The depth-buffer value (0..1, 1 = nothing) at `pixel` (bottom-left origin)."""
         width, height = size
         x, y = pixel
@@ -289,8 +315,10 @@ class Renderer:
         depth = self.ctx.depth_renderbuffer((width, height))
         framebuffer = self.ctx.framebuffer(depth_attachment=depth)
         try:
-            style, self.style = self.style, replace(self.style, show_axes=False,
-                                                    show_grid=False, wireframe=False)
+            style, self.style = (
+                self.style,
+                replace(self.style, show_axes=False, show_grid=False, wireframe=False),
+            )
             self.render(camera, framebuffer, size)
             data = framebuffer.read(viewport=(x, y, 1, 1), attachment=-1, dtype="f4")
         finally:
@@ -329,13 +357,15 @@ class Renderer:
         self.background_program["u_bottom"] = self.style.background_bottom
         self.background_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _draw(self, gpu: _GpuPrimitive, orthographic: bool, view: glm.mat4,
-              projection: glm.mat4) -> None:
+    def _draw(
+        self, gpu: _GpuPrimitive, orthographic: bool, view: glm.mat4, projection: glm.mat4
+    ) -> None:
         if gpu.mode != TRIANGLES:
             self._draw_unlit(gpu, view, projection, gpu.base_color, gpu.vertex_colors)
             return
-        program = self.mesh_program(gpu.vertex_colors, gpu.texture is not None,
-                                    self.style.flat_shading, orthographic)
+        program = self.mesh_program(
+            gpu.vertex_colors, gpu.texture is not None, self.style.flat_shading, orthographic
+        )
         program["u_view"].write(view)
         program["u_proj"].write(projection)
         program["u_albedo"] = gpu.albedo
@@ -351,8 +381,14 @@ class Renderer:
             self._draw_unlit(gpu, view, projection, _WIREFRAME_RGBA, False)
             self.ctx.wireframe = False
 
-    def _draw_unlit(self, gpu: _GpuPrimitive, view: glm.mat4, projection: glm.mat4,
-                    color: tuple[float, ...], vertex_colors: bool) -> None:
+    def _draw_unlit(
+        self,
+        gpu: _GpuPrimitive,
+        view: glm.mat4,
+        projection: glm.mat4,
+        color: tuple[float, ...],
+        vertex_colors: bool,
+    ) -> None:
         """Points, lines, or (in polygon-line mode) a surface's wireframe overlay."""
         program = self.unlit_program
         program["u_view"].write(view)
@@ -367,8 +403,12 @@ class Renderer:
         """Free every GPU object this renderer made (the context stays the caller's)."""
         self.set_model(None)
         self.overlays.release()
-        for obj in (self.background_vao, *self._mesh_programs.values(), self.unlit_program,
-                    self.background_program):
+        for obj in (
+            self.background_vao,
+            *self._mesh_programs.values(),
+            self.unlit_program,
+            self.background_program,
+        ):
             obj.release()
         self._mesh_programs.clear()
 

@@ -38,8 +38,7 @@ def default_antialias(ctx: moderngl.Context) -> str:
 class OffscreenTarget:
     """Where frames are drawn (`framebuffer`, `render_size`) and resolved (`resolved`)."""
 
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int],
-                 antialias: str = AUTO) -> None:
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], antialias: str = AUTO) -> None:
         self.ctx = ctx
         self.antialias = default_antialias(ctx) if antialias == AUTO else antialias
         if self.antialias not in (MULTISAMPLE, SUPERSAMPLE, NONE):
@@ -60,14 +59,17 @@ class OffscreenTarget:
                 raise ValueError(size)
             width, height = (int(v) for v in size)
         except (TypeError, ValueError, OverflowError):
-            raise ValueError(f"image size must be (width, height) in pixels, got {size!r}"
-                             ) from None
+            raise ValueError(
+                f"image size must be (width, height) in pixels, got {size!r}"
+            ) from None
         if width <= 0 or height <= 0:
             raise ValueError(f"image size must be positive, got {width}x{height}")
         largest = self.ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", 8192)
         if max(width, height) > largest:
-            raise ValueError(f"image size {width}x{height} is larger than this OpenGL "
-                             f"allows ({largest} pixels a side)")
+            raise ValueError(
+                f"image size {width}x{height} is larger than this OpenGL "
+                f"allows ({largest} pixels a side)"
+            )
         if (width, height) == self.size:
             return
         self.release()
@@ -106,11 +108,14 @@ class OffscreenTarget:
             renderer.render(camera, self.resolved, self.size)
         else:
             # Supersampled frames get their background in the resolve, at output size.
-            self._background = (renderer.style.background_top,
-                                renderer.style.background_bottom)
-            renderer.render(camera, self.framebuffer, self.render_size,
-                            pixel_scale=self.pixel_scale,
-                            background=self.mode != SUPERSAMPLE)
+            self._background = (renderer.style.background_top, renderer.style.background_bottom)
+            renderer.render(
+                camera,
+                self.framebuffer,
+                self.render_size,
+                pixel_scale=self.pixel_scale,
+                background=self.mode != SUPERSAMPLE,
+            )
 
     def resolve(self) -> moderngl.Framebuffer:
         """The finished picture at output size (after averaging samples if needed)."""
@@ -125,8 +130,10 @@ class OffscreenTarget:
     def _downsample(self) -> None:
         ctx = self.ctx
         if self._program is None:
-            self._program = ctx.program(vertex_shader=shader_source("background.vert"),
-                                        fragment_shader=shader_source("downsample.frag"))
+            self._program = ctx.program(
+                vertex_shader=shader_source("background.vert"),
+                fragment_shader=shader_source("downsample.frag"),
+            )
             self._vao = ctx.vertex_array(self._program, [])
         self.resolved.use()
         ctx.viewport = (0, 0, *self.size)

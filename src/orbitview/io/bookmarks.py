@@ -25,19 +25,27 @@ def read_views(path: Path) -> list[Camera | None]:
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
-        raise OrbitviewError(f"cannot read the views file: {exc.strerror or exc}", path,
-                             "check the path") from exc
+        raise OrbitviewError(
+            f"cannot read the views file: {exc.strerror or exc}", path, "check the path"
+        ) from exc
     except ValueError as exc:
-        raise OrbitviewError(f"the views file is not valid JSON: {exc}", path,
-                             "it must be a list of camera objects") from exc
+        raise OrbitviewError(
+            f"the views file is not valid JSON: {exc}", path, "it must be a list of camera objects"
+        ) from exc
     if not isinstance(data, list):
-        raise OrbitviewError("the views file must hold a JSON list of cameras", path,
-                             "save bookmarks in the window with --views FILE to make one")
+        raise OrbitviewError(
+            "the views file must hold a JSON list of cameras",
+            path,
+            "save bookmarks in the window with --views FILE to make one",
+        )
     try:
         return [None if item is None else Camera.from_dict(item) for item in data]
     except (TypeError, ValueError, AttributeError, KeyError) as exc:
-        raise OrbitviewError(f"a view in the file is not a camera: {exc}", path,
-                             "each entry needs target, distance and orientation") from exc
+        raise OrbitviewError(
+            f"a view in the file is not a camera: {exc}",
+            path,
+            "each entry needs target, distance and orientation",
+        ) from exc
 
 
 def write_views(path: Path, views: Sequence[Camera | None]) -> None:
@@ -65,8 +73,10 @@ class BookmarkFile:
             views = read_views(self.path)
         except OrbitviewError as error:
             self.writable = False
-            print_error(f"{self.path}: cannot read the bookmarks: {error.message} "
-                               "(it is left as it is; saved views are not written)")
+            print_error(
+                f"{self.path}: cannot read the bookmarks: {error.message} "
+                "(it is left as it is; saved views are not written)"
+            )
             return {}
         if len(views) > len(SLOTS):
             warn(f"only the first {len(SLOTS)} views are bookmarks", self.path)

@@ -23,8 +23,27 @@ from orbitview.io.paths import extension, first_line, read_head
 #: Formats trimesh reads with orbitview's dependencies installed. Checking a name against
 #: this list costs nothing; asking trimesh costs its import (half a second), so that is
 #: only done for names not on it.
-COMMON_FORMATS = frozenset({"3dxml", "3mf", "dae", "dxf", "glb", "gltf", "obj", "off", "ply",
-                            "stl", "xaml", "xyz", "zae", "zip", "tar.gz", "tar.bz2", "bz2"})
+COMMON_FORMATS = frozenset(
+    {
+        "3dxml",
+        "3mf",
+        "dae",
+        "dxf",
+        "glb",
+        "gltf",
+        "obj",
+        "off",
+        "ply",
+        "stl",
+        "xaml",
+        "xyz",
+        "zae",
+        "zip",
+        "tar.gz",
+        "tar.bz2",
+        "bz2",
+    }
+)
 
 
 def supported_formats() -> list[str]:
@@ -52,8 +71,9 @@ def check_path(path: str | os.PathLike) -> Path:
     if p.is_dir():
         raise LoadError("is a directory, not a mesh file", p, "pass a file inside it")
     if not p.is_file():  # a FIFO or a device would block or never end
-        raise LoadError("is not a regular file (a pipe, socket or device)", p,
-                        "save the data to a file first")
+        raise LoadError(
+            "is not a regular file (a pipe, socket or device)", p, "save the data to a file first"
+        )
     ext = extension(p)
     if not is_supported(ext):
         from orbitview.io.headers import rename_hint, sniff_format
@@ -61,8 +81,9 @@ def check_path(path: str | os.PathLike) -> Path:
         what = f"unknown file type '.{ext}'" if ext else "no file extension"
         sniffed = sniff_format(read_head(p), p.stat().st_size)
         if sniffed is not None:
-            raise LoadError(f"{what}, but its first bytes say it is {sniffed[0]}", p,
-                            rename_hint(sniffed[1]))
+            raise LoadError(
+                f"{what}, but its first bytes say it is {sniffed[0]}", p, rename_hint(sniffed[1])
+            )
         raise LoadError(what, p, "supported: " + ", ".join(supported_formats()))
     if not os.access(p, os.R_OK):
         raise LoadError("permission denied", p, "check the file's read permissions")
@@ -82,8 +103,13 @@ def usable_paths(paths: list[Path]) -> list[Path]:
             inside = mesh_files_in(path)
             usable.extend(inside)
             if not inside:
-                errors.append(LoadError("a folder with no mesh files in it", path,
-                                        "supported: " + ", ".join(supported_formats())))
+                errors.append(
+                    LoadError(
+                        "a folder with no mesh files in it",
+                        path,
+                        "supported: " + ", ".join(supported_formats()),
+                    )
+                )
             continue
         try:
             usable.append(check_path(path))
@@ -111,14 +137,17 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
             return trimesh.load(io.BytesIO(data), file_type=ext, process=False)
         return trimesh.load(str(path), process=False)
     except MemoryError:
-        raise LoadError("too large to load into memory", path,
-                        "try a smaller or decimated copy") from None
+        raise LoadError(
+            "too large to load into memory", path, "try a smaller or decimated copy"
+        ) from None
     except (ImportError, ModuleNotFoundError) as exc:
-        raise LoadError(f"reading .{ext} needs the Python package '{exc.name}'", path,
-                        f"pip install {exc.name}") from exc
+        raise LoadError(
+            f"reading .{ext} needs the Python package '{exc.name}'", path, f"pip install {exc.name}"
+        ) from exc
     except RecursionError:
-        raise LoadError(f"could not be read as .{ext}: it is nested too deeply", path,
-                        "the file is corrupt") from None
+        raise LoadError(
+            f"could not be read as .{ext}: it is nested too deeply", path, "the file is corrupt"
+        ) from None
     except Exception as exc:  # trimesh raises many kinds for corrupt input
         detail, hint = _explain(exc, ext)
         raise LoadError(f"could not be read as .{ext}: {detail}", path, hint) from exc
@@ -128,17 +157,29 @@ _OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with s
 _RECORDS = "its numbers do not add up to whole records"
 #: Raw numpy / Python messages from parsing corrupt text, and what they mean.
 _PARSE_ERRORS = [
-    (re.compile(r"could not convert string to float: (.{0,40})"),
-     lambda m: f"expected a number, found {m.group(1)}"),
-    (re.compile(r"invalid literal for int\(\) with base 10: (.{0,40})"),
-     lambda m: f"expected a whole number, found {m.group(1)}"),
-    (re.compile(r"cannot reshape array of size (\d+) into shape"),
-     lambda m: f"{_RECORDS} ({int(m.group(1)):,} values)"),
-    (re.compile(r"could not be read to its end due to unmatched data|setting an array "
-                r"element with a sequence|inhomogeneous shape|not enough values to unpack"),
-     lambda m: _RECORDS),
-    (re.compile(r"PLY is unexpected length"),
-     lambda m: "the data after the PLY header does not have the length it describes"),
+    (
+        re.compile(r"could not convert string to float: (.{0,40})"),
+        lambda m: f"expected a number, found {m.group(1)}",
+    ),
+    (
+        re.compile(r"invalid literal for int\(\) with base 10: (.{0,40})"),
+        lambda m: f"expected a whole number, found {m.group(1)}",
+    ),
+    (
+        re.compile(r"cannot reshape array of size (\d+) into shape"),
+        lambda m: f"{_RECORDS} ({int(m.group(1)):,} values)",
+    ),
+    (
+        re.compile(
+            r"could not be read to its end due to unmatched data|setting an array "
+            r"element with a sequence|inhomogeneous shape|not enough values to unpack"
+        ),
+        lambda m: _RECORDS,
+    ),
+    (
+        re.compile(r"PLY is unexpected length"),
+        lambda m: "the data after the PLY header does not have the length it describes",
+    ),
 ]
 
 
@@ -149,8 +190,10 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
     if match:
         index, size = int(match.group(1)), int(match.group(2))
         what = "an entity refers to a point" if ext == "dxf" else "face indices point"
-        return (f"{what} past the {size:,} vertices (index {index:,}, counting from 0)",
-                "the file is corrupt or was cut short")
+        return (
+            f"{what} past the {size:,} vertices (index {index:,}, counting from 0)",
+            "the file is corrupt or was cut short",
+        )
     if isinstance(exc, UnicodeDecodeError):
         return (f"not valid text: a byte that is not UTF-8 at offset {exc.start:,}", corrupt)
     if isinstance(exc, zipfile.BadZipFile):
@@ -158,8 +201,7 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
     if isinstance(exc, zlib.error):
         return f"a compressed part of it is corrupt ({first_line(exc)})", corrupt
     if isinstance(exc, json.JSONDecodeError):
-        return (f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}",
-                corrupt)
+        return (f"not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}", corrupt)
     if isinstance(exc, KeyError):
         key = exc.args[0] if exc.args else "?"
         return f"an entry it needs is missing ({key!r})", corrupt
@@ -176,4 +218,3 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
     if not detail or len(detail.split()) < 2:
         detail = f"{type(exc).__name__}: {detail}" if detail else type(exc).__name__
     return detail, corrupt
-

@@ -42,7 +42,8 @@ def sniff_format(head: bytes, size: int) -> tuple[str, tuple[str, ...]] | None:
     from orbitview.io import stl
 
     if len(head) >= stl.HEADER_BYTES and size == stl.expected_size(
-            struct.unpack_from("<I", head, stl.HEADER_BYTES - 4)[0]):
+        struct.unpack_from("<I", head, stl.HEADER_BYTES - 4)[0]
+    ):
         return "a binary STL file", ("stl",)
     return None
 
@@ -70,17 +71,25 @@ def check_header(path: Path) -> tuple[list[str], bytes | None]:
             from orbitview.io import stl
 
             return stl.check(path, size, head)
-        checks = {"ply": _check_ply, "glb": _check_glb, "gltf": _check_gltf,
-                  "zip": _check_zip, "3mf": _check_zip, "obj": _check_text,
-                  "off": _check_off, "dxf": _check_dxf}
+        checks = {
+            "ply": _check_ply,
+            "glb": _check_glb,
+            "gltf": _check_gltf,
+            "zip": _check_zip,
+            "3mf": _check_zip,
+            "obj": _check_text,
+            "off": _check_off,
+            "dxf": _check_dxf,
+        }
         check = checks.get(ext)
         return (check(path, size, head), None) if check else ([], None)
     except LoadError:
         sniffed = sniff_format(head, size)
         if sniffed is not None and ext not in sniffed[1]:
             what, extensions = sniffed
-            raise LoadError(f"is really {what}, not .{ext}", path,
-                            rename_hint(extensions)) from None
+            raise LoadError(
+                f"is really {what}, not .{ext}", path, rename_hint(extensions)
+            ) from None
         raise
 
 
@@ -88,8 +97,11 @@ def _check_text(path: Path, size: int, head: bytes) -> list[str]:
     """OBJ and OFF are text: a NUL byte means binary data (or a wrong extension)."""
     if b"\0" in head:
         ext = extension(path)
-        raise LoadError(f"contains binary data, but .{ext} files are text", path,
-                        f"the file is corrupt or not really .{ext}")
+        raise LoadError(
+            f"contains binary data, but .{ext} files are text",
+            path,
+            f"the file is corrupt or not really .{ext}",
+        )
     return []
 
 
@@ -101,20 +113,28 @@ def _check_off(path: Path, size: int, head: bytes) -> list[str]:
     tokens = " ".join(line.split("#")[0] for line in text.splitlines()).split()
     if not tokens or not tokens[0].upper().endswith("OFF"):
         start = tokens[0][:20] if tokens else ""
-        raise LoadError(f"not an OFF file: it does not start with 'OFF' (but {start!r})",
-                        path, corrupt)
+        raise LoadError(
+            f"not an OFF file: it does not start with 'OFF' (but {start!r})", path, corrupt
+        )
     counts = tokens[1:3] if tokens[0].upper() in ("OFF", "COFF") else None
     if counts is None or len(counts) < 2:
         return []  # variants that trimesh judges itself
     if not all(c.isdigit() for c in counts):
-        raise LoadError(f"bad OFF header: the counts {' '.join(counts)!r} should be whole "
-                        "numbers: VERTICES FACES EDGES", path, corrupt)
+        raise LoadError(
+            f"bad OFF header: the counts {' '.join(counts)!r} should be whole "
+            "numbers: VERTICES FACES EDGES",
+            path,
+            corrupt,
+        )
     vertices, faces = (int(c) for c in counts)
     need = vertices * 6 + faces * 2  # '0 0 0\n' per vertex, at least '0\n' per face
     says = f"header says {vertices:,} vertices and {faces:,} faces"
     if need > size:
-        raise LoadError(f"truncated OFF: {says} (at least {need:,} bytes) but the file has "
-                        f"{size:,} bytes", path, "it may not have finished downloading")
+        raise LoadError(
+            f"truncated OFF: {says} (at least {need:,} bytes) but the file has {size:,} bytes",
+            path,
+            "it may not have finished downloading",
+        )
     # 3 coordinates a vertex; a face is its corner count and at least 3 corners
     return _fewer_words_than(path, _after_tokens(head, 3), 3 * vertices + 4 * faces, says)
 
@@ -138,18 +158,36 @@ def _check_dxf(path: Path, size: int, head: bytes) -> list[str]:
     first = head.removeprefix(b"\xef\xbb\xbf").lstrip().split(b"\n", 1)[0].strip()
     if not first.isdigit():
         start = first[:20].decode("utf-8", "replace")
-        raise LoadError(f"not a DXF file: it should start with a group code like '0', not "
-                        f"{start!r}", path, "the file is corrupt or not really .dxf")
+        raise LoadError(
+            f"not a DXF file: it should start with a group code like '0', not {start!r}",
+            path,
+            "the file is corrupt or not really .dxf",
+        )
     return []
 
 
 # PLY ---------------------------------------------------------------------------------
 
 _PLY_SIZES = {
-    "char": 1, "uchar": 1, "int8": 1, "uint8": 1,
-    "short": 2, "ushort": 2, "int16": 2, "uint16": 2, "float16": 2,
-    "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
-    "int64": 8, "uint64": 8, "double": 8, "float64": 8,
+    "char": 1,
+    "uchar": 1,
+    "int8": 1,
+    "uint8": 1,
+    "short": 2,
+    "ushort": 2,
+    "int16": 2,
+    "uint16": 2,
+    "float16": 2,
+    "int": 4,
+    "uint": 4,
+    "int32": 4,
+    "uint32": 4,
+    "float": 4,
+    "float32": 4,
+    "int64": 8,
+    "uint64": 8,
+    "double": 8,
+    "float64": 8,
 }
 _PLY_FORMATS = ("ascii", "binary_little_endian", "binary_big_endian")
 
@@ -160,14 +198,17 @@ def _plural(name: str) -> str:
 
 def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
     """Parse a PLY header and check the data it describes can fit in the file."""
+
     def bad(what: str) -> LoadError:
-        return LoadError(f"bad PLY header: {what}", path,
-                         "the file is corrupt or not really .ply")
+        return LoadError(f"bad PLY header: {what}", path, "the file is corrupt or not really .ply")
 
     end = head.find(b"end_header")
     if not head.startswith(b"ply"):
-        raise LoadError("not a PLY file: it does not start with 'ply'", path,
-                        "the file is corrupt or not really .ply")
+        raise LoadError(
+            "not a PLY file: it does not start with 'ply'",
+            path,
+            "the file is corrupt or not really .ply",
+        )
     if end < 0:
         where = "in its first 64 KiB" if size > len(head) else "(the file may be truncated)"
         raise bad(f"no 'end_header' line {where}")
@@ -185,13 +226,18 @@ def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
             continue
         if words[0] == "format":
             if len(words) < 2 or words[1] not in _PLY_FORMATS:
-                raise bad(f"line {number}: unknown format {line.strip()!r} (expected "
-                          + ", ".join(_PLY_FORMATS) + ")")
+                raise bad(
+                    f"line {number}: unknown format {line.strip()!r} (expected "
+                    + ", ".join(_PLY_FORMATS)
+                    + ")"
+                )
             fmt = words[1]
         elif words[0] == "element":
             if len(words) != 3 or not words[2].isdigit():
-                raise bad(f"line {number}: {line.strip()!r} should be 'element NAME COUNT' "
-                          "with a whole number")
+                raise bad(
+                    f"line {number}: {line.strip()!r} should be 'element NAME COUNT' "
+                    "with a whole number"
+                )
             elements.append([words[1], int(words[2]), 0, 0, 0])
         elif words[0] == "property":
             if not elements:
@@ -204,8 +250,10 @@ def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
             elif len(words) == 3 and words[1] in _PLY_SIZES:
                 element[2] += _PLY_SIZES[words[1]]
             else:
-                raise bad(f"line {number}: {line.strip()!r} should be 'property TYPE NAME' "
-                          "or 'property list COUNT_TYPE TYPE NAME' with known types")
+                raise bad(
+                    f"line {number}: {line.strip()!r} should be 'property TYPE NAME' "
+                    "or 'property list COUNT_TYPE TYPE NAME' with known types"
+                )
             element[4] += 1
     if fmt is None:
         raise bad("no 'format' line")
@@ -217,13 +265,17 @@ def _check_ply(path: Path, size: int, head: bytes) -> list[str]:
     if need > have:
         says = " and ".join(f"{count:,} {_plural(name)}" for name, count, *_ in elements)
         kind = "ASCII" if fmt == "ascii" else "binary"
-        raise LoadError(f"truncated {kind} PLY: header says {says} (at least {need:,} bytes) "
-                        f"but the file has {have:,} bytes after the header", path,
-                        "it may not have finished downloading")
+        raise LoadError(
+            f"truncated {kind} PLY: header says {says} (at least {need:,} bytes) "
+            f"but the file has {have:,} bytes after the header",
+            path,
+            "it may not have finished downloading",
+        )
     if fmt == "ascii":
         says = " and ".join(f"{count:,} {_plural(name)}" for name, count, *_ in elements)
-        return _fewer_lines_than(path, data_start, sum(count for _, count, *_ in elements),
-                                 f"header says {says}")
+        return _fewer_lines_than(
+            path, data_start, sum(count for _, count, *_ in elements), f"header says {says}"
+        )
     return []
 
 
@@ -231,12 +283,15 @@ def _fewer_lines_than(path: Path, start: int, lines: int, says: str) -> list[str
     """A warning if fewer than `lines` lines follow byte `start`: ASCII PLY writes an
     element a line, so a shorter file was cut off (trimesh may still read a part, or
     nothing). Line ends are LF, CRLF or CR; the last line may lack one."""
-    found = _count_after(path, start, lines - 1,
-                         lambda chunk: max(chunk.count(b"\n"), chunk.count(b"\r")))
+    found = _count_after(
+        path, start, lines - 1, lambda chunk: max(chunk.count(b"\n"), chunk.count(b"\r"))
+    )
     if found >= lines - 1:
         return []
-    return [f"{TRUNCATED}: {says}, a line each, but only {counted(found + 1, 'line')} "
-            "follow; it may not have finished downloading"]
+    return [
+        f"{TRUNCATED}: {says}, a line each, but only {counted(found + 1, 'line')} "
+        "follow; it may not have finished downloading"
+    ]
 
 
 def _fewer_words_than(path: Path, start: int, words: int, says: str) -> list[str]:
@@ -246,8 +301,10 @@ def _fewer_words_than(path: Path, start: int, words: int, says: str) -> list[str
     found = _count_after(path, start, words, lambda chunk: len(_WORD.findall(chunk)))
     if found >= words:
         return []
-    return [f"{TRUNCATED}: {says}, at least {words:,} numbers, but only {found:,} follow; "
-            "it may not have finished downloading"]
+    return [
+        f"{TRUNCATED}: {says}, at least {words:,} numbers, but only {found:,} follow; "
+        "it may not have finished downloading"
+    ]
 
 
 def _count_after(path: Path, start: int, enough: int, count: Callable[[bytes], int]) -> int:
@@ -275,11 +332,15 @@ def _check_glb(path: Path, size: int, head: bytes) -> list[str]:
         raise LoadError("not a GLB file: it does not start with 'glTF'", path, corrupt)
     version, length = struct.unpack_from("<II", head, 4)
     if version != 2:
-        raise LoadError(f"GLB version {version}: only glTF 2.0 is supported", path,
-                        "re-export it as glTF 2.0")
+        raise LoadError(
+            f"GLB version {version}: only glTF 2.0 is supported", path, "re-export it as glTF 2.0"
+        )
     if length > size:
-        raise LoadError(f"truncated GLB: header says {length:,} bytes but the file has "
-                        f"{size:,}", path, "it may not have finished downloading")
+        raise LoadError(
+            f"truncated GLB: header says {length:,} bytes but the file has {size:,}",
+            path,
+            "it may not have finished downloading",
+        )
     chunks = []
     with open(path, "rb") as handle:
         offset = 12
@@ -287,9 +348,12 @@ def _check_glb(path: Path, size: int, head: bytes) -> list[str]:
             handle.seek(offset)
             chunk_length, chunk_type = struct.unpack("<II", handle.read(8))
             if offset + 8 + chunk_length > length:
-                raise LoadError(f"truncated GLB: a chunk of {chunk_length:,} bytes at offset "
-                                f"{offset:,} runs past its end ({length:,} bytes)", path,
-                                "it may not have finished downloading")
+                raise LoadError(
+                    f"truncated GLB: a chunk of {chunk_length:,} bytes at offset "
+                    f"{offset:,} runs past its end ({length:,} bytes)",
+                    path,
+                    "it may not have finished downloading",
+                )
             chunks.append((chunk_type, offset + 8, chunk_length))
             offset += 8 + chunk_length
         if not chunks or chunks[0][0] != _GLB_JSON:
@@ -324,26 +388,33 @@ def _check_gltf_json(path: Path, text: bytes, glb_bin: int | None) -> list[str]:
     try:
         tree = json.loads(text.decode("utf-8"))
     except UnicodeDecodeError as exc:
-        raise LoadError(f"not a glTF file: its JSON has a byte that is not UTF-8 at offset "
-                        f"{exc.start:,}", path, corrupt) from None
+        raise LoadError(
+            f"not a glTF file: its JSON has a byte that is not UTF-8 at offset {exc.start:,}",
+            path,
+            corrupt,
+        ) from None
     except json.JSONDecodeError as exc:
-        raise LoadError(f"not a glTF file: invalid JSON ({exc.msg} at line {exc.lineno} "
-                        f"column {exc.colno})", path, corrupt) from None
+        raise LoadError(
+            f"not a glTF file: invalid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})",
+            path,
+            corrupt,
+        ) from None
     except RecursionError:
-        raise LoadError("not a glTF file: its JSON is nested too deeply", path,
-                        corrupt) from None
+        raise LoadError("not a glTF file: its JSON is nested too deeply", path, corrupt) from None
     if not isinstance(tree, dict):
         raise LoadError("not a glTF file: its JSON is not an object", path, corrupt)
     asset = tree.get("asset")
     version = str(asset.get("version", "2.0")) if isinstance(asset, dict) else "2.0"
     if not version.split(".")[0].strip().isdigit() or int(version.split(".")[0]) < 2:
-        raise LoadError(f"glTF version {version!r}: only glTF 2.0 is supported", path,
-                        "re-export it as glTF 2.0")
+        raise LoadError(
+            f"glTF version {version!r}: only glTF 2.0 is supported",
+            path,
+            "re-export it as glTF 2.0",
+        )
     buffers = tree.get("buffers") or []
     views = tree.get("bufferViews") or []
     if not isinstance(buffers, list) or not isinstance(views, list):
-        raise LoadError("not a glTF file: 'buffers' and 'bufferViews' must be lists", path,
-                        corrupt)
+        raise LoadError("not a glTF file: 'buffers' and 'bufferViews' must be lists", path, corrupt)
     lengths = []
     for i, buffer in enumerate(buffers):
         length = buffer.get("byteLength") if isinstance(buffer, dict) else None
@@ -353,53 +424,79 @@ def _check_gltf_json(path: Path, text: bytes, glb_bin: int | None) -> list[str]:
         uri = buffer.get("uri")
         if uri is None:
             if glb_bin is None:
-                raise LoadError(f"glTF buffer {i} has no data: no 'uri' and no GLB binary "
-                                "chunk", path, corrupt)
+                raise LoadError(
+                    f"glTF buffer {i} has no data: no 'uri' and no GLB binary chunk", path, corrupt
+                )
             if glb_bin < length:
-                raise LoadError(f"truncated GLB: buffer {i} needs {length:,} bytes but the "
-                                f"binary chunk has {glb_bin:,}", path,
-                                "it may not have finished downloading")
+                raise LoadError(
+                    f"truncated GLB: buffer {i} needs {length:,} bytes but the "
+                    f"binary chunk has {glb_bin:,}",
+                    path,
+                    "it may not have finished downloading",
+                )
         elif not isinstance(uri, str):
             raise LoadError(f"glTF buffer {i} has a 'uri' that is not text", path, corrupt)
         elif not uri.startswith("data:"):
             if "://" in uri:
-                raise LoadError(f"glTF buffer {i} is on the network ({uri[:80]}), which "
-                                "orbitview does not fetch", path,
-                                "download it next to the file first")
+                raise LoadError(
+                    f"glTF buffer {i} is on the network ({uri[:80]}), which "
+                    "orbitview does not fetch",
+                    path,
+                    "download it next to the file first",
+                )
             found = _local_file(path, uri)
             if found is None:
-                raise LoadError(f"the buffer file '{uri}' it needs is missing", path,
-                                f"put {uri} next to {path.name}, or use a .glb that "
-                                "embeds it")
+                raise LoadError(
+                    f"the buffer file '{uri}' it needs is missing",
+                    path,
+                    f"put {uri} next to {path.name}, or use a .glb that embeds it",
+                )
             if found.stat().st_size < length:
-                raise LoadError(f"truncated buffer file '{uri}': {length:,} bytes are "
-                                f"needed but it has {found.stat().st_size:,}", path,
-                                "it may not have finished downloading")
+                raise LoadError(
+                    f"truncated buffer file '{uri}': {length:,} bytes are "
+                    f"needed but it has {found.stat().st_size:,}",
+                    path,
+                    "it may not have finished downloading",
+                )
     for i, view in enumerate(views):
         if not isinstance(view, dict):
             raise LoadError(f"glTF bufferView {i} is not an object", path, corrupt)
         index, start = view.get("buffer"), view.get("byteOffset", 0)
         length = view.get("byteLength")
-        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
-                   for v in (index, start, length)):
-            raise LoadError(f"glTF bufferView {i} has no valid buffer, byteOffset or "
-                            "byteLength", path, corrupt)
+        if not all(
+            isinstance(v, int) and not isinstance(v, bool) and v >= 0
+            for v in (index, start, length)
+        ):
+            raise LoadError(
+                f"glTF bufferView {i} has no valid buffer, byteOffset or byteLength", path, corrupt
+            )
         if index >= len(lengths):
-            raise LoadError(f"glTF bufferView {i} refers to buffer {index}, but there are "
-                            f"{len(lengths)}", path, corrupt)
+            raise LoadError(
+                f"glTF bufferView {i} refers to buffer {index}, but there are {len(lengths)}",
+                path,
+                corrupt,
+            )
         if start + length > lengths[index]:
-            raise LoadError(f"glTF bufferView {i} reaches past the end of buffer {index} "
-                            f"({start + length:,} > {lengths[index]:,} bytes)", path, corrupt)
+            raise LoadError(
+                f"glTF bufferView {i} reaches past the end of buffer {index} "
+                f"({start + length:,} > {lengths[index]:,} bytes)",
+                path,
+                corrupt,
+            )
     warnings = []
     for image in tree.get("images") or []:
         uri = image.get("uri") if isinstance(image, dict) else None
-        if isinstance(uri, str) and not uri.startswith("data:") and (
-                "://" in uri or _local_file(path, uri) is None):
+        if (
+            isinstance(uri, str)
+            and not uri.startswith("data:")
+            and ("://" in uri or _local_file(path, uri) is None)
+        ):
             warnings.append(f"texture image '{uri}' not found; drawn without it")
     return warnings
 
 
 # zip and 3MF --------------------------------------------------------------------------
+
 
 def _memory_bytes() -> int:
     try:
@@ -416,15 +513,20 @@ def _check_zip(path: Path, size: int, head: bytes) -> list[str]:
         with zipfile.ZipFile(path) as archive:
             members = archive.infolist()
     except (zipfile.BadZipFile, zipfile.LargeZipFile, ValueError, EOFError, OSError) as exc:
-        raise LoadError(f"not a valid zip archive ({first_line(exc) or type(exc).__name__})",
-                        path, f"{what}it may be truncated, corrupt or not really .{ext}"
-                        ) from None
+        raise LoadError(
+            f"not a valid zip archive ({first_line(exc) or type(exc).__name__})",
+            path,
+            f"{what}it may be truncated, corrupt or not really .{ext}",
+        ) from None
     if not members:
         raise LoadError("the zip archive is empty", path, "it holds no files to show")
     unpacked = sum(m.file_size for m in members)
     limit = _memory_bytes() // 2
     if unpacked > limit:
-        raise LoadError(f"unpacks to {unpacked:,} bytes, more than half this machine's "
-                        f"memory ({limit * 2:,} bytes)", path,
-                        "unpack it and open the mesh inside, or use a smaller copy")
+        raise LoadError(
+            f"unpacks to {unpacked:,} bytes, more than half this machine's "
+            f"memory ({limit * 2:,} bytes)",
+            path,
+            "unpack it and open the mesh inside, or use a smaller copy",
+        )
     return []

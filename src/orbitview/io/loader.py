@@ -65,17 +65,21 @@ def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None =
         vertices, faces = _checked_arrays(*source)
         source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
     if not isinstance(source, trimesh.parent.Geometry):  # Trimesh, Scene, PointCloud, Path
-        raise LoadError(f"cannot draw an object of type {type(source).__name__}",
-                        hint="pass a file path, a trimesh object or a (vertices, faces) pair")
+        raise LoadError(
+            f"cannot draw an object of type {type(source).__name__}",
+            hint="pass a file path, a trimesh object or a (vertices, faces) pair",
+        )
     return from_trimesh(source, crease_deg, name or type(source).__name__)
 
 
 def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
     """A (vertices, faces) pair as arrays, or a `LoadError` saying what is wrong with it."""
+
     def bad(what: str) -> LoadError:
-        return LoadError(f"bad (vertices, faces) pair: {what}",
-                         hint="vertices: (N, 3) numbers; faces: (M, 3) or (M, 4) indices "
-                         "from 0 to N-1")
+        return LoadError(
+            f"bad (vertices, faces) pair: {what}",
+            hint="vertices: (N, 3) numbers; faces: (M, 3) or (M, 4) indices from 0 to N-1",
+        )
 
     try:
         vertices = np.asarray(vertices, dtype=np.float64)
@@ -86,8 +90,11 @@ def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
         raise bad(f"vertices have shape {vertices.shape}, not (N, 3)")
     if np.issubdtype(faces.dtype, np.floating) and np.array_equal(faces, np.round(faces)):
         faces = faces.astype(np.int64)  # whole numbers read as floats (np.loadtxt)
-    if faces.ndim != 2 or faces.shape[1] not in (3, 4) or not np.issubdtype(faces.dtype,
-                                                                            np.integer):
+    if (
+        faces.ndim != 2
+        or faces.shape[1] not in (3, 4)
+        or not np.issubdtype(faces.dtype, np.integer)
+    ):
         raise bad(f"faces are {faces.dtype} of shape {faces.shape}, not (M, 3) whole numbers")
     return vertices, faces  # faces past the vertices are dropped later, with a warning
 
@@ -103,8 +110,9 @@ def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str)
     return from_trimesh(read_file(path, repaired), crease_deg, name, path)
 
 
-def _from_arrays(vertices: np.ndarray, faces: np.ndarray, crease_deg: float, name: str,
-                 path: Path) -> Model:
+def _from_arrays(
+    vertices: np.ndarray, faces: np.ndarray, crease_deg: float, name: str, path: Path
+) -> Model:
     """A model from plain vertex and face arrays read by a fast path (no trimesh)."""
     warnings: list[str] = []
     part = triangle_part(vertices, faces, Appearance(), False, warnings)
@@ -131,12 +139,25 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
         bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
         return Model([primitive], bounds, offset.astype(np.float64), name, [])
     except MemoryError:
-        raise LoadError("too large to load into memory", path,
-                        "try a smaller or decimated copy") from None
+        raise LoadError(
+            "too large to load into memory", path, "try a smaller or decimated copy"
+        ) from None
 
 
-__all__ = ["DEFAULT_COLOR", "LINES", "POINTS", "TRIANGLES", "WHITE", "Model", "Primitive",
-           "check_path", "from_trimesh", "load", "read_file", "supported_formats"]
+__all__ = [
+    "DEFAULT_COLOR",
+    "LINES",
+    "POINTS",
+    "TRIANGLES",
+    "WHITE",
+    "Model",
+    "Primitive",
+    "check_path",
+    "from_trimesh",
+    "load",
+    "read_file",
+    "supported_formats",
+]
 
 
 # --- world-space parts -> a centred model ---------------------------------------------
@@ -147,8 +168,9 @@ _NO_GEOMETRY_HINTS = {
 }
 
 
-def from_trimesh(obj: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str = "model",
-                 path: Path | None = None) -> Model:
+def from_trimesh(
+    obj: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str = "model", path: Path | None = None
+) -> Model:
     """Turn anything trimesh returns into a centred `Model`; raise `LoadError` if empty.
 
     Geometry that cannot be converted (a corrupt file can give trimesh objects with odd
@@ -162,23 +184,31 @@ def from_trimesh(obj: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str = "
             error.path = str(where)
         raise
     except MemoryError:
-        raise LoadError("too large to convert in memory", where,
-                        "try a smaller or decimated copy") from None
+        raise LoadError(
+            "too large to convert in memory", where, "try a smaller or decimated copy"
+        ) from None
     except Exception as exc:
         detail = first_line(exc) or type(exc).__name__
-        raise LoadError(f"its geometry could not be converted ({type(exc).__name__}: "
-                        f"{detail})", where, "the file is corrupt; --debug shows the details"
-                        ) from exc
+        raise LoadError(
+            f"its geometry could not be converted ({type(exc).__name__}: {detail})",
+            where,
+            "the file is corrupt; --debug shows the details",
+        ) from exc
 
 
-def _from_trimesh(obj: Any, crease_deg: float, name: str, path: Path | None,
-                  where: Any) -> Model:
+def _from_trimesh(obj: Any, crease_deg: float, name: str, path: Path | None, where: Any) -> Model:
     parts, warnings = world_parts(obj)
     return _centred_model(parts, warnings, crease_deg, name, path, where)
 
 
-def _centred_model(parts: list[Part], warnings: list[str], crease_deg: float, name: str,
-                   path: Path | None, where: Any) -> Model:
+def _centred_model(
+    parts: list[Part],
+    warnings: list[str],
+    crease_deg: float,
+    name: str,
+    path: Path | None,
+    where: Any,
+) -> Model:
     """Frame the world-space parts: centre them in float64, then build the primitives."""
     finite = [p.positions for p in parts if len(p.positions)]
     if not finite and any("non-finite" in w for w in warnings):
@@ -198,16 +228,27 @@ def _frame(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> np.
     """The centre to subtract, once the bounds show there is something drawable."""
     if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         ext = extension(path) if path is not None else ""
-        raise LoadError("contains no geometry to draw", where, _NO_GEOMETRY_HINTS.get(
-            ext, "the file is empty or holds only materials, cameras or metadata"))
+        raise LoadError(
+            "contains no geometry to draw",
+            where,
+            _NO_GEOMETRY_HINTS.get(
+                ext, "the file is empty or holds only materials, cameras or metadata"
+            ),
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         extent = hi - lo
     if not np.isfinite(extent).all() or extent.max() > 1e37:
-        raise LoadError(f"the geometry spans {float(extent.max()):.3g} units, more than "
-                        "32-bit floats can draw", where, "check the file's units")
+        raise LoadError(
+            f"the geometry spans {float(extent.max()):.3g} units, more than 32-bit floats can draw",
+            where,
+            "check the file's units",
+        )
     if np.all(extent <= np.maximum(np.abs(lo), np.abs(hi)) * 1e-12):
-        raise LoadError("all geometry is at a single point, there is nothing to frame", where,
-                        "check the file's units and contents")
+        raise LoadError(
+            "all geometry is at a single point, there is nothing to frame",
+            where,
+            "check the file's units and contents",
+        )
     return lo / 2.0 + hi / 2.0
 
 
@@ -215,16 +256,19 @@ def _primitive(part: Part, offset: np.ndarray, crease_deg: float) -> Primitive |
     if part.mode != TRIANGLES:
         positions = (part.positions - offset).astype(np.float32)
         colors = part.colors
-        return Primitive(part.mode, positions, colors=colors,
-                         base_color=DEFAULT_COLOR if colors is None else WHITE)
+        return Primitive(
+            part.mode,
+            positions,
+            colors=colors,
+            base_color=DEFAULT_COLOR if colors is None else WHITE,
+        )
     vertices = _centred_float32(part.vertices, offset)
     part.vertices = part.positions = None  # the world-space copies: free them
     vertices += np.float32(0.0)  # -0.0 -> +0.0, so equal positions have equal bits
     return surface(vertices, part.faces, part.look, crease_deg)
 
 
-def _centred_float32(vertices: np.ndarray, offset: np.ndarray,
-                     chunk: int = 1 << 20) -> np.ndarray:
+def _centred_float32(vertices: np.ndarray, offset: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
     """vertices - offset, computed in float64 and stored as float32, a chunk at a time
     (no full-size float64 copy of a big mesh): all later arithmetic is near the origin."""
     out = np.empty(vertices.shape, dtype=np.float32)

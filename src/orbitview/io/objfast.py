@@ -41,8 +41,11 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     if len(numbers) != 3 * (n_vertices + n_faces):
         return None  # a vertex with colours, or a face that is not a triangle
     vertices = numbers[: 3 * n_vertices].reshape(-1, 3)
-    indices = numbers[3 * n_vertices:]
-    if indices.min() < 1 or indices.max() > n_vertices or \
-            not np.array_equal(indices, np.floor(indices)):
+    indices = numbers[3 * n_vertices :]
+    if (
+        indices.min() < 1
+        or indices.max() > n_vertices
+        or not np.array_equal(indices, np.floor(indices))
+    ):
         return None  # relative or out-of-range indices: trimesh resolves or reports them
     return vertices, indices.astype(np.int64).reshape(-1, 3) - 1

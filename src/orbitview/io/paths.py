@@ -27,8 +27,11 @@ def read_head(path: Path, n: int = HEAD_BYTES) -> bytes:
     except PermissionError:
         raise LoadError("permission denied", path, "check the file's read permissions") from None
     except OSError as exc:
-        raise LoadError(f"cannot be read: {exc.strerror or exc}", path,
-                        "check the disk, the network share or the file itself") from None
+        raise LoadError(
+            f"cannot be read: {exc.strerror or exc}",
+            path,
+            "check the disk, the network share or the file itself",
+        ) from None
 
 
 def first_line(exc: BaseException) -> str:

@@ -15,14 +15,47 @@ from pathlib import Path
 
 import numpy as np
 
-_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2",
-          "int16": "i2", "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4",
-          "uint": "u4", "uint32": "u4", "float": "f4", "float32": "f4", "double": "f8",
-          "float64": "f8"}
+_TYPES = {
+    "char": "i1",
+    "int8": "i1",
+    "uchar": "u1",
+    "uint8": "u1",
+    "short": "i2",
+    "int16": "i2",
+    "ushort": "u2",
+    "uint16": "u2",
+    "int": "i4",
+    "int32": "i4",
+    "uint": "u4",
+    "uint32": "u4",
+    "float": "f4",
+    "float32": "f4",
+    "double": "f8",
+    "float64": "f8",
+}
 #: Vertex properties trimesh turns into colours or texture coordinates: not this path's.
-_APPEARANCE = {"red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red",
-               "diffuse_green", "diffuse_blue", "diffuse_alpha", "s", "t", "u", "v",
-               "texture_u", "texture_v", "texture_s", "texture_t"}
+_APPEARANCE = {
+    "red",
+    "green",
+    "blue",
+    "alpha",
+    "r",
+    "g",
+    "b",
+    "a",
+    "diffuse_red",
+    "diffuse_green",
+    "diffuse_blue",
+    "diffuse_alpha",
+    "s",
+    "t",
+    "u",
+    "v",
+    "texture_u",
+    "texture_v",
+    "texture_s",
+    "texture_t",
+}
 _MAX_HEADER = 1 << 16
 
 
@@ -72,8 +105,12 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     names = [name for name, _ in fields]
     if not {"x", "y", "z"} <= set(names) or len(set(names)) != len(names):
         return None
-    if len(face_props) != 1 or len(face_props[0]) != 4 or face_props[0][0] != "list" or \
-            face_props[0][3] not in ("vertex_indices", "vertex_index"):
+    if (
+        len(face_props) != 1
+        or len(face_props[0]) != 4
+        or face_props[0][0] != "list"
+        or face_props[0][3] not in ("vertex_indices", "vertex_index")
+    ):
         return None
     count_type, index_type = (_TYPES.get(t) for t in face_props[0][1:3])
     if count_type is None or index_type is None or index_type[0] == "f":

@@ -13,5 +13,13 @@ def progress_bar(iterable: Iterable[Any], total: int, desc: str, unit: str) -> A
     from tqdm import tqdm
 
     interactive = sys.stderr.isatty()
-    return tqdm(iterable, total=total, desc=desc, unit=unit, file=sys.stderr, leave=True,
-                mininterval=0.1 if interactive else 10.0, dynamic_ncols=interactive)
+    return tqdm(
+        iterable,
+        total=total,
+        desc=desc,
+        unit=unit,
+        file=sys.stderr,
+        leave=True,
+        mininterval=0.1 if interactive else 10.0,
+        dynamic_ncols=interactive,
+    )

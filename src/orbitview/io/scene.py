@@ -68,8 +68,9 @@ def _xyz(vertices: Any) -> np.ndarray:
     array = np.asarray(vertices, dtype=np.float64)
     if array.ndim != 2 or array.shape[1] != 3:
         width = array.shape[1] if array.ndim == 2 else "?"
-        raise LoadError(f"its vertices have {width} coordinates each, not 3",
-                        hint="the file is corrupt")
+        raise LoadError(
+            f"its vertices have {width} coordinates each, not 3", hint="the file is corrupt"
+        )
     return array
 
 
@@ -91,8 +92,9 @@ def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None
         good = np.isfinite(positions).all(axis=1)
         colors = _point_colors(geom, len(positions))
         if not good.all():
-            warnings.append(f"{counted(int((~good).sum()), 'point')} with non-finite "
-                            "coordinates skipped")
+            warnings.append(
+                f"{counted(int((~good).sum()), 'point')} with non-finite coordinates skipped"
+            )
             positions = positions[good]
             colors = None if colors is None else colors[good]
         return Part(POINTS, positions, colors=colors)
@@ -143,8 +145,9 @@ def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | Non
     positions = _transform(np.concatenate(segments), matrix)
     good = np.isfinite(positions).reshape(-1, 2, 3).all(axis=(1, 2))
     if not good.all():
-        warnings.append(f"{counted(int((~good).sum()), 'line segment')} with non-finite "
-                        "coordinates skipped")
+        warnings.append(
+            f"{counted(int((~good).sum()), 'line segment')} with non-finite coordinates skipped"
+        )
     positions = positions.reshape(-1, 2, 3)[good].reshape(-1, 3)
     return Part(LINES, positions)
 
@@ -157,22 +160,25 @@ def _raw_triangles(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part |
     return triangle_part(vertices, faces, visual, mirrored, warnings)
 
 
-def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: Appearance,
-                  mirrored: bool, warnings: list[str]) -> Part | None:
+def triangle_part(
+    vertices: np.ndarray, faces: np.ndarray, visual: Appearance, mirrored: bool, warnings: list[str]
+) -> Part | None:
     """World-space triangles with bad faces dropped (and reported)."""
     all_in_range = faces.size == 0 or (faces.min() >= 0 and faces.max() < len(vertices))
     if all_in_range and np.isfinite(vertices).all():  # the usual case: two flat passes
         return _used_part(vertices, faces, visual, mirrored)
     in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)
     if not in_range.all():
-        warnings.append(f"{counted(int((~in_range).sum()), 'face')} with out-of-range "
-                        "vertex indices skipped")
+        warnings.append(
+            f"{counted(int((~in_range).sum()), 'face')} with out-of-range vertex indices skipped"
+        )
     finite_vertex = np.isfinite(vertices).all(axis=1)
     good = in_range.copy()
     good[in_range] = finite_vertex[faces[in_range]].all(axis=1)
     if (in_range & ~good).any():
-        warnings.append(f"{counted(int((in_range & ~good).sum()), 'face')} with non-finite "
-                        "vertices skipped")
+        warnings.append(
+            f"{counted(int((in_range & ~good).sum()), 'face')} with non-finite vertices skipped"
+        )
     if not good.all():
         faces = faces[good]
         if visual.face_colors is not None:
@@ -180,16 +186,16 @@ def triangle_part(vertices: np.ndarray, faces: np.ndarray, visual: Appearance,
     return _used_part(vertices, faces, visual, mirrored)
 
 
-def _used_part(vertices: np.ndarray, faces: np.ndarray, visual: Appearance,
-               mirrored: bool) -> Part | None:
+def _used_part(
+    vertices: np.ndarray, faces: np.ndarray, visual: Appearance, mirrored: bool
+) -> Part | None:
     if mirrored:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     used = np.zeros(len(vertices), dtype=bool)
     used[faces.ravel()] = True
     if not used.any():
         return None
-    return Part(TRIANGLES, vertices if used.all() else vertices[used], vertices, faces,
-                visual)
+    return Part(TRIANGLES, vertices if used.all() else vertices[used], vertices, faces, visual)
 
 
 def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> Appearance:
@@ -198,8 +204,9 @@ def _visual(geom: Any, n_vertices: int, n_faces: int, warnings: list[str]) -> Ap
         return _read_visual(geom, n_vertices, n_faces)
     except Exception as exc:
         detail = first_line(exc) or type(exc).__name__
-        warnings.append(f"colours or texture could not be read ({detail[:80]}); drawn in the "
-                        "default colour")
+        warnings.append(
+            f"colours or texture could not be read ({detail[:80]}); drawn in the default colour"
+        )
         return Appearance()
 
 
@@ -218,8 +225,12 @@ def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> Appearance:
         factor = getattr(material, "baseColorFactor", None)
         uv = getattr(visual, "uv", None)
         uv = None if uv is None else np.asarray(uv, dtype=np.float64)
-        if (image is not None and uv is not None and uv.shape == (n_vertices, 2)
-                and hasattr(image, "convert")):
+        if (
+            image is not None
+            and uv is not None
+            and uv.shape == (n_vertices, 2)
+            and hasattr(image, "convert")
+        ):
             out.uvs = np.nan_to_num(uv, nan=0.0, posinf=0.0, neginf=0.0)
             texture = np.asarray(image.convert("RGBA"))
             if texture.ndim != 3 or 0 in texture.shape:
@@ -227,6 +238,5 @@ def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> Appearance:
             out.texture = np.ascontiguousarray(np.flipud(texture))
             out.base_color = WHITE if factor is None else _rgba(factor, WHITE)
         else:
-            out.base_color = _rgba(getattr(material, "main_color", DEFAULT_COLOR),
-                                   DEFAULT_COLOR)
+            out.base_color = _rgba(getattr(material, "main_color", DEFAULT_COLOR), DEFAULT_COLOR)
     return out

@@ -46,8 +46,11 @@ def _check_ascii_end(path: Path, size: int) -> None:
         handle.seek(max(0, size - TAIL_BYTES))
         tail = handle.read().lower()
     if b"endsolid" not in tail:
-        raise LoadError("truncated ASCII STL: it does not end with 'endsolid'", path,
-                        "it may not have finished downloading")
+        raise LoadError(
+            "truncated ASCII STL: it does not end with 'endsolid'",
+            path,
+            "it may not have finished downloading",
+        )
 
 
 def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
@@ -64,25 +67,34 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
             _check_ascii_end(path, size)
             return [], None  # ASCII STL: trimesh parses it
         start = head.lstrip()[:20].decode("ascii", "replace").split("\n")[0].strip()
-        raise LoadError(f"is text, but not an ASCII STL (that starts with 'solid'; this "
-                        f"starts with {start!r})", path, "the file is not really .stl")
+        raise LoadError(
+            f"is text, but not an ASCII STL (that starts with 'solid'; this starts with {start!r})",
+            path,
+            "the file is not really .stl",
+        )
     if count is None:
-        raise LoadError(f"too short for a binary STL: {size:,} bytes, less than its "
-                        f"{HEADER_BYTES}-byte header", path,
-                        "the file is truncated or not really .stl")
+        raise LoadError(
+            f"too short for a binary STL: {size:,} bytes, less than its {HEADER_BYTES}-byte header",
+            path,
+            "the file is truncated or not really .stl",
+        )
     need = expected_size(count)
     if need > size:
-        raise LoadError(f"truncated binary STL: header says {counted(count, 'triangle')} "
-                        f"({need:,} bytes) but the file has {size:,} bytes", path,
-                        "it may not have finished downloading")
+        raise LoadError(
+            f"truncated binary STL: header says {counted(count, 'triangle')} "
+            f"({need:,} bytes) but the file has {size:,} bytes",
+            path,
+            "it may not have finished downloading",
+        )
     whole = (size - HEADER_BYTES) // RECORD_BYTES
     if count == 0:
-        warning = (f"binary STL header says 0 triangles but the file holds "
-                   f"{counted(whole, 'triangle')}; reading them all")
+        warning = (
+            f"binary STL header says 0 triangles but the file holds "
+            f"{counted(whole, 'triangle')}; reading them all"
+        )
         count = whole
     else:
-        warning = (f"{size - need:,} bytes after the header's {counted(count, 'triangle')} "
-                   "ignored")
+        warning = f"{size - need:,} bytes after the header's {counted(count, 'triangle')} ignored"
     with open(path, "rb") as handle:
         data = bytearray(handle.read(expected_size(count)))
     struct.pack_into("<I", data, 80, count)
@@ -96,15 +108,16 @@ def is_binary(path: Path, data: bytes | None = None) -> bool:
     """True for a binary STL whose size agrees with its header (after `check`)."""
     if data is not None:
         return len(data) >= HEADER_BYTES and len(data) == expected_size(
-            struct.unpack_from("<I", data, 80)[0])
+            struct.unpack_from("<I", data, 80)[0]
+        )
     with open(path, "rb") as handle:
         head = handle.read(HEADER_BYTES)
     return len(head) == HEADER_BYTES and path.stat().st_size == expected_size(
-        struct.unpack_from("<I", head, 80)[0])
+        struct.unpack_from("<I", head, 80)[0]
+    )
 
 
-def read_binary(path: Path, data: bytes | None = None,
-                chunk: int = 1 << 18) -> np.ndarray:
+def read_binary(path: Path, data: bytes | None = None, chunk: int = 1 << 18) -> np.ndarray:
     """The triangles of a binary STL as an (n, 3, 3) float32 array.
 
     Read `chunk` records at a time, so that the 50-byte records (a third bigger than the
@@ -120,7 +133,7 @@ def read_binary(path: Path, data: bytes | None = None,
         triangles = np.empty((count, 3, 3), dtype=np.float32)
         for start in range(0, count, chunk):
             records = np.fromfile(handle, dtype=_RECORD, count=min(chunk, count - start))
-            triangles[start:start + len(records)] = records["vertices"]
+            triangles[start : start + len(records)] = records["vertices"]
             if len(records) < min(chunk, count - start):
-                return triangles[:start + len(records)]  # the file shrank while reading
+                return triangles[: start + len(records)]  # the file shrank while reading
     return triangles

@@ -31,9 +31,15 @@ TURNTABLE_KEYS = 4  # quarter turns: SQUAD through them is a uniform spin
 def turntable_path(start: Camera, up: str = "y") -> CameraPath:
     """A seamless 360-degree loop about the model's up axis, starting at `start`."""
     axis = up_vector(up)
-    keys = [replace(start, orientation=glm.normalize(
-        start.orientation * glm.angleAxis(2.0 * math.pi * k / TURNTABLE_KEYS, axis)))
-        for k in range(TURNTABLE_KEYS)]
+    keys = [
+        replace(
+            start,
+            orientation=glm.normalize(
+                start.orientation * glm.angleAxis(2.0 * math.pi * k / TURNTABLE_KEYS, axis)
+            ),
+        )
+        for k in range(TURNTABLE_KEYS)
+    ]
     return CameraPath(keys, loop=True)
 
 
@@ -41,12 +47,16 @@ def load_views(path: Path) -> list[Camera]:
     """The views of a views file (see bookmarks.py) in order, empty slots skipped."""
     views = [v for v in read_views(path) if v is not None]
     if not views:
-        raise OrbitviewError("the views file holds only empty slots", path,
-                             "save bookmarks in the window with Ctrl+F1-F9 first")
+        raise OrbitviewError(
+            "the views file holds only empty slots",
+            path,
+            "save bookmarks in the window with Ctrl+F1-F9 first",
+        )
     return views
 
 
 # --- writers -------------------------------------------------------------------------
+
 
 def output_kind(output: Path) -> str:
     """'mp4', 'gif' or 'png' (a numbered pattern), from the output name."""
@@ -55,17 +65,22 @@ def output_kind(output: Path) -> str:
         try:
             name % 0
         except (TypeError, ValueError):
-            raise OrbitviewError("the frame pattern must hold one %d or %04d", output,
-                                 "e.g. frames/spin_%04d.png") from None
+            raise OrbitviewError(
+                "the frame pattern must hold one %d or %04d", output, "e.g. frames/spin_%04d.png"
+            ) from None
         if not name.lower().endswith(".png"):
-            raise OrbitviewError("numbered frames are written as PNG", output,
-                                 "end the pattern with .png")
+            raise OrbitviewError(
+                "numbered frames are written as PNG", output, "end the pattern with .png"
+            )
         return "png"
     suffix = Path(name).suffix.lower()
     if suffix in (".mp4", ".gif"):
         return suffix[1:]
-    raise OrbitviewError(f"cannot write video as '{suffix or 'no extension'}'", output,
-                         "use .mp4, .gif or a %04d.png pattern")
+    raise OrbitviewError(
+        f"cannot write video as '{suffix or 'no extension'}'",
+        output,
+        "use .mp4, .gif or a %04d.png pattern",
+    )
 
 
 def check_writer(output: Path) -> str:
@@ -76,9 +91,11 @@ def check_writer(output: Path) -> str:
             import imageio  # noqa: F401
             import imageio_ffmpeg  # noqa: F401
         except ImportError:
-            raise OrbitviewError("writing .mp4 needs the packages imageio and imageio-ffmpeg",
-                                 output, "pip install 'orbitview[video]', or write .gif or "
-                                 "a %04d.png pattern") from None
+            raise OrbitviewError(
+                "writing .mp4 needs the packages imageio and imageio-ffmpeg",
+                output,
+                "pip install 'orbitview[video]', or write .gif or a %04d.png pattern",
+            ) from None
     return kind
 
 
@@ -119,8 +136,7 @@ def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path
             _write_png(frame, Path(str(pattern) % index))
     except KeyboardInterrupt:  # unlike a video, the frames written so far are usable
         written = sum(Path(str(pattern) % i).exists() for i in range(index + 1))
-        warn(f"interrupted after {written:,} of {counted(total, 'frame')}; those stay",
-             pattern)
+        warn(f"interrupted after {written:,} of {counted(total, 'frame')}; those stay", pattern)
         raise
     return pattern
 
@@ -142,9 +158,17 @@ def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
     import imageio.v2 as imageio
 
     # H.264 wants even sizes; macro_block_size=2 pads odd ones instead of rescaling.
-    writer = imageio.get_writer(str(path), format="FFMPEG", mode="I", fps=fps,
-                                codec="libx264", quality=8, pixelformat="yuv420p",
-                                macro_block_size=2, ffmpeg_log_level="error")
+    writer = imageio.get_writer(
+        str(path),
+        format="FFMPEG",
+        mode="I",
+        fps=fps,
+        codec="libx264",
+        quality=8,
+        pixelformat="yuv420p",
+        macro_block_size=2,
+        ffmpeg_log_level="error",
+    )
     try:
         for frame in frames:
             writer.append_data(frame)
@@ -155,15 +179,24 @@ def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
 def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
     from PIL import Image
 
-    images = [Image.fromarray(f).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-              for f in frames]
+    images = [
+        Image.fromarray(f).quantize(colors=255, method=Image.Quantize.MEDIANCUT) for f in frames
+    ]
     if not images:
         raise OrbitviewError("no frames to write", path)
-    images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
-                   duration=max(round(1000.0 / fps), 20), loop=0, disposal=1)
+    images[0].save(
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=max(round(1000.0 / fps), 20),
+        loop=0,
+        disposal=1,
+    )
 
 
 # --- rendering -----------------------------------------------------------------------
+
 
 def render_path(offscreen: Any, path: CameraPath, frames: int) -> Iterator[np.ndarray]:
     """Frames along `path`, all cameras sampled at once (SquadPath's vectorised form)."""

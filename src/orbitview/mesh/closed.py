@@ -24,8 +24,9 @@ from orbitview.mesh.weld import position_ids
 _FLAT = 1e-6
 
 
-def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
-                      faces: np.ndarray | None) -> int:
+def solid_orientation(
+    corner_ids: np.ndarray, vertices: np.ndarray, faces: np.ndarray | None
+) -> int:
     """OUTWARD when every connected piece is closed and wound counter-clockwise seen from
     outside, INWARD when all are wound the other way, else NOT_SOLID.
 
@@ -37,8 +38,11 @@ def solid_orientation(corner_ids: np.ndarray, vertices: np.ndarray,
     are two pieces); each must face the same way, found from the sign of its volume.
     """
     corners = np.asarray(corner_ids).reshape(-1, 3)
-    proper = ((corners[:, 0] != corners[:, 1]) & (corners[:, 1] != corners[:, 2])
-              & (corners[:, 2] != corners[:, 0]))
+    proper = (
+        (corners[:, 0] != corners[:, 1])
+        & (corners[:, 1] != corners[:, 2])
+        & (corners[:, 2] != corners[:, 0])
+    )
     all_proper = bool(proper.all())
     if not all_proper:
         corners = corners[proper]
@@ -112,8 +116,9 @@ def _edge_partners(corners: np.ndarray) -> np.ndarray | None:
     return order.reshape(-1, 2)
 
 
-def _volumes_and_areas(vertices: np.ndarray, faces: np.ndarray | None,
-                       centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _volumes_and_areas(
+    vertices: np.ndarray, faces: np.ndarray | None, centre: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Each triangle's signed volume with `centre` and its area, both times 6 and 2:
     v0 . (v1 x v2) and |(v1 - v0) x (v2 - v0)|. A closed piece's volume is the same about
     any point, and near it the terms cancel least; float64 keeps the sign of a small piece

@@ -55,8 +55,13 @@ def _dense_numbers(key: np.ndarray) -> tuple[np.ndarray, int]:
 def _cell_means(cell_of: np.ndarray, n_cells: int, values: np.ndarray) -> np.ndarray:
     """(n_cells, columns) float64: the mean of `values` rows in each cell."""
     counts = np.bincount(cell_of, minlength=n_cells).astype(np.float64)
-    means = np.stack([np.bincount(cell_of, values[:, c].astype(np.float64), n_cells)
-                      for c in range(values.shape[1])], 1)
+    means = np.stack(
+        [
+            np.bincount(cell_of, values[:, c].astype(np.float64), n_cells)
+            for c in range(values.shape[1])
+        ],
+        1,
+    )
     return means / np.maximum(counts, 1)[:, None]
 
 
@@ -86,8 +91,9 @@ def normal_bins(normals: np.ndarray, crease_deg: float) -> np.ndarray:
     return (face * k + iu) * k + iv
 
 
-def cluster(primitive: Primitive, cells: int, crease_deg: float = DEFAULT_CREASE_DEG,
-            by_normal: bool = True) -> Primitive:
+def cluster(
+    primitive: Primitive, cells: int, crease_deg: float = DEFAULT_CREASE_DEG, by_normal: bool = True
+) -> Primitive:
     """Vertex clustering of a triangle primitive on a grid of `cells` along the longest
     side of its bounds; `by_normal` merges only vertices of about the same normal,
     unless that splits most cells (noisy normals, where it would keep every vertex)."""
@@ -101,22 +107,28 @@ def cluster(primitive: Primitive, cells: int, crease_deg: float = DEFAULT_CREASE
         uv_cell = np.floor(primitive.uvs.astype(np.float64) * cells).astype(np.int64)
         uv_cell -= uv_cell.min(axis=0)
         span = int(uv_cell.max()) + 1
-        cell_of, n_cells = _dense_numbers((cell_of * span + uv_cell[:, 0]) * span
-                                          + uv_cell[:, 1])
+        cell_of, n_cells = _dense_numbers((cell_of * span + uv_cell[:, 0]) * span + uv_cell[:, 1])
     centres = _cell_means(cell_of, n_cells, primitive.positions)
     faces = cell_of[primitive.indices.reshape(-1, 3)]
-    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & \
-        (faces[:, 0] != faces[:, 2])
+    keep = (
+        (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    )
     faces = faces[keep]
     # The same cell triangle can come from many input triangles: keep one of each, with
     # the winding of the first.
     faces = faces[unique_triangles(faces)]
     look = Appearance(
-        primitive.base_color, texture=primitive.texture,
-        uvs=None if primitive.uvs is None else
-        _cell_means(cell_of, n_cells, primitive.uvs).astype(np.float32),
-        vertex_colors=None if primitive.colors is None else
-        np.clip(np.rint(_cell_means(cell_of, n_cells, primitive.colors)), 0, 255).astype(np.uint8))
+        primitive.base_color,
+        texture=primitive.texture,
+        uvs=None
+        if primitive.uvs is None
+        else _cell_means(cell_of, n_cells, primitive.uvs).astype(np.float32),
+        vertex_colors=None
+        if primitive.colors is None
+        else np.clip(np.rint(_cell_means(cell_of, n_cells, primitive.colors)), 0, 255).astype(
+            np.uint8
+        ),
+    )
     vertices = centres.astype(np.float32) + np.float32(0.0)  # no -0.0, as surface() wants
     return surface(vertices, faces, look, crease_deg)
 
@@ -127,10 +139,13 @@ def thin_points(primitive: Primitive, target: int) -> Primitive:
     costs nothing next to clustering ten million points."""
     stride = max(int(np.ceil(primitive.element_count / max(target, 1))), 1)
     pick = slice(None, None, stride)
-    return replace(primitive, positions=primitive.positions[pick],
-                   colors=None if primitive.colors is None else primitive.colors[pick],
-                   normals=None if primitive.normals is None else primitive.normals[pick],
-                   indices=None)
+    return replace(
+        primitive,
+        positions=primitive.positions[pick],
+        colors=None if primitive.colors is None else primitive.colors[pick],
+        normals=None if primitive.normals is None else primitive.normals[pick],
+        indices=None,
+    )
 
 
 def _reduced(primitive: Primitive, share: float, crease_deg: float) -> Primitive:
@@ -148,13 +163,18 @@ def _reduced(primitive: Primitive, share: float, crease_deg: float) -> Primitive
     return reduced
 
 
-def reduce_model(model: Model, target: int = LOD_TARGET,
-                 crease_deg: float = DEFAULT_CREASE_DEG,
-                 point_target: int = POINT_TARGET) -> Model:
+def reduce_model(
+    model: Model,
+    target: int = LOD_TARGET,
+    crease_deg: float = DEFAULT_CREASE_DEG,
+    point_target: int = POINT_TARGET,
+) -> Model:
     """A copy of `model` with its big triangle meshes clustered to about `target`
     triangles in all, and its big point clouds thinned to about `point_target` points."""
-    budgets = {TRIANGLES: (max(model.count(TRIANGLES), 1), target, LOD_THRESHOLD // 4),
-               POINTS: (max(model.count(POINTS), 1), point_target, POINT_THRESHOLD // 4)}
+    budgets = {
+        TRIANGLES: (max(model.count(TRIANGLES), 1), target, LOD_THRESHOLD // 4),
+        POINTS: (max(model.count(POINTS), 1), point_target, POINT_THRESHOLD // 4),
+    }
     primitives = []
     for primitive in model.primitives:
         total, wanted, small = budgets.get(primitive.mode, (1, 0, np.inf))

@@ -88,7 +88,9 @@ class Model:
 
     def summary(self) -> str:
         """`12,345 triangles` or `70,051 points`, for titles and logs."""
-        parts = [f"{self.count(m):,} {label}" for m, label in
-                 ((TRIANGLES, "triangles"), (POINTS, "points"), (LINES, "line segments"))
-                 if self.count(m)]
+        parts = [
+            f"{self.count(m):,} {label}"
+            for m, label in ((TRIANGLES, "triangles"), (POINTS, "points"), (LINES, "line segments"))
+            if self.count(m)
+        ]
         return ", ".join(parts) or "empty"

@@ -73,8 +73,10 @@ def corner_ids(ids: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
     return ids if faces is None else ids[faces.ravel()]
 
 
-def face_normals(positions: np.ndarray, faces: np.ndarray | None,
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def face_normals(
+    positions: np.ndarray,
+    faces: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Area-weighted face normals (cross products, float32) and their unit versions.
 
     The coordinates are first scaled by a power of two (exact) so that parts measured in
@@ -145,7 +147,9 @@ def _unit_columns(sums: np.ndarray) -> np.ndarray:
 
 
 def crease_normals(
-    positions: np.ndarray, faces: np.ndarray | None, crease_deg: float = DEFAULT_CREASE_DEG,
+    positions: np.ndarray,
+    faces: np.ndarray | None,
+    crease_deg: float = DEFAULT_CREASE_DEG,
     ids: np.ndarray | None = None,
 ) -> CreaseNormals:
     """Unit normals for every corner of every face (see `CreaseNormals`).
@@ -197,13 +201,18 @@ def crease_normals(
     corner_pids.clear()
     if not sharp_vertex.any():
         return no_sharp
-    return CreaseNormals(vertex_normal, *smoothing_groups(pid, sharp_vertex, weighted, unit,
-                                                         crease_deg))
+    return CreaseNormals(
+        vertex_normal, *smoothing_groups(pid, sharp_vertex, weighted, unit, crease_deg)
+    )
 
 
-def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
-                     unit: np.ndarray, crease_deg: float,
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def smoothing_groups(
+    pid: np.ndarray,
+    bent: np.ndarray,
+    weighted: np.ndarray,
+    unit: np.ndarray,
+    crease_deg: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(corners, group of each, group normals) for every corner at a vertex where
     `bent[pid]` is set.
 
@@ -230,8 +239,9 @@ def smoothing_groups(pid: np.ndarray, bent: np.ndarray, weighted: np.ndarray,
     first, second = _edge_pairs(key)
     del key, tri
     face_unit = unit if faces is None else unit[faces]
-    joined = _smooth_across(lo_node[first] // 3, lo_node[second] // 3, face_unit,
-                            np.cos(np.radians(crease_deg)))
+    joined = _smooth_across(
+        lo_node[first] // 3, lo_node[second] // 3, face_unit, np.cos(np.radians(crease_deg))
+    )
     first, second = first[joined], second[joined]
     del joined, face_unit
     a = np.concatenate([lo_node[first], hi_node[first]])
@@ -270,8 +280,10 @@ def _flatnonzero_small(mask: np.ndarray) -> np.ndarray:
     """np.flatnonzero as int32 where the indices fit (half the memory), a chunk at a time."""
     if len(mask) >= 2**31:
         return np.flatnonzero(mask)
-    parts = [np.flatnonzero(mask[part]).astype(np.int32) + np.int32(part.start)
-             for part in chunks(len(mask), 1 << 22)]
+    parts = [
+        np.flatnonzero(mask[part]).astype(np.int32) + np.int32(part.start)
+        for part in chunks(len(mask), 1 << 22)
+    ]
     return np.concatenate(parts) if parts else np.zeros(0, np.int32)
 
 
@@ -364,8 +376,8 @@ def _edge_pairs(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     for step in range(1, MAX_EDGE_FACES):
         found = 0
         for part in chunks(n - step, 1 << 20):
-            here = packed[part.start:part.stop]
-            there = packed[part.start + step:part.stop + step]
+            here = packed[part.start : part.stop]
+            there = packed[part.start + step : part.stop + step]
             same = np.flatnonzero((here ^ there) < low_limit)
             if not len(same):
                 continue
@@ -384,8 +396,9 @@ def _edge_pairs(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(firsts), np.concatenate(seconds)
 
 
-def _smooth_across(face_a: np.ndarray, face_b: np.ndarray, unit: np.ndarray,
-                   cos_limit: float) -> np.ndarray:
+def _smooth_across(
+    face_a: np.ndarray, face_b: np.ndarray, unit: np.ndarray, cos_limit: float
+) -> np.ndarray:
     """True where the edge between faces a and b is smooth: their normals are within the
     crease angle, or one has no area (it then takes its neighbours' normal)."""
     na, nb = unit[face_a], unit[face_b]

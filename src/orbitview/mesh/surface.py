@@ -12,8 +12,9 @@ from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
 from orbitview.mesh.weld import weld
 
 
-def surface(vertices: np.ndarray, faces: np.ndarray | None, look: Appearance,
-            crease_deg: float) -> Primitive:
+def surface(
+    vertices: np.ndarray, faces: np.ndarray | None, look: Appearance, crease_deg: float
+) -> Primitive:
     """The triangles primitive: crease normals, and vertices shared wherever they can be.
 
     `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
@@ -30,8 +31,7 @@ def surface(vertices: np.ndarray, faces: np.ndarray | None, look: Appearance,
     face_colors = look.face_colors
     # A soup's every vertex is a corner: each id is used, and its first vertex stands for it.
     first = first_vertex if faces is None and not has_own_attributes else None
-    representative, indices, gpu_normals = _share_vertices(welded, pid, normals, face_colors,
-                                                           first)
+    representative, indices, gpu_normals = _share_vertices(welded, pid, normals, face_colors, first)
     del pid, welded, normals
     source = representative if corner_vertex is None else corner_vertex[representative]
     colors = None
@@ -57,8 +57,12 @@ def with_crease(primitive: Primitive, crease_deg: float) -> Primitive:
     a picture drawn with it replaces the quick one without the camera moving."""
     if primitive.mode != TRIANGLES or primitive.indices is None:
         return primitive
-    look = Appearance(primitive.base_color, vertex_colors=primitive.colors,
-                      uvs=primitive.uvs, texture=primitive.texture)
+    look = Appearance(
+        primitive.base_color,
+        vertex_colors=primitive.colors,
+        uvs=primitive.uvs,
+        texture=primitive.texture,
+    )
     faces = primitive.indices.reshape(-1, 3).astype(np.int64)
     refined = surface(primitive.positions + np.float32(0.0), faces, look, crease_deg)
     refined.solid = primitive.solid
@@ -72,8 +76,11 @@ def _as_indices(numbers: np.ndarray) -> np.ndarray:
     return numbers.astype(np.uint32)
 
 
-def _first_of_each(weld: np.ndarray, group: np.ndarray, by_position: bool,
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def _first_of_each(
+    weld: np.ndarray,
+    group: np.ndarray,
+    by_position: bool,
+) -> tuple[np.ndarray, np.ndarray]:
     """(first entry of each distinct (weld, group) key, key number of every entry).
 
     Groups (dense numbers) never span two positions, so when `weld` is the position id
@@ -88,9 +95,13 @@ def _first_of_each(weld: np.ndarray, group: np.ndarray, by_position: bool,
     return first, group
 
 
-def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
-                    face_colors: np.ndarray | None, first: np.ndarray | None = None,
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _share_vertices(
+    weld: np.ndarray,
+    pid: np.ndarray,
+    normals: CreaseNormals,
+    face_colors: np.ndarray | None,
+    first: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Merge corners into GPU vertices: (one corner per vertex, index buffer, normals).
 
     Smooth corners share one vertex per `weld` key; split (sharp) corners share only with
@@ -127,15 +138,17 @@ def _share_vertices(weld: np.ndarray, pid: np.ndarray, normals: CreaseNormals,
     gpu_normals = normals.vertex[pid[representative]] if n_smooth else np.zeros((0, 3), "f4")
     if len(split):
         if face_colors is not None:  # key: position (or vertex), normal and colour
-            columns = [weld[split].astype(np.uint32)[:, None], split_normals.view(np.uint32),
-                       face_colors.view(np.uint32).reshape(-1)[split // 3][:, None]]
+            columns = [
+                weld[split].astype(np.uint32)[:, None],
+                split_normals.view(np.uint32),
+                face_colors.view(np.uint32).reshape(-1)[split // 3][:, None],
+            ]
             key = np.ascontiguousarray(np.hstack(columns))
             rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
             _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
             new_normals = split_normals[first]
         else:  # key: the smoothing group, which is at one position, and the vertex
-            first, inverse = _first_of_each(weld[split], normals.sharp_group,
-                                            weld is pid)
+            first, inverse = _first_of_each(weld[split], normals.sharp_group, weld is pid)
             new_normals = normals.group_normals[normals.sharp_group[first]]
         indices[split] = n_smooth + inverse.ravel()
         representative = np.concatenate([representative, split[first]])

@@ -27,14 +27,16 @@ def _mix(h: np.ndarray, scratch: np.ndarray) -> None:
     h ^= scratch
 
 
-def position_ids(positions: np.ndarray, copy: bool = True, *,
-                 index_bits: int | None = None) -> np.ndarray:
+def position_ids(
+    positions: np.ndarray, copy: bool = True, *, index_bits: int | None = None
+) -> np.ndarray:
     """See `weld`: the ids alone."""
     return weld(positions, copy, index_bits=index_bits)[0]
 
 
-def weld(positions: np.ndarray, copy: bool = True, *,
-         index_bits: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+def weld(
+    positions: np.ndarray, copy: bool = True, *, index_bits: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(ids, first): one id per distinct position (as float32), so that vertices at the
     same place share an id, and for each id the first vertex that has it.
 
@@ -71,8 +73,11 @@ def weld(positions: np.ndarray, copy: bool = True, *,
     return ids, _split_off_other_positions(ids, bits, first_vertex)
 
 
-def _number_runs(order: np.ndarray, run_starts: np.ndarray, numbers: np.ndarray,
-                 ) -> np.ndarray:
+def _number_runs(
+    order: np.ndarray,
+    run_starts: np.ndarray,
+    numbers: np.ndarray,
+) -> np.ndarray:
     """ids[order[i]] = the number of the run that sorted entry i is in."""
     ids = np.empty(len(order), dtype=numbers.dtype)
     parts = chunks(len(order))
@@ -87,8 +92,9 @@ def _number_runs(order: np.ndarray, run_starts: np.ndarray, numbers: np.ndarray,
     return ids
 
 
-def _split_off_other_positions(ids: np.ndarray, bits: np.ndarray,
-                               first_vertex: np.ndarray) -> np.ndarray:
+def _split_off_other_positions(
+    ids: np.ndarray, bits: np.ndarray, first_vertex: np.ndarray
+) -> np.ndarray:
     """Give new ids (in place) to the vertices whose position differs from that of their
     id's first vertex: distinct positions whose hashes share the sorted top bits. Returns
     `first_vertex` with the new ids' first vertices added.
@@ -109,8 +115,7 @@ def _split_off_other_positions(ids: np.ndarray, bits: np.ndarray,
     if not odd:
         return first_vertex
     vertices = np.sort(np.concatenate(odd))
-    _, first, group = np.unique(bits[vertices], axis=0, return_index=True,
-                                return_inverse=True)
+    _, first, group = np.unique(bits[vertices], axis=0, return_index=True, return_inverse=True)
     ids[vertices] = len(first_vertex) + group.ravel()
     return np.concatenate([first_vertex, vertices[first]])
 
@@ -135,7 +140,7 @@ def _hash_with_index(bits: np.ndarray, shift: int) -> np.ndarray:
             _mix(h, tmp)
         h >>= _U64(shift)
         h <<= _U64(shift)
-        np.add(index[:len(h)], _U64(part.start), out=tmp)
+        np.add(index[: len(h)], _U64(part.start), out=tmp)
         h |= tmp
 
     each_chunk(hash_of, n)
@@ -148,8 +153,8 @@ def _run_starts(key: np.ndarray, shift: int) -> np.ndarray:
     starts[0] = True
 
     def starts_in(part: slice) -> None:
-        changed = np.bitwise_xor(key[part.start + 1:part.stop + 1], key[part])
-        np.greater_equal(changed, _U64(1 << shift), out=starts[part.start + 1:part.stop + 1])
+        changed = np.bitwise_xor(key[part.start + 1 : part.stop + 1], key[part])
+        np.greater_equal(changed, _U64(1 << shift), out=starts[part.start + 1 : part.stop + 1])
 
     each_chunk(starts_in, len(key) - 1)
     return starts
