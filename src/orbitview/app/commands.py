@@ -130,8 +130,14 @@ def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
 
 def save_bookmark(viewer: ViewerLike, slot: int) -> None:
     viewer.bookmarks[slot] = viewer.camera
-    print(f"orbitview: view saved as bookmark {slot}")
-    viewer.bookmark_file.save(viewer.bookmarks)
+    kept = viewer.bookmark_file
+    where = (
+        ""
+        if kept.path is None or kept.writable
+        else " (in memory only: the views file is not written)"
+    )
+    print(f"orbitview: view saved as bookmark {slot}{where}")
+    kept.save(viewer.bookmarks)
 
 
 def recall_bookmark(viewer: ViewerLike, slot: int) -> None:

@@ -22,8 +22,18 @@ SLOTS = range(1, 10)
 
 def read_views(path: Path) -> list[Camera | None]:
     """The cameras of a views file, None for empty slots; `OrbitviewError` if it is bad."""
+    if Path(path).exists() and not Path(path).is_file():  # a pipe would block for ever
+        raise OrbitviewError(
+            "the views file is not a regular file (a pipe or a device?)",
+            path,
+            "give a JSON file",
+        )
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except RecursionError:
+        raise OrbitviewError(
+            "the views file is nested too deeply to be views", path, "it must be a list of cameras"
+        ) from None
     except OSError as exc:
         raise OrbitviewError(
             f"cannot read the views file: {exc.strerror or exc}", path, "check the path"
@@ -40,9 +50,9 @@ def read_views(path: Path) -> list[Camera | None]:
         )
     try:
         return [None if item is None else Camera.from_dict(item) for item in data]
-    except (TypeError, ValueError, AttributeError, KeyError) as exc:
+    except (TypeError, ValueError, AttributeError, KeyError, OverflowError, RecursionError) as exc:
         raise OrbitviewError(
-            f"a view in the file is not a camera: {exc}",
+            f"a view in the file is not a camera: {str(exc)[:120]}",
             path,
             "each entry needs target, distance and orientation",
         ) from exc
@@ -64,6 +74,8 @@ class BookmarkFile:
     def __init__(self, path: Path | None) -> None:
         self.path = Path(path) if path is not None else None
         self.writable = True
+        #: Views past the bookmark slots (a tour written by a script): kept on every save.
+        self.beyond_slots: list[Camera | None] = []
 
     def load(self) -> dict[int, Camera]:
         """The saved bookmarks; a missing file is none, a broken one is reported."""
@@ -79,14 +91,20 @@ class BookmarkFile:
             )
             return {}
         if len(views) > len(SLOTS):
-            warn(f"only the first {len(SLOTS)} views are bookmarks", self.path)
+            warn(
+                f"only the first {len(SLOTS)} views are bookmarks (the other "
+                f"{len(views) - len(SLOTS):,} stay in the file)",
+                self.path,
+            )
+            self.beyond_slots = views[len(SLOTS) :]
         return {slot: camera for slot, camera in zip(SLOTS, views) if camera is not None}
 
     def save(self, bookmarks: dict[int, Camera]) -> None:
         if self.path is None or not self.writable:
             return
-        last = max(bookmarks, default=0)
+        last = len(SLOTS) if self.beyond_slots else max(bookmarks, default=0)
+        views = [bookmarks.get(slot) for slot in range(1, last + 1)] + self.beyond_slots
         try:
-            write_views(self.path, [bookmarks.get(slot) for slot in range(1, last + 1)])
+            write_views(self.path, views)
         except OSError as error:
             print_error(f"{self.path}: cannot save the bookmarks: {error}")

@@ -132,10 +132,13 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     import trimesh
 
     ext = extension(path)
+    skipped: list[str] = []
+    resolver = _regular_files_resolver(path, skipped)
     try:
         if data is not None:
-            return trimesh.load(io.BytesIO(data), file_type=ext, process=False)
-        return trimesh.load(str(path), process=False)
+            loaded = trimesh.load(io.BytesIO(data), file_type=ext, process=False, resolver=resolver)
+        else:
+            loaded = trimesh.load(str(path), process=False, resolver=resolver)
     except MemoryError:
         raise LoadError(
             "too large to load into memory", path, "try a smaller or decimated copy"
@@ -151,6 +154,37 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     except Exception as exc:  # trimesh raises many kinds for corrupt input
         detail, hint = _explain(exc, ext)
         raise LoadError(f"could not be read as .{ext}: {detail}", path, hint) from exc
+    notes = [
+        f"'{name}' is not a regular file (a pipe or a device?): not read"
+        for name in dict.fromkeys(skipped)
+    ]
+    if notes and isinstance(getattr(loaded, "metadata", None), dict):
+        loaded.metadata.setdefault(SIDECAR_NOTES, []).extend(notes)
+    return loaded
+
+
+#: Key of `metadata` where `read_file` leaves the notes about sidecar files not read.
+SIDECAR_NOTES = "orbitview_sidecar_notes"
+
+
+def _regular_files_resolver(path: Path, skipped: list[str]) -> Any:
+    """trimesh's resolver for the files a model names (materials, textures, buffers),
+    refusing any that is not a regular file: opening a named pipe blocks for ever."""
+    from trimesh.resolvers import FilePathResolver
+
+    class RegularFilesResolver(FilePathResolver):
+        def get(self, name: str) -> bytes:
+            for candidate in (name.strip(), name.strip().lstrip("/"), os.path.split(name)[-1]):
+                try:
+                    where = Path(self.absolute(candidate))
+                except ValueError:
+                    continue
+                if where.exists() and not where.is_file():
+                    skipped.append(name)
+                    raise OSError(f"{name} is not a regular file")
+            return super().get(name)
+
+    return RegularFilesResolver(str(path))
 
 
 _OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)")

@@ -27,7 +27,14 @@ import numpy as np
 
 from orbitview.errors import LoadError
 from orbitview.io import objfast, plyfast, stl
-from orbitview.io.files import check_path, extension, first_line, read_file, supported_formats
+from orbitview.io.files import (
+    SIDECAR_NOTES,
+    check_path,
+    extension,
+    first_line,
+    read_file,
+    supported_formats,
+)
 from orbitview.io.headers import TRUNCATED, check_header
 from orbitview.io.scene import Part, triangle_part, world_parts
 from orbitview.mesh.chunks import chunks, column_bounds
@@ -198,6 +205,9 @@ def from_trimesh(
 
 def _from_trimesh(obj: Any, crease_deg: float, name: str, path: Path | None, where: Any) -> Model:
     parts, warnings = world_parts(obj)
+    metadata = getattr(obj, "metadata", None)
+    if isinstance(metadata, dict):  # sidecar files read_file refused to open
+        warnings[:0] = metadata.pop(SIDECAR_NOTES, [])
     return _centred_model(parts, warnings, crease_deg, name, path, where)
 
 

@@ -1,0 +1,123 @@
+"""Hostile input that used to hang: files a model names (materials, textures, buffers)
+that are named pipes, and views files that are. Each runs the real command line in a
+child process with a time limit, so a regression fails instead of hanging the suite."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DATA = Path(__file__).parent / "data"
+pytestmark = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+
+
+def orbitview(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "orbitview", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
+
+
+def test_an_obj_whose_material_file_is_a_pipe_loads_without_it(tmp_path):
+    shutil.copy(DATA / "box.obj", tmp_path / "box.obj")
+    os.mkfifo(tmp_path / "box.mtl")
+    result = orbitview(str(tmp_path / "box.obj"), "--screenshot", str(tmp_path / "out.png"))
+    assert result.returncode == 0, result.stderr
+    assert "'box.mtl' is not a regular file" in result.stderr
+    assert (tmp_path / "out.png").stat().st_size > 0
+
+
+def test_an_obj_whose_texture_is_a_pipe_loads_without_it(tmp_path):
+    shutil.copy(DATA / "box.obj", tmp_path / "box.obj")
+    material = (DATA / "box.mtl").read_text() + "\nmap_Kd texture.png\n"
+    (tmp_path / "box.mtl").write_text(material)
+    os.mkfifo(tmp_path / "texture.png")
+    result = orbitview(str(tmp_path / "box.obj"), "--screenshot", str(tmp_path / "out.png"))
+    assert result.returncode == 0, result.stderr
+    assert "'texture.png' is not a regular file" in result.stderr
+
+
+def test_a_gltf_whose_image_is_a_pipe_loads_without_it(tmp_path):
+    source = DATA / "CesiumMilkTruck" / "glTF"
+    for name in ("CesiumMilkTruck.gltf", "CesiumMilkTruck0.bin"):
+        shutil.copy(source / name, tmp_path / name)
+    os.mkfifo(tmp_path / "CesiumMilkTruck.png")
+    result = orbitview(
+        str(tmp_path / "CesiumMilkTruck.gltf"), "--screenshot", str(tmp_path / "out.png")
+    )
+    assert result.returncode == 0, result.stderr
+    assert "'CesiumMilkTruck.png' is not a regular file" in result.stderr
+
+
+def test_a_tour_file_that_is_a_pipe_is_refused(tmp_path):
+    os.mkfifo(tmp_path / "views.json")
+    result = orbitview(
+        str(DATA / "teapot.stl"),
+        "--tour",
+        str(tmp_path / "views.json"),
+        "--output",
+        str(tmp_path / "tour.gif"),
+        "--frames",
+        "4",
+    )
+    assert result.returncode == 2
+    assert "views.json" in result.stderr and "not a regular file" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_a_bookmarks_file_that_is_a_pipe_is_reported_not_waited_on(tmp_path):
+    # What the window does at start with --views FILE (it used to block there for ever).
+    os.mkfifo(tmp_path / "views.json")
+    code = (
+        "import sys; from orbitview.io.bookmarks import BookmarkFile; "
+        "kept = BookmarkFile(sys.argv[1]); print(kept.load(), kept.writable)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path / "views.json")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.stdout.split() == ["{}", "False"]
+    assert "not a regular file" in result.stderr
+
+
+def test_saving_a_bookmark_keeps_the_views_past_the_bookmark_slots(tmp_path, capsys):
+    import json
+
+    from orbitview.camera.camera import Camera
+    from orbitview.io.bookmarks import BookmarkFile, read_views, write_views
+
+    views_file = tmp_path / "tour.json"
+    tour = [Camera(distance=float(k + 1)) for k in range(10_000)]
+    write_views(views_file, tour)
+    kept = BookmarkFile(views_file)
+    bookmarks = kept.load()
+    bookmarks[3] = Camera(distance=0.5)
+    kept.save(bookmarks)
+    views = read_views(views_file)
+    assert len(views) == 10_000  # was cut down to the first 9
+    assert views[2].distance == 0.5 and views[9].distance == 10.0 and views[-1].distance == 1e4
+    assert len(json.loads(views_file.read_text())) == 10_000
+
+
+@pytest.mark.parametrize(
+    "text", ["[" * 100_000 + "]" * 100_000, '[{"distance": 1' + "0" * 401 + "}]"]
+)
+def test_views_files_that_would_crash_are_one_clear_error(tmp_path, text):
+    from orbitview.errors import OrbitviewError
+    from orbitview.io.bookmarks import read_views
+
+    views_file = tmp_path / "views.json"
+    views_file.write_text(text)
+    with pytest.raises(OrbitviewError) as caught:
+        read_views(views_file)
+    assert "views file" in str(caught.value) or "not a camera" in str(caught.value)
