@@ -121,3 +121,27 @@ def test_views_files_that_would_crash_are_one_clear_error(tmp_path, text):
     with pytest.raises(OrbitviewError) as caught:
         read_views(views_file)
     assert "views file" in str(caught.value) or "not a camera" in str(caught.value)
+
+
+def test_a_failed_image_write_leaves_the_old_file_and_no_partial_one(tmp_path, monkeypatch):
+    import errno
+
+    import numpy as np
+    from PIL import Image
+
+    from orbitview.io.image import save_png
+
+    out = tmp_path / "out.png"
+    save_png(np.full((4, 4, 3), 200, np.uint8), out)
+    good = out.read_bytes()
+    real_save = Image.Image.save
+
+    def disk_full(self, fp, *args, **kwargs):
+        real_save(self, fp, *args, **kwargs)  # some bytes reach the disk, then it is full
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Image.Image, "save", disk_full)
+    with pytest.raises(OSError):
+        save_png(np.zeros((64, 64, 3), np.uint8), out)
+    assert out.read_bytes() == good
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]

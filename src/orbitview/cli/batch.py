@@ -106,7 +106,11 @@ def render_job(job: Job) -> Result:
         for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up)):
             camera = Camera(orientation=orientation).fit(model.bounds, aspect=aspect)
             path = job.out_dir / f"{job.label}_{k:03d}.png"
-            save_png(offscreen.render(camera), path)
+            try:
+                save_png(offscreen.render(camera), path)
+            except OSError as error:  # the output's fault, not the mesh's: say so
+                reason = error.strerror or str(error)
+                return Result(job.source, written, f"{path}: cannot write the image: {reason}")
             written.append(path)
         return Result(job.source, written)
     except OrbitviewError as error:

@@ -1,17 +1,33 @@
-"""Writing rendered pixels to image files."""
+"""Writing rendered pixels to image files: whole or not at all."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
 
+def partial_name(output: Path) -> Path:
+    """The hidden file beside `output` that is written first, then renamed into place."""
+    return output.with_name(f".{output.stem}.partial{output.suffix}")
+
+
 def save_png(image: np.ndarray, path: str | Path) -> Path:
-    """Write an (h, w, 3) uint8 image as PNG, making the folder if needed."""
+    """Write an (h, w, 3) uint8 image as PNG, making the folder if needed.
+
+    The image is written beside the file, then renamed into place: a full disk or an
+    interrupt leaves the old file as it was and no half-written one.
+    """
     from PIL import Image
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(path)
+    partial = partial_name(path)
+    try:
+        Image.fromarray(image).save(partial, format="PNG")
+        os.replace(partial, path)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
     return path

@@ -22,6 +22,7 @@ from orbitview.camera.tour import CameraPath
 from orbitview.camera.views import up_vector
 from orbitview.errors import OrbitviewError, counted, warn
 from orbitview.io.bookmarks import read_views
+from orbitview.io.image import partial_name, save_png
 
 DEFAULT_FRAMES = 120
 DEFAULT_FPS = 30
@@ -100,7 +101,7 @@ def check_writer(output: Path) -> str:
 
 
 def _temporary(output: Path) -> Path:
-    return output.with_name(f".{output.stem}.partial{output.suffix}")
+    return partial_name(output)
 
 
 def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: int) -> Path:
@@ -133,25 +134,12 @@ def _write_pngs(frames: Iterator[np.ndarray], pattern: Path, total: int) -> Path
     index = -1
     try:
         for index, frame in enumerate(frames):
-            _write_png(frame, Path(str(pattern) % index))
+            save_png(frame, Path(str(pattern) % index))
     except KeyboardInterrupt:  # unlike a video, the frames written so far are usable
         written = sum(Path(str(pattern) % i).exists() for i in range(index + 1))
         warn(f"interrupted after {written:,} of {counted(total, 'frame')}; those stay", pattern)
         raise
     return pattern
-
-
-def _write_png(frame: np.ndarray, path: Path) -> None:
-    """One frame, whole or not at all: written beside it, then renamed into place."""
-    from PIL import Image
-
-    tmp = _temporary(path)
-    try:
-        Image.fromarray(frame).save(tmp, format="PNG")
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
