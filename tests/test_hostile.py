@@ -145,3 +145,79 @@ def test_a_failed_image_write_leaves_the_old_file_and_no_partial_one(tmp_path, m
         save_png(np.zeros((64, 64, 3), np.uint8), out)
     assert out.read_bytes() == good
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.png"]
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 16 kB tmpfs (needs root, as in CI); skipped where it cannot be mounted."""
+    where = tmp_path / "tiny"
+    where.mkdir()
+    if (
+        os.geteuid() != 0
+        or subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=16k", "tmpfs", str(where)], capture_output=True
+        ).returncode
+        != 0
+    ):
+        pytest.skip("needs root to mount a tiny tmpfs")
+    yield where
+    subprocess.run(["umount", str(where)], check=False)
+
+
+@pytest.mark.parametrize("name", ["spin.mp4", "spin.gif"])
+def test_a_video_on_a_full_disk_fails_with_one_line_and_leaves_no_file(tiny_disk, name):
+    pytest.importorskip("imageio_ffmpeg")
+    result = orbitview(
+        str(DATA / "teapot.stl"),
+        "--turntable",
+        "--frames",
+        "30",
+        "--size",
+        "320x240",
+        "--output",
+        str(tiny_disk / name),
+    )
+    assert result.returncode == 2, result.stderr
+    assert "No space left on device" in result.stderr and "free some space" in result.stderr
+    assert "wrote" not in result.stderr and "Traceback" not in result.stderr
+    assert list(tiny_disk.iterdir()) == []
+
+
+def test_sigterm_during_a_video_export_leaves_no_partial_file(tmp_path):
+    import signal
+    import time
+
+    pytest.importorskip("imageio_ffmpeg")
+    out = tmp_path / "spin.mp4"
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "orbitview",
+            str(DATA / "teapot.stl"),
+            "--turntable",
+            "--frames",
+            "100000",
+            "--size",
+            "64x48",
+            "--output",
+            str(out),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        partial = tmp_path / ".spin.partial.mp4"
+        while not (partial.exists() and partial.stat().st_size > 0):  # frames are arriving
+            assert child.poll() is None, child.stderr.read()
+            assert time.monotonic() < deadline, "the export never started"
+            time.sleep(0.05)
+        child.send_signal(signal.SIGTERM)
+        _, err = child.communicate(timeout=60)
+    finally:
+        child.kill()
+    assert child.returncode == 143, err
+    assert "terminated" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -8,6 +8,7 @@ exit status 2; internal errors exit 1; `--debug` shows the traceback.
 from __future__ import annotations
 
 import argparse
+import errno
 import sys
 import traceback
 from collections.abc import Callable
@@ -289,10 +290,13 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
                 video.render_path(offscreen, camera_path, frames), args.output, fps, frames
             )
         except OSError as exc:
+            full = exc.errno == errno.ENOSPC
             raise OrbitviewError(
                 f"cannot write the video: {exc.strerror or exc}",
                 args.output,
-                "check the folder exists and is writable",
+                "free some space on that disk"
+                if full
+                else "check the folder exists and is writable",
             ) from exc
     print(f"orbitview: wrote {frames} frames to {written}", file=sys.stderr)
     return EXIT_OK
@@ -341,10 +345,27 @@ def use_one_malloc_arena() -> None:
         ctypes.CDLL(None).mallopt(-8, 1)  # M_ARENA_MAX from <malloc.h>
 
 
+class Terminated(SystemExit):
+    """SIGTERM, raised in the main thread so that every `finally` runs: no partial file
+    is left behind, as after Ctrl-C. Exit status 143, as the shell reports."""
+
+
+def end_cleanly_on_sigterm() -> None:
+    import signal
+
+    def terminated(_signal: int, _frame: Any) -> None:
+        print("orbitview: terminated", file=sys.stderr)
+        raise Terminated(143)
+
+    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, terminated)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `orbitview`; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     use_one_malloc_arena()
+    end_cleanly_on_sigterm()
     if argv[:1] == ["render"]:  # the batch command (a file named render: ./render)
         return _guarded(lambda: _batch(argv[1:]), debug="--debug" in argv)
     args = build_parser().parse_args(argv)

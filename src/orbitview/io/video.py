@@ -7,6 +7,7 @@ when complete, so Ctrl-C leaves no file; numbered PNGs are each written whole.
 
 from __future__ import annotations
 
+import errno
 import math
 import os
 from collections.abc import Iterable, Iterator
@@ -155,13 +156,46 @@ def _write_mp4(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
         quality=8,
         pixelformat="yuv420p",
         macro_block_size=2,
-        ffmpeg_log_level="error",
+        ffmpeg_log_level="quiet",  # its errors become one line of ours
     )
     try:
         for frame in frames:
             writer.append_data(frame)
     finally:
         writer.close()
+    if not mp4_is_complete(path):  # ffmpeg reports a full disk only in its own log
+        raise OSError(
+            errno.ENOSPC if _disk_is_full(path) else errno.EIO,
+            "No space left on device"
+            if _disk_is_full(path)
+            else "ffmpeg stopped before the end of the video",
+        )
+
+
+def mp4_is_complete(path: Path) -> bool:
+    """Whether the MP4 file's top-level boxes fill it exactly and include the 'moov' index
+    (a video cut short by a full disk has none, and no player opens it)."""
+    size, at, seen = path.stat().st_size, 0, set()
+    with open(path, "rb") as handle:
+        while at + 8 <= size:
+            handle.seek(at)
+            header = handle.read(16)
+            length, kind = int.from_bytes(header[:4], "big"), header[4:8]
+            if length == 1 and len(header) == 16:
+                length = int.from_bytes(header[8:16], "big")
+            elif length == 0:
+                length = size - at
+            if length < 8 or at + length > size:
+                return False
+            seen.add(kind)
+            at += length
+    return at == size and b"moov" in seen
+
+
+def _disk_is_full(path: Path) -> bool:
+    import shutil
+
+    return shutil.disk_usage(path.parent).free < (1 << 20)
 
 
 def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
