@@ -221,3 +221,63 @@ def test_sigterm_during_a_video_export_leaves_no_partial_file(tmp_path):
     assert child.returncode == 143, err
     assert "terminated" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.append(int(entry.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
+def test_render_workers_end_when_their_parent_is_killed(tmp_path):
+    import signal
+    import time
+
+    for k in range(4):
+        shutil.copy(DATA / "teapot.stl", tmp_path / f"m{k}.stl")
+    parent = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "orbitview",
+            "render",
+            str(tmp_path),
+            "--views",
+            "5000",
+            "--size",
+            "64x64",
+            "--jobs",
+            "2",
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while True:  # until both workers render
+            workers = _children(parent.pid)
+            pngs = list((tmp_path / "out").glob("*.png")) if (tmp_path / "out").exists() else []
+            if len(workers) >= 2 and pngs:
+                break
+            assert parent.poll() is None and time.monotonic() < deadline
+            time.sleep(0.05)
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=30)
+        deadline = time.monotonic() + 60
+        while any(Path(f"/proc/{w}").exists() for w in workers):
+            assert time.monotonic() < deadline, "workers still running after the parent died"
+            time.sleep(0.05)
+    finally:
+        parent.kill()
+        for worker in _children(parent.pid):
+            os.kill(worker, signal.SIGKILL)

@@ -156,6 +156,21 @@ def default_jobs(meshes: int) -> int:
     return max(1, min(cores or 1, meshes, MAX_DEFAULT_JOBS))
 
 
+def start_worker(parent: int) -> None:
+    """In each worker process: Ctrl-C is the parent's to handle (it stops the workers),
+    and the worker ends when the parent does, however it ends (SIGKILL included), instead
+    of rendering on under PID 1 with its EGL context."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import contextlib
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # the parent was gone before prctl took effect
+        os._exit(1)
+
+
 def _stop_workers(pool: ProcessPoolExecutor) -> None:
     """End the workers now, mid-mesh (`shutdown` would let them finish what is queued)."""
     stop = getattr(pool, "terminate_workers", None)  # Python 3.14
@@ -249,7 +264,7 @@ def main(argv: list[str]) -> int:
         None
         if workers == 1
         else ProcessPoolExecutor(
-            max_workers=workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN)
+            max_workers=workers, initializer=start_worker, initargs=(os.getpid(),)
         )
     )
     results = map(render_job, jobs) if pool is None else pool.map(render_job, jobs)
