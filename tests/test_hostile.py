@@ -281,3 +281,21 @@ def test_render_workers_end_when_their_parent_is_killed(tmp_path):
         parent.kill()
         for worker in _children(parent.pid):
             os.kill(worker, signal.SIGKILL)
+
+
+def test_a_file_in_a_folder_that_cannot_be_entered_is_bad_input(tmp_path, monkeypatch):
+    from orbitview.errors import LoadError
+    from orbitview.io.files import check_path
+
+    locked = tmp_path / "locked" / "part.stl"
+    real_stat = Path.stat
+
+    def no_entry(self, *args, **kwargs):  # what stat gives under a folder without x bit
+        if self == locked:
+            raise PermissionError(13, "Permission denied", str(self))
+        return real_stat(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "stat", no_entry)
+    with pytest.raises(LoadError, match="permission denied") as caught:
+        check_path(locked)
+    assert caught.value.exit_code == 2

@@ -289,6 +289,8 @@ def main(argv: list[str]) -> int:
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
+        for partial in args.out.glob(".*.partial.png"):  # a worker stopped mid-write
+            partial.unlink(missing_ok=True)
     ok = len(jobs) - len(failed)
     print(
         f"orbitview: rendered {counted(written, 'view')} of {counted(ok, 'mesh')} into "

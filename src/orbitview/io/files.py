@@ -66,6 +66,17 @@ def is_supported(ext: str) -> bool:
 def check_path(path: str | os.PathLike) -> Path:
     """Fail early, with a useful line, for paths that cannot be a mesh file."""
     p = Path(path)
+    try:
+        return _checked(p)
+    except PermissionError:  # a folder on the way that cannot be entered
+        raise LoadError(
+            "permission denied (a folder on its path cannot be entered)",
+            p,
+            "check the permissions of the folders above it",
+        ) from None
+
+
+def _checked(p: Path) -> Path:
     if not p.exists():
         raise LoadError("no such file", p, "check the path and the spelling")
     if p.is_dir():
