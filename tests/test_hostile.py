@@ -299,3 +299,33 @@ def test_a_file_in_a_folder_that_cannot_be_entered_is_bad_input(tmp_path, monkey
     with pytest.raises(LoadError, match="permission denied") as caught:
         check_path(locked)
     assert caught.value.exit_code == 2
+
+
+@pytest.mark.parametrize(
+    ("data", "named"),
+    [
+        ({"distanse": 2.0}, "distanse"),
+        ({"distance": "2"}, "distance"),
+        ({"distance": True}, "distance"),
+        ({"target": [0, 0]}, "target"),
+        ({"orientation": [1, 0, 0, "0"]}, "orientation"),
+    ],
+)
+def test_camera_from_dict_refuses_unknown_keys_and_non_numbers(data, named):
+    from orbitview.camera.camera import Camera
+
+    with pytest.raises(ValueError, match=named):
+        Camera.from_dict(data)
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize(
+    "text", ["[" * 100_000 + "]" * 100_000, '{"distance": 1' + "0" * 401 + "}"]
+)
+def test_pasting_a_hostile_camera_changes_nothing_and_says_so(egl_viewer, text, capsys):
+    clipboard = [text]
+    viewer = egl_viewer(clipboard=(lambda: clipboard[0], clipboard.append))
+    before = viewer.camera
+    viewer.run_command("paste camera")
+    assert viewer.camera == before
+    assert "the clipboard holds no camera" in capsys.readouterr().err

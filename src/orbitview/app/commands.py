@@ -110,9 +110,9 @@ def paste_camera(viewer: ViewerLike) -> None:
     text = viewer.clipboard[0]() or ""
     try:
         camera = Camera.from_dict(json.loads(text))
-    except (ValueError, TypeError, KeyError) as error:
+    except (ValueError, TypeError, KeyError, OverflowError, RecursionError) as error:
         print_error(
-            f"the clipboard holds no camera: {error} (copy one with Ctrl+C, or "
+            f"the clipboard holds no camera: {str(error)[:120]} (copy one with Ctrl+C, or "
             "paste JSON like the views file's)"
         )
         return

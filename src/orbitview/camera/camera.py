@@ -50,6 +50,27 @@ def _quat(value: Any) -> glm.quat:
     return q if abs(glm.length(q) - 1.0) <= 5e-7 else glm.normalize(q)
 
 
+#: The keys of `Camera.to_dict`, with how many numbers each holds (0: one plain number).
+_DICT_SHAPES = {"target": 3, "distance": 0, "orientation": 4, "fov_y": 0, "projection": None}
+
+
+def _check_numbers(key: str, value: Any, length: int) -> None:
+    """`value` is one number (length 0) or a list of `length` numbers, not bools/strings."""
+
+    def is_number(x: Any) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    if length == 0:
+        if not is_number(value):
+            raise ValueError(f"camera {key!r} must be a number, got {value!r:.40}")
+    elif not (
+        isinstance(value, (list, tuple))
+        and len(value) == length
+        and all(is_number(x) for x in value)
+    ):
+        raise ValueError(f"camera {key!r} must be a list of {length} numbers, got {value!r:.60}")
+
+
 @dataclass(frozen=True)
 class Camera:
     """Where the viewer looks from. All fields are plain values; methods never mutate."""
@@ -166,12 +187,20 @@ class Camera:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Camera:
-        """The inverse of `to_dict`; missing keys take the defaults."""
+        """The inverse of `to_dict`; missing keys take the defaults. Unknown keys, and
+        strings or booleans where numbers belong, are a ValueError naming the key (a typo
+        must not silently give the default)."""
         if not isinstance(data, dict):
             raise TypeError(f"a camera is a JSON object, got {type(data).__name__}")
-        known = {
-            k: data[k]
-            for k in ("target", "distance", "orientation", "fov_y", "projection")
-            if k in data
-        }
-        return cls(**known)
+        unknown = sorted(str(k) for k in data if k not in _DICT_SHAPES)
+        if unknown:
+            raise ValueError(
+                f"unknown camera key {unknown[0]!r} (known: {', '.join(_DICT_SHAPES)})"
+            )
+        for key, length in _DICT_SHAPES.items():
+            if key in data and key != "projection":
+                _check_numbers(key, data[key], length)
+        try:
+            return cls(**data)
+        except OverflowError:
+            raise ValueError("a camera number is too big for a float") from None
