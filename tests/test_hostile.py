@@ -329,3 +329,73 @@ def test_pasting_a_hostile_camera_changes_nothing_and_says_so(egl_viewer, text, 
     viewer.run_command("paste camera")
     assert viewer.camera == before
     assert "the clipboard holds no camera" in capsys.readouterr().err
+
+
+def _run_python(code: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """A fresh interpreter: GL crashes (segfaults) must fail the test, not end pytest."""
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout
+    )
+
+
+@pytest.mark.egl
+def test_render_from_eight_threads_at_once_gives_the_same_pictures():
+    result = _run_python(f"""
+import threading, numpy as np, orbitview
+bunny = {str(DATA / "bunny.ply")!r}
+expected = {{v: orbitview.render(bunny, v, size=(96, 64)) for v in ("front", "iso")}}
+failures = []
+def work(k):
+    try:
+        for i in range(6):
+            view = ("front", "iso")[(k + i) % 2]
+            size = (96, 64)
+            image = orbitview.render(bunny, view, size=size)
+            if image.shape != (64, 96, 3) or not np.array_equal(image, expected[view]):
+                failures.append((k, i, view, image.shape, int(image.max())))
+    except Exception as error:
+        failures.append((k, repr(error)))
+threads = [threading.Thread(target=work, args=(k,)) for k in range(8)]
+for t in threads: t.start()
+for t in threads: t.join()
+print("failures", failures)
+""")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "failures []" in result.stdout, result.stdout
+
+
+@pytest.mark.egl
+def test_an_offscreen_renderer_refuses_other_threads_and_closed_use_clearly():
+    result = _run_python(f"""
+import threading, gc
+from orbitview import OffscreenRenderer
+r = OffscreenRenderer((32, 32)); r.set_model({str(DATA / "teapot.stl")!r}); r.render()
+seen = []
+def other():
+    try: r.render()
+    except RuntimeError as error: seen.append(str(error))
+t = threading.Thread(target=other); t.start(); t.join()
+print("other thread:", seen)
+r.close(); r.close()
+try: r.render()
+except RuntimeError as error: print("closed:", error)
+with OffscreenRenderer((32, 32)) as s: s.render("iso")
+for k in range(30): OffscreenRenderer((256, 256)).render()  # never closed: collected
+gc.collect(); print("ok")
+""")
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "thread that made it" in result.stdout
+    assert "closed: this OffscreenRenderer is closed" in result.stdout
+    assert result.stdout.strip().endswith("ok")
+
+
+@pytest.mark.egl
+def test_render_takes_a_view_name_or_says_what_a_camera_is():
+    import orbitview
+
+    iso = orbitview.render(DATA / "teapot.stl", "iso", size=(48, 32))
+    assert iso.shape == (32, 48, 3) and iso.std() > 5
+    with pytest.raises(ValueError, match="unknown view 'sideways'"):
+        orbitview.render(DATA / "teapot.stl", "sideways", size=(48, 32))
+    with pytest.raises(TypeError, match="camera must be an orbitview Camera"):
+        orbitview.render(DATA / "teapot.stl", 42, size=(48, 32))

@@ -248,23 +248,26 @@ def test_render_keeps_the_mesh_while_calls_pass_the_same_one(data_dir, tmp_path)
     path = tmp_path / "part.stl"
     path.write_bytes((data_dir / "20mm-xyz-cube.stl").read_bytes())
     headless.render(path, size=(64, 48))
-    first = headless._shared.model
+    first = headless._shared.renderer.model
     headless.render(str(path), size=(64, 48))
-    assert headless._shared.model is first  # not read again
+    assert headless._shared.renderer.model is first  # not read again
     trimesh.creation.icosphere().export(path)
     os.utime(path, ns=(time.time_ns(), time.time_ns() + 10**9))  # a newer file
     headless.render(path, size=(64, 48))
-    assert headless._shared.model is not first and headless._shared.model.triangle_count == 1280
+    assert (
+        headless._shared.renderer.model is not first
+        and headless._shared.renderer.model.triangle_count == 1280
+    )
 
     mesh = trimesh.creation.box()
     headless.render(mesh, size=(64, 48))
-    boxed = headless._shared.model
+    boxed = headless._shared.renderer.model
     headless.render(mesh, size=(64, 48))
-    assert headless._shared.model is boxed
+    assert headless._shared.renderer.model is boxed
     mesh.vertices *= 2.0  # edited in place: trimesh's hash changes
     headless.render(mesh, size=(64, 48))
-    assert headless._shared.model is not boxed
-    assert headless._shared.model.radius == pytest.approx(2 * boxed.radius)
+    assert headless._shared.renderer.model is not boxed
+    assert headless._shared.renderer.model.radius == pytest.approx(2 * boxed.radius)
 
 
 def test_two_offscreen_renderers_take_turns(data_dir):

@@ -8,6 +8,10 @@ costs more than it saves for a single picture of a big mesh).
 
 from __future__ import annotations
 
+import contextlib
+import threading
+import weakref
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +29,19 @@ from orbitview.mesh.closed import find_solids
 DEFAULT_SIZE = (1280, 720)
 
 
+#: One lock for every offscreen GL call and context creation: calls from several threads
+#: (each with its own renderer and context) take turns.
+_GL_LOCK = threading.RLock()
+
+
 class OffscreenRenderer:
-    """A reusable headless renderer: `set_model` once, `render(camera)` many times."""
+    """A reusable headless renderer: `set_model` once, `render(camera)` many times.
+
+    A renderer belongs to the thread that made it (its context is current there); a call
+    from another thread is a clear RuntimeError: make one renderer per thread (calls of
+    several take turns). `close()` (or `with`) frees its GL objects and context at once;
+    one that is never closed frees them when it is collected.
+    """
 
     def __init__(
         self,
@@ -35,7 +50,9 @@ class OffscreenRenderer:
         antialias: str = AUTO,
     ) -> None:
         self._owns_context = ctx is None
-        self.ctx = ctx if ctx is not None else create_context()
+        self._thread = threading.get_ident()
+        with _GL_LOCK:
+            self.ctx = ctx if ctx is not None else create_context()
         try:
             self.renderer = Renderer(self.ctx)
             self.target = OffscreenTarget(self.ctx, size, antialias)
@@ -44,6 +61,16 @@ class OffscreenRenderer:
                 self.ctx.release()
             raise
         self._model_seen = (0, 0)  # (id of the model last drawn, views drawn of it)
+        self._closed = False
+        self._finalizer = weakref.finalize(
+            self,
+            _release_gl,
+            self.target,
+            self.renderer,
+            self.ctx,
+            self._owns_context,
+            self._thread,
+        )
 
     @property
     def size(self) -> tuple[int, int]:
@@ -62,8 +89,8 @@ class OffscreenRenderer:
         return self.renderer.model
 
     def resize(self, size: tuple[int, int]) -> None:
-        self._make_current()
-        self.target.resize(size)
+        with self._current():
+            self.target.resize(size)
 
     def set_model(self, model: Model | Any) -> Model:
         """Upload a `Model` (or anything `load` takes); returns the Model."""
@@ -71,9 +98,9 @@ class OffscreenRenderer:
             model = load(model)
         for primitive in model.primitives:
             primitive.solid = None  # it may have been edited since it was last looked at
-        self._make_current()
-        self.renderer.set_model(model)
-        self._model_seen = (id(model), 0)
+        with self._current():
+            self.renderer.set_model(model)
+            self._model_seen = (id(model), 0)
         return model
 
     def default_camera(self) -> Camera:
@@ -82,21 +109,31 @@ class OffscreenRenderer:
             return Camera()
         return start_camera(self.model.bounds, aspect=self.size[0] / self.size[1])
 
-    def render(self, camera: Camera | None = None) -> np.ndarray:
-        """One picture, shape (height, width, 3) uint8, first row at the top."""
-        camera = camera if camera is not None else self.default_camera()
-        self._look_for_solids()
-        self._make_current()
-        self.target.draw(self.renderer, camera)
-        return self.target.read()
+    def render(self, camera: Camera | str | None = None) -> np.ndarray:
+        """One picture, shape (height, width, 3) uint8, first row at the top. `camera` may
+        be a standard view's name ('front', 'iso', ...) framing the model."""
+        camera = _as_camera(camera, self) if camera is not None else self.default_camera()
+        with self._current():
+            self._look_for_solids()
+            self.target.draw(self.renderer, camera)
+            return self.target.read()
 
-    def _make_current(self) -> None:
-        """Make its own context current, and leave it so (as after creating it): another
-        OffscreenRenderer, or the one behind `render()`, may have made theirs current
-        since. moderngl does this on `with ctx:`, whose exit would leave none current. A
-        context the caller passed in is theirs to make current."""
-        if self._owns_context:
-            self.ctx.__enter__()
+    @contextlib.contextmanager
+    def _current(self) -> Iterator[None]:
+        """Its turn at the GL: the lock, and its own context made current and left so
+        (another renderer may have made theirs current since; a context the caller passed
+        in is theirs to make current)."""
+        with _GL_LOCK:
+            if self._closed:
+                raise RuntimeError("this OffscreenRenderer is closed; make a new one")
+            if threading.get_ident() != self._thread:
+                raise RuntimeError(
+                    "an OffscreenRenderer is used by the thread that made it; make one "
+                    "per thread (orbitview.render does)"
+                )
+            if self._owns_context:
+                self.ctx.__enter__()
+            yield
 
     def _look_for_solids(self) -> None:
         """On the second view of a model, find its closed meshes (see closed.py)."""
@@ -106,50 +143,100 @@ class OffscreenRenderer:
         if views == 2 and self.model is not None:
             find_solids(self.model)
 
-    def release(self) -> None:
-        self._make_current()
-        self.target.close()
-        self.renderer.release()
-        if self._owns_context:
-            self.ctx.release()
+    def close(self) -> None:
+        """Free the GL objects (and the context, if it made it); closing twice is fine."""
+        with _GL_LOCK:
+            if not self._closed:
+                self._closed = True
+                self._finalizer()
+
+    release = close
 
     def __enter__(self) -> OffscreenRenderer:
         return self
 
     def __exit__(self, *_: object) -> None:
-        self.release()
+        self.close()
 
 
-_shared: OffscreenRenderer | None = None
-#: (key, source) of what `_shared` holds: the source itself is kept so that its id cannot
-#: be reused by another object while the key names it.
-_shared_source: tuple[tuple, Any] | None = None
+def _release_gl(
+    target: OffscreenTarget,
+    renderer: Renderer,
+    ctx: moderngl.Context,
+    owns_context: bool,
+    thread: int,
+) -> None:
+    """Free a renderer's GL objects, then its context if it made it (also at collection;
+    collected on another thread, its own context is released whole)."""
+    with _GL_LOCK:
+        if threading.get_ident() == thread:
+            if owns_context:
+                ctx.__enter__()
+            target.close()
+            renderer.release()
+        if owns_context:
+            ctx.release()
+
+
+def _as_camera(camera: Any, offscreen: OffscreenRenderer) -> Camera:
+    """A Camera, or a standard view's name ('front', 'iso', ...) framing the model."""
+    if isinstance(camera, Camera):
+        return camera
+    if isinstance(camera, str):
+        return _view_camera(camera, offscreen)
+    raise TypeError(
+        f"camera must be an orbitview Camera or a standard view's name such as 'iso', "
+        f"got {type(camera).__name__}"
+    )
+
+
+class _Shared(threading.local):
+    """`render()`'s renderer, one per thread: (renderer, (key, source) of its mesh). The
+    source itself is kept so that its id cannot be reused while the key names it."""
+
+    renderer: OffscreenRenderer | None = None
+    source: tuple[tuple, Any] | None = None
+
+
+_shared = _Shared()
 
 
 def render(
     mesh_or_path: Any,
-    camera: Camera | None = None,
+    camera: Camera | str | None = None,
     size: tuple[int, int] = DEFAULT_SIZE,
     style: RenderStyle | None = None,
 ) -> np.ndarray:
     """One headless picture of a mesh file, trimesh object, (vertices, faces) or Model.
 
-    Returns (height, width, 3) uint8. The EGL context is made on the first call and kept;
-    so is the uploaded mesh while the calls pass the same one (the same file, unchanged;
+    Returns (height, width, 3) uint8. `camera` may be a standard view's name ('iso').
+    Each thread gets its own EGL context, made on its first call and kept; so is the
+    uploaded mesh while the calls pass the same one (the same file, unchanged;
     the same trimesh object, unedited; the same Model), so a loop of `render(mesh, camera)`
     costs a draw a view, like `OffscreenRenderer`.
     """
-    global _shared, _shared_source
-    if _shared is None:
-        _shared = OffscreenRenderer(size)
-    _shared.resize(size)
-    _shared.style = style if style is not None else RenderStyle()
-    key = _source_key(mesh_or_path)
-    if key is None or _shared_source is None or _shared_source[0] != key:
-        _shared_source = None
-        _shared.set_model(mesh_or_path)
-        _shared_source = None if key is None else (key, mesh_or_path)
-    return _shared.render(camera)
+    with _GL_LOCK:  # a renderer per thread; calls from several threads take turns
+        if _shared.renderer is None:
+            _shared.renderer = OffscreenRenderer(size)
+        offscreen = _shared.renderer
+        offscreen.resize(size)
+        offscreen.style = style if style is not None else RenderStyle()
+        key = _source_key(mesh_or_path)
+        if key is None or _shared.source is None or _shared.source[0] != key:
+            _shared.source = None
+            offscreen.set_model(mesh_or_path)
+            _shared.source = None if key is None else (key, mesh_or_path)
+        return offscreen.render(camera)
+
+
+def _view_camera(name: str, offscreen: OffscreenRenderer) -> Camera:
+    """The standard view `name`, framing the current model."""
+    from orbitview.camera.views import VIEW_NAMES
+
+    if name not in VIEW_NAMES:
+        raise ValueError(f"unknown view {name!r}: choose from {', '.join(VIEW_NAMES)}")
+    bounds = offscreen.model.bounds if offscreen.model is not None else [[-1] * 3, [1] * 3]
+    return start_camera(bounds, name, aspect=offscreen.size[0] / offscreen.size[1])
 
 
 def _source_key(source: Any) -> tuple | None:
