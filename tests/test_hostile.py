@@ -399,3 +399,21 @@ def test_render_takes_a_view_name_or_says_what_a_camera_is():
         orbitview.render(DATA / "teapot.stl", "sideways", size=(48, 32))
     with pytest.raises(TypeError, match="camera must be an orbitview Camera"):
         orbitview.render(DATA / "teapot.stl", 42, size=(48, 32))
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (
+            ["--turntable", "--frames", "99999999999999999999", "--output", "x.gif"],
+            "--frames must be 1 to 108,000",
+        ),
+        (["--turntable", "--frames", "10000000", "--output", "x.gif"], "got 10,000,000"),
+        (["--screenshot", "x.png", "--size", "16384x16384"], "1..8192 pixels a side"),
+    ],
+)
+def test_absurd_sizes_and_frame_counts_are_refused_at_once(tmp_path, args, says):
+    args = [str(tmp_path / a) if a.startswith("x.") else a for a in args]
+    result = orbitview(str(DATA / "teapot.stl"), *args, timeout=60)
+    assert result.returncode == 2 and says in result.stderr
+    assert "internal error" not in result.stderr and not list(tmp_path.iterdir())

@@ -18,6 +18,7 @@ from typing import Any
 from orbitview import __version__
 from orbitview.cli.options import (
     IMAGE_SUFFIXES,
+    MAX_FRAMES,
     Parser,
     crease_deg,
     make_style,
@@ -139,7 +140,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png",
     )
     video.add_argument(
-        "--frames", type=int, default=None, metavar="N", help="number of frames (default 120)"
+        "--frames",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"number of frames (default 120, at most {MAX_FRAMES:,})",
     )
     video.add_argument(
         "--fps", type=positive_number, default=None, help="frames per second (default 30)"
@@ -274,8 +279,10 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     video.check_writer(args.output)  # reject a bad name or a missing writer before any work
     frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
     fps = video.DEFAULT_FPS if args.fps is None else args.fps
-    if frames < 1:
-        raise OrbitviewError("--frames must be at least 1")
+    if not 1 <= frames <= MAX_FRAMES:
+        raise OrbitviewError(
+            f"--frames must be 1 to {MAX_FRAMES:,} (an hour at 30 frames a second), got {frames:,}"
+        )
     size = args.size or DEFAULT_SIZE
     views = video.load_views(args.tour) if args.tour is not None else None
     offscreen, model = _uploaded(path, args, size)

@@ -30,14 +30,23 @@ class Parser(argparse.ArgumentParser):
         raise SystemExit(EXIT_BAD_INPUT)
 
 
+#: The biggest image side: anti-aliasing draws 2x2 samples a pixel, so memory grows fast.
+MAX_SIDE = 8192
+#: The most frames a video may have (an hour at 30 frames a second).
+MAX_FRAMES = 108_000
+
+
 def parse_size(text: str) -> tuple[int, int]:
     """'1280x720' -> (1280, 720)."""
     try:
         width, height = (int(part) for part in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
-    if not (0 < width <= 16384 and 0 < height <= 16384):
-        raise argparse.ArgumentTypeError(f"size must be 1..16384 pixels a side, got {text!r}")
+    if not (0 < width <= MAX_SIDE and 0 < height <= MAX_SIDE):
+        raise argparse.ArgumentTypeError(
+            f"size must be 1..{MAX_SIDE} pixels a side, got {text!r} (a 2x2-supersampled "
+            f"{MAX_SIDE}x{MAX_SIDE} frame already takes about 2 GB)"
+        )
     return width, height
 
 
