@@ -161,6 +161,7 @@ def start_worker(parent: int) -> None:
     and the worker ends when the parent does, however it ends (SIGKILL included), instead
     of rendering on under PID 1 with its EGL context."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent stops a worker at once
     if sys.platform.startswith("linux"):
         import contextlib
         import ctypes
