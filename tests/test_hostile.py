@@ -238,6 +238,7 @@ def _children(pid: int) -> list[int]:
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
 def test_render_workers_end_when_their_parent_is_killed(tmp_path):
+    import contextlib
     import signal
     import time
 
@@ -262,6 +263,7 @@ def test_render_workers_end_when_their_parent_is_killed(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
+    workers: list[int] = []
     try:
         deadline = time.monotonic() + 120
         while True:  # until both workers render
@@ -277,10 +279,11 @@ def test_render_workers_end_when_their_parent_is_killed(tmp_path):
         while any(Path(f"/proc/{w}").exists() for w in workers):
             assert time.monotonic() < deadline, "workers still running after the parent died"
             time.sleep(0.05)
-    finally:
+    finally:  # nothing of the run may outlive the test, whatever it found
         parent.kill()
-        for worker in _children(parent.pid):
-            os.kill(worker, signal.SIGKILL)
+        for worker in workers:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(worker, signal.SIGKILL)
 
 
 def test_a_file_in_a_folder_that_cannot_be_entered_is_bad_input(tmp_path, monkeypatch):
