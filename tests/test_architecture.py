@@ -119,3 +119,13 @@ def test_every_subpackage_says_what_it_holds_and_may_import():
     for layer in LAYERS:
         text = (PACKAGE / layer / "__init__.py").read_text()
         assert "May import" in text, f"{layer}/__init__.py does not say what it may import"
+
+
+def test_the_public_names_stay_where_users_found_them():
+    import orbitview
+
+    for name in orbitview.__all__:
+        assert getattr(orbitview, name) is not None, name
+    from orbitview import rotation
+
+    assert rotation.slerp is orbitview.slerp

@@ -24,10 +24,15 @@ _EXPORTS = {
     "SquadPath": "orbitview.camera.rotation",
 }
 
-__all__ = ["__version__", *_EXPORTS]
+#: Modules users reached as `orbitview.NAME` before the layers were subpackages.
+_MODULES = {"rotation": "orbitview.camera.rotation", "views": "orbitview.camera.views"}
+
+__all__ = ["__version__", *_EXPORTS, *_MODULES]
 
 
 def __getattr__(name: str) -> Any:
+    if name in _MODULES:
+        return import_module(_MODULES[name])
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'orbitview' has no attribute {name!r}")
