@@ -388,6 +388,16 @@ def render_many(mesh: Path, views: int, peer: str, tmp: Path, rounds: int = 3) -
     )
 
 
+def start_xvfb(display: str) -> tuple[subprocess.Popen, dict]:
+    """A virtual screen for the window benchmarks, and the environment that uses it."""
+    xvfb = subprocess.Popen(
+        ["Xvfb", display, "-screen", "0", "1600x1000x24"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    return xvfb, {**os.environ, "DISPLAY": display}
+
+
 def window_frames(meshes: list[Path], tmp: Path) -> None:
     """Frame times in the real window under Xvfb while xdotool drags, and at rest."""
     import shutil
@@ -395,13 +405,7 @@ def window_frames(meshes: list[Path], tmp: Path) -> None:
     if not (shutil.which("Xvfb") and shutil.which("xdotool")):
         print("\n(window: skipped, needs Xvfb and xdotool)")
         return
-    display = ":77"
-    xvfb = subprocess.Popen(
-        ["Xvfb", display, "-screen", "0", "1600x1000x24"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    env = {**os.environ, "DISPLAY": display}
+    xvfb, env = start_xvfb(":77")
     rows = []
     try:
         time.sleep(1.0)
@@ -498,13 +502,7 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
     if not shutil.which("Xvfb"):
         print("\n(first pictures: skipped, needs Xvfb)")
         return
-    display = ":78"
-    xvfb = subprocess.Popen(
-        ["Xvfb", display, "-screen", "0", "1600x1000x24"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    env = {**os.environ, "DISPLAY": display}
+    xvfb, env = start_xvfb(":78")
     have_f3d = has_modules(peer, "f3d")
     rows = []
     try:
