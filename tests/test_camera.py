@@ -77,7 +77,7 @@ def test_fit_frames_the_bounding_sphere(cam: Camera, aspect: float):
     assert radius * 1.2 > fitted.distance * math.sin(narrow)  # ...and fills it
     clip = mat(fitted.projection_matrix(aspect, *fitted.clip_planes(radius)))
     view = mat(fitted.view_matrix())
-    for corner in np.array(np.meshgrid(*zip(lo, hi))).reshape(3, -1).T:
+    for corner in np.array(np.meshgrid(*zip(lo, hi, strict=False))).reshape(3, -1).T:
         p = clip @ view @ np.r_[corner, 1.0]
         assert np.all(np.abs(p[:3] / p[3]) <= 1.0)
 

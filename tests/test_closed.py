@@ -178,7 +178,7 @@ def assert_same_pictures(first, second):
     """Equal but for rounding, and for at most 0.05% of the pixels (38 here; about 5 do):
     where a silhouette edge crosses a sample, the back face beside it can win the tie with
     the front face. Culling the open bunny wrongly changes 1,000 (the test below)."""
-    for view, (a, b) in enumerate(zip(first, second)):
+    for view, (a, b) in enumerate(zip(first, second, strict=False)):
         differ = int((np.abs(a.astype(int) - b.astype(int)).max(axis=2) > 1).sum())
         assert differ <= 0.0005 * a.shape[0] * a.shape[1], f"view {view}: {differ} differ"
 
@@ -211,7 +211,9 @@ def test_nothing_is_culled_under_the_wireframe_overlay(fresh, data_dir):
     fresh.style = replace(fresh.style, wireframe=True)
     cameras = cameras_around(model)[:2]
     for a, b in zip(
-        pictures(fresh, model, cameras, OUTWARD), pictures(fresh, model, cameras, NOT_SOLID)
+        pictures(fresh, model, cameras, OUTWARD),
+        pictures(fresh, model, cameras, NOT_SOLID),
+        strict=False,
     ):
         assert np.array_equal(a, b)
 

@@ -235,7 +235,9 @@ def test_position_ids_group_exactly_equal_positions(index_bits):
     np.testing.assert_array_equal(ids, position_ids(positions, index_bits=index_bits))
     _, expected = np.unique(positions + np.float32(0.0), axis=0, return_inverse=True)
     assert ids.min() == 0 and ids.max() == expected.max()  # dense
-    assert len(set(zip(ids.tolist(), expected.ravel().tolist()))) == expected.max() + 1
+    assert (
+        len(set(zip(ids.tolist(), expected.ravel().tolist(), strict=False))) == expected.max() + 1
+    )
     _, lowest = np.unique(ids, return_index=True)
     np.testing.assert_array_equal(first, lowest)  # each id's first vertex
     if index_bits is None:  # no hash collisions here: numbered in order of first use

@@ -199,7 +199,7 @@ def wiggle(n=200, seed=0):
     t = np.linspace(0, 1, n)
     x = CX + 500 * np.sin(3 * t) + rng.normal(0, 20, n)
     y = CY + 350 * np.sin(5 * t) * np.cos(2 * t) + rng.normal(0, 20, n)
-    return [(CX, CY), *zip(x, y)]
+    return [(CX, CY), *zip(x, y, strict=False)]
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

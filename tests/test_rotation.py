@@ -172,7 +172,7 @@ def make_path(seed: int, n: int, uneven: bool) -> SquadPath:
 @given(path_cases)
 def test_path_passes_through_every_key(case):
     path = make_path(*case)
-    for key, t in zip(path.keys, path.times):
+    for key, t in zip(path.keys, path.times, strict=False):
         assert same_rotation(path(float(t)), key, 1e-6)
         assert same_rotation(path.sample([t])[0], key, 1e-12)
 
@@ -208,7 +208,7 @@ def test_sample_equals_scalar_path(case, times):
     path = make_path(*case)
     batch = path.sample(times)
     assert batch.shape == (len(times), 4)
-    for t, row in zip(times, batch):
+    for t, row in zip(times, batch, strict=False):
         assert np.allclose(arr(path(t)), row, atol=2e-6)  # path(t) is float32 glm.quat
     assert np.allclose(np.linalg.norm(batch, axis=1), 1.0, atol=1e-12)
 
@@ -271,7 +271,7 @@ def test_keys_alternating_with_their_half_turn_give_a_finite_path_through_the_ke
     assert np.isfinite(called).all()
     assert np.allclose(np.linalg.norm(called, axis=1), 1.0, atol=1e-6)
     assert np.allclose(called, path.sample(np.linspace(0.0, 1.0, 301)), atol=1e-6)
-    for t, key in zip((0.0, 1 / 3, 2 / 3, 1.0), (a, b, a, b)):
+    for t, key in zip((0.0, 1 / 3, 2 / 3, 1.0), (a, b, a, b), strict=False):
         assert same_rotation(path(t), key, tol=1e-5)
 
 

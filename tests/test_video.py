@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import os
 import signal
@@ -153,7 +154,7 @@ def test_turntable_is_a_uniform_seamless_loop():
     cameras = path.cameras(path.frame_fractions(frames))
     steps = [
         rotation_angle(a.orientation, b.orientation)
-        for a, b in zip(cameras, [*cameras[1:], cameras[0]])
+        for a, b in zip(cameras, [*cameras[1:], cameras[0]], strict=False)
     ]
     # Every step, including last -> first, turns by the same 10 degrees.
     np.testing.assert_allclose(steps, math.radians(360 / frames), atol=2e-4)
@@ -202,7 +203,7 @@ def test_tour_frame_at_each_knot_equals_a_still_render(fresh):
     path = CameraPath(views)
     frames = 3 * 4 + 1  # knots at frames 0, 4, 8, 12
     rendered = list(render_path(fresh, path, frames))
-    for key, frame in zip(views, rendered[::4]):
+    for key, frame in zip(views, rendered[::4], strict=False):
         assert difference_fraction(frame, fresh.render(key)) < 0.001
 
 
@@ -294,7 +295,7 @@ def test_tour_from_a_views_file(tmp_path, fresh):
     empty = fresh.render(Camera()).astype(int)  # no model: the background alone
     for frame in frames:  # the bunny is in every frame, not a dot or off screen
         assert (np.abs(frame.astype(int) - empty).max(axis=2) > 24).mean() > 0.05
-    assert all(np.abs(a.astype(int) - b).max() > 24 for a, b in zip(frames, frames[1:]))
+    assert all(np.abs(a.astype(int) - b).max() > 24 for a, b in itertools.pairwise(frames))
 
 
 @pytest.mark.parametrize(
@@ -467,7 +468,7 @@ def test_render_views_ring_the_up_axis_at_the_elevation(up):
     flat = [np.delete(eye, axis) for eye in eyes]
     turns = [
         np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
-        for a, b in zip(flat, flat[1:] + flat[:1])
+        for a, b in zip(flat, flat[1:] + flat[:1], strict=False)
     ]
     assert turns == pytest.approx([60.0] * 6, abs=1e-3)  # evenly around it
 

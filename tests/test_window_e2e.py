@@ -743,3 +743,12 @@ def test_a_callers_own_headless_context_is_current_again_after_show(launch, tmp_
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
     assert "same True True" in app.stdout()
+
+
+def test_sigterm_ends_an_idle_window_at_once(launch):
+    import signal
+
+    app = launch([BUNNY])
+    app.process.send_signal(signal.SIGTERM)  # the window waits for events: no busy loop
+    app.process.wait(timeout=TIMEOUT)
+    assert app.process.returncode == -signal.SIGTERM

@@ -171,7 +171,7 @@ class Viewer:
             return
 
         def ready(primitives: list) -> None:
-            for new, old in zip(primitives, model.primitives):
+            for new, old in zip(primitives, model.primitives, strict=False):
                 new.solid = old.solid if new.solid is None else new.solid
             model.primitives = primitives
             model.pending_crease_deg = None
@@ -212,7 +212,7 @@ class Viewer:
             return [p.solid for p in shown.primitives]
 
         def found(flags: list) -> None:
-            for primitive, solid in zip(model.primitives, flags):
+            for primitive, solid in zip(model.primitives, flags, strict=False):
                 primitive.solid = solid  # (refined normals have the same geometry)
             solids = sum(solid in (OUTWARD, INWARD) for solid in flags)
             self.log(f"solids {solids}")

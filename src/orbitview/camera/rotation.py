@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 from pyglm import glm
 
-Quat = Union[glm.quat, glm.dquat]
+Quat = glm.quat | glm.dquat
 
 #: Below this 1 - |cos(half angle)| the slerp weights are ill-conditioned: lerp instead.
 LERP_THRESHOLD = 1e-6

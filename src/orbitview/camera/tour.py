@@ -80,7 +80,7 @@ class CameraPath:
         orientations, targets, distances = self.sample(us)
         return [
             replace(self._template, target=tuple(t), distance=float(d), orientation=tuple(q))
-            for q, t, d in zip(orientations, targets, distances)
+            for q, t, d in zip(orientations, targets, distances, strict=False)
         ]
 
     def at(self, u: float) -> Camera:

@@ -134,7 +134,7 @@ def unique_labels(sources: list[Path]) -> list[str]:
     files would otherwise write the same PNGs (part.stl and part.obj, a/x.ply and b/x.ply)."""
     stems = [s.stem for s in sources]
     labels = []
-    for source, stem in zip(sources, stems):
+    for source, stem in zip(sources, stems, strict=False):
         if stems.count(stem) == 1:
             labels.append(stem)
             continue
@@ -258,7 +258,7 @@ def main(argv: list[str]) -> int:
         ) from None
     jobs = [
         Job(s, label, args.out, args.views, args.size, args.up, args.elevation, args.background)
-        for s, label in zip(sources, unique_labels(sources))
+        for s, label in zip(sources, unique_labels(sources), strict=False)
     ]
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
     pool = (

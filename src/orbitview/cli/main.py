@@ -372,7 +372,6 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of `orbitview`; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     use_one_malloc_arena()
-    end_cleanly_on_sigterm()
     if argv[:1] == ["render"]:  # the batch command (a file named render: ./render)
         return _guarded(lambda: _batch(argv[1:]), debug="--debug" in argv)
     args = build_parser().parse_args(argv)
@@ -382,6 +381,7 @@ def main(argv: list[str] | None = None) -> int:
 def _batch(argv: list[str]) -> int:
     from orbitview.cli import batch
 
+    end_cleanly_on_sigterm()
     return batch.main([a for a in argv if a != "--debug"])
 
 
@@ -396,6 +396,8 @@ def _run(args: argparse.Namespace) -> int:
         raise OrbitviewError(
             "headless output takes one file", hint="render them one by one, or use orbitview render"
         )
+    if headless:  # the window keeps SIGTERM's default: it waits in glfw, deaf to handlers
+        end_cleanly_on_sigterm()
     if args.turntable or args.tour is not None:
         return run_video(paths[0], args)
     if args.output is not None:

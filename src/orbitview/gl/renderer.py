@@ -178,7 +178,7 @@ class Renderer:
         key = (vertex_colors, texture, flat, orthographic)
         if key not in self._mesh_programs:
             names = ("VERTEX_COLOR", "TEXTURE", "FLAT_SHADING", "ORTHOGRAPHIC")
-            defines = tuple(name for name, wanted in zip(names, key) if wanted)
+            defines = tuple(name for name, wanted in zip(names, key, strict=False) if wanted)
             self._mesh_programs[key] = self._program("mesh", defines)
         return self._mesh_programs[key]
 

@@ -97,7 +97,9 @@ class BookmarkFile:
                 self.path,
             )
             self.beyond_slots = views[len(SLOTS) :]
-        return {slot: camera for slot, camera in zip(SLOTS, views) if camera is not None}
+        return {
+            slot: camera for slot, camera in zip(SLOTS, views, strict=False) if camera is not None
+        }
 
     def save(self, bookmarks: dict[int, Camera]) -> None:
         if self.path is None or not self.writable:
