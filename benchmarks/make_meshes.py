@@ -218,7 +218,7 @@ def cad_soup(triangles: int) -> Mesh:
     offsets = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
     return (
         np.vstack([v for v, _ in parts]),
-        np.vstack([f + o for (_, f), o in zip(parts, offsets)]),
+        np.vstack([f + o for (_, f), o in zip(parts, offsets, strict=False)]),
     )
 
 

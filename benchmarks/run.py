@@ -25,6 +25,7 @@ Timings on shared machines are noisy: compare the ratios within one run.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
 import statistics
@@ -474,13 +475,13 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
     moving_present, rest_render = [], []
     shown = next((k for k, r in enumerate(rows) if r[1] == "model"), 0)
     rows = rows[shown:]  # from the first frame of the model on
-    for previous, row in zip(rows, rows[1:]):
+    for previous, row in itertools.pairwise(rows):
         if row[1] == "present" and previous[1] == "moving":
             moving_present.append(float(row[2]))
         if previous[1] == "rest":
             rest_render.append(float(previous[3]))
     stamps = [float(r[0]) for r in rows if r[1] == "moving"]
-    gaps = [b - a for a, b in zip(stamps, stamps[1:]) if b - a < 0.5]
+    gaps = [b - a for a, b in itertools.pairwise(stamps) if b - a < 0.5]
     moving = "n/a"
     if moving_present and gaps:
         cost = statistics.median(moving_present)
