@@ -420,3 +420,17 @@ def test_absurd_sizes_and_frame_counts_are_refused_at_once(tmp_path, args, says)
     result = orbitview(str(DATA / "teapot.stl"), *args, timeout=60)
     assert result.returncode == 2 and says in result.stderr
     assert "internal error" not in result.stderr and not list(tmp_path.iterdir())
+
+
+def test_a_text_file_with_a_flipped_byte_gets_the_real_reason(tmp_path):
+    import importlib.util
+
+    if importlib.util.find_spec("charset_normalizer") or importlib.util.find_spec("chardet"):
+        pytest.skip("with an encoding detector installed trimesh takes another path")
+    data = (DATA / "box.obj").read_bytes()
+    at = data.index(b"v 1.0") + 3
+    (tmp_path / "flipped.obj").write_bytes(data[:at] + b"\xff" + data[at + 1 :])
+    result = orbitview(str(tmp_path / "flipped.obj"), "--screenshot", str(tmp_path / "o.png"))
+    assert result.returncode == 2
+    assert f"is not valid UTF-8 text (the first bad byte is at offset {at}" in result.stderr
+    assert "charset_normalizer" not in result.stderr

@@ -155,6 +155,8 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
             "too large to load into memory", path, "try a smaller or decimated copy"
         ) from None
     except (ImportError, ModuleNotFoundError) as exc:
+        if exc.name in ("charset_normalizer", "chardet"):  # trimesh guesses an encoding
+            raise _not_utf8(path, data, ext) from None
         raise LoadError(
             f"reading .{ext} needs the Python package '{exc.name}'", path, f"pip install {exc.name}"
         ) from exc
@@ -172,6 +174,21 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     if notes and isinstance(getattr(loaded, "metadata", None), dict):
         loaded.metadata.setdefault(SIDECAR_NOTES, []).extend(notes)
     return loaded
+
+
+def _not_utf8(path: Path, data: bytes | None, ext: str) -> LoadError:
+    """The real reason trimesh wanted an encoding detector: bytes that are not UTF-8."""
+    text = data if data is not None else path.read_bytes()
+    try:
+        text.decode("utf-8")
+        where = ""
+    except UnicodeDecodeError as error:
+        where = f" (the first bad byte is at offset {error.start:,})"
+    return LoadError(
+        f"is not valid UTF-8 text{where}, and .{ext} is a text format",
+        path,
+        "the file is corrupt, or binary data named as text",
+    )
 
 
 #: Key of `metadata` where `read_file` leaves the notes about sidecar files not read.
