@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from pyglm import glm
 from scipy.spatial.transform import Rotation, Slerp
@@ -86,6 +86,9 @@ def test_slerp_endpoints(q1, q2):
 
 @given(quats, quats, ts)
 def test_slerp_takes_the_short_way(q1, q2, t):
+    # Keys a half turn apart (dot 0) have two shortest arcs of the same length: either is
+    # right, and the two need not agree.
+    assume(abs(glm.dot(q1, q2)) > 1e-6)
     assert same_rotation(slerp(q1, q2, t), slerp(q1, -q2, t), 1e-9)
     assert glm.dot(slerp(q1, q2, t), q1) >= -1e-12  # never leaves q1's hemisphere
 
