@@ -178,7 +178,11 @@ class App:
 
         def ready() -> list[np.ndarray] | None:
             self._check_alive()
-            new = sorted(p for p in self.shots.glob("*.png") if p.name not in self._taken)
+            new = sorted(  # not the hidden file a PNG is written to before its rename
+                p
+                for p in self.shots.glob("*.png")
+                if p.name not in self._taken and not p.name.startswith(".")
+            )
             if not new:
                 return None
             path = new[0]
