@@ -30,6 +30,7 @@ from orbitview.errors import (
     format_error,
     print_error,
 )
+from orbitview.io.image import PARTIAL_PATTERN
 
 DEFAULT_ELEVATION_DEG = 25.0
 #: Worker processes by default: one per core, but each holds a context and a mesh.
@@ -290,7 +291,8 @@ def main(argv: list[str]) -> int:
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
-        for partial in args.out.glob(".*.partial.png"):  # a worker stopped mid-write
+        # the hidden file a worker stopped mid-write leaves (see io/image.partial_name)
+        for partial in args.out.glob(PARTIAL_PATTERN.format(stem="*", suffix=".png")):
             partial.unlink(missing_ok=True)
     ok = len(jobs) - len(failed)
     print(

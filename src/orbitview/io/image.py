@@ -7,10 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
+#: How the hidden file beside an output is named while it is written (see `partial_name`).
+PARTIAL_PATTERN = ".{stem}.partial{suffix}"
+
 
 def partial_name(output: Path) -> Path:
     """The hidden file beside `output` that is written first, then renamed into place."""
-    return output.with_name(f".{output.stem}.partial{output.suffix}")
+    return output.with_name(PARTIAL_PATTERN.format(stem=output.stem, suffix=output.suffix))
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:

@@ -101,10 +101,6 @@ def check_writer(output: Path) -> str:
     return kind
 
 
-def _temporary(output: Path) -> Path:
-    return partial_name(output)
-
-
 def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: int) -> Path:
     """Write (h, w, 3) uint8 frames to `output`; a progress bar goes to stderr."""
     from orbitview.io.progress import progress_bar
@@ -114,7 +110,7 @@ def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: 
     first = Path(str(output) % 0) if kind == "png" else output
     first.parent.mkdir(parents=True, exist_ok=True)
     progress = progress_bar(frames, total, f"orbitview: {output.name}", "frame")
-    tmp = _temporary(output)
+    tmp = partial_name(output)
     try:
         if kind == "png":
             return _write_pngs(progress, output, total)
