@@ -12,9 +12,10 @@ import os
 from collections.abc import Callable
 from typing import Any
 
-from orbitview.app.background import BackgroundWork
+from orbitview.app.background import BackgroundWork, JobTimedOut
 from orbitview.errors import OrbitviewError, print_error, warn
 from orbitview.io.loader import Model, load
+from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT, timed_out, within
 from orbitview.mesh.normals import SMOOTH_DEG
 
 #: Files bigger than this are shown first with smooth vertex normals, then refined with
@@ -46,8 +47,11 @@ class FileList:
         on_loaded: Callable[[Model, Any], None],
         work: BackgroundWork | None = None,
         preview_bytes: int = PREVIEW_BYTES,
+        load_timeout: float = DEFAULT_LOAD_TIMEOUT,
     ) -> None:
         self.crease_deg = crease_deg
+        #: Seconds a file may take to load before it is reported and skipped (0: no limit).
+        self.load_timeout = load_timeout
         self.preview_bytes = preview_bytes
         self.on_loaded = on_loaded
         self.work = work
@@ -120,10 +124,11 @@ class FileList:
                     lambda source=source: self._load(source),
                     lambda model, i=index, s=source: self._shown(i, s, model),
                     lambda error, s=source: self._next_after_failure(s, error, direction, stop),
+                    time_limit=self.load_timeout,
                 )
                 return True
             try:
-                model = self._load(source)
+                model = within(lambda source=source: self._load(source), self.load_timeout, source)
             except Exception as error:  # never let a bad file take the window down
                 position = self._failed(source, error)
                 if position is None:
@@ -148,6 +153,8 @@ class FileList:
     def _failed(self, source: Any, error: BaseException) -> int | None:
         """Report the failure (once while it stays the same); where `source` is now."""
         self.loading = None
+        if isinstance(error, JobTimedOut):
+            error = timed_out(source, error.seconds)
         if self._reported.get(id(source)) != str(error):
             report(source, error)
             self._reported[id(source)] = str(error)

@@ -40,6 +40,7 @@ from orbitview.gl.target import OffscreenTarget
 from orbitview.io.bookmarks import BookmarkFile
 from orbitview.io.image import save_png
 from orbitview.io.loader import Model
+from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
 from orbitview.mesh.closed import find_solids
 from orbitview.mesh.lod import needs_lod, reduce_model
 from orbitview.mesh.model import INWARD, OUTWARD
@@ -75,6 +76,7 @@ class Viewer:
         views_file: Path | None = None,
         background: bool = False,
         wake: Callable[[], None] | None = None,
+        load_timeout: float = DEFAULT_LOAD_TIMEOUT,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
@@ -90,7 +92,7 @@ class Viewer:
         self.clipboard = clipboard
         self.on_quit = on_quit or (lambda: None)
         self.work = BackgroundWork(wake) if background else None
-        self.file_list = FileList(crease_deg, self.set_model, self.work)
+        self.file_list = FileList(crease_deg, self.set_model, self.work, load_timeout=load_timeout)
         self.model: Model | None = None
         self._summary = ""
         self.up = "y"

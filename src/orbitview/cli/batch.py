@@ -62,6 +62,7 @@ class Job:
     up: str
     elevation: float
     background: tuple[float, float, float] | None = None  # None: the default gradient
+    load_timeout: float | None = None  # seconds; None or 0: no limit
 
 
 @dataclass
@@ -95,9 +96,10 @@ def render_job(job: Job) -> Result:
     from orbitview.camera.views import resolve_up
     from orbitview.io.image import save_png
     from orbitview.io.loader import load
+    from orbitview.io.timelimit import within
 
     try:
-        model = load(job.source)
+        model = within(lambda: load(job.source), job.load_timeout, job.source)
         offscreen = _renderer(job.size)
         offscreen.style = _style(job.background)
         offscreen.set_model(model)
@@ -184,7 +186,13 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from orbitview.cli.options import Parser, finite_number, parse_color, parse_size
+    from orbitview.cli.options import (
+        Parser,
+        add_loading_options,
+        finite_number,
+        parse_color,
+        parse_size,
+    )
 
     parser = Parser(
         prog="orbitview render",
@@ -226,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="COLOR",
         help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
     )
+    add_loading_options(parser)
     return parser
 
 
@@ -258,7 +267,17 @@ def main(argv: list[str]) -> int:
             "give a folder that can be created or written",
         ) from None
     jobs = [
-        Job(s, label, args.out, args.views, args.size, args.up, args.elevation, args.background)
+        Job(
+            s,
+            label,
+            args.out,
+            args.views,
+            args.size,
+            args.up,
+            args.elevation,
+            args.background,
+            args.load_timeout,
+        )
         for s, label in zip(sources, unique_labels(sources), strict=False)
     ]
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))

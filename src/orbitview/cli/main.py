@@ -20,6 +20,7 @@ from orbitview.cli.options import (
     IMAGE_SUFFIXES,
     MAX_FRAMES,
     Parser,
+    add_loading_options,
     crease_deg,
     make_style,
     non_negative_number,
@@ -175,6 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="JSON",
         help="bookmarks file: loaded at start, saved on change",
     )
+    add_loading_options(parser)
     parser.add_argument(
         "--debug", action="store_true", help="show tracebacks of errors (for bug reports)"
     )
@@ -197,6 +199,7 @@ def load_model(path: Path, args: argparse.Namespace) -> Any:
     import time
 
     from orbitview.io.loader import load
+    from orbitview.io.timelimit import within
 
     size = path.stat().st_size if path.is_file() else 0
     big = size >= BIG_FILE_BYTES
@@ -207,7 +210,7 @@ def load_model(path: Path, args: argparse.Namespace) -> Any:
             flush=True,
         )
     started = time.perf_counter()
-    model = load(path, crease_deg=crease_deg(args))
+    model = within(lambda: load(path, crease_deg=crease_deg(args)), args.load_timeout, path)
     if big:
         print(
             f"orbitview: {path.name}: {model.triangle_count:,} triangles loaded in "
@@ -320,6 +323,7 @@ def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
         "transition": args.transition_ms / 1000.0,
         "screenshot_dir": args.screenshot_dir,
         "views_file": args.views,
+        "load_timeout": args.load_timeout,
     }
 
 

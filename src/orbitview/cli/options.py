@@ -122,3 +122,17 @@ def crease_deg(args: argparse.Namespace) -> float:
     from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
     return DEFAULT_CREASE_DEG if args.crease is None else args.crease
+
+
+def add_loading_options(parser: argparse.ArgumentParser) -> None:
+    """Options of both commands that limit what loading a file may take."""
+    from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
+
+    parser.add_argument(
+        "--load-timeout",
+        type=non_negative_number,
+        default=DEFAULT_LOAD_TIMEOUT,
+        metavar="SECONDS",
+        help=f"give up on a file still loading after this long (default "
+        f"{DEFAULT_LOAD_TIMEOUT:g}; 0 = no limit)",
+    )
