@@ -49,6 +49,7 @@ from orbitview.mesh.model import (
     Primitive,
 )
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+from orbitview.mesh.outliers import framing
 from orbitview.mesh.surface import surface
 
 
@@ -136,15 +137,18 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
         if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
             faces = np.arange(len(vertices)).reshape(-1, 3)
             return _from_arrays(vertices, faces, crease_deg, name, path)
+        _check_drawable(lo.astype(np.float64), hi.astype(np.float64), path, path)
+        framed = framing([vertices], lo.astype(np.float64), hi.astype(np.float64))
+        lo, hi = framed.lo.astype(np.float32), framed.hi.astype(np.float32)
         # A float32 offset makes the float32 subtraction exact-rounded, as float64 would be.
-        offset = _frame(lo.astype(np.float64), hi.astype(np.float64), path, path)
-        offset = offset.astype(np.float32)
+        offset = (lo.astype(np.float64) / 2.0 + hi.astype(np.float64) / 2.0).astype(np.float32)
         vertices -= offset
         for axis in np.flatnonzero(offset == 0):
             vertices[:, axis] += np.float32(0.0)  # -0.0 -> +0.0, so equal positions weld
         primitive = surface(vertices, None, Appearance(), crease_deg)
         bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
-        return Model([primitive], bounds, offset.astype(np.float64), name, [])
+        warnings = [framed.warning] if framed.warning else []
+        return Model([primitive], bounds, offset.astype(np.float64), name, warnings)
     except MemoryError:
         raise LoadError(
             "too large to load into memory", path, "try a smaller or decimated copy"
@@ -227,14 +231,19 @@ def _centred_model(
         raise LoadError("contains no geometry to draw", where, "; ".join(warnings))
     bounds = [column_bounds(p) for p in finite] or [(np.full(3, np.inf), np.full(3, -np.inf))]
     lo, hi = np.min([b[0] for b in bounds], axis=0), np.max([b[1] for b in bounds], axis=0)
-    offset = _frame(lo, hi, path, where)
+    _check_drawable(lo, hi, path, where)
+    framed = framing(finite, lo, hi)  # far-out vertices (a flipped bit) are not framed
+    if framed.warning:
+        warnings.append(framed.warning)
+    lo, hi = framed.lo, framed.hi
+    offset = lo / 2.0 + hi / 2.0
     del finite  # let each part's world-space arrays go as soon as it is converted
     primitives = [_primitive(part, offset, crease_deg) for part in parts]
     bounds = np.array([lo - offset, hi - offset])
     return Model([p for p in primitives if p is not None], bounds, offset, name, warnings)
 
 
-def _frame(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> np.ndarray:
+def _check_drawable(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> None:
     """The centre to subtract, once the bounds show there is something drawable."""
     if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         ext = extension(path) if path is not None else ""
@@ -259,7 +268,6 @@ def _frame(lo: np.ndarray, hi: np.ndarray, path: Path | None, where: Any) -> np.
             where,
             "check the file's units and contents",
         )
-    return lo / 2.0 + hi / 2.0
 
 
 def _primitive(part: Part, offset: np.ndarray, crease_deg: float) -> Primitive | None:

@@ -20,6 +20,7 @@ import numpy as np
 
 from orbitview.mesh.model import POINTS, TRIANGLES, Appearance, Model, Primitive
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+from orbitview.mesh.outliers import framing
 from orbitview.mesh.surface import surface
 
 #: Meshes with fewer triangles than this are drawn in full detail all the time.
@@ -41,8 +42,10 @@ def grid_cells(positions: np.ndarray, cells: int) -> tuple[np.ndarray, int]:
     longest side of the bounds; cells are numbered 0, 1, 2, ... densely."""
     positions = positions.astype(np.float64)
     lo, hi = positions.min(axis=0), positions.max(axis=0)
+    framed = framing([positions], lo, hi)  # far-out vertices fall in the border cells
+    lo, hi = framed.lo, framed.hi
     step = max(float((hi - lo).max()), 1e-30) / cells
-    grid = np.floor((positions - lo) / step).astype(np.int64).clip(0, cells)
+    grid = np.floor((positions - lo) / step).clip(0, cells).astype(np.int64)
     key = (grid[:, 0] * (cells + 1) + grid[:, 1]) * (cells + 1) + grid[:, 2]  # < 2^63
     return _dense_numbers(key)
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from orbitview.mesh.chunks import THREADS, chunks, each_chunk
 from orbitview.mesh.graph import connected_components
+from orbitview.mesh.outliers import typical_extent
 from orbitview.mesh.weld import position_ids
 
 #: Edges sharper than this (degrees between face normals) stay sharp.
@@ -86,6 +87,11 @@ def face_normals(
     extent = max(float(np.max(positions, initial=0.0)), -float(np.min(positions, initial=0.0)))
     if not np.isfinite(extent):  # unused non-finite vertices (their faces were dropped)
         extent = float(np.abs(positions[np.isfinite(positions)]).max(initial=0.0))
+    # A few far-out vertices (a corrupt file) must not scale the rest down to nothing:
+    # scale for the bulk, and their own faces' products, if they overflow, count as 0.
+    outlying = extent > 1e6 * typical_extent(positions) if len(positions) else False
+    if outlying:
+        extent = typical_extent(positions)
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
     weighted = np.empty((n_faces, 3), dtype=np.float32)
     unit = np.empty((n_faces, 3), dtype=np.float32)
@@ -96,8 +102,13 @@ def face_normals(
         # (corner, axis, face): each coordinate a contiguous row, for fast arithmetic
         tri = np.ascontiguousarray(tri.transpose(1, 2, 0), dtype=np.float32)
         tri *= scale
-        cross = cross_rows(tri[1] - tri[0], tri[2] - tri[0])
-        length = np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
+        with np.errstate(over="ignore", invalid="ignore"):
+            cross = cross_rows(tri[1] - tri[0], tri[2] - tri[0])
+            length = np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
+        if outlying:
+            overflowed = ~np.isfinite(length)
+            cross[:, overflowed] = 0.0
+            length[overflowed] = 0.0
         weighted[part] = cross.T
         length[length == 0] = 1.0  # a degenerate face's cross product is 0: its unit too
         unit[part] = (cross / length).T
