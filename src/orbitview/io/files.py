@@ -7,17 +7,22 @@ unknown type, empty); `read_file` runs trimesh and turns its many exception type
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
+import logging
 import os
 import re
 import struct
+import warnings
 import zipfile
 import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from orbitview.errors import LoadError, OrbitviewError, print_error
+from orbitview.errors import LoadError, OrbitviewError, counted, print_error
 from orbitview.io.paths import extension, first_line, read_head
 
 #: Formats trimesh reads with orbitview's dependencies installed. Checking a name against
@@ -143,13 +148,15 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     import trimesh
 
     ext = extension(path)
-    skipped: list[str] = []
-    resolver = _regular_files_resolver(path, skipped)
+    sidecars = Sidecars()
+    resolver = _regular_files_resolver(path, sidecars)
     try:
-        if data is not None:
-            loaded = trimesh.load(io.BytesIO(data), file_type=ext, process=False, resolver=resolver)
-        else:
-            loaded = trimesh.load(str(path), process=False, resolver=resolver)
+        with library_messages() as said:
+            if data is not None:
+                source: Any = io.BytesIO(data)
+                loaded = trimesh.load(source, file_type=ext, process=False, resolver=resolver)
+            else:
+                loaded = trimesh.load(str(path), process=False, resolver=resolver)
     except MemoryError:
         raise LoadError(
             "too large to load into memory", path, "try a smaller or decimated copy"
@@ -167,10 +174,11 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     except Exception as exc:  # trimesh raises many kinds for corrupt input
         detail, hint = _explain(exc, ext)
         raise LoadError(f"could not be read as .{ext}: {detail}", path, hint) from exc
-    notes = [
-        f"'{name}' is not a regular file (a pipe or a device?): not read"
-        for name in dict.fromkeys(skipped)
-    ]
+    notes = sidecars.notes(checked_elsewhere=ext in ("gltf", "glb"))
+    told = [m for m in said if not any(name in m for name in sidecars.names)]
+    if told:  # what the library would have printed, as one line
+        more = f" (and {counted(len(told) - 1, 'more message')})" if len(told) > 1 else ""
+        notes.append(f"the .{ext} reader says: {told[0]}{more}")
     if notes and isinstance(getattr(loaded, "metadata", None), dict):
         loaded.metadata.setdefault(SIDECAR_NOTES, []).extend(notes)
     return loaded
@@ -195,24 +203,91 @@ def _not_utf8(path: Path, data: bytes | None, ext: str) -> LoadError:
 SIDECAR_NOTES = "orbitview_sidecar_notes"
 
 
-def _regular_files_resolver(path: Path, skipped: list[str]) -> Any:
+@dataclass
+class Sidecars:
+    """The files a model named (materials, textures) that could not be read, by why."""
+
+    not_regular: list[str] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)
+    unreadable: list[str] = field(default_factory=list)
+
+    @property
+    def names(self) -> list[str]:
+        return [*self.not_regular, *self.missing, *self.unreadable]
+
+    def notes(self, checked_elsewhere: bool = False) -> list[str]:
+        """A warning per file; `checked_elsewhere`: missing ones are already reported
+        (the glTF header check names missing images)."""
+        notes = [
+            f"'{name}' is not a regular file (a pipe or a device?): not read"
+            for name in dict.fromkeys(self.not_regular)
+        ]
+        if not checked_elsewhere:
+            notes += [
+                f"material or texture file '{name}' not found; drawn without it"
+                for name in dict.fromkeys(self.missing)
+            ]
+        notes += [
+            f"material or texture file '{name}' cannot be read (permission denied); drawn "
+            "without it"
+            for name in dict.fromkeys(self.unreadable)
+        ]
+        return notes
+
+
+def _regular_files_resolver(path: Path, sidecars: Sidecars) -> Any:
     """trimesh's resolver for the files a model names (materials, textures, buffers),
-    refusing any that is not a regular file: opening a named pipe blocks for ever."""
+    refusing any that is not a regular file (opening a named pipe blocks for ever), and
+    noting those missing or unreadable (trimesh goes on without them, silently)."""
     from trimesh.resolvers import FilePathResolver
 
     class RegularFilesResolver(FilePathResolver):
         def get(self, name: str) -> bytes:
+            found = False
             for candidate in (name.strip(), name.strip().lstrip("/"), os.path.split(name)[-1]):
                 try:
                     where = Path(self.absolute(candidate))
                 except ValueError:
                     continue
                 if where.exists() and not where.is_file():
-                    skipped.append(name)
+                    sidecars.not_regular.append(name)
                     raise OSError(f"{name} is not a regular file")
-            return super().get(name)
+                found = found or where.exists()
+            try:
+                return super().get(name)
+            except PermissionError:
+                sidecars.unreadable.append(name)
+                raise
+            except OSError:
+                if not found:
+                    sidecars.missing.append(name)
+                raise
 
     return RegularFilesResolver(str(path))
+
+
+@contextlib.contextmanager
+def library_messages() -> Iterator[list[str]]:
+    """Collect what trimesh logs (warnings and worse) and the Python warnings raised
+    meanwhile, instead of letting them reach the user's terminal line by line."""
+    said: list[str] = []
+
+    class Collect(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            said.append(first_line(record.getMessage()))
+
+    logger = logging.getLogger("trimesh")
+    handler, propagate = Collect(logging.WARNING), logger.propagate
+    logger.addHandler(handler)
+    logger.propagate = False
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            yield said
+        said.extend(first_line(str(w.message)) for w in caught)
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = propagate
 
 
 _OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)")

@@ -7,6 +7,7 @@ with a clear message instead of a memory error or a hang.
 
 from __future__ import annotations
 
+import codecs
 import json
 import os
 import re
@@ -66,6 +67,10 @@ def check_header(path: Path) -> tuple[list[str], bytes | None]:
     ext = extension(path)
     size = path.stat().st_size
     head = read_head(path)
+    if ext in TEXT_FORMATS:
+        transcoded = _utf8_copy(path, ext, head)
+        if transcoded is not None:  # trimesh reads the UTF-8 copy, and judges it itself
+            return [], transcoded
     try:
         if ext == "stl":
             from orbitview.io import stl
@@ -91,6 +96,36 @@ def check_header(path: Path) -> tuple[list[str], bytes | None]:
                 f"is really {what}, not .{ext}", path, rename_hint(extensions)
             ) from None
         raise
+
+
+#: Formats that are text (STL may be either), which may start with a byte-order mark.
+TEXT_FORMATS = ("obj", "off", "stl", "gltf", "dxf")
+_BOMS = (
+    (codecs.BOM_UTF8, "utf-8-sig"),
+    (codecs.BOM_UTF16_LE, "utf-16"),
+    (codecs.BOM_UTF16_BE, "utf-16"),
+)
+
+
+def _utf8_copy(path: Path, ext: str, head: bytes) -> bytes | None:
+    """The file as plain UTF-8 if it starts with a byte-order mark (UTF-8, or UTF-16 as
+    Windows tools write text), else None: readers expect UTF-8 without one."""
+    encoding = next((name for bom, name in _BOMS if head.startswith(bom)), None)
+    if encoding is None:
+        return None
+    from orbitview.io import stl
+
+    if ext == "stl" and stl.is_binary(path, None):  # a binary header may start so
+        return None
+    try:
+        return path.read_bytes().decode(encoding).encode("utf-8")
+    except UnicodeDecodeError as exc:
+        what = "UTF-8" if encoding == "utf-8-sig" else "UTF-16"
+        raise LoadError(
+            f"starts as {what} text but is not: a bad byte at offset {exc.start:,}",
+            path,
+            f"the file is corrupt or not really .{ext}",
+        ) from None
 
 
 def _check_text(path: Path, size: int, head: bytes) -> list[str]:
