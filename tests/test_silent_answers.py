@@ -1,5 +1,6 @@
 """Files that used to load wrongly or silently: text in UTF-16 or with a byte-order mark,
-models whose material or texture files are missing, libraries talking on stderr."""
+models whose material or texture files are missing, libraries talking on stderr, and
+messages that gave a command-line user a Python-only fix."""
 
 from __future__ import annotations
 
@@ -141,3 +142,17 @@ def test_what_a_reader_logs_reaches_the_user_as_one_line(tmp_path):
         "reader says: id ('3d/objects/part.model', '1') included but not defined! (and 16 "
         "more messages))"
     ]
+
+
+def test_a_gltf_naming_a_file_outside_its_folder_says_why_and_what_to_do(tmp_path):
+    source = DATA / "CesiumMilkTruck" / "glTF"
+    (tmp_path / "model").mkdir()
+    shutil.copy(source / "CesiumMilkTruck0.bin", tmp_path / "CesiumMilkTruck0.bin")
+    text = (source / "CesiumMilkTruck.gltf").read_text()
+    text = text.replace('"CesiumMilkTruck0.bin"', '"../CesiumMilkTruck0.bin"')
+    (tmp_path / "model" / "truck.gltf").write_text(text)
+    result = orbitview(str(tmp_path / "model" / "truck.gltf"), "--screenshot", "out.png")
+    assert result.returncode == 2
+    assert "it names '../CesiumMilkTruck0.bin', outside the model's folder" in result.stderr
+    assert "copy the files it needs into its folder" in result.stderr
+    assert "FilePathResolver" not in result.stderr  # a Python fix, no use on a command line

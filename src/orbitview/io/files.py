@@ -290,6 +290,8 @@ def library_messages() -> Iterator[list[str]]:
         logger.propagate = propagate
 
 
+#: trimesh's refusal of a file outside the model's folder (`FilePathResolver`).
+_ESCAPES_FOLDER = re.compile(r"'(.{1,200})' escapes resolver root")
 _OUT_OF_BOUNDS = re.compile(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)")
 _RECORDS = "its numbers do not add up to whole records"
 #: Raw numpy / Python messages from parsing corrupt text, and what they mean.
@@ -333,6 +335,13 @@ def _explain(exc: Exception, ext: str) -> tuple[str, str]:
         )
     if isinstance(exc, UnicodeDecodeError):
         return (f"not valid text: a byte that is not UTF-8 at offset {exc.start:,}", corrupt)
+    outside = _ESCAPES_FOLDER.search(str(exc)) if isinstance(exc, ValueError) else None
+    if outside:
+        return (
+            f"it names '{outside.group(1)}', outside the model's folder",
+            "orbitview reads only files beside a model or below it, so that a downloaded "
+            "model cannot read other files of yours; copy the files it needs into its folder",
+        )
     if isinstance(exc, zipfile.BadZipFile):
         return f"not a valid zip archive ({first_line(exc)})", corrupt
     if isinstance(exc, zlib.error):
