@@ -151,7 +151,8 @@ def test_a_gltf_naming_a_file_outside_its_folder_says_why_and_what_to_do(tmp_pat
     text = (source / "CesiumMilkTruck.gltf").read_text()
     text = text.replace('"CesiumMilkTruck0.bin"', '"../CesiumMilkTruck0.bin"')
     (tmp_path / "model" / "truck.gltf").write_text(text)
-    result = orbitview(str(tmp_path / "model" / "truck.gltf"), "--screenshot", "out.png")
+    truck = tmp_path / "model" / "truck.gltf"
+    result = orbitview(str(truck), "--screenshot", str(tmp_path / "out.png"))
     assert result.returncode == 2
     assert "it names '../CesiumMilkTruck0.bin', outside the model's folder" in result.stderr
     assert "copy the files it needs into its folder" in result.stderr
