@@ -434,3 +434,61 @@ def test_a_text_file_with_a_flipped_byte_gets_the_real_reason(tmp_path):
     assert result.returncode == 2
     assert f"is not valid UTF-8 text (the first bad byte is at offset {at}" in result.stderr
     assert "charset_normalizer" not in result.stderr
+
+
+def zip_bomb(path: Path, unpacked_mib: int) -> None:
+    """A 3MF whose model part is `unpacked_mib` MiB of spaces: it deflates a thousandfold."""
+    import zipfile
+
+    with (
+        zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED, compresslevel=9) as archive,
+        archive.open("3D/3dmodel.model", "w", force_zip64=True) as member,
+    ):
+        for _ in range(unpacked_mib):
+            member.write(b" " * (1 << 20))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
+def test_a_zip_bomb_is_refused_from_its_directory_before_inflating(tmp_path):
+    zip_bomb(tmp_path / "bomb.3mf", 256)
+    args = [str(tmp_path / "bomb.3mf"), "--screenshot", str(tmp_path / "out.png")]
+    script = (  # the command, then its own peak memory (VmHWM: this program's alone)
+        "import re, sys\n"
+        "from orbitview.cli.main import main\n"
+        f"status = main({[*args, '--max-unpacked', '64M']!r})\n"
+        "status_text = open('/proc/self/status').read()\n"
+        "print(re.search(r'VmHWM:\\s*(\\d+)', status_text).group(1))\n"
+        "sys.exit(status)\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 2
+    assert result.stderr == (
+        f"orbitview: error: {tmp_path / 'bomb.3mf'}: unpacks to 268,435,456 bytes "
+        f"({268435456 / (tmp_path / 'bomb.3mf').stat().st_size:,.0f} times its size), more "
+        "than the limit of 67,108,864 (a zip bomb? if the archive is genuine, raise the "
+        "limit with --max-unpacked SIZE, e.g. 8G)\n"
+    )
+    assert int(result.stdout) / 1024 < 200  # MiB (kB in /proc): nothing was inflated
+
+
+def test_the_unpacked_size_limit_can_be_raised(tmp_path):
+    zip_bomb(tmp_path / "bomb.3mf", 16)
+    result = orbitview(
+        str(tmp_path / "bomb.3mf"), "--screenshot", str(tmp_path / "out.png"),
+        "--max-unpacked", "1G",
+    )  # fmt: skip
+    assert result.returncode == 2  # read, and found empty: not refused for its size
+    assert "unpacks to" not in result.stderr
+    assert result.stderr.startswith("orbitview: error: ")
+
+
+@pytest.mark.parametrize(
+    ("text", "size"),
+    [("500M", 500 << 20), ("8G", 8 << 30), ("1.5GiB", 3 << 29), ("4096", 4096), ("0", None)],
+)
+def test_sizes_for_the_unpacked_limit(text, size):
+    from orbitview.cli.options import parse_bytes
+
+    assert parse_bytes(text) == size

@@ -14,6 +14,7 @@ from typing import Any
 
 from orbitview.app.background import BackgroundWork, JobTimedOut
 from orbitview.errors import OrbitviewError, print_error, warn
+from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.loader import Model, load
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT, timed_out, within
 from orbitview.mesh.normals import SMOOTH_DEG
@@ -48,8 +49,10 @@ class FileList:
         work: BackgroundWork | None = None,
         preview_bytes: int = PREVIEW_BYTES,
         load_timeout: float = DEFAULT_LOAD_TIMEOUT,
+        max_unpacked: int | None = MAX_UNPACKED_BYTES,
     ) -> None:
         self.crease_deg = crease_deg
+        self.max_unpacked = max_unpacked
         #: Seconds a file may take to load before it is reported and skipped (0: no limit).
         self.load_timeout = load_timeout
         self.preview_bytes = preview_bytes
@@ -102,8 +105,8 @@ class FileList:
             and file_size(source) > self.preview_bytes
         )
         if not quick:
-            return load(source, crease_deg=self.crease_deg)
-        model = load(source, crease_deg=SMOOTH_DEG)
+            return load(source, self.crease_deg, max_unpacked=self.max_unpacked)
+        model = load(source, SMOOTH_DEG, max_unpacked=self.max_unpacked)
         model.pending_crease_deg = self.crease_deg
         return model
 

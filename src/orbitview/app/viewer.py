@@ -38,6 +38,7 @@ from orbitview.errors import print_error, warn
 from orbitview.gl.renderer import Renderer, RenderStyle
 from orbitview.gl.target import OffscreenTarget
 from orbitview.io.bookmarks import BookmarkFile
+from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.image import save_png
 from orbitview.io.loader import Model
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
@@ -77,6 +78,7 @@ class Viewer:
         background: bool = False,
         wake: Callable[[], None] | None = None,
         load_timeout: float = DEFAULT_LOAD_TIMEOUT,
+        max_unpacked: int | None = MAX_UNPACKED_BYTES,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
@@ -92,7 +94,13 @@ class Viewer:
         self.clipboard = clipboard
         self.on_quit = on_quit or (lambda: None)
         self.work = BackgroundWork(wake) if background else None
-        self.file_list = FileList(crease_deg, self.set_model, self.work, load_timeout=load_timeout)
+        self.file_list = FileList(
+            crease_deg,
+            self.set_model,
+            self.work,
+            load_timeout=load_timeout,
+            max_unpacked=max_unpacked,
+        )
         self.model: Model | None = None
         self._summary = ""
         self.up = "y"

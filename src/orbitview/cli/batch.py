@@ -30,6 +30,7 @@ from orbitview.errors import (
     format_error,
     print_error,
 )
+from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.image import PARTIAL_PATTERN
 
 DEFAULT_ELEVATION_DEG = 25.0
@@ -63,6 +64,7 @@ class Job:
     elevation: float
     background: tuple[float, float, float] | None = None  # None: the default gradient
     load_timeout: float | None = None  # seconds; None or 0: no limit
+    max_unpacked: int | None = MAX_UNPACKED_BYTES  # bytes a 3MF may unpack to; None: any
 
 
 @dataclass
@@ -99,7 +101,9 @@ def render_job(job: Job) -> Result:
     from orbitview.io.timelimit import within
 
     try:
-        model = within(lambda: load(job.source), job.load_timeout, job.source)
+        model = within(
+            lambda: load(job.source, max_unpacked=job.max_unpacked), job.load_timeout, job.source
+        )
         offscreen = _renderer(job.size)
         offscreen.style = _style(job.background)
         offscreen.set_model(model)
@@ -277,6 +281,7 @@ def main(argv: list[str]) -> int:
             args.elevation,
             args.background,
             args.load_timeout,
+            args.max_unpacked,
         )
         for s, label in zip(sources, unique_labels(sources), strict=False)
     ]

@@ -210,7 +210,11 @@ def load_model(path: Path, args: argparse.Namespace) -> Any:
             flush=True,
         )
     started = time.perf_counter()
-    model = within(lambda: load(path, crease_deg=crease_deg(args)), args.load_timeout, path)
+    model = within(
+        lambda: load(path, crease_deg(args), max_unpacked=args.max_unpacked),
+        args.load_timeout,
+        path,
+    )
     if big:
         print(
             f"orbitview: {path.name}: {model.triangle_count:,} triangles loaded in "
@@ -324,6 +328,7 @@ def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
         "screenshot_dir": args.screenshot_dir,
         "views_file": args.views,
         "load_timeout": args.load_timeout,
+        "max_unpacked": args.max_unpacked,
     }
 
 

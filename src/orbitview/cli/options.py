@@ -126,6 +126,7 @@ def crease_deg(args: argparse.Namespace) -> float:
 
 def add_loading_options(parser: argparse.ArgumentParser) -> None:
     """Options of both commands that limit what loading a file may take."""
+    from orbitview.io.headers import MAX_UNPACKED_BYTES
     from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
 
     parser.add_argument(
@@ -136,3 +137,29 @@ def add_loading_options(parser: argparse.ArgumentParser) -> None:
         help=f"give up on a file still loading after this long (default "
         f"{DEFAULT_LOAD_TIMEOUT:g}; 0 = no limit)",
     )
+    parser.add_argument(
+        "--max-unpacked",
+        type=parse_bytes,
+        default=MAX_UNPACKED_BYTES,
+        metavar="SIZE",
+        help=f"refuse zip archives (3MF) that unpack to more than this (default "
+        f"{MAX_UNPACKED_BYTES >> 30}G; 0 = only the machine's memory limits it)",
+    )
+
+
+_UNITS = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
+
+
+def parse_bytes(text: str) -> int | None:
+    """'500M', '8G', '123456' -> bytes; '0' -> None (no limit)."""
+    value = text.strip().upper().removesuffix("B").removesuffix("I")
+    unit = value[-1:] if value[-1:] in _UNITS else ""
+    try:
+        number = float(value[: len(value) - len(unit)])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a size such as 500M or 8G, got {text!r}"
+        ) from None
+    if not math.isfinite(number) or number < 0:
+        raise argparse.ArgumentTypeError(f"expected a size of 0 or more, got {text!r}")
+    return int(number * _UNITS[unit]) or None

@@ -56,13 +56,21 @@ def rename_hint(extensions: tuple[str, ...]) -> str:
     return "rename it to " + " or ".join(f".{ext}" for ext in extensions[:2])
 
 
-def check_header(path: Path) -> tuple[list[str], bytes | None]:
+#: The most bytes a zip archive (3MF is one) may unpack to unless the caller allows more
+#: (`--max-unpacked`): a 1.5 MB zip bomb unpacks to gigabytes.
+MAX_UNPACKED_BYTES = 2 << 30
+
+
+def check_header(
+    path: Path, max_unpacked: int | None = MAX_UNPACKED_BYTES
+) -> tuple[list[str], bytes | None]:
     """Check what the start of a file promises against its size, per format.
 
     Returns (warnings, repaired bytes or None); raises `LoadError` for files that are
     truncated, inconsistent or plainly another format (naming that format when the first
     bytes say). Reads at most the header (and, for glTF, the JSON), so a header claiming
-    10^12 vertices costs nothing.
+    10^12 vertices costs nothing. `max_unpacked`: bytes a zip archive may unpack to (None:
+    no limit but the machine's memory).
     """
     ext = extension(path)
     size = path.stat().st_size
@@ -80,8 +88,8 @@ def check_header(path: Path) -> tuple[list[str], bytes | None]:
             "ply": _check_ply,
             "glb": _check_glb,
             "gltf": _check_gltf,
-            "zip": _check_zip,
-            "3mf": _check_zip,
+            "zip": lambda p, s, h: _check_zip(p, h, max_unpacked),
+            "3mf": lambda p, s, h: _check_zip(p, h, max_unpacked),
             "obj": _check_text,
             "off": _check_off,
             "dxf": _check_dxf,
@@ -540,8 +548,11 @@ def _memory_bytes() -> int:
         return 1 << 36
 
 
-def _check_zip(path: Path, size: int, head: bytes) -> list[str]:
-    """A zip archive (3MF is one) must open, and must not unpack to more than memory."""
+def _check_zip(path: Path, head: bytes, max_unpacked: int | None) -> list[str]:
+    """A zip archive (3MF is one) must open, and must not unpack to more than
+    `max_unpacked` bytes or half the memory. The sizes come from the archive's directory,
+    read before anything is inflated; Python's zipfile never inflates a member past the
+    size the directory gives it, so a forged small size cannot let more through."""
     ext = extension(path)
     what = "a .3mf file is a zip archive, and " if ext == "3mf" else ""
     try:
@@ -556,12 +567,21 @@ def _check_zip(path: Path, size: int, head: bytes) -> list[str]:
     if not members:
         raise LoadError("the zip archive is empty", path, "it holds no files to show")
     unpacked = sum(m.file_size for m in members)
-    limit = _memory_bytes() // 2
-    if unpacked > limit:
+    memory = _memory_bytes() // 2
+    if unpacked > memory:
         raise LoadError(
             f"unpacks to {unpacked:,} bytes, more than half this machine's "
-            f"memory ({limit * 2:,} bytes)",
+            f"memory ({memory * 2:,} bytes)",
             path,
             "unpack it and open the mesh inside, or use a smaller copy",
+        )
+    if max_unpacked is not None and unpacked > max_unpacked:
+        compressed = max(path.stat().st_size, 1)
+        raise LoadError(
+            f"unpacks to {unpacked:,} bytes ({unpacked / compressed:,.0f} times its size), "
+            f"more than the limit of {max_unpacked:,}",
+            path,
+            "a zip bomb? if the archive is genuine, raise the limit with --max-unpacked SIZE, "
+            "e.g. 8G",
         )
     return []

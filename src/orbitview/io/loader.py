@@ -35,7 +35,7 @@ from orbitview.io.files import (
     read_file,
     supported_formats,
 )
-from orbitview.io.headers import TRUNCATED, check_header
+from orbitview.io.headers import MAX_UNPACKED_BYTES, TRUNCATED, check_header
 from orbitview.io.scene import Part, triangle_part, world_parts
 from orbitview.mesh.chunks import chunks, column_bounds
 from orbitview.mesh.model import (
@@ -53,11 +53,18 @@ from orbitview.mesh.outliers import framing
 from orbitview.mesh.surface import surface
 
 
-def load(source: Any, crease_deg: float = DEFAULT_CREASE_DEG, name: str | None = None) -> Model:
-    """A `Model` from a path, a trimesh object, or a (vertices, faces) pair."""
+def load(
+    source: Any,
+    crease_deg: float = DEFAULT_CREASE_DEG,
+    name: str | None = None,
+    max_unpacked: int | None = MAX_UNPACKED_BYTES,
+) -> Model:
+    """A `Model` from a path, a trimesh object, or a (vertices, faces) pair.
+
+    `max_unpacked`: the most bytes a zip archive (3MF) may unpack to; None: no limit."""
     if isinstance(source, (str, os.PathLike)):
         path = check_path(source)
-        notes, repaired = check_header(path)
+        notes, repaired = check_header(path, max_unpacked)
         try:
             model = _from_path(path, repaired, crease_deg, name or path.name)
         except LoadError as error:
