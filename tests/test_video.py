@@ -231,23 +231,73 @@ def test_mp4_decodes_with_the_expected_frames_and_size(tmp_path):
 
 
 @pytest.mark.egl
-def test_gif_decodes_with_the_expected_frames_and_size(tmp_path):
-    out = tmp_path / "spin.gif"
-    result = orbitview(
-        str(DATA / "fandisk.obj"),
-        "--turntable",
-        "--frames",
-        "12",
-        "--output",
-        str(out),
-        "--size",
-        "96x72",
-        "--view",
-        "iso",
-    )
+def test_gif_holds_the_rendered_frames_looping_at_the_frame_rate(tmp_path):
+    spin = [str(DATA / "fandisk.obj"), "--turntable", "--frames", "12", "--size", "96x72"]
+    spin += ["--view", "iso"]
+    gif = tmp_path / "spin.gif"
+    result = orbitview(*spin, "--fps", "10", "--output", str(gif))
     assert result.returncode == 0, result.stderr
-    with Image.open(out) as gif:
-        assert gif.n_frames == 12 and gif.size == (96, 72)
+    assert "12/12" in result.stderr and not list(tmp_path.glob(".*partial*"))
+    result = orbitview(*spin, "--output", str(tmp_path / "f_%02d.png"))  # the same cameras
+    assert result.returncode == 0, result.stderr
+    with Image.open(gif) as image:
+        assert image.n_frames == 12 and image.size == (96, 72) and image.info["loop"] == 0
+        frames = []
+        for index in range(image.n_frames):
+            image.seek(index)
+            assert image.info["duration"] == 100  # ms: 10 frames a second
+            frames.append(np.asarray(image.convert("RGB")))
+    for index, frame in enumerate(frames):
+        png = np.asarray(Image.open(tmp_path / f"f_{index:02d}.png").convert("RGB"))
+        # 255 colours of its own per frame: close to the render, not equal to the bit.
+        assert difference_fraction(frame, png) < 0.005, index
+        assert np.abs(frame.astype(int) - png).mean() < 2.0, index
+
+
+#: Writes N frames of a 320x240 turntable of MESH to OUT as a GIF (24 rendered frames over
+#: and over, from a generator) and prints how far the peak memory rose above what was in
+#: use before: the resident set (Pillow's images are outside Python's allocator), then
+#: Python's own allocations (tracemalloc).
+GIF_MEMORY = """
+import resource, sys, tracemalloc
+from pathlib import Path
+from orbitview import Camera, OffscreenRenderer
+from orbitview.io.video import render_path, turntable_path, write_frames
+frames, mesh, out = int(sys.argv[1]), sys.argv[2], Path(sys.argv[3])
+renderer = OffscreenRenderer((320, 240))
+path = turntable_path(Camera().fit(renderer.set_model(mesh).bounds))
+rendered = list(render_path(renderer, path, 24))
+page = resource.getpagesize()
+in_use = int(Path("/proc/self/statm").read_text().split()[1]) * page
+tracemalloc.start()
+write_frames((rendered[k % 24] for k in range(frames)), out, 30, frames)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print(max(peak - in_use, 0), tracemalloc.get_traced_memory()[1])
+"""
+
+
+@pytest.mark.egl
+@pytest.mark.skipif(not Path("/proc/self/statm").exists(), reason="reads /proc/self/statm")
+def test_gif_memory_does_not_grow_with_the_frame_count(tmp_path):
+    def growth(frames: int) -> tuple[int, int]:
+        out = tmp_path / f"spin{frames}.gif"
+        result = subprocess.run(
+            [sys.executable, "-c", GIF_MEMORY, str(frames), str(DATA / "bunny.ply"), str(out)],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert result.returncode == 0, result.stderr
+        with Image.open(out) as gif:
+            assert gif.n_frames == frames
+        resident, python = result.stdout.split()
+        return int(resident), int(python)
+
+    (resident_50, python_50), (resident_300, python_300) = growth(50), growth(300)
+    # Holding the frames, 250 more would take 250 x 77 KB quantized (Pillow's own writer
+    # grew by 45 MB here, Python's allocations by 53%); streamed, neither grows.
+    assert resident_300 <= resident_50 + 16 * 2**20, (resident_50, resident_300)
+    assert python_300 <= 1.3 * python_50, (python_50, python_300)
 
 
 @pytest.mark.egl
@@ -313,8 +363,16 @@ def test_video_usage_errors(tmp_path, args, message):
 
 
 @pytest.mark.egl
-def test_ctrl_c_leaves_no_broken_video(tmp_path):
-    out = tmp_path / "long.mp4"
+@pytest.mark.parametrize(
+    ("suffix", "stop", "status"),
+    [
+        pytest.param("mp4", signal.SIGINT, 130, id="mp4-ctrl-c"),
+        pytest.param("gif", signal.SIGINT, 130, id="gif-ctrl-c"),
+        pytest.param("gif", signal.SIGTERM, 143, id="gif-sigterm"),
+    ],
+)
+def test_an_interrupted_export_leaves_no_broken_video(tmp_path, suffix, stop, status):
+    out = tmp_path / f"long.{suffix}"
     with interruptible(
         str(DATA / "bunny.ply"),
         "--turntable",
@@ -325,15 +383,15 @@ def test_ctrl_c_leaves_no_broken_video(tmp_path):
         "--size",
         "320x240",
     ) as process:
-        # ffmpeg opens the temporary file once it has frames: the export loop is running.
+        # The temporary file has frames in it: the export loop is running.
         wait_until(
-            lambda: list(tmp_path.glob(".*partial*")),
+            lambda: any(p.stat().st_size > 0 for p in tmp_path.glob(".*partial*")),
             process,
             "writing the video (its temporary file)",
         )
-        process.send_signal(signal.SIGINT)
+        process.send_signal(stop)
         _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr
+    assert process.returncode == status, stderr
     assert not out.exists() and not list(tmp_path.glob(".*partial*"))
 
 

@@ -1,15 +1,20 @@
 """Headless camera animations to files: turntables and SQUAD tours as MP4, GIF or PNGs.
 
-Frames come from one `OffscreenRenderer` (the mesh is uploaded once). Writers never leave
-a broken file: MP4 and GIF go to a temporary name beside the target and are renamed only
-when complete, so Ctrl-C leaves no file; numbered PNGs are each written whole.
+Frames come from one `OffscreenRenderer` (the mesh is uploaded once) and are written as
+they come: memory does not grow with the frame count (ffmpeg takes MP4 frames one by one,
+and GIFs are written frame by frame here, where Pillow's save would hold them all).
+Writers never leave a broken file: MP4 and GIF go to a temporary name beside the target
+and are renamed only when complete, so Ctrl-C leaves no file; numbered PNGs are each
+written whole.
 """
 
 from __future__ import annotations
 
 import errno
+import itertools
 import math
 import os
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -194,23 +199,76 @@ def _disk_is_full(path: Path) -> bool:
     return shutil.disk_usage(path.parent).free < (1 << 20)
 
 
-def _write_gif(frames: Iterator[np.ndarray], path: Path, fps: float) -> None:
+#: The palette index a GIF frame leaves transparent: frames have 255 colours, 0-254.
+GIF_KEEP = 255
+
+
+def _write_gif(frames: Iterable[np.ndarray], path: Path, fps: float) -> None:
+    """A looping GIF written a frame at a time, so that only the frame in hand and the one
+    before it are in memory (Pillow's save(append_images=...) holds every frame)."""
+    frames = iter(frames)
+    first = next(frames, None)
+    if first is None:
+        raise OrbitviewError("no frames to write", path)
+    # In hundredths of a second; at least 2, since viewers slow shorter delays to 10.
+    delay = max(round(1000.0 / fps), 20) // 10
+    with open(path, "wb") as handle:
+        handle.write(_gif_header(first.shape[1], first.shape[0]))
+        shown = None  # what a viewer shows once the frames so far are drawn
+        for frame in itertools.chain([first], frames):
+            image = _quantized(frame)
+            pixels = np.asarray(image.convert("RGB"))
+            handle.write(_gif_frame(image, pixels, shown, delay))
+            shown = pixels
+        handle.write(b";")  # the trailer
+
+
+def _gif_header(width: int, height: int) -> bytes:
+    """GIF89a's logical screen, with no global colour table (each frame brings its own),
+    and the NETSCAPE2.0 extension that loops forever."""
+    screen = struct.pack("<6sHHBBB", b"GIF89a", width, height, 0x70, 0, 0)
+    return screen + b"!\xff\x0bNETSCAPE2.0" + struct.pack("<BBHB", 3, 1, 0, 0)
+
+
+def _quantized(frame: np.ndarray) -> Any:
+    """The frame in 255 colours of its own (one palette per frame follows the shading
+    better than one for the whole video), its palette padded to 256 for `GIF_KEEP`."""
     from PIL import Image
 
-    images = [
-        Image.fromarray(f).quantize(colors=255, method=Image.Quantize.MEDIANCUT) for f in frames
-    ]
-    if not images:
-        raise OrbitviewError("no frames to write", path)
-    images[0].save(
-        path,
-        format="GIF",
-        save_all=True,
-        append_images=images[1:],
-        duration=max(round(1000.0 / fps), 20),
-        loop=0,
-        disposal=1,
+    image = Image.fromarray(frame).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    palette = image.getpalette()[: 3 * GIF_KEEP]
+    image.putpalette(palette + [0] * (768 - len(palette)))
+    return image
+
+
+def _gif_frame(image: Any, pixels: np.ndarray, shown: np.ndarray | None, delay: int) -> bytes:
+    """One frame: after the first, only the box that changed, its unchanged pixels
+    transparent, as Pillow's own writer does (a turntable's background is written once)."""
+    from PIL import Image
+
+    left, top = 0, 0
+    if shown is not None:
+        changed = (shown != pixels).any(axis=2)
+        left, top, right, bottom = _bounding_box(changed)
+        image = image.crop((left, top, right, bottom))
+        image.paste(GIF_KEEP, mask=Image.fromarray(~changed[top:bottom, left:right]))
+    # Graphic control extension: disposal 1 (drawn over what is shown), delay, the
+    # transparent index; image descriptor with a local colour table of 256; LZW data (its
+    # code size, Pillow's sub-blocks, the empty block that ends them).
+    control = struct.pack("<3sBHBB", b"!\xf9\x04", 4 | (shown is not None), delay, GIF_KEEP, 0)
+    descriptor = struct.pack("<BHHHHB", 0x2C, left, top, *image.size, 0x80 | 7)
+    return b"".join(
+        (control, descriptor, bytes(image.getpalette()), b"\x08", image.tobytes("gif", "P"), b"\0")
     )
+
+
+def _bounding_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """(left, top, right, bottom) of the true pixels; the top-left pixel where there are
+    none, so that a frame equal to the one before still counts and keeps its time."""
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        return 0, 0, 1, 1
+    return int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1
 
 
 # --- rendering -----------------------------------------------------------------------
