@@ -57,6 +57,7 @@ def egl_viewer(offscreen, tmp_path):
 
     def make(files=(DATA / "bunny.ply",), size=(400, 300), **options):
         options.setdefault("transition", 0.0)
+        options.setdefault("view", "front")  # what these tests' expected cameras start from
         options.setdefault("screenshot_dir", tmp_path)
         viewer = Viewer(offscreen.ctx, size, size, **options)
         made.append(viewer)

@@ -11,7 +11,7 @@ import pytest
 from pyglm import glm
 from scipy.spatial.transform import Rotation
 
-from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera.camera import FIT_MARGIN, ORTHOGRAPHIC, PERSPECTIVE, Camera
 
 
 def mat(m) -> np.ndarray:
@@ -62,24 +62,53 @@ def test_eye_is_at_distance_and_maps_to_the_origin(cam: Camera):
     assert np.allclose(mat(look), mat(cam.view_matrix()), atol=1e-4 * scale)
 
 
+def box_corners(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    return np.array(np.meshgrid(*zip(lo, hi, strict=False))).reshape(3, -1).T
+
+
+def corners_on_screen(cam: Camera, lo: np.ndarray, hi: np.ndarray, aspect: float) -> np.ndarray:
+    """Normalised device x, y of the box's corners (within [-1, 1] means on screen)."""
+    radius = np.linalg.norm(hi - lo) / 2.0
+    clip = mat(cam.projection_matrix(aspect, *cam.clip_planes(radius)))
+    view = mat(cam.view_matrix())
+    points = [clip @ view @ np.r_[corner, 1.0] for corner in box_corners(lo, hi)]
+    return np.array([p[:2] / p[3] for p in points])
+
+
 @pytest.mark.parametrize("aspect", [0.5, 1.0, 16 / 9])
-@pytest.mark.parametrize("cam", [*CAMERAS[:2], dataclasses.replace(CAMERAS[1], fov_y=20.0)])
-def test_fit_frames_the_bounding_sphere(cam: Camera, aspect: float):
+@pytest.mark.parametrize(
+    "cam",
+    [
+        *CAMERAS[:2],
+        dataclasses.replace(CAMERAS[1], fov_y=20.0),
+        dataclasses.replace(CAMERAS[1], projection=ORTHOGRAPHIC),
+    ],
+)
+def test_fit_frames_the_projected_box(cam: Camera, aspect: float):
     lo, hi = np.array([-1.0, 2.0, 0.0]), np.array([3.0, 2.5, 9.0])
     fitted = cam.fit((lo, hi), aspect)
-    centre, radius = (lo + hi) / 2.0, np.linalg.norm(hi - lo) / 2.0
-    assert np.allclose(np.array(fitted.target), centre, atol=1e-5)
+    assert np.allclose(np.array(fitted.target), (lo + hi) / 2.0, atol=1e-5)
     assert fitted.orientation == cam.orientation
-    half_v = math.radians(fitted.fov_y) / 2.0
-    half_h = math.atan(math.tan(half_v) * aspect)
-    narrow = min(half_v, half_h)
-    assert radius < fitted.distance * math.sin(narrow)  # the sphere is inside the cone
-    assert radius * 1.2 > fitted.distance * math.sin(narrow)  # ...and fills it
-    clip = mat(fitted.projection_matrix(aspect, *fitted.clip_planes(radius)))
-    view = mat(fitted.view_matrix())
-    for corner in np.array(np.meshgrid(*zip(lo, hi, strict=False))).reshape(3, -1).T:
-        p = clip @ view @ np.r_[corner, 1.0]
-        assert np.all(np.abs(p[:3] / p[3]) <= 1.0)
+    reach = np.abs(corners_on_screen(fitted, lo, hi, aspect)).max()
+    assert reach <= 1.0 / FIT_MARGIN + 1e-6  # every corner on screen, with the margin
+    assert reach >= 1.0 / FIT_MARGIN - 1e-6  # and the box fills the view that far
+
+
+def test_a_flat_box_fills_the_view_far_better_than_its_bounding_sphere_would():
+    lo, hi = np.array([-10.0, -0.1, -10.0]), np.array([10.0, 0.1, 10.0])
+    top = Camera(orientation=glm.angleAxis(math.pi / 2, glm.vec3(1, 0, 0))).fit((lo, hi))
+    width = np.ptp(corners_on_screen(top, lo, hi, 1.0)[:, 0]) / 2.0
+    assert width > 0.9  # a sphere around the plate would leave it at 1 / sqrt(2) = 0.71
+
+
+def test_fit_over_several_orientations_keeps_the_box_on_screen_in_each():
+    lo, hi = np.array([0.0, 0.0, 0.0]), np.array([8.0, 1.0, 2.0])
+    turn = [glm.angleAxis(2 * math.pi * k / 12, glm.vec3(0, 1, 0)) for k in range(12)]
+    fitted = Camera().fit((lo, hi), 16 / 9, orientations=turn)
+    reaches = [
+        np.abs(corners_on_screen(fitted.with_orientation(q), lo, hi, 16 / 9)).max() for q in turn
+    ]
+    assert max(reaches) == pytest.approx(1.0 / FIT_MARGIN, abs=1e-6)
 
 
 def test_fit_survives_a_degenerate_box():

@@ -212,8 +212,13 @@ def test_view_keys_fit_and_reset(egl_viewer):
     press(viewer, glfw.KEY_KP_3)
     assert viewer.camera.orientation == standard_orientation("right")
     viewer.scroll(0, 5)
+    zoomed = viewer.camera.distance
     press(viewer, glfw.KEY_F)
-    assert viewer.camera.distance == pytest.approx(home.distance)
+    width, height = viewer.framebuffer_size
+    right = home.with_orientation(standard_orientation("right"))
+    expected = right.fit(viewer.model.bounds, aspect=width / height)
+    assert viewer.camera.distance == pytest.approx(expected.distance)  # the box, from the right
+    assert viewer.camera.distance != pytest.approx(zoomed)
     assert viewer.camera.orientation == standard_orientation("right")
     press(viewer, glfw.KEY_R)
     assert viewer.camera == home

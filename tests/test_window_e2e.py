@@ -74,6 +74,8 @@ class App:
                 *options,
             ]
             command += [] if inertia else ["--no-inertia"]
+            command += [] if "--view" in options else ["--view", "front"]  # the expected cameras'
+
         with open(self.stdout_path, "w") as out, open(self.stderr_path, "w") as err:
             self.process = subprocess.Popen(
                 command, cwd=tmp_path, env=self.env, stdout=out, stderr=err

@@ -33,7 +33,13 @@ from orbitview.camera.manipulator import (
     Action,
     CameraManipulator,
 )
-from orbitview.camera.views import resolve_up, standard_orientation, start_camera, up_rotation
+from orbitview.camera.views import (
+    DEFAULT_VIEW,
+    resolve_up,
+    standard_orientation,
+    start_camera,
+    up_rotation,
+)
 from orbitview.errors import print_error, warn
 from orbitview.gl.renderer import Renderer, RenderStyle
 from orbitview.gl.target import OffscreenTarget
@@ -66,7 +72,7 @@ class Viewer:
         window_size: tuple[int, int] | None = None,
         *,
         style: RenderStyle | None = None,
-        view: str = "front",
+        view: str = DEFAULT_VIEW,
         up: str = "auto",
         crease_deg: float = DEFAULT_CREASE_DEG,
         inertia: bool = True,
@@ -150,7 +156,7 @@ class Viewer:
         self.model = model
         self._summary = model.summary()
         self.renderer.set_model(model)
-        self.up = resolve_up(self.up_option, source)
+        self.up = resolve_up(self.up_option, model.up)
         self.renderer.style.up = self.up
         width, height = self.framebuffer_size
         home = start_camera(model.bounds, self.start_view, self.up, width / height)
@@ -503,7 +509,10 @@ class Viewer:
         if self.file_list.loading is not None:
             name = getattr(self.file_list.loading, "name", None) or "model"
             return f"loading {name}... - orbitview"
-        base = f"{self.name} - {self._summary} - orbitview"
+        files = self.file_list.files
+        where = f" ({self.file_list.index + 1}/{len(files)})" if len(files) > 1 else ""
+        rotation = self.manipulator.mode.value
+        base = f"{self.name}{where} - {self._summary} - {rotation}, {self.up}-up - orbitview"
         if self.moving:
             return f"{base} - {self.last_frame_seconds * 1000:.0f} ms/frame"
         return base

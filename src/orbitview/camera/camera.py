@@ -25,8 +25,8 @@ PERSPECTIVE = "perspective"
 ORTHOGRAPHIC = "orthographic"
 PROJECTIONS = (PERSPECTIVE, ORTHOGRAPHIC)
 
-#: How much room `fit` leaves around the bounding sphere (1.0 = touching the frame).
-FIT_MARGIN = 1.05
+#: How much room `fit` leaves around the model's box (1.0 = touching the frame).
+FIT_MARGIN = 1.08
 
 _EYE_UP = glm.vec3(0.0, 1.0, 0.0)
 _ORIGIN = glm.vec3(0.0, 0.0, 0.0)
@@ -154,20 +154,40 @@ class Camera:
         return np.array(m.to_list(), dtype=np.float64).T
 
     # --- framing --------------------------------------------------------------------
-    def fit(self, bounds: Any, aspect: float = 1.0, margin: float = FIT_MARGIN) -> Camera:
+    def fit(
+        self,
+        bounds: Any,
+        aspect: float = 1.0,
+        margin: float = FIT_MARGIN,
+        orientations: list[glm.quat] | None = None,
+    ) -> Camera:
         """A camera with the same orientation that frames the box `bounds` = (min, max).
 
-        The bounding sphere fills the narrower field of view, with `margin` to spare.
+        The box's eight corners, as this orientation sees them, fit the view with `margin`
+        to spare, looking at the box's centre. (The bounding sphere, the usual shortcut,
+        leaves a long or flat model small in the frame.) With `orientations`, the
+        distance fits the box as seen from each of them: a turntable's whole turn.
         """
         lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
         centre = (lo + hi) / 2.0
-        radius = float(np.linalg.norm(hi - lo)) / 2.0
-        if not math.isfinite(radius) or radius <= 0.0:
-            radius = 1.0
-        half_fov = math.radians(self.fov_y) / 2.0
-        if math.isfinite(aspect) and 0 < aspect < 1.0:
-            half_fov = math.atan(math.tan(half_fov) * aspect)
-        distance = radius * margin / math.sin(half_fov)
+        if not (np.isfinite(lo).all() and np.isfinite(hi).all()) or np.all(hi <= lo):
+            lo, hi = centre - 0.5, centre + 0.5  # nothing to frame: a unit box
+        corners = np.array(
+            [[(lo, hi)[i >> k & 1][k] for k in range(3)] for i in range(8)], dtype=np.float64
+        )
+        aspect = aspect if math.isfinite(aspect) and aspect > 0 else 1.0
+        tan_y = math.tan(math.radians(self.fov_y) / 2.0)
+        distance = 0.0
+        for orientation in orientations or [self.orientation]:
+            seen = (corners - centre) @ replace(self, orientation=orientation).rotation_matrix().T
+            x, y, z = np.abs(seen[:, 0]), np.abs(seen[:, 1]), seen[:, 2]
+            spread = np.maximum(x / (tan_y * aspect), y / tan_y) * margin
+            if self.projection == ORTHOGRAPHIC:  # ortho_half_height = distance * tan_y
+                distance = max(distance, float(spread.max()))
+            else:  # the eye at z = distance sees a corner at depth distance - z
+                distance = max(distance, float((z + spread).max()))
+        if not (math.isfinite(distance) and distance > 0.0):
+            distance = 1.0
         return replace(self, target=glm.vec3(*centre), distance=distance)
 
     def with_orientation(self, orientation: glm.quat) -> Camera:

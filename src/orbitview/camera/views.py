@@ -8,7 +8,6 @@ CAD tools) world +z is drawn upwards and the front view looks along +y.
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
 from pyglm import glm
@@ -30,6 +29,9 @@ _Y_UP_VIEWS = {
 }
 
 VIEW_NAMES = tuple(_Y_UP_VIEWS)
+#: The first view of every model: elevated three-quarter (iso), from which no face of the
+#: box is seen edge-on, so a flat plate or a lying part shows as a surface, not a line.
+DEFAULT_VIEW = "iso"
 UP_AXES = ("y", "z")
 
 
@@ -52,19 +54,14 @@ def standard_orientation(name: str, up: str = "y") -> glm.quat:
     return glm.normalize(_Y_UP_VIEWS[name] * up_rotation(up))
 
 
-def default_up_for(filename: str) -> str:
-    """STL and 3MF files are z-up by convention (3D printing, CAD); the rest y-up."""
-    lower = filename.lower()
-    return "z" if lower.endswith((".stl", ".3mf")) else "y"
+def resolve_up(option: str, file_up: str = "y") -> str:
+    """The up axis for `--up OPTION`: "auto" takes the one the file says it has
+    (`Model.up`, from its format or its exporter), else as given."""
+    return file_up if option == "auto" else option
 
 
-def resolve_up(option: str, source: Any = None) -> str:
-    """The up axis for `--up OPTION`: "auto" follows the file's convention, else as given."""
-    if option != "auto":
-        return option
-    return default_up_for(os.fspath(source)) if isinstance(source, (str, os.PathLike)) else "y"
-
-
-def start_camera(bounds: Any, view: str = "front", up: str = "y", aspect: float = 1.0) -> Camera:
+def start_camera(
+    bounds: Any, view: str = DEFAULT_VIEW, up: str = "y", aspect: float = 1.0
+) -> Camera:
     """A standard view that frames `bounds` (the first camera of every window and render)."""
     return Camera(orientation=standard_orientation(view, up)).fit(bounds, aspect=aspect)

@@ -37,6 +37,7 @@ from orbitview.io.files import (
 )
 from orbitview.io.headers import MAX_UNPACKED_BYTES, TRUNCATED, check_header
 from orbitview.io.scene import Part, triangle_part, world_parts
+from orbitview.io.upaxis import file_up_axis
 from orbitview.mesh.chunks import chunks, column_bounds
 from orbitview.mesh.model import (
     DEFAULT_COLOR,
@@ -73,6 +74,7 @@ def load(
                 error.hint = "; ".join(truncated)
             raise
         model.warnings[:0] = notes
+        model.up = file_up_axis(path)
         return model
     import trimesh
 

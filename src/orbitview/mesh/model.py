@@ -68,6 +68,9 @@ class Model:
     #: Set on a quick first version (smooth vertex normals) of a big file shown in the
     #: window: the crease angle still to apply, in the background (surface.with_crease).
     pending_crease_deg: float | None = None
+    #: The up axis ("y" or "z") the file says it has (its format, or its exporter), what
+    #: `--up auto` uses; "y" for meshes not read from a file.
+    up: str = "y"
 
     @property
     def centre(self) -> np.ndarray:
