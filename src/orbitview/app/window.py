@@ -8,9 +8,12 @@ next to no CPU.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +28,32 @@ from orbitview.gl.context import suspend_current_context
 DEFAULT_SIZE = (1280, 800)
 ANIMATION_TICK = 1.0 / 120.0  # how often to wake while something animates
 MAX_STEP = 0.25  # seconds: the most one frame moves an animation on (after a stall)
+#: How long an idle wait lasts at most: Python's signal handlers run only between waits,
+#: so this is how soon Ctrl-C or SIGTERM closes an idle window (and all it costs is two
+#: wake-ups a second).
+SIGNAL_WAIT = 0.5
+#: Exit statuses of a window closed by a signal, as the shell reports them.
+SIGNAL_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+@contextlib.contextmanager
+def signals_close_the_window() -> Iterator[list[int]]:
+    """While the window runs, Ctrl-C and SIGTERM only note the signal (the list it
+    yields): the loop then closes the window. Python's default for Ctrl-C raises
+    KeyboardInterrupt wherever the main thread is, and inside a GLFW callback (a ctypes
+    call) that exception is printed and dropped, leaving the window running."""
+    received: list[int] = []
+    previous = {}
+    try:
+        for number in SIGNAL_STATUS:
+            previous[number] = signal.signal(number, lambda n, _frame: received.append(n))
+    except ValueError:  # not the main thread: signals stay as they are
+        pass
+    try:
+        yield received
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
 
 
 def _no_display_error(detail: str) -> ContextError:
@@ -167,35 +196,46 @@ class Window:
     # --- loop --------------------------------------------------------------------------
     def run(self) -> int:
         """Draw on demand until the window is closed; returns the exit status: 0, or 2
-        when every file failed to load (each was reported on stderr)."""
+        when every file failed to load (each was reported on stderr). Ctrl-C and SIGTERM
+        close the window first, then raise KeyboardInterrupt / SystemExit(143)."""
         last = time.monotonic()
-        try:
-            while not glfw.window_should_close(self.window):
-                animating = self.viewer.animating
-                if animating:
-                    glfw.wait_events_timeout(ANIMATION_TICK)
-                elif not self.viewer.dirty or self._minimised():
-                    glfw.wait_events()  # idle: sleep until an event comes
-                else:
-                    glfw.poll_events()
-                now = time.monotonic()
-                # Time only flows for animations that were running while we waited: a
-                # move started by this batch of events begins at its first frame.
-                dt = min(now - last, MAX_STEP) if animating else 0.0
-                last = now
-                if glfw.window_should_close(self.window):
-                    break
-                if self.viewer.advance(dt) and not self._minimised():
-                    started = time.perf_counter()
-                    self.viewer.draw(self.ctx.screen)
-                    glfw.swap_buffers(self.window)
-                    if self.viewer.frame_log is not None:
-                        self.viewer.log(f"present {time.perf_counter() - started:.4f}")
-                if self.viewer.file_list.nothing_loaded:
-                    return EXIT_BAD_INPUT
-                self._update_title()
-        finally:
-            self.close()
+        with signals_close_the_window() as received:
+            try:
+                status = self._loop(last, received)
+            finally:
+                self.close()
+        if received:  # after the window is gone: as Ctrl-C or SIGTERM would end a program
+            if received[0] == signal.SIGINT:
+                raise KeyboardInterrupt
+            print("orbitview: terminated", file=sys.stderr)
+            raise SystemExit(SIGNAL_STATUS[signal.SIGTERM])
+        return status
+
+    def _loop(self, last: float, received: list[int]) -> int:
+        while not glfw.window_should_close(self.window) and not received:
+            animating = self.viewer.animating
+            if animating:
+                glfw.wait_events_timeout(ANIMATION_TICK)
+            elif not self.viewer.dirty or self._minimised():
+                glfw.wait_events_timeout(SIGNAL_WAIT)  # idle: sleep until an event comes
+            else:
+                glfw.poll_events()
+            now = time.monotonic()
+            # Time only flows for animations that were running while we waited: a
+            # move started by this batch of events begins at its first frame.
+            dt = min(now - last, MAX_STEP) if animating else 0.0
+            last = now
+            if glfw.window_should_close(self.window) or received:
+                break
+            if self.viewer.advance(dt) and not self._minimised():
+                started = time.perf_counter()
+                self.viewer.draw(self.ctx.screen)
+                glfw.swap_buffers(self.window)
+                if self.viewer.frame_log is not None:
+                    self.viewer.log(f"present {time.perf_counter() - started:.4f}")
+            if self.viewer.file_list.nothing_loaded:
+                return EXIT_BAD_INPUT
+            self._update_title()
         return 0
 
     def _minimised(self) -> bool:
