@@ -217,7 +217,8 @@ def _write_gif(frames: Iterable[np.ndarray], path: Path, fps: float) -> None:
         shown = None  # what a viewer shows once the frames so far are drawn
         for frame in itertools.chain([first], frames):
             image = _quantized(frame)
-            pixels = np.asarray(image.convert("RGB"))
+            # Its colours, one uint32 a pixel: comparing frames is one test a pixel.
+            pixels = np.asarray(image.convert("RGBA")).view(np.uint32)[..., 0]
             handle.write(_gif_frame(image, pixels, shown, delay))
             shown = pixels
         handle.write(b";")  # the trailer
@@ -248,7 +249,7 @@ def _gif_frame(image: Any, pixels: np.ndarray, shown: np.ndarray | None, delay: 
 
     left, top = 0, 0
     if shown is not None:
-        changed = (shown != pixels).any(axis=2)
+        changed = shown != pixels
         left, top, right, bottom = _bounding_box(changed)
         image = image.crop((left, top, right, bottom))
         image.paste(GIF_KEEP, mask=Image.fromarray(~changed[top:bottom, left:right]))
