@@ -146,8 +146,8 @@ def test_inertia_key_and_option_turn_it_off(egl_viewer):
     assert not viewer.manipulator.spinning
 
 
-def test_double_click_on_the_surface_sets_the_rotation_centre(egl_viewer):
-    viewer = egl_viewer(transition=0.2)
+def test_pick_finds_the_surface_point_drawn_under_the_cursor(egl_viewer):
+    viewer = egl_viewer()
     home = viewer.camera
     pixel = (170.0, 140.0)
     point = viewer.pick(*pixel)
@@ -161,22 +161,6 @@ def test_double_click_on_the_surface_sets_the_rotation_centre(egl_viewer):
     x = (clip.x / clip.w + 1) / 2 * SIZE[0]
     y = (1 - (clip.y / clip.w + 1) / 2) * SIZE[1]
     assert abs(x - (pixel[0] + 0.5)) < 1.0 and abs(y - (pixel[1] + 0.5)) < 1.0
-    viewer.cursor_pos(*pixel, 0.0)
-    for t in (0.0, 0.1):
-        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, t)
-        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, t + 0.05)
-    assert viewer.transition is not None  # a short animated move
-    viewer.advance(0.1)
-    assert viewer.camera.target != home.target and viewer.camera.target != point
-    viewer.advance(0.2)
-    assert viewer.transition is None
-    assert glm.length(viewer.camera.target - point) < 1e-5
-    # same direction, same distance from the eye: the clicked point slides to the centre
-    assert viewer.camera.orientation == home.orientation
-    assert viewer.camera.distance == pytest.approx(glm.length(home.eye - point))
-    # and rotations now turn about the picked point
-    drag(viewer, glfw.MOUSE_BUTTON_LEFT, line((200, 150), (260, 150)), t0=5.0)
-    assert glm.length(viewer.camera.target - point) < 1e-5
 
 
 def test_double_click_on_the_background_recentres_on_the_model(egl_viewer):
@@ -674,3 +658,34 @@ def test_a_folder_stands_for_the_mesh_files_in_it(tmp_path):
         tmp_path / "b.stl",
         tmp_path / "sub" / "c.obj",
     ]
+
+
+def screen_position(viewer, point):
+    """Framebuffer pixel (top-left origin) where the world `point` is drawn."""
+    width, height = viewer.framebuffer_size
+    near, far = viewer.renderer.clip_planes(viewer.camera)
+    projection = viewer.camera.projection_matrix(width / height, near, far)
+    clip = projection * viewer.camera.view_matrix() * glm.vec4(point, 1.0)
+    ndc = glm.vec3(clip) / clip.w
+    return (ndc.x + 1) / 2 * width - 0.5, height - 1 - ((ndc.y + 1) / 2 * height - 0.5)
+
+
+def test_double_click_turns_about_the_clicked_point_without_moving_it(egl_viewer):
+    viewer = egl_viewer()
+    home = viewer.camera
+    pixel = (250.0, 170.0)  # on the bunny, off the centre
+    point = viewer.pick(*pixel)
+    assert point is not None
+    for t in (10.0, 10.1):  # a double click
+        viewer.cursor_pos(*pixel, t)
+        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, t)
+        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, t + 0.02)
+    viewer.advance(1.0)
+    assert viewer.camera == home  # nothing jumps
+    drag(viewer, glfw.MOUSE_BUTTON_LEFT, line((200, 150), (260, 110)), t0=20.0)
+    assert viewer.camera.orientation != home.orientation  # it turned...
+    x, y = screen_position(viewer, point)
+    assert (x, y) == pytest.approx(pixel, abs=0.5)  # ...about the point, which stayed put
+    press(viewer, glfw.KEY_R)  # reset: about the centre again
+    drag(viewer, glfw.MOUSE_BUTTON_LEFT, line((200, 150), (260, 110)), t0=30.0)
+    assert glm.distance(viewer.camera.target, home.target) < 1e-6

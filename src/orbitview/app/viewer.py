@@ -271,8 +271,11 @@ class Viewer:
         return self.manipulator.camera
 
     def animate_to(self, camera: Camera, record: bool = True) -> None:
-        """Move to `camera` along a SLERP transition (a jump when transitions are off)."""
+        """Move to `camera` along a SLERP transition (a jump when transitions are off).
+        A move to another target (fit, reset, a saved view) ends turning about a pivot."""
         self.manipulator.stop_inertia()
+        if camera.target != self.camera.target:
+            self.manipulator.pivot = None
         self.tour = None
         if record:
             self.history.push(camera)
@@ -289,17 +292,17 @@ class Viewer:
         self.animate_to(replace(self.camera, orientation=orientation))
 
     def set_pivot(self, x: float, y: float) -> None:
-        """Double-click: the surface point under (x, y) becomes the rotation centre."""
+        """Double-click: the surface point under (x, y) becomes the rotation centre, and
+        stays where it is on the screen while the model turns about it (as in f3d and
+        three.js: moving it to the centre could push most of the model out of view)."""
         point = self.pick(x, y)
-        if point is None:  # background: back to the model's centre
-            if self.model is None:
-                return
-            centre = glm.vec3(*self.model.centre)
-            self.animate_to(replace(self.camera, target=centre))
+        if point is None:  # background: turn about the model's centre again, centred
+            self.manipulator.pivot = None
+            if self.model is not None:
+                centre = glm.vec3(*self.model.centre)
+                self.animate_to(replace(self.camera, target=centre))
             return
-        distance = glm.length(self.camera.eye - point)
-        distance = max(distance, self.manipulator.min_distance)
-        self.animate_to(replace(self.camera, target=point, distance=distance))
+        self.manipulator.pivot = point
 
     def pick(self, x: float, y: float) -> glm.vec3 | None:
         """The world point drawn at framebuffer pixel (x, y), top-left origin, or None."""

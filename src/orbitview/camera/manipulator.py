@@ -175,6 +175,9 @@ class CameraManipulator:
         self._changed = False
         self._cursor: tuple[float, float] | None = None
         self._spin: tuple[float, float] | None = None  # pixels per second
+        #: A world point that rotations turn about, staying where it is on the screen
+        #: (the viewer's double-click); None: about the target, the screen's centre.
+        self.pivot: glm.vec3 | None = None
 
     # --- state -------------------------------------------------------------------------
     @property
@@ -214,6 +217,7 @@ class CameraManipulator:
     def reset(self) -> None:
         """Back to the home camera (the one the manipulator started with)."""
         self.stop_inertia()
+        self.pivot = None
         self._commit(self.home)
         self._reanchor()
 
@@ -334,9 +338,19 @@ class CameraManipulator:
     def _replace(self, **changes: object) -> None:
         try:
             camera = dataclasses.replace(self._camera, **changes)
+            if self.pivot is not None and "orientation" in changes and "target" not in changes:
+                camera = self._about_pivot(camera)
         except (ValueError, TypeError, OverflowError):
             return
         self._commit(camera)
+
+    def _about_pivot(self, turned: Camera) -> Camera:
+        """`turned` (the camera with its new orientation) moved so that the pivot keeps
+        its place in the eye's frame: q' (p - t') = q (p - t), so
+        t' = p - q'^-1 q (p - t)."""
+        before, pivot = self._camera, self.pivot
+        seen = before.orientation * (pivot - before.target)
+        return dataclasses.replace(turned, target=pivot - glm.inverse(turned.orientation) * seen)
 
     def _anchor(self, drag: _Drag, point: tuple[float, float]) -> None:
         drag.start = drag.last = point
