@@ -614,3 +614,26 @@ def test_render_thumbnails_on_a_solid_background(tmp_path):
         image = np.asarray(Image.open(path).convert("RGB"))
         assert (image[0] == 255).all() and (image[-1] == 255).all()  # white, not the gradient
         assert (image.min(axis=2) < 200).mean() > 0.05  # and the teapot on it
+
+
+def test_a_turntable_at_an_elevation_frames_the_box_in_every_frame():
+    import math
+
+    import numpy as np
+    from pyglm import glm
+
+    from orbitview.camera.camera import Camera
+    from orbitview.camera.trackball import turntable_angles
+    from orbitview.camera.views import standard_orientation
+    from orbitview.io.video import turntable_path
+
+    lo, hi = np.array([0.0, 0.0, 0.0]), np.array([8.0, 1.0, 1.0])  # a long bar
+    start = Camera(orientation=standard_orientation("front")).fit((lo, hi), 16 / 9)
+    path = turntable_path(start, "y", (lo, hi), 16 / 9, elevation_deg=30.0)
+    cameras = path.cameras(np.linspace(0.0, 1.0, 24, endpoint=False))
+    assert math.degrees(turntable_angles(cameras[0].orientation)[1]) == pytest.approx(30.0)
+    for camera in cameras:
+        clip = camera.projection_matrix(16 / 9, *camera.clip_planes(4.2))
+        for corner in np.array(np.meshgrid(*zip(lo, hi, strict=False))).reshape(3, -1).T:
+            p = clip * camera.view_matrix() * glm.vec4(*corner, 1.0)
+            assert abs(p.x / p.w) <= 1.0 and abs(p.y / p.w) <= 1.0
