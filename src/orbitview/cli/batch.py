@@ -1,18 +1,22 @@
 """`orbitview render`: many views of many meshes, for datasets and thumbnails.
 
 Each worker process keeps one EGL context and uploads each mesh once, then renders its
-N views. Bad files are reported (one line each) and skipped; a summary ends the run.
+N views, reporting each view as it is written (the progress bar counts views, not meshes).
+Bad files are reported (one line each) and skipped, or with --strict stop the batch; a
+summary ends the run, and the exit status says whether every file was rendered.
 """
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import math
+import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Iterable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +25,7 @@ from typing import Any
 from pyglm import glm
 
 from orbitview.camera.camera import Camera
-from orbitview.camera.views import UP_AXES
+from orbitview.camera.views import UP_AXES, VIEW_NAMES
 from orbitview.errors import (
     EXIT_BAD_INPUT,
     EXIT_OK,
@@ -32,8 +36,10 @@ from orbitview.errors import (
 )
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.image import PARTIAL_PATTERN
+from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
 DEFAULT_ELEVATION_DEG = 25.0
+DEFAULT_VIEWS = 8
 #: Worker processes by default: one per core, but each holds a context and a mesh.
 MAX_DEFAULT_JOBS = 8
 
@@ -65,6 +71,15 @@ class Job:
     background: tuple[float, float, float] | None = None  # None: the default gradient
     load_timeout: float | None = None  # seconds; None or 0: no limit
     max_unpacked: int | None = MAX_UNPACKED_BYTES  # bytes a 3MF may unpack to; None: any
+    standard_views: tuple[str, ...] = ()  # --view names: these instead of the ring
+    flat: bool = False
+    wireframe: bool = False
+    crease_deg: float = DEFAULT_CREASE_DEG
+
+    @property
+    def view_count(self) -> int:
+        """The PNGs this job writes: what the progress bar counts."""
+        return len(self.standard_views) or self.views
 
 
 @dataclass
@@ -87,14 +102,29 @@ def _renderer(size: tuple[int, int]):
     return _worker_renderer
 
 
-def _style(background: tuple[float, float, float] | None) -> Any:
+def _style(job: Job) -> Any:
     from orbitview.gl.renderer import RenderStyle
 
-    return RenderStyle() if background is None else RenderStyle().with_background(background)
+    style = RenderStyle(wireframe=job.wireframe, flat_shading=job.flat)
+    return style if job.background is None else style.with_background(job.background)
 
 
-def render_job(job: Job) -> Result:
-    """Render one mesh's views; errors come back as text, never as an exception."""
+def _cameras(job: Job, bounds: Any, up: str) -> list[tuple[str, Camera]]:
+    """(name suffix, camera) of each PNG: the --view names, else the ring of --views."""
+    from orbitview.camera.views import start_camera
+
+    aspect = job.size[0] / job.size[1]
+    if job.standard_views:
+        return [(name, start_camera(bounds, name, up, aspect)) for name in job.standard_views]
+    return [
+        (f"{k:03d}", Camera(orientation=orientation).fit(bounds, aspect=aspect))
+        for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up))
+    ]
+
+
+def render_job(job: Job, on_view: Callable[[], None] | None = None) -> Result:
+    """Render one mesh's views, calling `on_view` after each PNG (the progress bar);
+    errors come back as text, never as an exception."""
     from orbitview.camera.views import resolve_up
     from orbitview.io.image import save_png
     from orbitview.io.loader import load
@@ -102,23 +132,25 @@ def render_job(job: Job) -> Result:
 
     try:
         model = within(
-            lambda: load(job.source, max_unpacked=job.max_unpacked), job.load_timeout, job.source
+            lambda: load(job.source, job.crease_deg, max_unpacked=job.max_unpacked),
+            job.load_timeout,
+            job.source,
         )
         offscreen = _renderer(job.size)
-        offscreen.style = _style(job.background)
+        offscreen.style = _style(job)
         offscreen.set_model(model)
         up = resolve_up(job.up, job.source)
-        aspect = job.size[0] / job.size[1]
         written = []
-        for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up)):
-            camera = Camera(orientation=orientation).fit(model.bounds, aspect=aspect)
-            path = job.out_dir / f"{job.label}_{k:03d}.png"
+        for suffix, camera in _cameras(job, model.bounds, up):
+            path = job.out_dir / f"{job.label}_{suffix}.png"
             try:
                 save_png(offscreen.render(camera), path)
             except OSError as error:  # the output's fault, not the mesh's: say so
                 reason = error.strerror or str(error)
                 return Result(job.source, written, f"{path}: cannot write the image: {reason}")
             written.append(path)
+            if on_view is not None:
+                on_view()
         return Result(job.source, written)
     except OrbitviewError as error:
         return Result(job.source, [], str(error))
@@ -163,10 +195,17 @@ def default_jobs(meshes: int) -> int:
     return max(1, min(cores or 1, meshes, MAX_DEFAULT_JOBS))
 
 
-def start_worker(parent: int) -> None:
+#: In a worker process: the queue each written view is reported on (see `start_worker`).
+_worker_views: Any = None
+
+
+def start_worker(parent: int, views: Any = None) -> None:
     """In each worker process: Ctrl-C is the parent's to handle (it stops the workers),
     and the worker ends when the parent does, however it ends (SIGKILL included), instead
-    of rendering on under PID 1 with its EGL context."""
+    of rendering on under PID 1 with its EGL context. Each view written is put on `views`
+    (a multiprocessing SimpleQueue) for the parent's progress bar."""
+    global _worker_views
+    _worker_views = views
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent stops a worker at once
     if sys.platform.startswith("linux"):
@@ -179,6 +218,11 @@ def start_worker(parent: int) -> None:
         os._exit(1)
 
 
+def _render_in_worker(job: Job) -> Result:
+    """`render_job` in a worker process, reporting each view to the parent."""
+    return render_job(job, None if _worker_views is None else lambda: _worker_views.put(1))
+
+
 def _stop_workers(pool: ProcessPoolExecutor) -> None:
     """End the workers now, mid-mesh (`shutdown` would let them finish what is queued)."""
     stop = getattr(pool, "terminate_workers", None)  # Python 3.14
@@ -189,22 +233,73 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
         process.terminate()
 
 
+DESCRIPTION = """\
+Render views around each mesh into a folder of PNGs: a ring of --views N around the up
+axis (STEM_000.png, STEM_001.png, ...), or the standard views that --view names
+(STEM_iso.png). A worker process per core; each loads a mesh once for all its views."""
+
+EPILOG = """\
+examples:
+  orbitview render meshes/ --out thumbs/    8 views of every mesh in meshes/ and below
+  orbitview render part.stl scan.ply --views 36 --size 256x256 --out views/
+  orbitview render meshes/ --view iso --out thumbs/
+                                            one iso thumbnail per mesh
+  orbitview render meshes/ --view front --view top --flat --wireframe --out sheets/
+  orbitview render meshes/ --out thumbs/ --strict
+                                            stop at the first file that fails
+
+exit status:
+  0    every file was rendered
+  2    a file was skipped (it could not be read, or its PNGs could not be written; the
+       others are still rendered unless --strict stopped there), no mesh files were
+       found, or an option is wrong; stderr says which
+  1    an internal error (please report it; --debug shows the traceback)
+  130  interrupted (Ctrl-C)
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     from orbitview.cli.options import (
         Parser,
         add_loading_options,
         finite_number,
+        number_between,
         parse_color,
         parse_size,
     )
 
     parser = Parser(
         prog="orbitview render",
-        description="Render N views around each mesh into a folder of PNGs.",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("inputs", nargs="+", type=Path, metavar="DIR_OR_FILE")
-    parser.add_argument("--views", type=int, default=8, help="views per mesh (default 8)")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument(
+        "inputs",
+        nargs="+",
+        type=Path,
+        metavar="DIR_OR_FILE",
+        help="mesh files, and folders: a folder is searched recursively (its subfolders "
+        "too) for files with an extension orbitview reads (.stl, .obj, .ply, .glb, .3mf, ...)",
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="DIR", help="output folder (made if missing)"
+    )
+    parser.add_argument(
+        "--views",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"views per mesh, evenly around its up axis (default {DEFAULT_VIEWS})",
+    )
+    parser.add_argument(
+        "--view",
+        action="append",
+        choices=VIEW_NAMES,
+        metavar="NAME",
+        help="render this standard view instead of the ring, framed as orbitview --view NAME "
+        "frames it; repeat it for several (one of: " + ", ".join(VIEW_NAMES) + ")",
+    )
     parser.add_argument(
         "--size",
         type=parse_size,
@@ -216,6 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs",
         type=int,
         default=None,
+        metavar="N",
         help=f"worker processes (default: one per core, at most "
         f"{MAX_DEFAULT_JOBS} and one per mesh)",
     )
@@ -228,9 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--elevation",
         type=finite_number,
-        default=DEFAULT_ELEVATION_DEG,
+        default=None,
         metavar="DEG",
-        help="camera height above the equator (default 25)",
+        help=f"camera height of the ring above the equator (default {DEFAULT_ELEVATION_DEG:g})",
     )
     parser.add_argument(
         "--background",
@@ -238,41 +334,51 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="COLOR",
         help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
     )
+    parser.add_argument(
+        "--crease",
+        type=number_between(0, 180, "degrees"),
+        default=DEFAULT_CREASE_DEG,
+        metavar="DEG",
+        help=f"edges sharper than this stay sharp (default {DEFAULT_CREASE_DEG:g}; 180 = smooth)",
+    )
+    parser.add_argument("--flat", action="store_true", help="flat shading")
+    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    parser.add_argument(
+        "-k",
+        "--keep-going",
+        dest="strict",
+        action="store_false",
+        default=False,
+        help="report a bad file and render the others (the default; the exit status is still 2)",
+    )
+    parser.add_argument(
+        "--strict",
+        dest="strict",
+        action="store_true",
+        help="stop at the first bad file (exit status 2); the last of the two given wins",
+    )
     add_loading_options(parser)
     return parser
 
 
-def main(argv: list[str]) -> int:
-    """Entry point of `orbitview render`."""
-    from tqdm import tqdm
-
-    from orbitview.io.progress import progress_bar
-
-    args = build_parser().parse_args(argv)
-    if args.views < 1 or (args.jobs is not None and args.jobs < 1):
-        print_error("--views and --jobs must be at least 1")
-        return EXIT_BAD_INPUT
-    sources = collect_sources(args.inputs)
-    if not sources:
-        from orbitview.io.files import supported_formats
-
-        names = ", ".join(str(p) for p in args.inputs)
-        print_error(
-            f"no mesh files found in {names} (looked for the extensions "
-            f"{', '.join(supported_formats())})"
-        )
-        return EXIT_BAD_INPUT
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse what would be ignored or meaningless; fill in the ring's defaults."""
+    if args.view and (args.views is not None or args.elevation is not None):
         raise OrbitviewError(
-            f"cannot make the output folder: {exc.strerror or exc}",
-            args.out,
-            "give a folder that can be created or written",
-        ) from None
-    jobs = [
+            "--view renders standard views, in place of the ring of --views and --elevation",
+            hint="give one or the other",
+        )
+    args.views = DEFAULT_VIEWS if args.views is None else args.views
+    args.elevation = DEFAULT_ELEVATION_DEG if args.elevation is None else args.elevation
+    if args.views < 1 or (args.jobs is not None and args.jobs < 1):
+        raise OrbitviewError("--views and --jobs must be at least 1")
+
+
+def make_jobs(args: argparse.Namespace, sources: list[Path]) -> list[Job]:
+    """One job per mesh file, carrying every option the worker needs."""
+    return [
         Job(
-            s,
+            source,
             label,
             args.out,
             args.views,
@@ -282,46 +388,186 @@ def main(argv: list[str]) -> int:
             args.background,
             args.load_timeout,
             args.max_unpacked,
+            standard_views=tuple(dict.fromkeys(args.view or ())),  # in order, each once
+            flat=args.flat,
+            wireframe=args.wireframe,
+            crease_deg=args.crease,
         )
-        for s, label in zip(sources, unique_labels(sources), strict=False)
+        for source, label in zip(sources, unique_labels(sources), strict=False)
     ]
-    workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
-    pool = (
-        None
-        if workers == 1
-        else ProcessPoolExecutor(
-            max_workers=workers, initializer=start_worker, initargs=(os.getpid(),)
+
+
+@dataclass
+class Tally:
+    """What a batch did, for its summary line and exit status."""
+
+    total: int
+    done: int = 0  # files whose result came back
+    written: int = 0  # PNGs
+    failed: int = 0  # files skipped: unreadable, unwritable, or lost with a worker
+    stopped: bool = False  # --strict stopped at the first bad file
+
+    def add(self, job: Job, result: Result, bar: Any) -> None:
+        """Count one file's result; a failed file's views count as done on the bar."""
+        from tqdm import tqdm
+
+        self.done += 1
+        self.written += len(result.written)
+        if result.error:
+            self.failed += 1
+            bar.update(job.view_count - len(result.written))
+            tqdm.write(format_error(result.error), file=sys.stderr)
+
+    def summary(self, out: Path) -> str:
+        ok = self.done - self.failed
+        text = (
+            f"orbitview: rendered {counted(self.written, 'view')} of {counted(ok, 'mesh')} "
+            f"into {out}"
         )
-    )
-    results = map(render_job, jobs) if pool is None else pool.map(render_job, jobs)
-    failed, written, done = [], 0, 0
+        if self.failed:
+            text += f"; {counted(self.failed, 'file')} skipped"
+        if self.stopped:
+            left = self.total - self.done
+            text += "; stopped at the first bad file (--strict)"
+            text += f": {counted(left, 'file')} not rendered" if left else ""
+        return text
+
+
+#: How often the parent moves the progress bar while it waits for a worker (seconds).
+_POLL_SECONDS = 0.1
+
+
+def _count_views(views: Any, bar: Any) -> None:
+    """Move the bar by the views the workers have reported so far."""
+    while not views.empty():
+        bar.update(views.get())
+
+
+def _wait(future: Future, views: Any, bar: Any) -> Result:
+    """A worker's result, counting the views it and the others report meanwhile."""
+    while True:
+        try:
+            result = future.result(timeout=_POLL_SECONDS)
+        except concurrent.futures.TimeoutError:
+            _count_views(views, bar)
+            continue
+        _count_views(views, bar)  # a worker reports a view before it returns
+        return result
+
+
+def _collect(
+    results: Iterator[tuple[Job, Result]],
+    total: int,
+    bar: Any,
+    strict: bool,
+    stop: Callable[[], None],
+) -> Tally:
+    """Report each result in order. With `strict`, the first bad file calls `stop`: no
+    new mesh is started, and those already in hand finish, as `make` does without -k."""
+    tally = Tally(total)
     try:
-        for result in progress_bar(results, len(jobs), "orbitview render", "mesh"):
-            done += 1
-            if result.error:
-                failed.append(result)
-                tqdm.write(format_error(result.error), file=sys.stderr)
-            written += len(result.written)
+        for job, result in results:
+            tally.add(job, result, bar)
+            if result.error and strict and not tally.stopped:
+                tally.stopped = True
+                stop()
     except BrokenProcessPool:  # a worker was killed (the OOM killer?): the rest is lost
-        failed += [Result(job.source, [], "not rendered") for job in jobs[done:]]
+        lost = total - tally.done
+        tally.failed += lost
+        tally.done = total
         print_error(
             f"a worker process died (out of memory?): "
-            f"{counted(len(jobs) - done, 'mesh')} not rendered (try fewer --jobs)"
+            f"{counted(lost, 'mesh')} not rendered (try fewer --jobs)"
         )
-    except KeyboardInterrupt:
-        if pool is not None:  # the workers ignore Ctrl-C: the parent stops them, at once
-            _stop_workers(pool)
-        raise
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
-        # the hidden file a worker stopped mid-write leaves (see io/image.partial_name)
-        for partial in args.out.glob(PARTIAL_PATTERN.format(stem="*", suffix=".png")):
-            partial.unlink(missing_ok=True)
-    ok = len(jobs) - len(failed)
-    print(
-        f"orbitview: rendered {counted(written, 'view')} of {counted(ok, 'mesh')} into "
-        f"{args.out}" + (f"; {counted(len(failed), 'file')} skipped" if failed else ""),
-        file=sys.stderr,
+    return tally
+
+
+def _in_process(jobs: list[Job], bar: Any, strict: bool) -> Tally:
+    """The jobs one after the other in this process (--jobs 1)."""
+    stopped: list[bool] = []
+
+    def results() -> Iterator[tuple[Job, Result]]:
+        for job in jobs:
+            if stopped:
+                return
+            yield job, render_job(job, lambda: bar.update(1))
+
+    return _collect(results(), len(jobs), bar, strict, lambda: stopped.append(True))
+
+
+def _with_workers(jobs: list[Job], workers: int, strict: bool, bar: Any) -> Tally:
+    """The jobs on a pool of worker processes, which report each view on a queue."""
+    context = multiprocessing.get_context()
+    views = context.SimpleQueue()
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=start_worker,
+        initargs=(os.getpid(), views),
     )
-    return EXIT_BAD_INPUT if failed else EXIT_OK
+    stop_now = True  # Ctrl-C: the workers ignore it; the parent stops them, at once
+    try:
+        futures = [(job, pool.submit(_render_in_worker, job)) for job in jobs]
+
+        def results() -> Iterator[tuple[Job, Result]]:
+            for job, future in futures:
+                if not future.cancelled():  # --strict cancels those not started
+                    yield job, _wait(future, views, bar)
+
+        def stop() -> None:
+            for _, future in futures:
+                future.cancel()
+
+        tally = _collect(results(), len(jobs), bar, strict, stop)
+        stop_now = False
+        return tally
+    finally:
+        if stop_now:
+            _stop_workers(pool)
+        pool.shutdown(cancel_futures=True)
+        views.close()
+
+
+def run_jobs(jobs: list[Job], workers: int, strict: bool, out: Path) -> Tally:
+    """Render the jobs (in this process for one worker), with a progress bar of views."""
+    from orbitview.io.progress import progress_bar
+
+    total = sum(job.view_count for job in jobs)
+    bar = progress_bar(None, total, "orbitview render", "view")
+    try:
+        if workers == 1:
+            return _in_process(jobs, bar, strict)
+        return _with_workers(jobs, workers, strict, bar)
+    finally:
+        bar.close()
+        # the hidden file a worker stopped mid-write leaves (see io/image.partial_name)
+        for partial in out.glob(PARTIAL_PATTERN.format(stem="*", suffix=".png")):
+            partial.unlink(missing_ok=True)
+
+
+def main(argv: list[str]) -> int:
+    """Entry point of `orbitview render`: 0 if every file was rendered, else 2."""
+    args = build_parser().parse_args(argv)
+    _check_options(args)
+    sources = collect_sources(args.inputs)
+    if not sources:
+        from orbitview.io.files import supported_formats
+
+        names = ", ".join(str(p) for p in args.inputs)
+        raise OrbitviewError(
+            f"no mesh files found in {names} (looked for the extensions "
+            f"{', '.join(supported_formats())})"
+        )
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OrbitviewError(
+            f"cannot make the output folder: {exc.strerror or exc}",
+            args.out,
+            "give a folder that can be created or written",
+        ) from None
+    jobs = make_jobs(args, sources)
+    workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
+    tally = run_jobs(jobs, workers, args.strict, args.out)
+    print(tally.summary(args.out), file=sys.stderr)
+    return EXIT_BAD_INPUT if tally.failed else EXIT_OK
