@@ -130,10 +130,8 @@ def test_debug_shows_the_traceback(tmp_path):
 
 @pytest.mark.egl
 def test_unwritable_output_is_reported(tmp_path):
-    result = orbitview(
-        str(DATA / "teapot.stl"), "--screenshot", "/proc/nope/x.png", "--size", "64x64"
-    )
-    assert result.returncode == 2 and "cannot write the image" in result.stderr
+    result = orbitview(str(DATA / "teapot.stl"), "--screenshot", "/proc/x.png", "--size", "64x64")
+    assert result.returncode == 2 and "/proc/x.png: cannot write the image" in result.stderr
 
 
 def test_point_size_and_crease_ranges_match_the_renderer():

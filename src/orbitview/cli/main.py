@@ -27,6 +27,7 @@ from orbitview.cli.options import (
     number_between,
     parse_color,
     parse_size,
+    pictures_dir,
     positive_number,
 )
 from orbitview.errors import (
@@ -71,14 +72,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "files",
         nargs="*",
-        metavar="FILE",
-        help="mesh files, or folders of them, to open (default: the bundled model)",
+        metavar="FILE_OR_FOLDER",
+        help="mesh files, or folders of them (searched recursively), to open "
+        "(default: the bundled model)",
     )
     parser.add_argument(
         "--screenshot",
-        metavar="PNG",
+        metavar="IMAGE",
         type=Path,
-        help="render headless to this PNG and exit (no window, no display)",
+        help="render headless to this image and exit (no window, no display): PNG, or "
+        "JPEG, WebP, BMP or TIFF by the extension (.jpg, .webp, ...); its folder must exist",
     )
     parser.add_argument(
         "--size",
@@ -122,7 +125,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PIXELS",
         help="size of the points of point clouds (default 3; + and - change it in the window)",
     )
-    video = parser.add_argument_group("video (headless)")
+    video = parser.add_argument_group(
+        "video (headless)",
+        "--output, --frames, --fps and --loop are for --turntable and --tour only\n"
+        "(anywhere else they are an error, not ignored)",
+    )
     video.add_argument(
         "--turntable",
         action="store_true",
@@ -168,7 +175,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--screenshot-dir",
         type=Path,
         metavar="DIR",
-        help="where the screenshot key writes (default: current folder)",
+        help="where the screenshot key (P, F12) writes (default: your pictures folder, "
+        "XDG_PICTURES_DIR in ~/.config/user-dirs.dirs or ~/Pictures, else the current folder)",
     )
     window.add_argument(
         "--views",
@@ -242,28 +250,62 @@ def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tu
     return offscreen, model
 
 
-def run_screenshot(path: Path, args: argparse.Namespace) -> int:
-    """Headless: load, render once through EGL, write the PNG."""
-    from orbitview.gl.offscreen import DEFAULT_SIZE
-    from orbitview.io.image import save_png
-
-    size = args.size or DEFAULT_SIZE
-    if args.screenshot.is_dir() or str(args.screenshot) in ("", "."):
+def check_image_name(output: Path) -> None:
+    """Refuse, before any work, an image name that cannot be written as asked: a folder,
+    an unknown extension, or a folder that does not exist (a typo in it would otherwise
+    make a new tree of folders, and the image would be somewhere unexpected)."""
+    if output.is_dir() or str(output) in ("", "."):
         raise OrbitviewError(
             "is a folder, not an image file name",
-            args.screenshot,
+            output,
             "name the image, e.g. --screenshot out.png",
         )
-    if args.screenshot.suffix.lower() not in IMAGE_SUFFIXES:
-        kind = args.screenshot.suffix or "no extension"
+    if output.suffix.lower() not in IMAGE_SUFFIXES:
+        kind = output.suffix or "no extension"
         raise OrbitviewError(
-            f"cannot write an image as '{kind}'", args.screenshot, "use .png (or .jpg, .webp)"
+            f"cannot write an image as '{kind}'", output, "use .png (or .jpg, .webp)"
         )
+    folder = output.parent
+    if not folder.exists():
+        raise OrbitviewError(f"the folder {folder} does not exist", output, "create it first")
+    if not folder.is_dir():
+        raise OrbitviewError(f"{folder} is not a folder", output, "give a path in a folder")
+
+
+def save_image(image: Any, output: Path) -> None:
+    """Write the image in the format its extension names (`save_png` writes PNG data
+    whatever the name), whole or not at all: written beside it, then renamed."""
+    import os
+
+    from PIL import Image
+
+    from orbitview.io.image import partial_name, save_png
+
+    if output.suffix.lower() == ".png":
+        save_png(image, output)
+        return
+    partial = partial_name(output)
+    try:
+        Image.fromarray(image).save(
+            partial, format=Image.registered_extensions()[output.suffix.lower()], quality=92
+        )
+        os.replace(partial, output)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+
+
+def run_screenshot(path: Path, args: argparse.Namespace) -> int:
+    """Headless: load, render once through EGL, write the image."""
+    from orbitview.gl.offscreen import DEFAULT_SIZE
+
+    size = args.size or DEFAULT_SIZE
+    check_image_name(args.screenshot)
     offscreen, model = _uploaded(path, args, size)
     with offscreen:
         image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
     try:
-        save_png(image, args.screenshot)
+        save_image(image, args.screenshot)
     except OSError as exc:
         raise OrbitviewError(
             f"cannot write the image: {exc.strerror or exc}",
@@ -316,6 +358,29 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def reject_video_options(args: argparse.Namespace) -> None:
+    """Without --turntable or --tour, the options only a video reads are an error: a
+    screenshot or a window that silently ignored --frames 300 would look like a bug."""
+    if args.output is not None:
+        raise OrbitviewError(
+            "--output writes a video: it needs --turntable or --tour",
+            args.output,
+            "add --turntable, or use --screenshot for a picture",
+        )
+    given = [
+        name
+        for name, value in (("--frames", args.frames), ("--fps", args.fps), ("--loop", args.loop))
+        if value not in (None, False)
+    ]
+    if given:
+        one = len(given) == 1
+        names = given[0] if one else f"{', '.join(given[:-1])} and {given[-1]}"
+        raise OrbitviewError(
+            f"{names} {'is' if one else 'are'} for --turntable and --tour videos",
+            hint=f"add --turntable or --tour, or leave {'it' if one else 'them'} out",
+        )
+
+
 def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
     """Viewer options from the command line."""
     return {
@@ -325,7 +390,7 @@ def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
         "crease_deg": crease_deg(args),
         "inertia": not args.no_inertia,
         "transition": args.transition_ms / 1000.0,
-        "screenshot_dir": args.screenshot_dir,
+        "screenshot_dir": args.screenshot_dir or pictures_dir(),
         "views_file": args.views,
         "load_timeout": args.load_timeout,
         "max_unpacked": args.max_unpacked,
@@ -409,12 +474,7 @@ def _run(args: argparse.Namespace) -> int:
         end_cleanly_on_sigterm()
     if args.turntable or args.tour is not None:
         return run_video(paths[0], args)
-    if args.output is not None:
-        raise OrbitviewError(
-            "--output writes a video: it needs --turntable or --tour",
-            args.output,
-            "add --turntable, or use --screenshot for a picture",
-        )
+    reject_video_options(args)
     if args.screenshot is not None:
         return run_screenshot(paths[0], args)
     return run_window(paths, args)

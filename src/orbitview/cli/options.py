@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import re
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from pathlib import Path
 from typing import Any
 
 from orbitview.errors import EXIT_BAD_INPUT
@@ -163,3 +166,35 @@ def parse_bytes(text: str) -> int | None:
     if not math.isfinite(number) or number < 0:
         raise argparse.ArgumentTypeError(f"expected a size of 0 or more, got {text!r}")
     return int(number * _UNITS[unit]) or None
+
+
+def pictures_dir(environ: Mapping[str, str] | None = None) -> Path:
+    """The window's screenshot folder by default: the desktop's pictures folder
+    (XDG_PICTURES_DIR in user-dirs.dirs, or that variable), else ~/Pictures, else the
+    current folder; the current folder alone would put screenshots into a source tree."""
+    environ = os.environ if environ is None else environ
+    home = Path(environ.get("HOME") or Path.home())
+    candidates = [_xdg_pictures_dir(environ, home), environ.get("XDG_PICTURES_DIR")]
+    for candidate in [*candidates, home / "Pictures"]:
+        if candidate and os.path.isdir(candidate):  # False, not an error, for a locked path
+            return Path(candidate)
+    return Path.cwd()
+
+
+def _xdg_pictures_dir(environ: Mapping[str, str], home: Path) -> Path | None:
+    """XDG_PICTURES_DIR as `xdg-user-dirs` writes it: `"$HOME/Pictures"` or an absolute
+    path, in `$XDG_CONFIG_HOME/user-dirs.dirs` (by default `~/.config`)."""
+    config = Path(environ.get("XDG_CONFIG_HOME") or home / ".config") / "user-dirs.dirs"
+    try:
+        text = config.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return None
+    found = re.findall(r'^\s*XDG_PICTURES_DIR\s*=\s*"([^"]*)"', text, re.M)
+    if not found:
+        return None
+    value = found[-1]  # the shell that sources the file keeps the last one
+    if value == "$HOME":  # what xdg-user-dirs writes for "no pictures folder"
+        return home
+    if value.startswith("$HOME/"):
+        return home / value.removeprefix("$HOME/")
+    return Path(value) if value.startswith("/") else None
