@@ -1,7 +1,10 @@
 #version 330 core
-// Blinn-Phong with a headlight, a fill light and a sky/ground ambient, computed in
-// linear light and written gamma-encoded. Normals that face away from the eye are
-// flipped, so open meshes and files with inconsistent winding are lit on both sides.
+// Blinn-Phong with a key light, a fill light and a sky/ground ambient, computed in linear
+// light and written gamma-encoded. The lights are fixed in eye space, so they turn with the
+// view: the key from above and to the left of the eye, the fill low from the right, so
+// faces of different directions get clearly different shades (a cube's three visible faces,
+// engraved letters). Normals that face away from the eye are flipped, so open meshes and
+// files with inconsistent winding are lit on both sides.
 // Compiled per variant (renderer.py adds the #defines): FLAT_SHADING, ORTHOGRAPHIC,
 // VERTEX_COLOR, TEXTURE; on software GL an untaken branch costs about as much as a taken one.
 uniform vec3 u_albedo;          // the base colour, linear (converted once on the CPU)
@@ -17,6 +20,15 @@ in vec2 v_uv;
 #endif
 
 out vec4 frag_color;
+
+// The lights, fixed in eye space (+x right, +y up, +z towards the viewer).
+const vec3 KEY_DIR = normalize(vec3(-0.5, 0.5, 0.7));    // above and to the left of the eye
+const vec3 FILL_DIR = normalize(vec3(0.8, -0.1, 0.35));  // low, from the right
+const float KEY = 0.8;
+const float FILL = 0.22;
+const float SPECULAR = 0.15;
+const vec3 SKY = vec3(0.13, 0.14, 0.16);     // ambient from above the screen
+const vec3 GROUND = vec3(0.06, 0.055, 0.05); // and from below
 
 vec3 to_linear(vec3 srgb) {
     return mix(srgb / 12.92, pow((srgb + 0.055) / 1.055, vec3(2.4)), step(0.04045, srgb));
@@ -63,15 +75,13 @@ void main() {
 #endif
     if (dot(n, to_eye) < 0.0) n = -n;
 
-    const vec3 key_dir = normalize(vec3(-0.35, 0.45, 1.0));   // headlight, above-left of the eye
-    const vec3 fill_dir = normalize(vec3(0.8, -0.1, 0.35));   // from the right
-    float key = max(dot(n, key_dir), 0.0);
-    float fill = max(dot(n, fill_dir), 0.0);
-    vec3 half_vec = normalize(key_dir + to_eye);
+    float key = max(dot(n, KEY_DIR), 0.0);
+    float fill = max(dot(n, FILL_DIR), 0.0);
+    vec3 half_vec = normalize(KEY_DIR + to_eye);
     float spec = key > 0.0 ? pow48(max(dot(n, half_vec), 0.0)) : 0.0;
     float sky = 0.5 + 0.5 * n.y;
-    vec3 ambient = mix(vec3(0.06, 0.055, 0.05), vec3(0.13, 0.14, 0.16), sky);
+    vec3 ambient = mix(GROUND, SKY, sky);
 
-    vec3 color = albedo * (ambient + 0.72 * key + 0.25 * fill) + vec3(0.15 * spec);
+    vec3 color = albedo * (ambient + KEY * key + FILL * fill) + vec3(SPECULAR * spec);
     frag_color = vec4(to_srgb(color), 1.0);
 }
