@@ -6,7 +6,8 @@
 // engraved letters). Normals that face away from the eye are flipped, so open meshes and
 // files with inconsistent winding are lit on both sides.
 // Compiled per variant (renderer.py adds the #defines): FLAT_SHADING, ORTHOGRAPHIC,
-// VERTEX_COLOR, TEXTURE; on software GL an untaken branch costs about as much as a taken one.
+// VERTEX_COLOR, TEXTURE, POINTS (lit round splats with per-point normals; their colours'
+// alpha blends); on software GL an untaken branch costs about as much as a taken one.
 uniform vec3 u_albedo;          // the base colour, linear (converted once on the CPU)
 
 in vec3 v_eye_pos;
@@ -54,6 +55,9 @@ float pow48(float x) {  // x^48 by squaring: the specular lobe without a pow
 }
 
 void main() {
+#ifdef POINTS
+    if (length(gl_PointCoord - vec2(0.5)) > 0.5) discard;  // round splats
+#endif
     vec3 albedo = u_albedo;
 #ifdef VERTEX_COLOR
     albedo *= to_linear(v_color.rgb);
@@ -67,7 +71,12 @@ void main() {
 #else
     vec3 n = v_normal;
 #endif
-    n = length(n) > 0.0 ? normalize(n) : vec3(0.0, 0.0, 1.0);
+#ifdef POINTS
+    const float shortest = 0.02;  // a point without a normal (zero, packed as bytes: not quite)
+#else
+    const float shortest = 0.0;
+#endif
+    n = length(n) > shortest ? normalize(n) : vec3(0.0, 0.0, 1.0);
 #ifdef ORTHOGRAPHIC
     const vec3 to_eye = vec3(0.0, 0.0, 1.0);
 #else
@@ -83,5 +92,12 @@ void main() {
     vec3 ambient = mix(GROUND, SKY, sky);
 
     vec3 color = albedo * (ambient + KEY * key + FILL * fill) + vec3(SPECULAR * spec);
+#if defined(POINTS) && defined(VERTEX_COLOR)
+    // The file's alpha, premultiplied: the renderer blends translucent points.
+    float alpha = v_color.a;
+    if (alpha < 0.5 / 255.0) discard;
+    frag_color = vec4(to_srgb(color) * alpha, alpha);
+#else
     frag_color = vec4(to_srgb(color), 1.0);
+#endif
 }

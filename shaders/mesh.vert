@@ -1,8 +1,12 @@
 #version 330 core
-// Surfaces: positions are scene-local, the view is rigid (rotation + translation),
-// so mat3(u_view) carries normals into eye space without an inverse-transpose.
+// Surfaces, and points with normals: positions are scene-local, the view is rigid
+// (rotation + translation), so mat3(u_view) carries normals into eye space without an
+// inverse-transpose.
 uniform mat4 u_view;
 uniform mat4 u_proj;
+#ifdef POINTS
+uniform float u_point_size;  // framebuffer pixels
+#endif
 
 // Compiled once per kind of surface (renderer.py adds the #defines, see mesh.frag): what a
 // surface lacks is left out.
@@ -30,4 +34,7 @@ void main() {
     v_uv = in_uv;
 #endif
     gl_Position = u_proj * eye;
+#ifdef POINTS
+    gl_PointSize = u_point_size;
+#endif
 }

@@ -9,6 +9,12 @@ out vec4 frag_color;
 void main() {
     if (u_round_points && length(gl_PointCoord - vec2(0.5)) > 0.5) discard;
     vec3 color = u_base_color.rgb;
-    if (u_use_vertex_color) color *= v_color.rgb;
-    frag_color = vec4(color, 1.0);
+    float alpha = u_base_color.a;
+    if (u_use_vertex_color) {
+        color *= v_color.rgb;
+        alpha *= v_color.a;
+    }
+    if (alpha < 0.5 / 255.0) discard;
+    // Premultiplied: opaque as before; translucent points are blended by the renderer.
+    frag_color = vec4(color * alpha, alpha);
 }

@@ -7,6 +7,8 @@ many cameras can be drawn without uploading again.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 
 import moderngl
@@ -89,11 +91,18 @@ class _GpuPrimitive:
     #: The base colour, sRGB 0..1 and in linear light for the lit surface shader.
     base_color: tuple[float, float, float, float] = field(init=False)
     albedo: tuple[float, float, float] = field(init=False)
+    #: Whether some vertex colour is not opaque: then it is drawn blended.
+    translucent: bool = field(init=False)
     _arrays: dict[int, moderngl.VertexArray] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
         self.base_color = tuple(c / 255.0 for c in self.source.base_color)  # type: ignore
         self.albedo = tuple(srgb_to_linear(c) for c in self.base_color[:3])  # type: ignore
+        colors = self.source.colors
+        self.translucent = self.mode in (POINTS, LINES) and (
+            self.source.base_color[3] < 255
+            or (colors is not None and bool((colors[:, 3] < 255).any()))
+        )
 
     @property
     def mode(self) -> str:
@@ -102,6 +111,11 @@ class _GpuPrimitive:
     @property
     def vertex_colors(self) -> bool:
         return self.source.colors is not None
+
+    @property
+    def lit(self) -> bool:
+        """Drawn with the lights: surfaces, and points that have normals."""
+        return self.mode == TRIANGLES or (self.mode == POINTS and self.source.normals is not None)
 
     @property
     def buffers(self) -> list[moderngl.Buffer]:
@@ -145,7 +159,7 @@ class Renderer:
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
-        self._mesh_programs: dict[tuple[bool, bool, bool, bool], moderngl.Program] = {}
+        self._mesh_programs: dict[tuple[bool, ...], moderngl.Program] = {}
         self.unlit_program = self._program("unlit")
         self.background_program = self._program("background")
         self.background_vao = ctx.vertex_array(self.background_program, [])
@@ -158,6 +172,7 @@ class Renderer:
         self.reduced_detail = False
         self._widest_line = _widest_line(ctx)
         self._line_width = 1.0
+        self._point_size = DEFAULT_POINT_SIZE
 
     def _program(self, name: str, defines: tuple[str, ...] = ()) -> moderngl.Program:
         return self.ctx.program(
@@ -171,13 +186,15 @@ class Renderer:
         texture: bool = False,
         flat: bool = False,
         orthographic: bool = False,
+        points: bool = False,
     ) -> moderngl.Program:
-        """The surface shader for one kind of primitive (vertex colours, a texture) and
-        one way of drawing it (flat shading, an orthographic camera), compiled on first
-        use: on software GL a branch not taken costs about as much as one taken."""
-        key = (vertex_colors, texture, flat, orthographic)
+        """The lit shader for one kind of primitive (vertex colours, a texture, points
+        with normals) and one way of drawing it (flat shading, an orthographic camera),
+        compiled on first use: on software GL a branch not taken costs about as much as
+        one taken."""
+        key = (vertex_colors, texture, flat, orthographic, points)
         if key not in self._mesh_programs:
-            names = ("VERTEX_COLOR", "TEXTURE", "FLAT_SHADING", "ORTHOGRAPHIC")
+            names = ("VERTEX_COLOR", "TEXTURE", "FLAT_SHADING", "ORTHOGRAPHIC", "POINTS")
             defines = tuple(name for name, wanted in zip(names, key, strict=False) if wanted)
             self._mesh_programs[key] = self._program("mesh", defines)
         return self._mesh_programs[key]
@@ -224,10 +241,10 @@ class Renderer:
                 "in_position",
             )
         ]
-        if is_surface:
-            normals = primitive.normals
-            if normals is None:
-                normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
+        normals = primitive.normals
+        if is_surface and normals is None:
+            normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
+        if normals is not None and primitive.mode in (TRIANGLES, POINTS):
             attributes.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
         if primitive.colors is not None:
             attributes.append(
@@ -285,7 +302,8 @@ class Renderer:
         projection = camera.projection_matrix(width / height, near, far)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
         outside = self._sphere_in_front(camera, near)
-        self.unlit_program["u_point_size"] = float(self.style.point_size * pixel_scale)
+        self._point_size = float(self.style.point_size * pixel_scale)
+        self.unlit_program["u_point_size"] = self._point_size
         # Lines, the grid and the gizmo one output pixel wide: drawn 1 pixel wide into a
         # supersampled frame they would come out half as bright. (Not the wireframe
         # overlay: on a dense mesh, lines that thin keep the surface visible.)
@@ -360,8 +378,11 @@ class Renderer:
     def _draw(
         self, gpu: _GpuPrimitive, orthographic: bool, view: glm.mat4, projection: glm.mat4
     ) -> None:
-        if gpu.mode != TRIANGLES:
+        if not gpu.lit:
             self._draw_unlit(gpu, view, projection, gpu.base_color, gpu.vertex_colors)
+            return
+        if gpu.mode == POINTS:
+            self._draw_lit_points(gpu, orthographic, view, projection)
             return
         program = self.mesh_program(
             gpu.vertex_colors, gpu.texture is not None, self.style.flat_shading, orthographic
@@ -381,6 +402,34 @@ class Renderer:
             self._draw_unlit(gpu, view, projection, _WIREFRAME_RGBA, False)
             self.ctx.wireframe = False
 
+    def _draw_lit_points(
+        self, gpu: _GpuPrimitive, orthographic: bool, view: glm.mat4, projection: glm.mat4
+    ) -> None:
+        """Points with normals: round splats lit like a surface (never flat: a point has
+        no facet), in their colours."""
+        program = self.mesh_program(gpu.vertex_colors, orthographic=orthographic, points=True)
+        program["u_view"].write(view)
+        program["u_proj"].write(projection)
+        program["u_albedo"] = gpu.albedo
+        program["u_point_size"] = self._point_size
+        with self._blending(gpu.translucent):
+            gpu.vertex_array(program).render(moderngl.POINTS)
+
+    @contextlib.contextmanager
+    def _blending(self, wanted: bool) -> Iterator[None]:
+        """Premultiplied-alpha blending while drawing translucent points (the shaders
+        write premultiplied colour, so the supersampling resolve composites it right)."""
+        if not wanted:
+            yield
+            return
+        self.ctx.enable(moderngl.BLEND)
+        self.ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+        try:
+            yield
+        finally:
+            self.ctx.blend_func = moderngl.DEFAULT_BLENDING
+            self.ctx.disable(moderngl.BLEND)
+
     def _draw_unlit(
         self,
         gpu: _GpuPrimitive,
@@ -397,7 +446,8 @@ class Renderer:
         program["u_use_vertex_color"] = vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
         self.ctx.line_width = 1.0 if gpu.mode == TRIANGLES else self._line_width
-        gpu.vertex_array(program).render(_GL_MODES[gpu.mode])
+        with self._blending(gpu.translucent):
+            gpu.vertex_array(program).render(_GL_MODES[gpu.mode])
 
     def release(self) -> None:
         """Free every GPU object this renderer made (the context stays the caller's)."""

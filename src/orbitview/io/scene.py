@@ -28,6 +28,9 @@ class Part:
     faces: np.ndarray | None = None  # (m, 3) int64
     look: Appearance = field(default_factory=Appearance)
     colors: np.ndarray | None = None  # points: (n, 4) uint8
+    #: Points: (n, 3) float32 world-space unit normals when the file gives them (PLY nx,
+    #: ny, nz), so they can be lit like a surface; zero where a normal is unusable.
+    normals: np.ndarray | None = None
 
 
 def world_parts(obj: Any) -> tuple[list[Part], list[str]]:
@@ -88,19 +91,26 @@ def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None
     if isinstance(geom, trimesh.Trimesh):
         return _raw_triangles(geom, matrix, warnings)
     if isinstance(geom, trimesh.PointCloud):
-        positions = _transform(_xyz(geom.vertices), matrix)
-        good = np.isfinite(positions).all(axis=1)
-        colors = _point_colors(geom, len(positions))
-        if not good.all():
-            warnings.append(
-                f"{counted(int((~good).sum()), 'point')} with non-finite coordinates skipped"
-            )
-            positions = positions[good]
-            colors = None if colors is None else colors[good]
-        return Part(POINTS, positions, colors=colors)
+        return _raw_points(geom, matrix, warnings)
     if isinstance(geom, trimesh.path.path.Path):
         return _raw_lines(geom, matrix, warnings)
     return None
+
+
+def _raw_points(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part:
+    """World-space points with their colours and normals, non-finite points dropped."""
+    positions = _transform(_xyz(geom.vertices), matrix)
+    good = np.isfinite(positions).all(axis=1)
+    colors = _point_colors(geom, len(positions))
+    normals = _point_normals(geom, len(positions), matrix)
+    if not good.all():
+        warnings.append(
+            f"{counted(int((~good).sum()), 'point')} with non-finite coordinates skipped"
+        )
+        positions = positions[good]
+        colors = None if colors is None else colors[good]
+        normals = None if normals is None else normals[good]
+    return Part(POINTS, positions, colors=colors, normals=normals)
 
 
 def _rgba_array(colors: Any, n: int) -> np.ndarray | None:
@@ -128,8 +138,51 @@ def _rgba(color: Any, default: tuple[int, int, int, int]) -> tuple[int, int, int
     return default if array is None else tuple(int(c) for c in array[0])  # type: ignore
 
 
+#: PLY vertex colour properties trimesh leaves unread (MeshLab's and PCL's names).
+_DIFFUSE = ("diffuse_red", "diffuse_green", "diffuse_blue", "diffuse_alpha")
+
+
 def _point_colors(geom: Any, n: int) -> np.ndarray | None:
-    return _rgba_array(getattr(geom, "colors", None), n)
+    """trimesh's colours (PLY red, green, blue, alpha), else the PLY's diffuse_* ones."""
+    colors = _rgba_array(getattr(geom, "colors", None), n)
+    if colors is not None:
+        return colors
+    columns = _ply_columns(geom, _DIFFUSE)
+    return None if len(columns) < 3 else _rgba_array(np.column_stack(columns[:4]), n)
+
+
+def _point_normals(geom: Any, n: int, matrix: np.ndarray) -> np.ndarray | None:
+    """The PLY's per-point normals (trimesh's PointCloud keeps none) in world space."""
+    columns = _ply_columns(geom, ("nx", "ny", "nz"))
+    if len(columns) != 3 or len(columns[0]) != n:
+        return None
+    normals = np.column_stack(columns).astype(np.float64)
+    if not np.allclose(matrix, np.eye(4)):
+        try:  # normals turn with the inverse transpose (a scaled or sheared instance)
+            normals = normals @ np.linalg.inv(matrix[:3, :3])
+        except np.linalg.LinAlgError:
+            return None
+    with np.errstate(invalid="ignore", divide="ignore"):
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.nan_to_num(normals, nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
+
+
+def _ply_columns(geom: Any, names: tuple[str, ...]) -> list[np.ndarray]:
+    """The leading run of `names` present among the PLY vertex properties trimesh kept
+    (its metadata's raw elements), as arrays; [] for other files."""
+    metadata = getattr(geom, "metadata", None)
+    raw = metadata.get("_ply_raw") if isinstance(metadata, dict) else None
+    try:
+        vertex = raw["vertex"]
+        present = set(vertex["properties"])
+        columns = []
+        for name in names:
+            if name not in present:
+                break
+            columns.append(np.asarray(vertex["data"][name]).reshape(-1))
+        return columns
+    except (TypeError, KeyError, ValueError, IndexError):
+        return []
 
 
 def _raw_lines(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None:
