@@ -8,7 +8,7 @@ many cameras can be drawn without uploading again.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 
 import moderngl
@@ -18,6 +18,7 @@ from pyglm import glm
 from orbitview.camera.camera import ORTHOGRAPHIC, Camera
 from orbitview.gl.overlays import Overlays
 from orbitview.gl.resources import shader_source
+from orbitview.gl.text import TEXT_PIXELS, TextPanel, TextRenderer
 from orbitview.mesh.chunks import each_chunk
 from orbitview.mesh.model import INWARD, LINES, OUTWARD, POINTS, TRIANGLES, Model, Primitive
 
@@ -163,8 +164,12 @@ class Renderer:
         self.unlit_program = self._program("unlit")
         self.background_program = self._program("background")
         self.background_vao = ctx.vertex_array(self.background_program, [])
-        self.overlays = Overlays(ctx, self.unlit_program)
+        self.text = TextRenderer(ctx)
+        self.overlays = Overlays(ctx, self.unlit_program, self.text)
         self.style = RenderStyle()
+        #: Text drawn over every picture `render` makes, last, in order (messages, the
+        #: help screen): the app sets it before each frame; empty draws none.
+        self.text_panels: list[TextPanel] = []
         self.model: Model | None = None
         self._gpu: list[_GpuPrimitive] = []
         self._gpu_reduced: list[_GpuPrimitive] = []
@@ -321,6 +326,31 @@ class Renderer:
             self.overlays.draw_axes(
                 camera.orientation, (width, height), self.style.ui_scale * pixel_scale
             )
+        for panel in self.text_panels:
+            self.draw_text_panel(
+                panel.lines,
+                panel.corner,
+                panel.alpha,
+                self.style.ui_scale * pixel_scale,
+                panel.size,
+                (width, height),
+            )
+
+    def draw_text_panel(
+        self,
+        lines: Sequence[str],
+        corner: str = "top-left",
+        alpha: float = 1.0,
+        scale: float = 1.0,
+        size: float = TEXT_PIXELS,
+        framebuffer_size: tuple[int, int] | None = None,
+    ) -> tuple[int, int, int, int] | None:
+        """Draw `lines` on a dark panel at `corner` of the framebuffer in use, now (`render`
+        does it for `text_panels`): `size` font pixels times `scale` (UI scale times
+        supersampling), faded by `alpha`. Returns the panel's pixels (x, y, w, h; bottom-
+        left origin), or None when nothing was drawn. The size defaults to the viewport's."""
+        size_px = framebuffer_size or tuple(self.ctx.viewport[2:])
+        return self.text.draw_panel(lines, size_px, corner, alpha, scale, size)
 
     def depth_at(
         self, camera: Camera, size: tuple[int, int], pixel: tuple[int, int]
@@ -332,15 +362,15 @@ class Renderer:
             return None
         depth = self.ctx.depth_renderbuffer((width, height))
         framebuffer = self.ctx.framebuffer(depth_attachment=depth)
+        style, panels = self.style, self.text_panels
         try:
-            style, self.style = (
-                self.style,
-                replace(self.style, show_axes=False, show_grid=False, wireframe=False),
-            )
+            self.style = replace(style, show_axes=False, show_grid=False, wireframe=False)
+            self.text_panels = []
             self.render(camera, framebuffer, size)
             data = framebuffer.read(viewport=(x, y, 1, 1), attachment=-1, dtype="f4")
         finally:
             self.style = style
+            self.text_panels = panels
             framebuffer.release()
             depth.release()
         return float(np.frombuffer(data, dtype="f4")[0])
@@ -453,6 +483,7 @@ class Renderer:
         """Free every GPU object this renderer made (the context stays the caller's)."""
         self.set_model(None)
         self.overlays.release()
+        self.text.release()
         for obj in (
             self.background_vao,
             *self._mesh_programs.values(),
@@ -463,4 +494,4 @@ class Renderer:
         self._mesh_programs.clear()
 
 
-__all__ = ["LINES", "POINTS", "TRIANGLES", "RenderStyle", "Renderer"]
+__all__ = ["LINES", "POINTS", "TRIANGLES", "RenderStyle", "Renderer", "TextPanel"]

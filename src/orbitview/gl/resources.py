@@ -1,4 +1,4 @@
-"""Where the shaders and the bundled model live, in a wheel and in a source checkout.
+"""Where the shaders, the bundled model and the font live, in a wheel and in a checkout.
 
 A wheel carries them inside the package (`orbitview/shaders`, `orbitview/assets`); an
 editable install or a plain checkout reads the top-level `shaders/` and `assets/`.
@@ -12,6 +12,8 @@ _PACKAGE_DIR = Path(__file__).resolve().parent.parent  # orbitview/, above gl/
 _CHECKOUT_DIR = _PACKAGE_DIR.parent.parent
 
 DEFAULT_MODEL_NAME = "fandisk.obj"
+#: The font of every text overlay (DejaVu Sans Mono; its licence is beside it in assets/).
+FONT_NAME = "DejaVuSansMono.ttf"
 
 
 def resource_dir(name: str) -> Path:
@@ -31,3 +33,8 @@ def shader_source(filename: str) -> str:
 def default_model_path() -> Path:
     """The bundled model that `orbitview` opens without a file argument."""
     return resource_dir("assets") / DEFAULT_MODEL_NAME
+
+
+def font_path() -> Path:
+    """The bundled TrueType font the overlays' text is drawn in."""
+    return resource_dir("assets") / FONT_NAME
