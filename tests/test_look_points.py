@@ -168,10 +168,6 @@ def test_translucent_points_blend_with_what_is_behind_them(fresh, tmp_path):
 
 
 @pytest.mark.egl
-@pytest.mark.xfail(
-    strict=True,
-    reason="io/loader.py's _primitive does not pass Part.normals on to the Primitive yet",
-)
 def test_a_loaded_ply_point_cloud_with_normals_is_lit(fresh, tmp_path):
     points = sphere_points()
     model = load(write_ply(tmp_path / "n.ply", points, points))

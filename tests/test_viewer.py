@@ -689,3 +689,18 @@ def test_double_click_turns_about_the_clicked_point_without_moving_it(egl_viewer
     press(viewer, glfw.KEY_R)  # reset: about the centre again
     drag(viewer, glfw.MOUSE_BUTTON_LEFT, line((200, 150), (260, 110)), t0=30.0)
     assert glm.distance(viewer.camera.target, home.target) < 1e-6
+
+
+def test_a_message_is_drawn_over_the_window_picture_but_not_into_screenshots(egl_viewer):
+    viewer = egl_viewer()
+    clean = viewer.image()
+    viewer.say("wireframe on")
+    assert [p.lines for p in viewer.text_panels()] == [("wireframe on",)]
+    viewer.render_frame()  # as the window draws it
+    shown = viewer.target.read()
+    corner = (slice(SIZE[1] - 50, SIZE[1]), slice(0, SIZE[0] // 2))  # bottom-left
+    assert (np.abs(shown[corner].astype(int) - clean[corner]).max(axis=2) > 40).sum() > 50
+    assert np.array_equal(viewer.image(), clean)  # screenshots stay clean
+    since = viewer.message[1]
+    assert viewer.text_panels(now=since + 2.25)[0].alpha == pytest.approx(0.5)  # fading
+    assert viewer.text_panels(now=since + 3.0) == []  # gone

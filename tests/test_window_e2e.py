@@ -231,6 +231,15 @@ def launch(xserver, tmp_path):
         app.stop()
 
 
+#: Rows at the bottom of the window where a message shows for a couple of seconds after
+#: a key (screenshots leave it out): window pictures are compared above them.
+MESSAGE_ROWS = 60
+
+
+def above_message(image: np.ndarray) -> np.ndarray:
+    return image[:-MESSAGE_ROWS]
+
+
 # --- the expected pictures: headless renders of the manipulator's cameras -----------------
 @pytest.fixture(scope="module")
 def headless(offscreen):
@@ -319,7 +328,7 @@ def test_screenshot_key_writes_the_same_picture_as_a_headless_render(launch, hea
     expected = headless.render(BUNNY, headless.home(BUNNY))
     assert difference_fraction(shot, expected) <= SAME
     # and the window shows that picture too (the MSAA target is copied to the screen)
-    assert difference_fraction(app.window_image(), shot) <= SAME
+    assert difference_fraction(above_message(app.window_image()), above_message(shot)) <= SAME
 
 
 def test_left_drag_turns_the_model_as_the_manipulator_promises(launch, headless):
@@ -435,7 +444,7 @@ def test_resize_storm_and_minimise_restore_survive(launch, headless):
     # the camera is unchanged, and at 640x480 the picture is the 800x600 one scaled down
     expected = headless.render(BUNNY, headless.home(BUNNY), (640, 480))
     assert difference_fraction(shot, expected) <= SAME
-    assert difference_fraction(app.window_image(), shot) <= SAME
+    assert difference_fraction(above_message(app.window_image()), above_message(shot)) <= SAME
 
 
 def test_a_bad_next_file_is_reported_and_leaves_the_model_shown(launch, tmp_path):
@@ -535,7 +544,7 @@ def test_tour_plays_through_the_bookmarks_until_a_key(launch, headless):
     app.key("a")  # any other input stops it
     stopped = _until_still(app, "the tour to stop")
     app.wait_title(r"orbitview$")
-    assert difference_fraction(app.screenshot(SIZE), stopped) <= SAME
+    assert difference_fraction(above_message(app.screenshot(SIZE)), above_message(stopped)) <= SAME
 
 
 def test_a_flick_keeps_spinning_and_slows_to_a_stop(launch, headless):
@@ -636,7 +645,13 @@ def test_escape_quits_too(launch):
 
 def test_an_idle_window_uses_next_to_no_cpu(launch):
     app = launch([BUNNY])
-    app.screenshot(SIZE)  # the app has drawn and answered an event: it is up and idle
+    shot = app.screenshot(SIZE)  # the app has drawn and answered an event: it is up
+    wait_for(  # and idle: its "screenshot saved" message has faded
+        lambda: np.array_equal(app.window_image()[-MESSAGE_ROWS:], shot[-MESSAGE_ROWS:]),
+        TIMEOUT,
+        "the message to fade",
+        interval=0.2,
+    )
     before = app.cpu_seconds()
     time.sleep(3.0)  # the measurement itself, not a wait for something
     used = app.cpu_seconds() - before
@@ -748,3 +763,45 @@ def test_sigterm_and_ctrl_c_close_the_window_cleanly(launch, name, status, said)
     assert app.process.returncode == status, app.stderr()
     assert app.stderr().strip().endswith(f"orbitview: {said}")
     assert "Exception ignored" not in app.stderr() and "Traceback" not in app.stderr()
+
+
+# --- feedback in the window ---------------------------------------------------------------
+def bright_text_pixels(image: np.ndarray, box: tuple[slice, slice]) -> int:
+    """Near-white pixels (glyphs) in a region where the model and background are greyer."""
+    return int((image[box].min(axis=2) > 225).sum())
+
+
+def test_a_toggle_shows_a_message_that_fades(launch):
+    app = launch([DATA / "box.obj"])
+    corner = (slice(SIZE[1] - 60, SIZE[1]), slice(0, 360))  # bottom-left
+    assert bright_text_pixels(app.window_image(), corner) == 0
+    app.key("w")
+    wait_for(lambda: bright_text_pixels(app.window_image(), corner) > 50, TIMEOUT, "message")
+    assert "wireframe on" in app.stdout()  # the terminal line stays
+    wait_for(lambda: bright_text_pixels(app.window_image(), corner) == 0, TIMEOUT, "fade")
+
+
+def test_h_shows_the_key_table_in_the_window_and_h_again_hides_it(launch):
+    app = launch([DATA / "box.obj"])
+    middle = (slice(SIZE[1] // 4, 3 * SIZE[1] // 4), slice(SIZE[0] // 4, 3 * SIZE[0] // 4))
+    before = bright_text_pixels(app.window_image(), middle)
+    app.key("h")
+    wait_for(lambda: bright_text_pixels(app.window_image(), middle) > before + 500, TIMEOUT, "help")
+    app.key("h")
+    wait_for(lambda: bright_text_pixels(app.window_image(), middle) <= before, TIMEOUT, "hidden")
+
+
+def test_stepping_to_a_bad_file_shows_its_error_in_the_window(launch, tmp_path):
+    (tmp_path / "bad.obj").write_bytes(b"\0\0\0 not an obj")
+    app = launch([DATA / "box.obj", tmp_path / "bad.obj"])
+    strip = (slice(SIZE[1] - 60, SIZE[1]), slice(0, SIZE[0]))
+    before = app.window_image()[strip].astype(int)
+    app.key("Right")  # the bad one is skipped: the list wraps to box.obj, shown still
+
+    def changed() -> float:
+        return float(
+            (np.abs(app.window_image()[strip].astype(int) - before).max(axis=2) > 40).mean()
+        )
+
+    wait_for(lambda: changed() > 0.02, TIMEOUT, "the error in the window")  # a text panel
+    assert "bad.obj" in app.stderr()

@@ -14,11 +14,9 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
-from orbitview.app import keys
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.manipulator import Mode
 from orbitview.camera.views import VIEW_NAMES
-from orbitview.errors import print_error
 from orbitview.gl.renderer import POINT_SIZE_RANGE
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
@@ -53,44 +51,46 @@ class ViewerLike(Protocol):
 
     def screenshot(self, path: Path | None = None) -> Path | None: ...
 
+    def say(self, text: str, error: bool = False) -> None: ...
+
+    def toggle_help(self) -> None: ...
+
 
 def toggle_style(viewer: ViewerLike, field_name: str) -> None:
     style = viewer.renderer.style
     setattr(style, field_name, not getattr(style, field_name))
-    print(
-        f"orbitview: {field_name.replace('_', ' ')} {'on' if getattr(style, field_name) else 'off'}"
-    )
+    viewer.say(f"{field_name.replace('_', ' ')} {'on' if getattr(style, field_name) else 'off'}")
 
 
 def toggle_projection(viewer: ViewerLike) -> None:
     projection = ORTHOGRAPHIC if viewer.camera.projection == PERSPECTIVE else PERSPECTIVE
     viewer.manipulator.camera = replace(viewer.camera, projection=projection)
     viewer.history.push(viewer.camera)
-    print(f"orbitview: {projection} projection")
+    viewer.say(f"{projection} projection")
 
 
 def cycle_mode(viewer: ViewerLike) -> None:
     mode = MODES[(MODES.index(viewer.manipulator.mode) + 1) % len(MODES)]
     viewer.manipulator.set_mode(mode)
-    print(f"orbitview: {mode.name.lower()} rotation")
+    viewer.say(f"{mode.name.lower()} rotation")
 
 
 def scale_points(viewer: ViewerLike, factor: float) -> None:
     style = viewer.renderer.style
     low, high = POINT_SIZE_RANGE
     style.point_size = min(max(style.point_size * factor, low), high)
-    print(f"orbitview: point size {style.point_size:.1f} pixels")
+    viewer.say(f"point size {style.point_size:.1f} pixels")
 
 
 def toggle_inertia(viewer: ViewerLike) -> None:
     viewer.manipulator.inertia_enabled = not viewer.manipulator.inertia_enabled
     viewer.manipulator.stop_inertia()
-    print(f"orbitview: inertia {'on' if viewer.manipulator.inertia_enabled else 'off'}")
+    viewer.say(f"inertia {'on' if viewer.manipulator.inertia_enabled else 'off'}")
 
 
 def toggle_snap(viewer: ViewerLike) -> None:
     viewer.snap = not viewer.snap
-    print(f"orbitview: snap to standard views {'on' if viewer.snap else 'off'}")
+    viewer.say(f"snap to standard views {'on' if viewer.snap else 'off'}")
 
 
 def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
@@ -101,7 +101,7 @@ def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
 def copy_camera(viewer: ViewerLike) -> None:
     if viewer.clipboard is not None:
         viewer.clipboard[1](json.dumps(viewer.camera.to_dict()))
-        print("orbitview: camera copied to the clipboard")
+        viewer.say("camera copied to the clipboard")
 
 
 def paste_camera(viewer: ViewerLike) -> None:
@@ -111,13 +111,14 @@ def paste_camera(viewer: ViewerLike) -> None:
     try:
         camera = Camera.from_dict(json.loads(text))
     except (ValueError, TypeError, KeyError, OverflowError, RecursionError) as error:
-        print_error(
+        viewer.say(
             f"the clipboard holds no camera: {str(error)[:120]} (copy one with Ctrl+C, or "
-            "paste JSON like the views file's)"
+            "paste JSON like the views file's)",
+            error=True,
         )
         return
     if viewer.model is not None and not sees_model(viewer, camera):
-        print("orbitview: the pasted camera does not look at the model; F fits it back")
+        viewer.say("the pasted camera does not look at the model; F fits it back")
     viewer.animate_to(camera)
 
 
@@ -136,14 +137,14 @@ def save_bookmark(viewer: ViewerLike, slot: int) -> None:
         if kept.path is None or kept.writable
         else " (in memory only: the views file is not written)"
     )
-    print(f"orbitview: view saved as bookmark {slot}{where}")
+    viewer.say(f"view saved as bookmark {slot}{where}")
     kept.save(viewer.bookmarks)
 
 
 def recall_bookmark(viewer: ViewerLike, slot: int) -> None:
     camera = viewer.bookmarks.get(slot)
     if camera is None:
-        print(f"orbitview: no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
+        viewer.say(f"no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
         return
     viewer.animate_to(camera)
 
@@ -157,15 +158,11 @@ def toggle_tour(viewer: ViewerLike) -> None:
         return
     cameras = [viewer.bookmarks[k] for k in sorted(viewer.bookmarks)]
     if len(cameras) < 2:
-        print("orbitview: a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
+        viewer.say("a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
         return
     viewer.manipulator.stop_inertia()
     viewer.transition = None
     viewer.tour = LoopedTour(cameras)
-
-
-def _print_help(_viewer: ViewerLike) -> None:
-    print(f"orbitview controls:\n{keys.bindings_text()}", flush=True)
 
 
 Command = Callable[[ViewerLike], None]
@@ -193,7 +190,7 @@ COMMANDS: dict[str, Command] = {
     "snap": toggle_snap,
     "next": lambda v: v.step_file(+1),
     "previous": lambda v: v.step_file(-1),
-    "help": _print_help,
+    "help": lambda v: v.toggle_help(),
     "quit": lambda v: v.on_quit(),
     **{f"view {name}": (lambda v, n=name: v.view(n)) for name in VIEW_NAMES},
     **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},

@@ -32,11 +32,12 @@ def file_size(source: Any) -> int:
         return 0
 
 
-def report(source: Any, error: BaseException) -> None:
-    if isinstance(error, OrbitviewError):
-        print_error(error)
-    else:
-        print_error(f"{source}: could not be shown: {type(error).__name__}: {error}")
+def report(source: Any, error: BaseException) -> str:
+    """Print the failure's one line on stderr; returns it (without the prefix)."""
+    if not isinstance(error, OrbitviewError):
+        error = f"{source}: could not be shown: {type(error).__name__}: {error}"
+    print_error(error)
+    return str(error)
 
 
 class FileList:
@@ -50,9 +51,12 @@ class FileList:
         preview_bytes: int = PREVIEW_BYTES,
         load_timeout: float = DEFAULT_LOAD_TIMEOUT,
         max_unpacked: int | None = MAX_UNPACKED_BYTES,
+        on_report: Callable[[str], None] | None = None,
     ) -> None:
         self.crease_deg = crease_deg
         self.max_unpacked = max_unpacked
+        #: Told each failure's line after it is printed (the window shows it too).
+        self.on_report = on_report
         #: Seconds a file may take to load before it is reported and skipped (0: no limit).
         self.load_timeout = load_timeout
         self.preview_bytes = preview_bytes
@@ -159,8 +163,10 @@ class FileList:
         if isinstance(error, JobTimedOut):
             error = timed_out(source, error.seconds)
         if self._reported.get(id(source)) != str(error):
-            report(source, error)
+            line = report(source, error)
             self._reported[id(source)] = str(error)
+            if self.on_report is not None:
+                self.on_report(line)
         return self._position(source)
 
     def _next_after_failure(

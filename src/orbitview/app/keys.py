@@ -128,7 +128,7 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
     KeyBinding(KEY_PAGE_DOWN, 0, "next", "Right / PageDown", "next file"),
     KeyBinding(KEY_LEFT, 0, "previous", "Left / PageUp", "previous file"),
     KeyBinding(KEY_PAGE_UP, 0, "previous", "Left / PageUp", "previous file"),
-    KeyBinding(_k("h"), 0, "help", "H", "print this table"),
+    KeyBinding(_k("h"), 0, "help", "H", "show this table over the picture (H hides it)"),
     KeyBinding(_k("q"), 0, "quit", "Q / Esc", "quit"),
     KeyBinding(KEY_ESCAPE, 0, "quit", "Q / Esc", "quit"),
 )
@@ -154,7 +154,12 @@ def bindings_rows() -> list[tuple[str, str]]:
 def mouse_rows() -> list[tuple[str, str]]:
     """The manipulator's mouse bindings plus the window's double-click."""
     rows = [(binding_label(b), b.description) for b in BINDINGS]
-    rows.append(("double-click", "rotate about the clicked point (background: the model)"))
+    rows.append(
+        (
+            "double-click",
+            "rotate about the clicked point, which stays put (background: the centre again)",
+        )
+    )
     return rows
 
 

@@ -43,6 +43,7 @@ from orbitview.camera.views import (
 from orbitview.errors import print_error, warn
 from orbitview.gl.renderer import Renderer, RenderStyle
 from orbitview.gl.target import OffscreenTarget
+from orbitview.gl.text import MESSAGE_SECONDS, TextPanel, message_alpha
 from orbitview.io.bookmarks import BookmarkFile
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.image import save_png
@@ -106,8 +107,13 @@ class Viewer:
             self.work,
             load_timeout=load_timeout,
             max_unpacked=max_unpacked,
+            on_report=lambda line: self.say(line, error=True, echo=False),
         )
         self.model: Model | None = None
+        #: The line last said to the user, and when (monotonic): shown over the picture
+        #: until it has faded (see `say`).
+        self.message: tuple[str, float] | None = None
+        self.help_shown = False
         self._summary = ""
         self.up = "y"
         self.manipulator = CameraManipulator(
@@ -333,9 +339,9 @@ class Viewer:
         try:
             save_png(self.image(), path)
         except OSError as error:
-            print_error(f"{path}: cannot write the screenshot: {error}")
+            self.say(f"{path}: cannot write the screenshot: {error}", error=True)
             return None
-        print(f"orbitview: screenshot saved to {path}")
+        self.say(f"screenshot saved to {path}")
         return path
 
     # --- events ------------------------------------------------------------------------
@@ -442,10 +448,57 @@ class Viewer:
         """Framebuffer pixels per window unit (2 on HiDPI screens), for overlay sizes."""
         self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
 
+    # --- what the user is told -------------------------------------------------------
+    def say(self, text: str, error: bool = False, echo: bool = True) -> None:
+        """One line for the user: on the terminal as before (stderr for an error; `echo`
+        False when it was printed already), and over the picture for a couple of
+        seconds, where someone using the window looks."""
+        if echo and error:
+            print_error(text)
+        elif echo:
+            print(f"orbitview: {text}", flush=True)
+        self.message = (("error: " if error else "") + text, time.monotonic())
+        self.dirty = True
+
+    def toggle_help(self) -> None:
+        """H: the key table over the picture (and on the terminal), H again hides it."""
+        self.help_shown = not self.help_shown
+        if self.help_shown:
+            print(f"orbitview controls:\n{keys.bindings_text()}", flush=True)
+        self.dirty = True
+
+    def text_panels(self, now: float | None = None) -> list[TextPanel]:
+        """What is drawn over the picture in the window: the help table, the message."""
+        panels = []
+        if self.help_shown:
+            panels.append(TextPanel(tuple(keys.bindings_text().splitlines()), corner="centre"))
+        if self.message is not None:
+            text, since = self.message
+            alpha = message_alpha((time.monotonic() if now is None else now) - since)
+            if alpha > 0.0:
+                panels.append(TextPanel((text,), corner="bottom-left", alpha=alpha))
+        return panels
+
+    def _message_fading(self) -> bool:
+        """True while the message fades (frames are drawn then); it is dropped when gone."""
+        if self.message is None:
+            return False
+        age = time.monotonic() - self.message[1]
+        if message_alpha(age) <= 0.0:
+            self.message = None
+            self.dirty = True  # one more frame, without it
+            return False
+        return age > MESSAGE_SECONDS
+
     # --- time and drawing --------------------------------------------------------------
     @property
     def animating(self) -> bool:
-        return self.transition is not None or self.tour is not None or self.manipulator.spinning
+        return (
+            self.transition is not None
+            or self.tour is not None
+            or self.manipulator.spinning
+            or self._message_fading()
+        )
 
     def advance(self, dt: float) -> bool:
         """Move animations on by dt seconds; True when a new frame is needed."""
@@ -468,6 +521,8 @@ class Viewer:
                 self._finish_move()
         if self.manipulator.take_changed():
             self.dirty = True
+        if self._message_fading():
+            self.dirty = True
         return self.dirty
 
     @property
@@ -483,6 +538,7 @@ class Viewer:
         """
         fast = not full and self.moving and self._full_frame_seconds > FAST_FRAME_BUDGET
         self.renderer.reduced_detail = fast
+        self.renderer.text_panels = [] if full else self.text_panels()  # none in screenshots
         started = time.perf_counter()
         self.target.draw(self.renderer, self.camera, fast=fast)
         self.ctx.finish()

@@ -139,7 +139,7 @@ def render_job(job: Job, on_view: Callable[[], None] | None = None) -> Result:
         offscreen = _renderer(job.size)
         offscreen.style = _style(job)
         offscreen.set_model(model)
-        up = resolve_up(job.up, job.source)
+        up = resolve_up(job.up, model.up)
         written = []
         for suffix, camera in _cameras(job, model.bounds, up):
             path = job.out_dir / f"{job.label}_{suffix}.png"

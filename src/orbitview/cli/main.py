@@ -99,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--view",
         choices=VIEW_NAMES,
         default=None,
-        help="the starting standard view (default front; iso for the bundled model)",
+        help="the starting standard view (default iso: from above, three-quarter)",
     )
     parser.add_argument(
         "--up",
@@ -195,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Path) -> Any:
     from orbitview.camera.views import resolve_up, start_camera
 
-    return start_camera(model.bounds, args.view, resolve_up(args.up, path), aspect)
+    return start_camera(model.bounds, args.view, resolve_up(args.up, model.up), aspect)
 
 
 #: Files this big say that they are loading, and how long it took (seconds, on stderr).
@@ -339,7 +339,7 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
         camera_path = video.CameraPath(views, loop=args.loop)
     else:
         start = _start_camera(model, args, size[0] / size[1], path)
-        camera_path = video.turntable_path(start, resolve_up(args.up, path))
+        camera_path = video.turntable_path(start, resolve_up(args.up, model.up))
     with offscreen:
         try:
             written = video.write_frames(
@@ -460,11 +460,12 @@ def _batch(argv: list[str]) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from orbitview.camera.views import DEFAULT_VIEW
     from orbitview.gl.resources import default_model_path
 
     paths = [Path(f) for f in args.files] or [default_model_path()]
     if args.view is None:
-        args.view = "front" if args.files else "iso"
+        args.view = DEFAULT_VIEW
     headless = args.screenshot is not None or args.turntable or args.tour is not None
     if headless and len(paths) > 1:
         raise OrbitviewError(

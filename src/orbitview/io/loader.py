@@ -286,6 +286,7 @@ def _primitive(part: Part, offset: np.ndarray, crease_deg: float) -> Primitive |
         return Primitive(
             part.mode,
             positions,
+            normals=part.normals,
             colors=colors,
             base_color=DEFAULT_COLOR if colors is None else WHITE,
         )
