@@ -273,26 +273,10 @@ def check_image_name(output: Path) -> None:
 
 
 def save_image(image: Any, output: Path) -> None:
-    """Write the image in the format its extension names (`save_png` writes PNG data
-    whatever the name), whole or not at all: written beside it, then renamed."""
-    import os
+    """Write the image in the format its extension names, whole or not at all."""
+    from orbitview.io.image import save_png
 
-    from PIL import Image
-
-    from orbitview.io.image import partial_name, save_png
-
-    if output.suffix.lower() == ".png":
-        save_png(image, output)
-        return
-    partial = partial_name(output)
-    try:
-        Image.fromarray(image).save(
-            partial, format=Image.registered_extensions()[output.suffix.lower()], quality=92
-        )
-        os.replace(partial, output)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
+    save_png(image, output)
 
 
 def run_screenshot(path: Path, args: argparse.Namespace) -> int:

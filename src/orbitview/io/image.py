@@ -17,7 +17,8 @@ def partial_name(output: Path) -> Path:
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
-    """Write an (h, w, 3) uint8 image as PNG, making the folder if needed.
+    """Write an (h, w, 3) uint8 image, as PNG or the format the file's extension names
+    (.jpg, .webp, ...), making the folder if needed.
 
     The image is written beside the file, then renamed into place: a full disk or an
     interrupt leaves the old file as it was and no half-written one.
@@ -27,8 +28,11 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     partial = partial_name(path)
+    kind = Image.registered_extensions().get(path.suffix.lower(), "PNG")
     try:
-        Image.fromarray(image).save(partial, format="PNG")
+        Image.fromarray(image).save(
+            partial, format=kind, **({"quality": 92} if kind in ("JPEG", "WEBP") else {})
+        )
         os.replace(partial, path)
     except BaseException:
         partial.unlink(missing_ok=True)
