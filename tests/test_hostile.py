@@ -492,3 +492,65 @@ def test_sizes_for_the_unpacked_limit(text, size):
     from orbitview.cli.options import parse_bytes
 
     assert parse_bytes(text) == size
+
+
+@pytest.fixture
+def read_only_folder(tmp_path):
+    """A folder on a tmpfs remounted read-only (even root cannot write there), holding
+    views.json with one saved view; skipped where it cannot be mounted."""
+    where = tmp_path / "ro"
+    where.mkdir()
+    mount = ["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(where)]
+    if os.geteuid() != 0 or subprocess.run(mount, capture_output=True).returncode != 0:
+        pytest.skip("needs root to mount a tmpfs")
+    (where / "views.json").write_text(
+        '[{"target": [0, 0, 0], "distance": 1, "orientation": [1, 0, 0, 0]}]\n'
+    )
+    subprocess.run(["mount", "-o", "remount,ro", str(where)], check=True)
+    yield where
+    subprocess.run(["umount", str(where)], check=False)
+
+
+def test_a_read_only_views_file_is_read_kept_and_never_replaced(
+    egl_viewer, read_only_folder, capsys
+):
+    from orbitview.app.commands import COMMANDS
+
+    views = read_only_folder / "views.json"
+    before = views.read_bytes()
+    viewer = egl_viewer(views_file=views)
+    assert 1 in viewer.bookmarks  # read
+    assert "read-only: bookmarks saved in the window stay in memory" in capsys.readouterr().err
+    COMMANDS["save 2"](viewer)
+    said = capsys.readouterr().out
+    assert "view kept as bookmark 2 in memory only" in said and "saved" not in said
+    assert views.read_bytes() == before
+
+
+def test_a_bookmark_that_cannot_be_written_is_not_said_to_be_saved(
+    egl_viewer, read_only_folder, capsys
+):
+    from orbitview.app.commands import COMMANDS
+
+    viewer = egl_viewer(views_file=read_only_folder / "new.json")  # not there: none yet
+    COMMANDS["save 1"](viewer)
+    COMMANDS["save 2"](viewer)
+    out, err = capsys.readouterr()
+    assert "view saved as bookmark" not in out
+    assert out.count("in memory only") == 2 and "cannot be written: Read-only file system" in out
+    assert err == ""  # one line each, not an error and a success
+    assert not (read_only_folder / "new.json").exists()
+
+
+def test_a_views_file_in_a_folder_that_cannot_be_entered_is_one_line(egl_viewer, tmp_path, capsys):
+    if os.geteuid() == 0:
+        pytest.skip("root enters any folder")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0)
+    try:
+        viewer = egl_viewer(views_file=locked / "views.json")
+        assert viewer.bookmarks == {}
+        assert "cannot read the bookmarks: Permission denied" in capsys.readouterr().err
+    finally:
+        locked.chmod(0o755)

@@ -132,13 +132,10 @@ def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
 def save_bookmark(viewer: ViewerLike, slot: int) -> None:
     viewer.bookmarks[slot] = viewer.camera
     kept = viewer.bookmark_file
-    where = (
-        ""
-        if kept.path is None or kept.writable
-        else " (in memory only: the views file is not written)"
-    )
-    viewer.say(f"view saved as bookmark {slot}{where}")
-    kept.save(viewer.bookmarks)
+    if kept.save(viewer.bookmarks) or kept.path is None:
+        viewer.say(f"view saved as bookmark {slot}")
+    else:
+        viewer.say(f"view kept as bookmark {slot} in memory only ({kept.path}: {kept.reason})")
 
 
 def recall_bookmark(viewer: ViewerLike, slot: int) -> None:

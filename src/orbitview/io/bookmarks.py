@@ -74,22 +74,29 @@ class BookmarkFile:
     def __init__(self, path: Path | None) -> None:
         self.path = Path(path) if path is not None else None
         self.writable = True
+        #: Why the file is not written (set with `writable = False`), for the messages.
+        self.reason = ""
         #: Views past the bookmark slots (a tour written by a script): kept on every save.
         self.beyond_slots: list[Camera | None] = []
 
     def load(self) -> dict[int, Camera]:
-        """The saved bookmarks; a missing file is none, a broken one is reported."""
-        if self.path is None or not self.path.exists():
+        """The saved bookmarks; a missing file is none, a broken or unreadable one is
+        reported once (and then never written), a read-only one is read but not written."""
+        if self.path is None:
             return {}
+        try:
+            self.path.stat()
+        except FileNotFoundError:
+            return {}
+        except OSError as error:  # a folder that cannot be entered: as a file not read
+            return self._not_used(error.strerror or str(error))
         try:
             views = read_views(self.path)
         except OrbitviewError as error:
-            self.writable = False
-            print_error(
-                f"{self.path}: cannot read the bookmarks: {error.message} "
-                "(it is left as it is; saved views are not written)"
-            )
-            return {}
+            return self._not_used(error.message)
+        if not os.access(self.path, os.W_OK):  # a rename would replace it all the same
+            self.writable, self.reason = False, "the views file is read-only"
+            warn("read-only: bookmarks saved in the window stay in memory", self.path)
         if len(views) > len(SLOTS):
             warn(
                 f"only the first {len(SLOTS)} views are bookmarks (the other "
@@ -101,12 +108,24 @@ class BookmarkFile:
             slot: camera for slot, camera in zip(SLOTS, views, strict=False) if camera is not None
         }
 
-    def save(self, bookmarks: dict[int, Camera]) -> None:
+    def _not_used(self, why: str) -> dict[int, Camera]:
+        self.writable, self.reason = False, "the views file could not be read"
+        print_error(
+            f"{self.path}: cannot read the bookmarks: {why} "
+            "(it is left as it is; saved views are not written)"
+        )
+        return {}
+
+    def save(self, bookmarks: dict[int, Camera]) -> bool:
+        """Write the bookmarks; False when they stay in memory only (`reason` says why)."""
         if self.path is None or not self.writable:
-            return
+            return False
         last = len(SLOTS) if self.beyond_slots else max(bookmarks, default=0)
         views = [bookmarks.get(slot) for slot in range(1, last + 1)] + self.beyond_slots
         try:
             write_views(self.path, views)
         except OSError as error:
-            print_error(f"{self.path}: cannot save the bookmarks: {error}")
+            self.writable = False
+            self.reason = f"it cannot be written: {error.strerror or error}"
+            return False
+        return True
