@@ -160,6 +160,14 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument(
         "--loop", action="store_true", help="close the tour: its end runs back into its first view"
     )
+    video.add_argument(
+        "--elevation",
+        type=number_between(-90, 90, "degrees"),
+        default=None,
+        metavar="DEG",
+        help="the turntable's height above the model's equator (default: the start view's, "
+        "35 for iso)",
+    )
     window = parser.add_argument_group("window")
     window.add_argument(
         "--no-inertia", action="store_true", help="no spinning on after a flick of the mouse"
@@ -309,6 +317,17 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
         raise OrbitviewError(
             "--turntable and --tour need --output FILE", hint="e.g. --output spin.mp4"
         )
+    if args.screenshot is not None:
+        raise OrbitviewError(
+            "--screenshot takes one picture; --turntable and --tour write --output",
+            args.screenshot,
+            "run them as two commands",
+        )
+    if args.elevation is not None and args.tour is not None:
+        raise OrbitviewError("--elevation is for --turntable; a tour keeps its views' heights")
+    folder = args.output.parent
+    if not folder.is_dir():
+        raise OrbitviewError(f"the folder {folder} does not exist", args.output, "create it first")
     video.check_writer(args.output)  # reject a bad name or a missing writer before any work
     frames = video.DEFAULT_FRAMES if args.frames is None else args.frames
     fps = video.DEFAULT_FPS if args.fps is None else args.fps
@@ -323,7 +342,9 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
         camera_path = video.CameraPath(views, loop=args.loop)
     else:
         start = _start_camera(model, args, size[0] / size[1], path)
-        camera_path = video.turntable_path(start, resolve_up(args.up, model.up))
+        camera_path = video.turntable_path(
+            start, resolve_up(args.up, model.up), model.bounds, size[0] / size[1], args.elevation
+        )
     with offscreen:
         try:
             written = video.write_frames(
@@ -353,7 +374,12 @@ def reject_video_options(args: argparse.Namespace) -> None:
         )
     given = [
         name
-        for name, value in (("--frames", args.frames), ("--fps", args.fps), ("--loop", args.loop))
+        for name, value in (
+            ("--frames", args.frames),
+            ("--fps", args.fps),
+            ("--loop", args.loop),
+            ("--elevation", args.elevation),
+        )
         if value not in (None, False)
     ]
     if given:
