@@ -48,7 +48,7 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (0 < width <= MAX_SIDE and 0 < height <= MAX_SIDE):
         raise argparse.ArgumentTypeError(
             f"size must be 1..{MAX_SIDE} pixels a side, got {text!r} (a 2x2-supersampled "
-            f"{MAX_SIDE}x{MAX_SIDE} frame already takes about 2 GB)"
+            f"{MAX_SIDE}x{MAX_SIDE} frame already takes about 3 GB)"
         )
     return width, height
 

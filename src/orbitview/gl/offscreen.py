@@ -104,7 +104,7 @@ class OffscreenRenderer:
         return model
 
     def default_camera(self) -> Camera:
-        """The camera that frames the current model, looking along -z."""
+        """The camera that frames the current model: the standard first view (iso)."""
         if self.model is None:
             return Camera()
         return start_camera(self.model.bounds, aspect=self.size[0] / self.size[1])
