@@ -133,7 +133,9 @@ def test_keep_going_renders_the_rest_and_exits_2(tmp_path, mode):
     assert stems(out) == {"bunny", "teapot"}
     assert "malformed.obj: could not be read as .obj" in result.stderr
     summary = result.stderr.strip().splitlines()[-1]
-    assert summary == f"orbitview: rendered 4 views of 2 meshes into {out}; 1 file skipped"
+    assert summary == (
+        f"orbitview: rendered 4 views of 2 meshes into {out}; 1 file skipped (2 views failed)"
+    )
 
 
 @pytest.mark.egl
@@ -148,7 +150,7 @@ def test_strict_stops_at_the_first_bad_file(tmp_path, mode):
     assert stems(out) == {"bunny"}  # teapot.stl comes after the bad file: not rendered
     assert "malformed.obj: could not be read as .obj" in result.stderr
     assert result.stderr.strip().splitlines()[-1] == (
-        f"orbitview: rendered 2 views of 1 mesh into {out}; 1 file skipped; "
+        f"orbitview: rendered 2 views of 1 mesh into {out}; 1 file skipped (2 views failed); "
         "stopped at the first bad file (--strict): 1 file not rendered"
     )
     assert "Traceback" not in result.stderr
@@ -182,7 +184,8 @@ def test_every_file_rendered_is_exit_0_and_none_is_exit_2(tmp_path):
     assert "skipped" not in good.stderr
     bad = orbitview("render", DATA / "malformed.obj", "--views", "1", "--out", tmp_path / "b")
     assert bad.returncode == 2
-    assert "rendered 0 views of 0 meshes" in bad.stderr and "1 file skipped" in bad.stderr
+    assert "rendered 0 views of 0 meshes" in bad.stderr
+    assert "1 file skipped (1 view failed)" in bad.stderr
 
 
 def test_render_help_says_what_it_searches_the_options_and_the_exit_status():

@@ -4,6 +4,9 @@ Each worker process keeps one EGL context and uploads each mesh once, then rende
 N views, reporting each view as it is written (the progress bar counts views, not meshes).
 Bad files are reported (one line each) and skipped, or with --strict stop the batch; a
 summary ends the run, and the exit status says whether every file was rendered.
+
+A rerun skips the views whose PNGs are there already (they are written whole or not at
+all), and OUT/manifest.jsonl records each view as it comes back (see manifest.py).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -26,6 +30,7 @@ from pyglm import glm
 
 from orbitview.camera.camera import Camera
 from orbitview.camera.views import UP_AXES, VIEW_NAMES
+from orbitview.cli.manifest import MANIFEST_NAME, Manifest, file_sha256, matrix_rows
 from orbitview.errors import (
     EXIT_BAD_INPUT,
     EXIT_OK,
@@ -75,11 +80,20 @@ class Job:
     flat: bool = False
     wireframe: bool = False
     crease_deg: float = DEFAULT_CREASE_DEG
+    skip: frozenset[str] = frozenset()  # suffixes of views there and recorded: left alone
+    record_only: frozenset[str] = frozenset()  # there but not recorded: recorded, not drawn
+
+    def suffixes(self) -> list[str]:
+        """The name suffix of each view, in order: the --view names, else 000, 001, ..."""
+        return list(self.standard_views) or [f"{k:03d}" for k in range(self.views)]
+
+    def image(self, suffix: str) -> Path:
+        return self.out_dir / f"{self.label}_{suffix}.png"
 
     @property
     def view_count(self) -> int:
         """The PNGs this job writes: what the progress bar counts."""
-        return len(self.standard_views) or self.views
+        return len(self.suffixes()) - len(self.skip) - len(self.record_only)
 
 
 @dataclass
@@ -122,9 +136,35 @@ def _cameras(job: Job, bounds: Any, up: str) -> list[tuple[str, Camera]]:
     ]
 
 
-def render_job(job: Job, on_view: Callable[[], None] | None = None) -> Result:
-    """Render one mesh's views, calling `on_view` after each PNG (the progress bar);
-    errors come back as text, never as an exception."""
+def _view_record(
+    job: Job, index: int, path: Path, camera: Camera, offscreen: Any, digest: str
+) -> dict[str, Any]:
+    """The manifest's line for one view, with the clip planes the renderer really used."""
+    near, far = offscreen.renderer.clip_planes(camera)
+    projection = camera.projection_matrix(job.size[0] / job.size[1], near, far)
+    return {
+        "type": "view",
+        "mesh": str(job.source),
+        "sha256": digest,
+        "view": index,
+        "image": path.relative_to(job.out_dir).as_posix(),
+        "camera": camera.to_dict(),
+        "view_matrix": matrix_rows(camera.view_matrix()),
+        "projection_matrix": matrix_rows(projection),
+        "size": list(job.size),
+        "seconds": None,
+    }
+
+
+#: Called with each view's manifest record and whether it was rendered (or only recorded).
+OnView = Callable[[dict[str, Any], bool], None]
+
+
+def render_job(job: Job, on_view: OnView | None = None) -> Result:
+    """Render one mesh's views but those in `job.skip`, calling `on_view` with each one's
+    manifest record after its PNG (the progress bar, the manifest); the views in
+    `job.record_only` are recorded without drawing them. Errors come back as text, never
+    as an exception."""
     from orbitview.camera.views import resolve_up
     from orbitview.io.image import save_png
     from orbitview.io.loader import load
@@ -140,22 +180,44 @@ def render_job(job: Job, on_view: Callable[[], None] | None = None) -> Result:
         offscreen.style = _style(job)
         offscreen.set_model(model)
         up = resolve_up(job.up, model.up)
+        digest = file_sha256(job.source)
         written = []
-        for suffix, camera in _cameras(job, model.bounds, up):
-            path = job.out_dir / f"{job.label}_{suffix}.png"
-            try:
-                save_png(offscreen.render(camera), path)
-            except OSError as error:  # the output's fault, not the mesh's: say so
-                reason = error.strerror or str(error)
-                return Result(job.source, written, f"{path}: cannot write the image: {reason}")
-            written.append(path)
+        for index, (suffix, camera) in enumerate(_cameras(job, model.bounds, up)):
+            if suffix in job.skip:
+                continue
+            path = job.image(suffix)
+            record = _view_record(job, index, path, camera, offscreen, digest)
+            rendered = suffix not in job.record_only
+            if rendered:
+                start = time.perf_counter()
+                try:
+                    save_png(offscreen.render(camera), path)
+                except OSError as error:  # the output's fault, not the mesh's: say so
+                    reason = error.strerror or str(error)
+                    return Result(job.source, written, f"{path}: cannot write the image: {reason}")
+                record["seconds"] = round(time.perf_counter() - start, 6)
+                written.append(path)
             if on_view is not None:
-                on_view()
+                on_view(record, rendered)
         return Result(job.source, written)
     except OrbitviewError as error:
         return Result(job.source, [], str(error))
     except Exception as error:  # one bad mesh must not stop the batch
         return Result(job.source, [], f"{job.source}: {type(error).__name__}: {error}")
+
+
+def read_list(name: str) -> list[Path]:
+    """The paths of a --from list: one a line, blank lines and # comments skipped; `-`
+    reads stdin."""
+    try:
+        text = sys.stdin.read() if name == "-" else Path(name).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = getattr(error, "strerror", None) or str(error)
+        raise OrbitviewError(
+            f"cannot read the list: {reason}", Path(name), "give a text file, one path a line"
+        ) from None
+    lines = (line.strip() for line in text.splitlines())
+    return [Path(line) for line in lines if line and not line.startswith("#")]
 
 
 def collect_sources(inputs: Iterable[Path]) -> list[Path]:
@@ -220,7 +282,9 @@ def start_worker(parent: int, views: Any = None) -> None:
 
 def _render_in_worker(job: Job) -> Result:
     """`render_job` in a worker process, reporting each view to the parent."""
-    return render_job(job, None if _worker_views is None else lambda: _worker_views.put(1))
+    if _worker_views is None:
+        return render_job(job)
+    return render_job(job, lambda record, rendered: _worker_views.put((record, rendered)))
 
 
 def _stop_workers(pool: ProcessPoolExecutor) -> None:
@@ -236,7 +300,9 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
 DESCRIPTION = """\
 Render views around each mesh into a folder of PNGs: a ring of --views N around the up
 axis (STEM_000.png, STEM_001.png, ...), or the standard views that --view names
-(STEM_iso.png). A worker process per core; each loads a mesh once for all its views."""
+(STEM_iso.png). A worker process per core; each loads a mesh once for all its views.
+A rerun renders only the views missing from --out (--force: all of them again), and
+OUT/manifest.jsonl records each view's mesh, camera and matrices as it is written."""
 
 EPILOG = """\
 examples:
@@ -247,6 +313,9 @@ examples:
   orbitview render meshes/ --view front --view top --flat --wireframe --out sheets/
   orbitview render meshes/ --out thumbs/ --strict
                                             stop at the first file that fails
+  orbitview render --from index.txt --views 24 --out dataset/
+                                            the meshes a list names (- reads stdin);
+                                            run it again to finish an interrupted run
 
 exit status:
   0    every file was rendered
@@ -276,14 +345,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "inputs",
-        nargs="+",
+        nargs="*",
         type=Path,
         metavar="DIR_OR_FILE",
         help="mesh files, and folders: a folder is searched recursively (its subfolders "
         "too) for files with an extension orbitview reads (.stl, .obj, .ply, .glb, .3mf, ...)",
     )
     parser.add_argument(
+        "--from",
+        dest="lists",
+        action="append",
+        default=[],
+        metavar="LIST",
+        help="also the files and folders this text file names, one a line (blank lines and "
+        "lines starting with # skipped; relative paths from the current folder); - reads "
+        "stdin; repeatable",
+    )
+    parser.add_argument(
         "--out", type=Path, required=True, metavar="DIR", help="output folder (made if missing)"
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="render every view again (by default a PNG already in --out is kept: PNGs "
+        "are written whole or not at all, so one there is complete)",
     )
     parser.add_argument(
         "--views",
@@ -397,14 +482,43 @@ def make_jobs(args: argparse.Namespace, sources: list[Path]) -> list[Job]:
     ]
 
 
+def plan_resume(jobs: list[Job], manifest: Manifest, force: bool) -> tuple[list[Job], int]:
+    """Mark in each job the views already there: a final-named PNG is complete (it is
+    renamed into place whole), and one the manifest records too is left alone (one it
+    does not is recorded, not drawn). With `force`, nothing is there. Returns the jobs
+    with anything left to do, and how many views are already there."""
+    from dataclasses import replace
+
+    if force:
+        return jobs, 0
+    recorded = manifest.recorded_views()
+    todo, there = [], 0
+    for job in jobs:
+        skip, record_only = set(), set()
+        for suffix in job.suffixes():
+            path = job.image(suffix)
+            if not path.is_file():
+                continue
+            key = (str(job.source), path.relative_to(job.out_dir).as_posix())
+            (skip if key in recorded else record_only).add(suffix)
+        there += len(skip) + len(record_only)
+        if len(skip) < len(job.suffixes()):  # all there and recorded: not even loaded
+            todo.append(replace(job, skip=frozenset(skip), record_only=frozenset(record_only)))
+    return todo, there
+
+
 @dataclass
 class Tally:
     """What a batch did, for its summary line and exit status."""
 
     total: int
+    manifest: Manifest | None = None  # where failures are recorded
     done: int = 0  # files whose result came back
     written: int = 0  # PNGs
+    meshes: int = 0  # files rendered, at least one view of each
+    there: int = 0  # views already in the output folder: not rendered again
     failed: int = 0  # files skipped: unreadable, unwritable, or lost with a worker
+    failed_views: int = 0  # the views those files did not get
     stopped: bool = False  # --strict stopped at the first bad file
 
     def add(self, job: Job, result: Result, bar: Any) -> None:
@@ -415,17 +529,30 @@ class Tally:
         self.written += len(result.written)
         if result.error:
             self.failed += 1
+            self.failed_views += job.view_count - len(result.written)
             bar.update(job.view_count - len(result.written))
             tqdm.write(format_error(result.error), file=sys.stderr)
+            self.record_failure(job, result.error)
+        elif result.written:
+            self.meshes += 1
+
+    def record_failure(self, job: Job, error: str) -> None:
+        if self.manifest is not None:
+            error = " ".join(error.split())  # one line
+            self.manifest.write({"type": "failure", "mesh": str(job.source), "error": error})
 
     def summary(self, out: Path) -> str:
-        ok = self.done - self.failed
         text = (
-            f"orbitview: rendered {counted(self.written, 'view')} of {counted(ok, 'mesh')} "
-            f"into {out}"
+            f"orbitview: rendered {counted(self.written, 'view')} of "
+            f"{counted(self.meshes, 'mesh')} into {out}"
         )
+        if self.there:
+            text += f"; {counted(self.there, 'view')} already there"
         if self.failed:
-            text += f"; {counted(self.failed, 'file')} skipped"
+            text += (
+                f"; {counted(self.failed, 'file')} skipped "
+                f"({counted(self.failed_views, 'view')} failed)"
+            )
         if self.stopped:
             left = self.total - self.done
             text += "; stopped at the first bad file (--strict)"
@@ -437,52 +564,55 @@ class Tally:
 _POLL_SECONDS = 0.1
 
 
-def _count_views(views: Any, bar: Any) -> None:
-    """Move the bar by the views the workers have reported so far."""
+def _count_views(views: Any, on_view: OnView) -> None:
+    """Pass on the views the workers have reported so far."""
     while not views.empty():
-        bar.update(views.get())
+        on_view(*views.get())
 
 
-def _wait(future: Future, views: Any, bar: Any) -> Result:
-    """A worker's result, counting the views it and the others report meanwhile."""
+def _wait(future: Future, views: Any, on_view: OnView) -> Result:
+    """A worker's result, passing on the views it and the others report meanwhile."""
     while True:
         try:
             result = future.result(timeout=_POLL_SECONDS)
         except concurrent.futures.TimeoutError:
-            _count_views(views, bar)
+            _count_views(views, on_view)
             continue
-        _count_views(views, bar)  # a worker reports a view before it returns
+        _count_views(views, on_view)  # a worker reports a view before it returns
         return result
 
 
 def _collect(
     results: Iterator[tuple[Job, Result]],
-    total: int,
+    jobs: list[Job],
+    tally: Tally,
     bar: Any,
     strict: bool,
     stop: Callable[[], None],
 ) -> Tally:
     """Report each result in order. With `strict`, the first bad file calls `stop`: no
     new mesh is started, and those already in hand finish, as `make` does without -k."""
-    tally = Tally(total)
+    seen: set[int] = set()
     try:
         for job, result in results:
+            seen.add(id(job))
             tally.add(job, result, bar)
             if result.error and strict and not tally.stopped:
                 tally.stopped = True
                 stop()
     except BrokenProcessPool:  # a worker was killed (the OOM killer?): the rest is lost
-        lost = total - tally.done
-        tally.failed += lost
-        tally.done = total
-        print_error(
-            f"a worker process died (out of memory?): "
-            f"{counted(lost, 'mesh')} not rendered (try fewer --jobs)"
-        )
+        lost = [job for job in jobs if id(job) not in seen]
+        tally.failed += len(lost)
+        tally.failed_views += sum(job.view_count for job in lost)
+        tally.done = tally.total
+        message = "a worker process died (out of memory?)"
+        for job in lost:
+            tally.record_failure(job, f"{job.source}: {message}")
+        print_error(f"{message}: {counted(len(lost), 'mesh')} not rendered (try fewer --jobs)")
     return tally
 
 
-def _in_process(jobs: list[Job], bar: Any, strict: bool) -> Tally:
+def _in_process(jobs: list[Job], tally: Tally, bar: Any, strict: bool, on_view: OnView) -> Tally:
     """The jobs one after the other in this process (--jobs 1)."""
     stopped: list[bool] = []
 
@@ -490,12 +620,14 @@ def _in_process(jobs: list[Job], bar: Any, strict: bool) -> Tally:
         for job in jobs:
             if stopped:
                 return
-            yield job, render_job(job, lambda: bar.update(1))
+            yield job, render_job(job, on_view)
 
-    return _collect(results(), len(jobs), bar, strict, lambda: stopped.append(True))
+    return _collect(results(), jobs, tally, bar, strict, lambda: stopped.append(True))
 
 
-def _with_workers(jobs: list[Job], workers: int, strict: bool, bar: Any) -> Tally:
+def _with_workers(
+    jobs: list[Job], workers: int, tally: Tally, bar: Any, strict: bool, on_view: OnView
+) -> Tally:
     """The jobs on a pool of worker processes, which report each view on a queue."""
     context = multiprocessing.get_context()
     views = context.SimpleQueue()
@@ -512,13 +644,13 @@ def _with_workers(jobs: list[Job], workers: int, strict: bool, bar: Any) -> Tall
         def results() -> Iterator[tuple[Job, Result]]:
             for job, future in futures:
                 if not future.cancelled():  # --strict cancels those not started
-                    yield job, _wait(future, views, bar)
+                    yield job, _wait(future, views, on_view)
 
         def stop() -> None:
             for _, future in futures:
                 future.cancel()
 
-        tally = _collect(results(), len(jobs), bar, strict, stop)
+        tally = _collect(results(), jobs, tally, bar, strict, stop)
         stop_now = False
         return tally
     finally:
@@ -528,16 +660,27 @@ def _with_workers(jobs: list[Job], workers: int, strict: bool, bar: Any) -> Tall
         views.close()
 
 
-def run_jobs(jobs: list[Job], workers: int, strict: bool, out: Path) -> Tally:
-    """Render the jobs (in this process for one worker), with a progress bar of views."""
+def run_jobs(
+    jobs: list[Job], workers: int, strict: bool, out: Path, manifest: Manifest | None = None
+) -> Tally:
+    """Render the jobs (in this process for one worker), with a progress bar of views;
+    each view's record goes into `manifest` as it comes back."""
     from orbitview.io.progress import progress_bar
 
     total = sum(job.view_count for job in jobs)
     bar = progress_bar(None, total, "orbitview render", "view")
+    tally = Tally(len(jobs), manifest)
+
+    def on_view(record: dict[str, Any], rendered: bool) -> None:
+        if manifest is not None:
+            manifest.write(record)
+        if rendered:
+            bar.update(1)
+
     try:
         if workers == 1:
-            return _in_process(jobs, bar, strict)
-        return _with_workers(jobs, workers, strict, bar)
+            return _in_process(jobs, tally, bar, strict, on_view)
+        return _with_workers(jobs, workers, tally, bar, strict, on_view)
     finally:
         bar.close()
         # the hidden file a worker stopped mid-write leaves (see io/image.partial_name)
@@ -549,11 +692,16 @@ def main(argv: list[str]) -> int:
     """Entry point of `orbitview render`: 0 if every file was rendered, else 2."""
     args = build_parser().parse_args(argv)
     _check_options(args)
-    sources = collect_sources(args.inputs)
+    inputs = list(args.inputs)
+    for name in args.lists:
+        inputs.extend(read_list(name))
+    if not args.inputs and not args.lists:
+        raise OrbitviewError("give mesh files or folders to render, or --from LIST")
+    sources = collect_sources(inputs)
     if not sources:
         from orbitview.io.files import supported_formats
 
-        names = ", ".join(str(p) for p in args.inputs)
+        names = ", ".join(str(p) for p in inputs) or ", ".join(args.lists)
         raise OrbitviewError(
             f"no mesh files found in {names} (looked for the extensions "
             f"{', '.join(supported_formats())})"
@@ -566,8 +714,30 @@ def main(argv: list[str]) -> int:
             args.out,
             "give a folder that can be created or written",
         ) from None
-    jobs = make_jobs(args, sources)
+    try:
+        manifest = Manifest(args.out)
+    except OSError as exc:
+        raise OrbitviewError(
+            f"cannot read the manifest: {exc.strerror or exc}", args.out / MANIFEST_NAME
+        ) from None
+    jobs, there = plan_resume(make_jobs(args, sources), manifest, args.force)
+    redo = [
+        (str(job.source), job.image(suffix).relative_to(job.out_dir).as_posix())
+        for job in jobs
+        for suffix in job.suffixes()
+        if suffix not in job.skip and suffix not in job.record_only
+    ]
+    try:
+        manifest.open(redo, retried=[str(job.source) for job in jobs])
+    except OSError as exc:
+        raise OrbitviewError(
+            f"cannot write the manifest: {exc.strerror or exc}", manifest.path
+        ) from None
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
-    tally = run_jobs(jobs, workers, args.strict, args.out)
+    try:
+        tally = run_jobs(jobs, workers, args.strict, args.out, manifest)
+    finally:
+        manifest.close()
+    tally.there = there
     print(tally.summary(args.out), file=sys.stderr)
     return EXIT_BAD_INPUT if tally.failed else EXIT_OK

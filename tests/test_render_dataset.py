@@ -1,0 +1,214 @@
+"""`orbitview render` for datasets, through real subprocesses and real EGL renders: --from
+lists, resuming an interrupted run, --force, and OUT/manifest.jsonl."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from orbitview.camera.camera import Camera
+
+DATA = Path(__file__).parent / "data"
+TIMEOUT = 300
+MESHES = ("bunny.ply", "fandisk.obj", "teapot.stl")
+
+
+def orbitview(*args: object, cwd: Path | None = None, stdin: str | None = None):
+    return subprocess.run(
+        [sys.executable, "-m", "orbitview", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        cwd=cwd,
+        input=stdin,
+    )
+
+
+def three_meshes(folder: Path) -> Path:
+    folder.mkdir()
+    for name in MESHES:
+        shutil.copy(DATA / name, folder / name)
+    return folder
+
+
+def summary(result: subprocess.CompletedProcess) -> str:
+    return result.stderr.strip().splitlines()[-1]
+
+
+def manifest(out: Path) -> list[dict]:
+    return [json.loads(line) for line in (out / "manifest.jsonl").read_text().splitlines()]
+
+
+def stamps(out: Path) -> dict[str, tuple[int, int]]:
+    """Each PNG's (inode, mtime in ns): a file rewritten, even in place, changes one."""
+    return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("*.png")}
+
+
+def render(meshes: Path, out: Path, *options: object) -> subprocess.CompletedProcess:
+    return orbitview("render", meshes, "--views", "2", "--size", "48x48", "--out", out, *options)
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_a_rerun_renders_only_the_missing_views_and_force_renders_all(tmp_path, jobs):
+    meshes, out = three_meshes(tmp_path / "m"), tmp_path / "out"
+    first = render(meshes, out, "--jobs", jobs)
+    assert first.returncode == 0, first.stderr
+    assert summary(first) == f"orbitview: rendered 6 views of 3 meshes into {out}"
+    before = stamps(out)
+    assert len(before) == 6
+
+    (out / "fandisk_001.png").unlink()
+    second = render(meshes, out, "--jobs", jobs)
+    assert second.returncode == 0, second.stderr
+    assert summary(second) == (
+        f"orbitview: rendered 1 view of 1 mesh into {out}; 5 views already there"
+    )
+    after = stamps(out)
+    assert set(after) == set(before)
+    assert {n: s for n, s in after.items() if n != "fandisk_001.png"} == {
+        n: s for n, s in before.items() if n != "fandisk_001.png"
+    }
+    records = manifest(out)
+    assert len(records) == 6  # the deleted view's old line was replaced, not repeated
+    assert sorted(r["image"] for r in records) == sorted(before)
+
+    nothing = render(meshes, out, "--jobs", jobs)
+    assert nothing.returncode == 0, nothing.stderr
+    assert summary(nothing) == (
+        f"orbitview: rendered 0 views of 0 meshes into {out}; 6 views already there"
+    )
+    assert stamps(out) == after and len(manifest(out)) == 6
+
+    forced = render(meshes, out, "--jobs", jobs, "--force")
+    assert forced.returncode == 0, forced.stderr
+    assert summary(forced) == f"orbitview: rendered 6 views of 3 meshes into {out}"
+    rewritten = stamps(out)
+    assert all(rewritten[name] != after[name] for name in after)
+    assert len(manifest(out)) == 6
+
+
+@pytest.mark.egl
+def test_a_mesh_whose_views_are_all_there_is_not_even_loaded(tmp_path):
+    """Its file is replaced by garbage after the first run: the rerun never reads it."""
+    meshes, out = three_meshes(tmp_path / "m"), tmp_path / "out"
+    assert render(meshes, out).returncode == 0
+    (meshes / "teapot.stl").write_bytes(b"not a mesh at all")
+    (out / "bunny_000.png").unlink()
+    again = render(meshes, out)
+    assert again.returncode == 0, again.stderr
+    assert summary(again) == (
+        f"orbitview: rendered 1 view of 1 mesh into {out}; 5 views already there"
+    )
+
+
+@pytest.mark.egl
+def test_the_manifest_records_every_view_and_each_failed_file(tmp_path):
+    meshes, out = three_meshes(tmp_path / "m"), tmp_path / "out"
+    (meshes / "empty.stl").write_bytes(b"")
+    (meshes / "garbage.obj").write_text("this is not\nan obj file\n")
+    result = orbitview(
+        "render", meshes, "--views", "2", "--size", "64x48", "--jobs", "2", "--out", out
+    )
+    assert result.returncode == 2, result.stderr
+    assert summary(result) == (
+        f"orbitview: rendered 6 views of 3 meshes into {out}; 2 files skipped (4 views failed)"
+    )
+    records = manifest(out)
+    views = [r for r in records if r["type"] == "view"]
+    failures = [r for r in records if r["type"] == "failure"]
+    assert len(records) == len(views) + len(failures)
+    assert sorted(r["mesh"] for r in failures) == [
+        str(meshes / "empty.stl"),
+        str(meshes / "garbage.obj"),
+    ]
+    assert all(r["error"] and "\n" not in r["error"] for r in failures)
+    assert len(views) == 6
+    assert {(r["mesh"], r["view"]) for r in views} == {
+        (str(meshes / name), k) for name in MESHES for k in (0, 1)
+    }
+    for record in views:
+        assert (out / record["image"]).is_file()
+        digest = hashlib.sha256(Path(record["mesh"]).read_bytes()).hexdigest()
+        assert record["sha256"] == digest
+        assert record["size"] == [64, 48] and record["seconds"] > 0
+        camera = Camera.from_dict(record["camera"])
+        expected = np.array(camera.view_matrix().to_list()).T  # glm stores columns
+        view = np.array(record["view_matrix"])
+        assert view.shape == (4, 4) and np.allclose(view, expected, atol=1e-6)
+        assert np.allclose(view[3], [0, 0, 0, 1])  # rows, not columns
+        projection = np.array(record["projection_matrix"])
+        assert projection.shape == (4, 4) and np.allclose(projection[3], [0, 0, -1, 0])
+        # the near and far planes the renderer used bracket the target (the model's centre)
+        a, b = projection[2, 2], projection[2, 3]
+        near, far = b / (a - 1), b / (a + 1)
+        assert 0 < near < camera.distance < far
+        assert np.isclose(projection[1, 1] / projection[0, 0], 64 / 48)
+
+    again = orbitview(
+        "render", meshes, "--views", "2", "--size", "64x48", "--jobs", "2", "--out", out
+    )
+    assert again.returncode == 2
+    assert "6 views already there" in summary(again)
+    # no view twice, and each failure once (tried again: its old line replaced)
+    assert sorted(map(json.dumps, manifest(out))) == sorted(map(json.dumps, records))
+
+
+@pytest.mark.egl
+def test_views_there_but_missing_from_the_manifest_are_recorded_not_drawn(tmp_path):
+    meshes, out = three_meshes(tmp_path / "m"), tmp_path / "out"
+    assert render(meshes, out).returncode == 0
+    first = sorted(manifest(out), key=lambda r: r["image"])
+    before = stamps(out)
+    (out / "manifest.jsonl").unlink()
+    again = render(meshes, out)
+    assert again.returncode == 0, again.stderr
+    assert "6 views already there" in summary(again)
+    assert stamps(out) == before
+    second = sorted(manifest(out), key=lambda r: r["image"])
+    assert [r["seconds"] for r in second] == [None] * 6
+    for old, new in zip(first, second, strict=True):
+        assert {k: v for k, v in old.items() if k != "seconds"} == {
+            k: v for k, v in new.items() if k != "seconds"
+        }
+
+
+@pytest.mark.egl
+def test_from_reads_a_list_skipping_blank_lines_and_comments(tmp_path):
+    three_meshes(tmp_path / "m")
+    listing = "# the index\n\nm/bunny.ply\n   \n# m/fandisk.obj\nm/teapot.stl\n"
+    (tmp_path / "index.txt").write_text(listing)
+    out = tmp_path / "out"
+    result = orbitview(
+        "render", "--from", "index.txt", "--views", "1", "--size", "32x32", "--out", out,
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.name for p in out.glob("*.png")) == ["bunny_000.png", "teapot_000.png"]
+    assert sorted(r["mesh"] for r in manifest(out)) == ["m/bunny.ply", "m/teapot.stl"]
+
+    piped = orbitview(
+        "render", "m/fandisk.obj", "--from", "-", "--views", "1", "--size", "32x32",
+        "--out", tmp_path / "piped", cwd=tmp_path, stdin="m/bunny.ply\nm/teapot.stl\n",
+    )  # fmt: skip
+    assert piped.returncode == 0, piped.stderr
+    assert summary(piped).startswith("orbitview: rendered 3 views of 3 meshes")
+
+
+def test_from_a_missing_list_or_no_inputs_at_all_is_one_line_and_exit_2(tmp_path):
+    missing = orbitview("render", "--from", tmp_path / "nope.txt", "--out", tmp_path / "o")
+    assert missing.returncode == 2
+    assert missing.stderr.strip().startswith("orbitview: error: ")
+    assert "nope.txt" in missing.stderr and "Traceback" not in missing.stderr
+    none = orbitview("render", "--out", tmp_path / "o")
+    assert none.returncode == 2
+    assert "give mesh files or folders to render, or --from LIST" in none.stderr
+    empty = orbitview("render", "--from", "-", "--out", tmp_path / "o", stdin="# nothing\n")
+    assert empty.returncode == 2 and "no mesh files found" in empty.stderr
