@@ -170,6 +170,10 @@ def test_the_font_and_its_licence_are_in_assets():
 
 
 def test_the_built_wheel_carries_the_font_and_the_text_shaders(tmp_path):
+    import importlib.util
+
+    if importlib.util.find_spec("pip") is None:  # CI's lowest-versions venv (made by uv)
+        pytest.skip("building the wheel needs pip, which this venv has not got")
     built = subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
         capture_output=True,

@@ -4,6 +4,7 @@ messages that gave a command-line user a Python-only fix."""
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -137,11 +138,13 @@ def test_what_a_reader_logs_reaches_the_user_as_one_line(tmp_path):
     production_3mf(tmp_path / "plate.3mf", parts=17)
     result = orbitview(str(tmp_path / "plate.3mf"), "--screenshot", str(tmp_path / "out.png"))
     assert result.returncode == 2
-    assert result.stderr.splitlines() == [
-        f"orbitview: error: {tmp_path / 'plate.3mf'}: contains no geometry to draw (the .3mf "
-        "reader says: id ('3d/objects/part.model', '1') included but not defined! (and 16 "
-        "more messages))"
-    ]
+    (line,) = result.stderr.splitlines()  # trimesh versions word the id differently
+    assert re.fullmatch(
+        rf"orbitview: error: {re.escape(str(tmp_path / 'plate.3mf'))}: contains no geometry to "
+        r"draw \(the \.3mf reader says: id .{1,60} included but not defined! \(and 16 more "
+        r"messages\)\)",
+        line,
+    ), line
 
 
 def test_a_gltf_naming_a_file_outside_its_folder_says_why_and_what_to_do(tmp_path):
