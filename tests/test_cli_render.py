@@ -17,18 +17,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from commandline import orbitview
+
 DATA = Path(__file__).parent / "data"
 TIMEOUT = 300
-
-
-def orbitview(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-        cwd=cwd,
-    )
 
 
 def on_a_terminal(*args: str) -> tuple[int, str]:

@@ -4,25 +4,16 @@ through real subprocesses."""
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
+from commandline import orbitview
+
 DATA = Path(__file__).parent / "data"
 TEAPOT = DATA / "teapot.stl"
-
-
-def orbitview(*args: object, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=cwd,
-    )
 
 
 def one_error_line(result: subprocess.CompletedProcess) -> str:

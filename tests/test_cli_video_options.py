@@ -3,20 +3,14 @@ screenshot asked for together with a video."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
+from commandline import orbitview
+
 DATA = Path(__file__).parent / "data"
-
-
-def orbitview(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *args], capture_output=True, text=True, timeout=120
-    )
 
 
 def first_frame(tmp_path: Path, name: str, *options: str) -> np.ndarray:

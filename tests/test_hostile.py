@@ -12,18 +12,10 @@ from pathlib import Path
 
 import pytest
 
+from commandline import orbitview
+
 DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
-
-
-def orbitview(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        stdin=subprocess.DEVNULL,
-    )
 
 
 def test_an_obj_whose_material_file_is_a_pipe_loads_without_it(tmp_path):

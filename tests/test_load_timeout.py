@@ -13,6 +13,7 @@ import threading
 import time
 from pathlib import Path
 
+from commandline import orbitview
 from orbitview.app.background import BackgroundWork, JobTimedOut
 from orbitview.app.filelist import FileList
 
@@ -25,16 +26,6 @@ def wait_for(condition, work: BackgroundWork, timeout: float = 60.0) -> None:
         assert time.monotonic() < deadline, "timed out waiting"
         work.collect()
         time.sleep(0.01)
-
-
-def orbitview(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        stdin=subprocess.DEVNULL,
-    )
 
 
 def test_a_stuck_job_is_reported_and_the_jobs_after_it_still_run():

@@ -7,28 +7,17 @@ import hashlib
 import json
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from commandline import orbitview
 from orbitview.camera.camera import Camera
 
 DATA = Path(__file__).parent / "data"
 TIMEOUT = 300
 MESHES = ("bunny.ply", "fandisk.obj", "teapot.stl")
-
-
-def orbitview(*args: object, cwd: Path | None = None, stdin: str | None = None):
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *map(str, args)],
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-        cwd=cwd,
-        input=stdin,
-    )
 
 
 def three_meshes(folder: Path) -> Path:

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,17 +13,9 @@ import pytest
 import trimesh
 from PIL import Image
 
+from commandline import orbitview
+
 DATA = Path(__file__).parent / "data"
-
-
-def orbitview(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "orbitview", *args],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        stdin=subprocess.DEVNULL,
-    )
 
 
 def pixels(png: Path) -> np.ndarray:

@@ -43,7 +43,7 @@ from orbitview.camera.views import (
 from orbitview.errors import print_error, warn
 from orbitview.gl.renderer import Renderer, RenderStyle
 from orbitview.gl.target import OffscreenTarget
-from orbitview.gl.text import MESSAGE_SECONDS, TextPanel, message_alpha
+from orbitview.gl.text import FADE_SECONDS, MESSAGE_SECONDS, TextPanel, message_alpha
 from orbitview.io.bookmarks import BookmarkFile
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.image import save_png
@@ -480,15 +480,11 @@ class Viewer:
         return panels
 
     def _message_fading(self) -> bool:
-        """True while the message fades (frames are drawn then); it is dropped when gone."""
+        """True while the message fades out (frames are drawn then)."""
         if self.message is None:
             return False
         age = time.monotonic() - self.message[1]
-        if message_alpha(age) <= 0.0:
-            self.message = None
-            self.dirty = True  # one more frame, without it
-            return False
-        return age > MESSAGE_SECONDS
+        return MESSAGE_SECONDS < age < MESSAGE_SECONDS + FADE_SECONDS
 
     # --- time and drawing --------------------------------------------------------------
     @property
@@ -522,6 +518,9 @@ class Viewer:
         if self.manipulator.take_changed():
             self.dirty = True
         if self._message_fading():
+            self.dirty = True
+        elif self.message is not None and message_alpha(time.monotonic() - self.message[1]) <= 0:
+            self.message = None  # faded out: one more frame, without it
             self.dirty = True
         return self.dirty
 

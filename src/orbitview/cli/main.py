@@ -280,16 +280,10 @@ def check_image_name(output: Path) -> None:
         raise OrbitviewError(f"{folder} is not a folder", output, "give a path in a folder")
 
 
-def save_image(image: Any, output: Path) -> None:
-    """Write the image in the format its extension names, whole or not at all."""
-    from orbitview.io.image import save_png
-
-    save_png(image, output)
-
-
 def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     """Headless: load, render once through EGL, write the image."""
     from orbitview.gl.offscreen import DEFAULT_SIZE
+    from orbitview.io.image import save_png
 
     size = args.size or DEFAULT_SIZE
     check_image_name(args.screenshot)
@@ -297,7 +291,7 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     with offscreen:
         image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
     try:
-        save_image(image, args.screenshot)
+        save_png(image, args.screenshot)  # in the format the extension names
     except OSError as exc:
         raise OrbitviewError(
             f"cannot write the image: {exc.strerror or exc}",

@@ -89,9 +89,10 @@ def face_normals(
         extent = float(np.abs(positions[np.isfinite(positions)]).max(initial=0.0))
     # A few far-out vertices (a corrupt file) must not scale the rest down to nothing:
     # scale for the bulk, and their own faces' products, if they overflow, count as 0.
-    outlying = extent > 1e6 * typical_extent(positions) if len(positions) else False
+    typical = typical_extent(positions) if len(positions) else extent
+    outlying = extent > 1e6 * typical
     if outlying:
-        extent = typical_extent(positions)
+        extent = typical
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
     weighted = np.empty((n_faces, 3), dtype=np.float32)
     unit = np.empty((n_faces, 3), dtype=np.float32)
