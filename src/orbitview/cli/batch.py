@@ -12,198 +12,35 @@ all), and OUT/manifest.jsonl records each view as it comes back (see manifest.py
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
-import math
-import multiprocessing
 import os
-import signal
 import sys
-import time
-from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pyglm import glm
-
-from orbitview.camera.camera import Camera
 from orbitview.camera.views import UP_AXES, VIEW_NAMES
-from orbitview.cli.manifest import MANIFEST_NAME, Manifest, file_sha256, matrix_rows
+from orbitview.cli.jobs import (
+    DEFAULT_ELEVATION_DEG,
+    DEFAULT_VIEWS,
+    Job,
+    OnView,
+    Result,
+    render_job,
+)
+from orbitview.cli.manifest import MANIFEST_NAME, Manifest
 from orbitview.errors import (
     EXIT_BAD_INPUT,
     EXIT_OK,
     OrbitviewError,
     counted,
     format_error,
-    print_error,
 )
-from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.image import PARTIAL_PATTERN
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
-DEFAULT_ELEVATION_DEG = 25.0
-DEFAULT_VIEWS = 8
 #: Worker processes by default: one per core, but each holds a context and a mesh.
 MAX_DEFAULT_JOBS = 8
-
-
-def ring_orientations(
-    count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG, up: str = "y"
-) -> list[glm.quat]:
-    """`count` views evenly around the up axis, looking down at `elevation_deg`: the
-    turntable's yaw and pitch, with the model's up axis turned to +y first."""
-    from orbitview.camera.trackball import turntable_quat
-    from orbitview.camera.views import up_rotation
-
-    pitch = math.radians(elevation_deg)
-    return [
-        glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * up_rotation(up))
-        for k in range(count)
-    ]
-
-
-@dataclass
-class Job:
-    source: Path
-    label: str  # unique among the batch's files: names its PNGs
-    out_dir: Path
-    views: int
-    size: tuple[int, int]
-    up: str
-    elevation: float
-    background: tuple[float, float, float] | None = None  # None: the default gradient
-    load_timeout: float | None = None  # seconds; None or 0: no limit
-    max_unpacked: int | None = MAX_UNPACKED_BYTES  # bytes a 3MF may unpack to; None: any
-    standard_views: tuple[str, ...] = ()  # --view names: these instead of the ring
-    flat: bool = False
-    wireframe: bool = False
-    crease_deg: float = DEFAULT_CREASE_DEG
-    skip: frozenset[str] = frozenset()  # suffixes of views there and recorded: left alone
-    record_only: frozenset[str] = frozenset()  # there but not recorded: recorded, not drawn
-
-    def suffixes(self) -> list[str]:
-        """The name suffix of each view, in order: the --view names, else 000, 001, ..."""
-        return list(self.standard_views) or [f"{k:03d}" for k in range(self.views)]
-
-    def image(self, suffix: str) -> Path:
-        return self.out_dir / f"{self.label}_{suffix}.png"
-
-    @property
-    def view_count(self) -> int:
-        """The PNGs this job writes: what the progress bar counts."""
-        return len(self.suffixes()) - len(self.skip) - len(self.record_only)
-
-
-@dataclass
-class Result:
-    source: Path
-    written: list[Path]
-    error: str | None = None
-
-
-_worker_renderer = None
-
-
-def _renderer(size: tuple[int, int]):
-    global _worker_renderer
-    from orbitview.gl.offscreen import OffscreenRenderer
-
-    if _worker_renderer is None:
-        _worker_renderer = OffscreenRenderer(size)
-    _worker_renderer.resize(size)
-    return _worker_renderer
-
-
-def _style(job: Job) -> Any:
-    from orbitview.gl.renderer import RenderStyle
-
-    style = RenderStyle(wireframe=job.wireframe, flat_shading=job.flat)
-    return style if job.background is None else style.with_background(job.background)
-
-
-def _cameras(job: Job, bounds: Any, up: str) -> list[tuple[str, Camera]]:
-    """(name suffix, camera) of each PNG: the --view names, else the ring of --views."""
-    from orbitview.camera.views import start_camera
-
-    aspect = job.size[0] / job.size[1]
-    if job.standard_views:
-        return [(name, start_camera(bounds, name, up, aspect)) for name in job.standard_views]
-    return [
-        (f"{k:03d}", Camera(orientation=orientation).fit(bounds, aspect=aspect))
-        for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up))
-    ]
-
-
-def _view_record(
-    job: Job, index: int, path: Path, camera: Camera, offscreen: Any, digest: str
-) -> dict[str, Any]:
-    """The manifest's line for one view, with the clip planes the renderer really used."""
-    near, far = offscreen.renderer.clip_planes(camera)
-    projection = camera.projection_matrix(job.size[0] / job.size[1], near, far)
-    return {
-        "type": "view",
-        "mesh": str(job.source),
-        "sha256": digest,
-        "view": index,
-        "image": path.relative_to(job.out_dir).as_posix(),
-        "camera": camera.to_dict(),
-        "view_matrix": matrix_rows(camera.view_matrix()),
-        "projection_matrix": matrix_rows(projection),
-        "size": list(job.size),
-        "seconds": None,
-    }
-
-
-#: Called with each view's manifest record and whether it was rendered (or only recorded).
-OnView = Callable[[dict[str, Any], bool], None]
-
-
-def render_job(job: Job, on_view: OnView | None = None) -> Result:
-    """Render one mesh's views but those in `job.skip`, calling `on_view` with each one's
-    manifest record after its PNG (the progress bar, the manifest); the views in
-    `job.record_only` are recorded without drawing them. Errors come back as text, never
-    as an exception."""
-    from orbitview.camera.views import resolve_up
-    from orbitview.io.image import save_png
-    from orbitview.io.loader import load
-    from orbitview.io.timelimit import within
-
-    try:
-        model = within(
-            lambda: load(job.source, job.crease_deg, max_unpacked=job.max_unpacked),
-            job.load_timeout,
-            job.source,
-        )
-        offscreen = _renderer(job.size)
-        offscreen.style = _style(job)
-        offscreen.set_model(model)
-        up = resolve_up(job.up, model.up)
-        digest = file_sha256(job.source)
-        written = []
-        for index, (suffix, camera) in enumerate(_cameras(job, model.bounds, up)):
-            if suffix in job.skip:
-                continue
-            path = job.image(suffix)
-            record = _view_record(job, index, path, camera, offscreen, digest)
-            rendered = suffix not in job.record_only
-            if rendered:
-                start = time.perf_counter()
-                try:
-                    save_png(offscreen.render(camera), path)
-                except OSError as error:  # the output's fault, not the mesh's: say so
-                    reason = error.strerror or str(error)
-                    return Result(job.source, written, f"{path}: cannot write the image: {reason}")
-                record["seconds"] = round(time.perf_counter() - start, 6)
-                written.append(path)
-            if on_view is not None:
-                on_view(record, rendered)
-        return Result(job.source, written)
-    except OrbitviewError as error:
-        return Result(job.source, [], str(error))
-    except Exception as error:  # one bad mesh must not stop the batch
-        return Result(job.source, [], f"{job.source}: {type(error).__name__}: {error}")
 
 
 def read_list(name: str) -> list[Path]:
@@ -257,46 +94,6 @@ def default_jobs(meshes: int) -> int:
     return max(1, min(cores or 1, meshes, MAX_DEFAULT_JOBS))
 
 
-#: In a worker process: the queue each written view is reported on (see `start_worker`).
-_worker_views: Any = None
-
-
-def start_worker(parent: int, views: Any = None) -> None:
-    """In each worker process: Ctrl-C is the parent's to handle (it stops the workers),
-    and the worker ends when the parent does, however it ends (SIGKILL included), instead
-    of rendering on under PID 1 with its EGL context. Each view written is put on `views`
-    (a multiprocessing SimpleQueue) for the parent's progress bar."""
-    global _worker_views
-    _worker_views = views
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the parent stops a worker at once
-    if sys.platform.startswith("linux"):
-        import contextlib
-        import ctypes
-
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    if os.getppid() != parent:  # the parent was gone before prctl took effect
-        os._exit(1)
-
-
-def _render_in_worker(job: Job) -> Result:
-    """`render_job` in a worker process, reporting each view to the parent."""
-    if _worker_views is None:
-        return render_job(job)
-    return render_job(job, lambda record, rendered: _worker_views.put((record, rendered)))
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """End the workers now, mid-mesh (`shutdown` would let them finish what is queued)."""
-    stop = getattr(pool, "terminate_workers", None)  # Python 3.14
-    if stop is not None:
-        stop()
-        return
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        process.terminate()
-
-
 DESCRIPTION = """\
 Render views around each mesh into a folder of PNGs: a ring of --views N around the up
 axis (STEM_000.png, STEM_001.png, ...), or the standard views that --view names
@@ -332,6 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
         Parser,
         add_loading_options,
         finite_number,
+        non_negative_number,
         number_between,
         parse_color,
         parse_size,
@@ -441,6 +239,14 @@ def build_parser() -> argparse.ArgumentParser:
         dest="strict",
         action="store_true",
         help="stop at the first bad file (exit status 2); the last of the two given wins",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=non_negative_number,
+        default=0,
+        metavar="SECONDS",
+        help="give up on a file whose views take longer than this in all (its worker "
+        "process is replaced, the file reported as failed); default 0: no limit",
     )
     add_loading_options(parser)
     return parser
@@ -560,116 +366,46 @@ class Tally:
         return text
 
 
-#: How often the parent moves the progress bar while it waits for a worker (seconds).
-_POLL_SECONDS = 0.1
-
-
-def _count_views(views: Any, on_view: OnView) -> None:
-    """Pass on the views the workers have reported so far."""
-    while not views.empty():
-        on_view(*views.get())
-
-
-def _wait(future: Future, views: Any, on_view: OnView) -> Result:
-    """A worker's result, passing on the views it and the others report meanwhile."""
-    while True:
-        try:
-            result = future.result(timeout=_POLL_SECONDS)
-        except concurrent.futures.TimeoutError:
-            _count_views(views, on_view)
-            continue
-        _count_views(views, on_view)  # a worker reports a view before it returns
-        return result
-
-
 def _collect(
-    results: Iterator[tuple[Job, Result]],
-    jobs: list[Job],
-    tally: Tally,
-    bar: Any,
-    strict: bool,
-    stop: Callable[[], None],
+    results: Iterator[tuple[Job, Result]], tally: Tally, bar: Any, strict: bool, stop: Any
 ) -> Tally:
-    """Report each result in order. With `strict`, the first bad file calls `stop`: no
-    new mesh is started, and those already in hand finish, as `make` does without -k."""
-    seen: set[int] = set()
-    try:
-        for job, result in results:
-            seen.add(id(job))
-            tally.add(job, result, bar)
-            if result.error and strict and not tally.stopped:
-                tally.stopped = True
-                stop()
-    except BrokenProcessPool:  # a worker was killed (the OOM killer?): the rest is lost
-        lost = [job for job in jobs if id(job) not in seen]
-        tally.failed += len(lost)
-        tally.failed_views += sum(job.view_count for job in lost)
-        tally.done = tally.total
-        message = "a worker process died (out of memory?)"
-        for job in lost:
-            tally.record_failure(job, f"{job.source}: {message}")
-        print_error(f"{message}: {counted(len(lost), 'mesh')} not rendered (try fewer --jobs)")
+    """Count each result as it comes back. With `strict`, the first bad file sets `stop`:
+    no new mesh is started, and those already in hand finish, as `make` does without -k."""
+    for job, result in results:
+        tally.add(job, result, bar)
+        if result.error and strict and not tally.stopped:
+            tally.stopped = True
+            stop.set()
     return tally
 
 
-def _in_process(jobs: list[Job], tally: Tally, bar: Any, strict: bool, on_view: OnView) -> Tally:
-    """The jobs one after the other in this process (--jobs 1)."""
-    stopped: list[bool] = []
-
-    def results() -> Iterator[tuple[Job, Result]]:
-        for job in jobs:
-            if stopped:
-                return
-            yield job, render_job(job, on_view)
-
-    return _collect(results(), jobs, tally, bar, strict, lambda: stopped.append(True))
-
-
-def _with_workers(
-    jobs: list[Job], workers: int, tally: Tally, bar: Any, strict: bool, on_view: OnView
-) -> Tally:
-    """The jobs on a pool of worker processes, which report each view on a queue."""
-    context = multiprocessing.get_context()
-    views = context.SimpleQueue()
-    pool = ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=context,
-        initializer=start_worker,
-        initargs=(os.getpid(), views),
-    )
-    stop_now = True  # Ctrl-C: the workers ignore it; the parent stops them, at once
-    try:
-        futures = [(job, pool.submit(_render_in_worker, job)) for job in jobs]
-
-        def results() -> Iterator[tuple[Job, Result]]:
-            for job, future in futures:
-                if not future.cancelled():  # --strict cancels those not started
-                    yield job, _wait(future, views, on_view)
-
-        def stop() -> None:
-            for _, future in futures:
-                future.cancel()
-
-        tally = _collect(results(), jobs, tally, bar, strict, stop)
-        stop_now = False
-        return tally
-    finally:
-        if stop_now:
-            _stop_workers(pool)
-        pool.shutdown(cancel_futures=True)
-        views.close()
+def _in_process(jobs: list[Job], on_view: OnView, stop: Any) -> Iterator[tuple[Job, Result]]:
+    """The jobs one after the other in this process (--jobs 1 without --timeout)."""
+    for job in jobs:
+        if stop.is_set():
+            return
+        yield job, render_job(job, on_view)
 
 
 def run_jobs(
-    jobs: list[Job], workers: int, strict: bool, out: Path, manifest: Manifest | None = None
+    jobs: list[Job],
+    workers: int,
+    strict: bool,
+    out: Path,
+    manifest: Manifest | None = None,
+    timeout: float | None = None,
 ) -> Tally:
-    """Render the jobs (in this process for one worker), with a progress bar of views;
-    each view's record goes into `manifest` as it comes back."""
+    """Render the jobs (in this process for one worker and no time limit), with a
+    progress bar of views; each view's record goes into `manifest` as it comes back."""
+    import threading
+
+    from orbitview.cli.workers import run_in_workers
     from orbitview.io.progress import progress_bar
 
     total = sum(job.view_count for job in jobs)
     bar = progress_bar(None, total, "orbitview render", "view")
     tally = Tally(len(jobs), manifest)
+    stop = threading.Event()
 
     def on_view(record: dict[str, Any], rendered: bool) -> None:
         if manifest is not None:
@@ -677,14 +413,16 @@ def run_jobs(
         if rendered:
             bar.update(1)
 
+    if workers == 1 and not timeout:
+        results = _in_process(jobs, on_view, stop)
+    else:
+        results = run_in_workers(jobs, workers, on_view, stop, timeout)
     try:
-        if workers == 1:
-            return _in_process(jobs, tally, bar, strict, on_view)
-        return _with_workers(jobs, workers, tally, bar, strict, on_view)
+        return _collect(results, tally, bar, strict, stop)
     finally:
         bar.close()
-        # the hidden file a worker stopped mid-write leaves (see io/image.partial_name)
-        for partial in out.glob(PARTIAL_PATTERN.format(stem="*", suffix=".png")):
+        # the hidden files a worker stopped mid-write leaves (see io/image.partial_name)
+        for partial in out.glob(PARTIAL_PATTERN.format(stem="*", suffix="*")):
             partial.unlink(missing_ok=True)
 
 
@@ -735,7 +473,7 @@ def main(argv: list[str]) -> int:
         ) from None
     workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
     try:
-        tally = run_jobs(jobs, workers, args.strict, args.out, manifest)
+        tally = run_jobs(jobs, workers, args.strict, args.out, manifest, args.timeout)
     finally:
         manifest.close()
     tally.there = there

@@ -1,0 +1,184 @@
+"""One mesh's views for `orbitview render`: the job a worker is handed, and rendering it.
+
+A job carries every option a worker needs (it is pickled to worker processes and Ray
+workers alike). `render_job` loads the mesh once, renders its views with this process's one
+offscreen renderer (one EGL context per worker, kept between meshes), and reports each
+view's manifest record as its files are written. Errors come back as text.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pyglm import glm
+
+from orbitview.camera.camera import Camera
+from orbitview.cli.manifest import file_sha256, matrix_rows
+from orbitview.errors import OrbitviewError
+from orbitview.io.headers import MAX_UNPACKED_BYTES
+from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+
+DEFAULT_ELEVATION_DEG = 25.0
+DEFAULT_VIEWS = 8
+
+
+def ring_orientations(
+    count: int, elevation_deg: float = DEFAULT_ELEVATION_DEG, up: str = "y"
+) -> list[glm.quat]:
+    """`count` views evenly around the up axis, looking down at `elevation_deg`: the
+    turntable's yaw and pitch, with the model's up axis turned to +y first."""
+    from orbitview.camera.trackball import turntable_quat
+    from orbitview.camera.views import up_rotation
+
+    pitch = math.radians(elevation_deg)
+    return [
+        glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * up_rotation(up))
+        for k in range(count)
+    ]
+
+
+@dataclass
+class Job:
+    source: Path
+    label: str  # unique among the batch's files: names its PNGs
+    out_dir: Path
+    views: int
+    size: tuple[int, int]
+    up: str
+    elevation: float
+    background: tuple[float, float, float] | None = None  # None: the default gradient
+    load_timeout: float | None = None  # seconds; None or 0: no limit
+    max_unpacked: int | None = MAX_UNPACKED_BYTES  # bytes a 3MF may unpack to; None: any
+    standard_views: tuple[str, ...] = ()  # --view names: these instead of the ring
+    flat: bool = False
+    wireframe: bool = False
+    crease_deg: float = DEFAULT_CREASE_DEG
+    skip: frozenset[str] = frozenset()  # suffixes of views there and recorded: left alone
+    record_only: frozenset[str] = frozenset()  # there but not recorded: recorded, not drawn
+
+    def suffixes(self) -> list[str]:
+        """The name suffix of each view, in order: the --view names, else 000, 001, ..."""
+        return list(self.standard_views) or [f"{k:03d}" for k in range(self.views)]
+
+    def image(self, suffix: str) -> Path:
+        return self.out_dir / f"{self.label}_{suffix}.png"
+
+    @property
+    def view_count(self) -> int:
+        """The PNGs this job writes: what the progress bar counts."""
+        return len(self.suffixes()) - len(self.skip) - len(self.record_only)
+
+
+@dataclass
+class Result:
+    source: Path
+    written: list[Path]
+    error: str | None = None
+
+
+_worker_renderer = None
+
+
+def _renderer(size: tuple[int, int]):
+    global _worker_renderer
+    from orbitview.gl.offscreen import OffscreenRenderer
+
+    if _worker_renderer is None:
+        _worker_renderer = OffscreenRenderer(size)
+    _worker_renderer.resize(size)
+    return _worker_renderer
+
+
+def _style(job: Job) -> Any:
+    from orbitview.gl.renderer import RenderStyle
+
+    style = RenderStyle(wireframe=job.wireframe, flat_shading=job.flat)
+    return style if job.background is None else style.with_background(job.background)
+
+
+def _cameras(job: Job, bounds: Any, up: str) -> list[tuple[str, Camera]]:
+    """(name suffix, camera) of each PNG: the --view names, else the ring of --views."""
+    from orbitview.camera.views import start_camera
+
+    aspect = job.size[0] / job.size[1]
+    if job.standard_views:
+        return [(name, start_camera(bounds, name, up, aspect)) for name in job.standard_views]
+    return [
+        (f"{k:03d}", Camera(orientation=orientation).fit(bounds, aspect=aspect))
+        for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up))
+    ]
+
+
+def _view_record(
+    job: Job, index: int, path: Path, camera: Camera, offscreen: Any, digest: str
+) -> dict[str, Any]:
+    """The manifest's line for one view, with the clip planes the renderer really used."""
+    near, far = offscreen.renderer.clip_planes(camera)
+    projection = camera.projection_matrix(job.size[0] / job.size[1], near, far)
+    return {
+        "type": "view",
+        "mesh": str(job.source),
+        "sha256": digest,
+        "view": index,
+        "image": path.relative_to(job.out_dir).as_posix(),
+        "camera": camera.to_dict(),
+        "view_matrix": matrix_rows(camera.view_matrix()),
+        "projection_matrix": matrix_rows(projection),
+        "size": list(job.size),
+        "seconds": None,
+    }
+
+
+#: Called with each view's manifest record and whether it was rendered (or only recorded).
+OnView = Callable[[dict[str, Any], bool], None]
+
+
+def render_job(job: Job, on_view: OnView | None = None) -> Result:
+    """Render one mesh's views but those in `job.skip`, calling `on_view` with each one's
+    manifest record after its PNG (the progress bar, the manifest); the views in
+    `job.record_only` are recorded without drawing them. Errors come back as text, never
+    as an exception."""
+    from orbitview.camera.views import resolve_up
+    from orbitview.io.image import save_png
+    from orbitview.io.loader import load
+    from orbitview.io.timelimit import within
+
+    try:
+        model = within(
+            lambda: load(job.source, job.crease_deg, max_unpacked=job.max_unpacked),
+            job.load_timeout,
+            job.source,
+        )
+        offscreen = _renderer(job.size)
+        offscreen.style = _style(job)
+        offscreen.set_model(model)
+        up = resolve_up(job.up, model.up)
+        digest = file_sha256(job.source)
+        written = []
+        for index, (suffix, camera) in enumerate(_cameras(job, model.bounds, up)):
+            if suffix in job.skip:
+                continue
+            path = job.image(suffix)
+            record = _view_record(job, index, path, camera, offscreen, digest)
+            rendered = suffix not in job.record_only
+            if rendered:
+                start = time.perf_counter()
+                try:
+                    save_png(offscreen.render(camera), path)
+                except OSError as error:  # the output's fault, not the mesh's: say so
+                    reason = error.strerror or str(error)
+                    return Result(job.source, written, f"{path}: cannot write the image: {reason}")
+                record["seconds"] = round(time.perf_counter() - start, 6)
+                written.append(path)
+            if on_view is not None:
+                on_view(record, rendered)
+        return Result(job.source, written)
+    except OrbitviewError as error:
+        return Result(job.source, [], str(error))
+    except Exception as error:  # one bad mesh must not stop the batch
+        return Result(job.source, [], f"{job.source}: {type(error).__name__}: {error}")
