@@ -184,7 +184,7 @@ def test_render_help_says_what_it_searches_the_options_and_the_exit_status():
     result = orbitview("render", "--help")
     assert result.returncode == 0
     text = " ".join(result.stdout.split())  # argparse wraps lines at the terminal width
-    assert "a folder is searched recursively (its subfolders too)" in text
+    assert "a folder stands for its files" in text and "--recursive" in text
     for option in ("--view NAME", "--flat", "--wireframe", "--crease DEG", "--strict"):
         assert option in text
     assert "-k, --keep-going" in text

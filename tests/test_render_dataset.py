@@ -201,3 +201,41 @@ def test_from_a_missing_list_or_no_inputs_at_all_is_one_line_and_exit_2(tmp_path
     assert "give mesh files or folders to render, or --from LIST" in none.stderr
     empty = orbitview("render", "--from", "-", "--out", tmp_path / "o", stdin="# nothing\n")
     assert empty.returncode == 2 and "no mesh files found" in empty.stderr
+
+
+def names(out: Path) -> list[str]:
+    return sorted(p.name for p in out.glob("*.png"))
+
+
+@pytest.mark.egl
+def test_a_folder_is_its_own_files_recursive_adds_subfolders_and_globs_match(tmp_path):
+    top = tmp_path / "m"
+    (top / "sub" / "deeper").mkdir(parents=True)
+    shutil.copy(DATA / "teapot.stl", top / "teapot.stl")
+    shutil.copy(DATA / "bunny.ply", top / "sub" / "bunny.ply")
+    shutil.copy(DATA / "fandisk.obj", top / "sub" / "deeper" / "fandisk.obj")
+    one = ("--views", "1", "--size", "32x32")
+
+    flat = orbitview("render", top, *one, "--out", tmp_path / "flat")
+    assert flat.returncode == 0, flat.stderr
+    assert names(tmp_path / "flat") == ["teapot_000.png"]
+
+    deep = orbitview("render", "-r", top, *one, "--out", tmp_path / "deep")
+    assert deep.returncode == 0, deep.stderr
+    assert names(tmp_path / "deep") == ["bunny_000.png", "fandisk_000.png", "teapot_000.png"]
+
+    # quoted, as a shell would pass it through: orbitview expands it, ** spanning folders
+    globbed = orbitview("render", "m/**/*.ply", "m/*.stl", *one, "--out", "g", cwd=tmp_path)
+    assert globbed.returncode == 0, globbed.stderr
+    assert names(tmp_path / "g") == ["bunny_000.png", "teapot_000.png"]
+    assert sorted(r["mesh"] for r in manifest(tmp_path / "g")) == [
+        "m/sub/bunny.ply",
+        "m/teapot.stl",
+    ]
+
+    nothing = orbitview("render", "m/**/*.3mf", *one, "--out", "n", cwd=tmp_path)
+    assert nothing.returncode == 2
+    assert nothing.stderr.strip() == (
+        "orbitview: error: no files match 'm/**/*.3mf' "
+        "(check the pattern; quote it, so that orbitview expands it (** spans folders))"
+    )

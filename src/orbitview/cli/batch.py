@@ -12,6 +12,7 @@ all), and OUT/manifest.jsonl records each view as it comes back (see manifest.py
 from __future__ import annotations
 
 import argparse
+import glob
 import os
 import sys
 from collections.abc import Iterable, Iterator
@@ -57,13 +58,27 @@ def read_list(name: str) -> list[Path]:
     return [Path(line) for line in lines if line and not line.startswith("#")]
 
 
-def collect_sources(inputs: Iterable[Path]) -> list[Path]:
-    """Files as given, plus every readable mesh file inside given folders (sorted)."""
+def collect_sources(inputs: Iterable[Path], recursive: bool = False) -> list[Path]:
+    """Files as given; every mesh file in a folder given (and in its subfolders, if
+    `recursive`), sorted; and the files a glob matches (`**` spans folders), sorted. A glob
+    that matches nothing is an error, as a missing file is."""
     from orbitview.io.files import mesh_files_in
 
     sources: list[Path] = []
     for item in inputs:
-        sources.extend(mesh_files_in(item) if item.is_dir() else [item])
+        if item.is_dir():
+            sources.extend(mesh_files_in(item, recursive))
+        elif not item.exists() and glob.has_magic(str(item)):
+            matches = sorted(glob.glob(str(item), recursive=True))
+            if not matches:
+                raise OrbitviewError(
+                    f"no files match {str(item)!r}",
+                    hint="check the pattern; quote it, so that orbitview expands it "
+                    "(** spans folders)",
+                )
+            sources.extend(Path(m) for m in matches if not Path(m).is_dir())
+        else:
+            sources.append(item)
     return sources
 
 
@@ -103,7 +118,10 @@ OUT/manifest.jsonl records each view's mesh, camera and matrices as it is writte
 
 EPILOG = """\
 examples:
-  orbitview render meshes/ --out thumbs/    8 views of every mesh in meshes/ and below
+  orbitview render meshes/ --out thumbs/    8 views of every mesh in meshes/
+  orbitview render -r meshes/ --out thumbs/ ... and in its subfolders
+  orbitview render 'scans/**/*.ply' --out thumbs/
+                                            the files a glob matches (** spans folders)
   orbitview render part.stl scan.ply --views 36 --size 256x256 --out views/
   orbitview render meshes/ --view iso --out thumbs/
                                             one iso thumbnail per mesh
@@ -146,8 +164,14 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="*",
         type=Path,
         metavar="DIR_OR_FILE",
-        help="mesh files, and folders: a folder is searched recursively (its subfolders "
-        "too) for files with an extension orbitview reads (.stl, .obj, .ply, .glb, .3mf, ...)",
+        help="mesh files, folders and globs ('meshes/**/*.stl', quoted): a folder stands "
+        "for its files with an extension orbitview reads (.stl, .obj, .ply, .glb, .3mf, ...)",
+    )
+    parser.add_argument(
+        "-r",
+        "--recursive",
+        action="store_true",
+        help="search the folders given in their subfolders too",
     )
     parser.add_argument(
         "--from",
@@ -435,7 +459,7 @@ def main(argv: list[str]) -> int:
         inputs.extend(read_list(name))
     if not args.inputs and not args.lists:
         raise OrbitviewError("give mesh files or folders to render, or --from LIST")
-    sources = collect_sources(inputs)
+    sources = collect_sources(inputs, args.recursive)
     if not sources:
         from orbitview.io.files import supported_formats
 

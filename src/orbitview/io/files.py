@@ -58,10 +58,12 @@ def supported_formats() -> list[str]:
     return sorted(f for f in trimesh.available_formats() if "_" not in f)  # not 'stl_ascii'
 
 
-def mesh_files_in(folder: Path) -> list[Path]:
-    """The files in `folder` and below with an extension orbitview reads, sorted."""
+def mesh_files_in(folder: Path, recursive: bool = True) -> list[Path]:
+    """The files in `folder` (and below, if `recursive`) with an extension orbitview reads,
+    sorted."""
     formats = set(supported_formats())
-    return sorted(p for p in folder.rglob("*") if p.is_file() and extension(p) in formats)
+    found = folder.rglob("*") if recursive else folder.glob("*")
+    return sorted(p for p in found if p.is_file() and extension(p) in formats)
 
 
 def is_supported(ext: str) -> bool:
