@@ -3,7 +3,8 @@
 `OffscreenRenderer` keeps its context, framebuffers and uploaded model between calls, so
 rendering many views of one mesh costs one draw and one read-back each. From the second
 view of a model on, closed meshes are drawn without their hidden back faces (a check that
-costs more than it saves for a single picture of a big mesh).
+costs more than it saves for a single picture of a big mesh). `render_depth` and
+`render_mask` give the same view's depth and coverage, per output pixel, for datasets.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import contextlib
 import threading
 import weakref
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -60,12 +62,14 @@ class OffscreenRenderer:
             if self._owns_context:
                 self.ctx.release()
             raise
+        self._depth = _DepthTarget(self.ctx)
         self._model_seen = (0, 0)  # (id of the model last drawn, views drawn of it)
         self._closed = False
         self._finalizer = weakref.finalize(
             self,
             _release_gl,
             self.target,
+            self._depth,
             self.renderer,
             self.ctx,
             self._owns_context,
@@ -118,6 +122,50 @@ class OffscreenRenderer:
             self.target.draw(self.renderer, camera)
             return self.target.read()
 
+    def render_depth(self, camera: Camera | str | None = None) -> np.ndarray:
+        """The view `render(camera)` shows, as depth: shape (height, width) float32, first
+        row at the top. Each value is the eye-space distance of the model's nearest surface
+        at the pixel's centre, along the view axis (not along the ray), in the model's
+        units; 0.0 where no model is. Only the model (surfaces, lines, points at their
+        size) is drawn: no background, grid, axes or text, and no anti-aliasing, so an
+        edge pixel is the model's or the background's, never a blend. An orthographic
+        camera sees behind its eye point too: a surface there has a negative depth.
+        One draw at output size, into a framebuffer kept between calls."""
+        camera = _as_camera(camera, self) if camera is not None else self.default_camera()
+        with self._current():
+            buffer = self._draw_depth(camera)
+        covered = buffer < 1.0
+        near, far = self.renderer.clip_planes(camera)
+        projection = camera.projection_matrix(self.size[0] / self.size[1], near, far)
+        depth = np.zeros(buffer.shape, dtype=np.float32)
+        depth[covered] = _eye_depth(buffer[covered], projection)
+        return depth
+
+    def render_mask(self, camera: Camera | str | None = None) -> np.ndarray:
+        """Where the model is in `render(camera)`'s view: shape (height, width) bool, first
+        row at the top, True on the pixels whose centre the model covers (the same
+        pixels as `render_depth`'s non-zero ones, unless an orthographic eye sits inside
+        the model). One draw, like `render_depth`."""
+        camera = _as_camera(camera, self) if camera is not None else self.default_camera()
+        with self._current():
+            return self._draw_depth(camera) < 1.0
+
+    def _draw_depth(self, camera: Camera) -> np.ndarray:
+        """The depth buffer (0..1, 1 = nothing) of the model alone, top row first."""
+        renderer = self.renderer
+        framebuffer = self._depth.framebuffer(self.size)
+        style, panels, reduced = renderer.style, renderer.text_panels, renderer.reduced_detail
+        try:
+            # Back-face culling stays as the user set it: it changes what the picture shows.
+            renderer.style = replace(style, show_axes=False, show_grid=False, wireframe=False)
+            renderer.text_panels, renderer.reduced_detail = [], False
+            renderer.render(camera, framebuffer, self.size, background=False)
+        finally:
+            renderer.style, renderer.text_panels, renderer.reduced_detail = style, panels, reduced
+        data = framebuffer.read(components=1, attachment=-1, dtype="f4")
+        width, height = self.size
+        return np.frombuffer(data, dtype=np.float32).reshape(height, width)[::-1].copy()
+
     @contextlib.contextmanager
     def _current(self) -> Iterator[None]:
         """Its turn at the GL: the lock, and its own context made current and left so
@@ -159,8 +207,43 @@ class OffscreenRenderer:
         self.close()
 
 
+class _DepthTarget:
+    """A depth-only framebuffer of the output size (no colour, no multisampling), made on
+    first use and remade when the size changes."""
+
+    def __init__(self, ctx: moderngl.Context) -> None:
+        self.ctx = ctx
+        self._objects: tuple[moderngl.Framebuffer, moderngl.Renderbuffer] | None = None
+
+    def framebuffer(self, size: tuple[int, int]) -> moderngl.Framebuffer:
+        if self._objects is not None and self._objects[0].size != tuple(size):
+            self.release()
+        if self._objects is None:
+            depth = self.ctx.depth_renderbuffer(size)
+            self._objects = (self.ctx.framebuffer(depth_attachment=depth), depth)
+        return self._objects[0]
+
+    def release(self) -> None:
+        if self._objects is not None:
+            for obj in self._objects:
+                obj.release()
+            self._objects = None
+
+
+def _eye_depth(buffer: np.ndarray, projection: Any) -> np.ndarray:
+    """Depth-buffer values (0..1) -> distance in front of the eye along the view axis,
+    by inverting `projection`'s z row (perspective or orthographic alike), in float64."""
+    z_z, z_w = float(projection[2][2]), float(projection[3][2])  # glm: [column][row]
+    w_z, w_w = float(projection[2][3]), float(projection[3][3])
+    ndc = 2.0 * buffer.astype(np.float64) - 1.0
+    # The eye point (0, 0, -d, 1) has clip z = -z_z d + z_w, clip w = -w_z d + w_w, and
+    # ndc = z / w; solved for d.
+    return (z_w - ndc * w_w) / (z_z - ndc * w_z)
+
+
 def _release_gl(
     target: OffscreenTarget,
+    depth: _DepthTarget,
     renderer: Renderer,
     ctx: moderngl.Context,
     owns_context: bool,
@@ -173,6 +256,7 @@ def _release_gl(
             if owns_context:
                 ctx.__enter__()
             target.close()
+            depth.release()
             renderer.release()
         if owns_context:
             ctx.release()
