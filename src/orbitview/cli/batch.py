@@ -265,6 +265,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop at the first bad file (exit status 2); the last of the two given wins",
     )
     parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help='render on a Ray cluster (pip install "orbitview[ray]"): ADDRESS is the '
+        "head node's (host:port, ray://host:port, or auto for RAY_ADDRESS); without it, "
+        "a local Ray started for the run. --jobs then counts Ray actors (default: one per "
+        "CPU of the cluster)",
+    )
+    parser.add_argument(
         "--timeout",
         type=non_negative_number,
         default=0,
@@ -283,6 +294,13 @@ def _check_options(args: argparse.Namespace) -> None:
             "--view renders standard views, in place of the ring of --views and --elevation",
             hint="give one or the other",
         )
+    if args.ray is not None:
+        from orbitview.cli.onray import ADDRESS_PATTERN, LOCAL, import_ray
+
+        if not ADDRESS_PATTERN.fullmatch(args.ray):  # `--ray meshes/`: a path, not an address
+            args.inputs.append(Path(args.ray))
+            args.ray = LOCAL
+        import_ray()  # missing: say so before anything is read
     args.views = DEFAULT_VIEWS if args.views is None else args.views
     args.elevation = DEFAULT_ELEVATION_DEG if args.elevation is None else args.elevation
     if args.views < 1 or (args.jobs is not None and args.jobs < 1):
@@ -413,14 +431,16 @@ def _in_process(jobs: list[Job], on_view: OnView, stop: Any) -> Iterator[tuple[J
 
 def run_jobs(
     jobs: list[Job],
-    workers: int,
+    workers: int | None,
     strict: bool,
     out: Path,
     manifest: Manifest | None = None,
     timeout: float | None = None,
+    ray: str | None = None,
 ) -> Tally:
-    """Render the jobs (in this process for one worker and no time limit), with a
-    progress bar of views; each view's record goes into `manifest` as it comes back."""
+    """Render the jobs with a progress bar of views: on the Ray cluster at `ray` if given,
+    else on `workers` processes (or in this process for one and no time limit; None: one
+    per core); each view's record goes into `manifest` as it comes back."""
     import threading
 
     from orbitview.cli.workers import run_in_workers
@@ -437,10 +457,14 @@ def run_jobs(
         if rendered:
             bar.update(1)
 
-    if workers == 1 and not timeout:
+    if ray is not None:
+        from orbitview.cli.onray import run_on_ray
+
+        results = run_on_ray(jobs, ray, workers, on_view, stop, timeout)
+    elif workers == 1 and not timeout:
         results = _in_process(jobs, on_view, stop)
     else:
-        results = run_in_workers(jobs, workers, on_view, stop, timeout)
+        results = run_in_workers(jobs, workers or default_jobs(len(jobs)), on_view, stop, timeout)
     try:
         return _collect(results, tally, bar, strict, stop)
     finally:
@@ -495,9 +519,8 @@ def main(argv: list[str]) -> int:
         raise OrbitviewError(
             f"cannot write the manifest: {exc.strerror or exc}", manifest.path
         ) from None
-    workers = args.jobs if args.jobs is not None else default_jobs(len(jobs))
     try:
-        tally = run_jobs(jobs, workers, args.strict, args.out, manifest, args.timeout)
+        tally = run_jobs(jobs, args.jobs, args.strict, args.out, manifest, args.timeout, args.ray)
     finally:
         manifest.close()
     tally.there = there
