@@ -239,3 +239,41 @@ def test_a_folder_is_its_own_files_recursive_adds_subfolders_and_globs_match(tmp
         "orbitview: error: no files match 'm/**/*.3mf' "
         "(check the pattern; quote it, so that orbitview expands it (** spans folders))"
     )
+
+
+@pytest.mark.egl
+def test_depth_and_mask_beside_each_view_recorded_and_resumed(tmp_path):
+    from PIL import Image
+
+    meshes, out = three_meshes(tmp_path / "m"), tmp_path / "out"
+    options = ("--background", "black", "--depth", "--mask")
+    result = render(meshes, out, *options)
+    assert result.returncode == 0, result.stderr
+    assert len(list(out.glob("*_depth.png"))) == len(list(out.glob("*_mask.png"))) == 6
+    for record in manifest(out):
+        depth_png = Image.open(out / record["depth"])
+        assert depth_png.mode.startswith("I")  # 16-bit greyscale
+        depth = np.asarray(depth_png, dtype=np.float64) * record["depth_scale"]
+        mask = np.asarray(Image.open(out / record["mask"])) == 255
+        assert np.array_equal(mask, depth > 0)
+        colour = np.asarray(Image.open(out / record["image"]).convert("RGB"))
+        model = colour.max(axis=2) > 0  # the solid black background is (0, 0, 0)
+        assert (mask == model).mean() > 0.95  # anti-aliased edges aside
+        # the model lies between the camera and the far side of its bounding sphere
+        distance = record["camera"]["distance"]
+        assert 0 < depth[mask].min() < distance < depth[mask].max() < 2 * distance
+
+    (out / "teapot_001_depth.png").unlink()
+    again = render(meshes, out, *options)
+    assert again.returncode == 0, again.stderr
+    assert summary(again).startswith("orbitview: rendered 1 view of 1 mesh")
+    assert (out / "teapot_001_depth.png").is_file()
+
+    arrays = render(meshes, tmp_path / "npy", "--depth", "npy", "--mask", "npy")
+    assert arrays.returncode == 0, arrays.stderr
+    for record in manifest(tmp_path / "npy"):
+        depth = np.load(tmp_path / "npy" / record["depth"])
+        mask = np.load(tmp_path / "npy" / record["mask"])
+        assert depth.dtype == np.float32 and depth.shape == (48, 48)
+        assert mask.dtype == bool and np.array_equal(mask, depth > 0) and mask.any()
+        assert "depth_scale" not in record

@@ -265,6 +265,23 @@ def build_parser() -> argparse.ArgumentParser:
         help="stop at the first bad file (exit status 2); the last of the two given wins",
     )
     parser.add_argument(
+        "--depth",
+        nargs="?",
+        const="png",
+        choices=("png", "npy"),
+        help="also a depth image per view, STEM_000_depth.png: 16-bit, depth = value * the "
+        "manifest's depth_scale (model units along the view axis, 0 where no model is); "
+        "--depth npy: float32 depths in model units, STEM_000_depth.npy",
+    )
+    parser.add_argument(
+        "--mask",
+        nargs="?",
+        const="png",
+        choices=("png", "npy"),
+        help="also a mask per view, STEM_000_mask.png: 255 where the model is, else 0; "
+        "--mask npy: a boolean array",
+    )
+    parser.add_argument(
         "--ray",
         nargs="?",
         const="local",
@@ -325,6 +342,8 @@ def make_jobs(args: argparse.Namespace, sources: list[Path]) -> list[Job]:
             flat=args.flat,
             wireframe=args.wireframe,
             crease_deg=args.crease,
+            depth=args.depth,
+            mask=args.mask,
         )
         for source, label in zip(sources, unique_labels(sources), strict=False)
     ]
@@ -345,7 +364,7 @@ def plan_resume(jobs: list[Job], manifest: Manifest, force: bool) -> tuple[list[
         skip, record_only = set(), set()
         for suffix in job.suffixes():
             path = job.image(suffix)
-            if not path.is_file():
+            if not all(output.is_file() for output in job.outputs(suffix)):
                 continue
             key = (str(job.source), path.relative_to(job.out_dir).as_posix())
             (skip if key in recorded else record_only).add(suffix)

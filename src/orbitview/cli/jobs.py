@@ -58,6 +58,8 @@ class Job:
     flat: bool = False
     wireframe: bool = False
     crease_deg: float = DEFAULT_CREASE_DEG
+    depth: str | None = None  # "png" (16-bit) or "npy": a depth image beside each view
+    mask: str | None = None  # "png" (8-bit) or "npy": a mask beside each view
     skip: frozenset[str] = frozenset()  # suffixes of views there and recorded: left alone
     record_only: frozenset[str] = frozenset()  # there but not recorded: recorded, not drawn
 
@@ -67,6 +69,19 @@ class Job:
 
     def image(self, suffix: str) -> Path:
         return self.out_dir / f"{self.label}_{suffix}.png"
+
+    def extras(self, suffix: str) -> dict[str, Path]:
+        """The depth and mask files of a view, those asked for, by their manifest key."""
+        kinds = (("depth", self.depth), ("mask", self.mask))
+        return {
+            kind: self.out_dir / f"{self.label}_{suffix}_{kind}.{form}"
+            for kind, form in kinds
+            if form
+        }
+
+    def outputs(self, suffix: str) -> list[Path]:
+        """Every file of a view: it is there when all of them are."""
+        return [self.image(suffix), *self.extras(suffix).values()]
 
     @property
     def view_count(self) -> int:
@@ -134,6 +149,43 @@ def _view_record(
     }
 
 
+def _save_extras(offscreen: Any, camera: Camera, extras: dict[str, Path]) -> dict[str, Any]:
+    """Write a view's depth and mask files; what the manifest adds: a 16-bit depth PNG's
+    scale (depth = value * depth_scale, in the model's units; 0 is no model)."""
+    import numpy as np
+
+    from orbitview.io.image import save_depth_png, save_mask_png, save_npy
+
+    added: dict[str, Any] = {}
+    if "depth" in extras:
+        # behind the eye (an orthographic camera inside the model) is in the mask, not depth
+        depth = np.maximum(offscreen.render_depth(camera), 0.0)
+        if extras["depth"].suffix == ".png":
+            added["depth_scale"] = save_depth_png(depth, extras["depth"])
+        else:
+            save_npy(depth, extras["depth"])
+    if "mask" in extras:
+        mask = offscreen.render_mask(camera)
+        if extras["mask"].suffix == ".png":
+            save_mask_png(mask, extras["mask"])
+        else:
+            save_npy(mask, extras["mask"])
+    return added
+
+
+def _depth_scale(path: Path) -> float | None:
+    """The scale a depth PNG carries in its text (save_depth_png puts it there)."""
+    from PIL import Image
+
+    from orbitview.io.image import DEPTH_SCALE_KEY
+
+    try:
+        with Image.open(path) as image:
+            return float(image.text[DEPTH_SCALE_KEY])
+    except (OSError, KeyError, ValueError, AttributeError):
+        return None
+
+
 #: Called with each view's manifest record and whether it was rendered (or only recorded).
 OnView = Callable[[dict[str, Any], bool], None]
 
@@ -166,15 +218,22 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
             path = job.image(suffix)
             record = _view_record(job, index, path, camera, offscreen, digest)
             rendered = suffix not in job.record_only
+            extras = job.extras(suffix)
+            for kind, extra in extras.items():
+                record[kind] = extra.relative_to(job.out_dir).as_posix()
             if rendered:
                 start = time.perf_counter()
                 try:
                     save_png(offscreen.render(camera), path)
+                    record.update(_save_extras(offscreen, camera, extras))
                 except OSError as error:  # the output's fault, not the mesh's: say so
                     reason = error.strerror or str(error)
-                    return Result(job.source, written, f"{path}: cannot write the image: {reason}")
+                    where = error.filename or path
+                    return Result(job.source, written, f"{where}: cannot write the image: {reason}")
                 record["seconds"] = round(time.perf_counter() - start, 6)
                 written.append(path)
+            elif "depth" in extras and job.depth == "png":
+                record["depth_scale"] = _depth_scale(extras["depth"])
             if on_view is not None:
                 on_view(record, rendered)
         return Result(job.source, written)
