@@ -277,3 +277,26 @@ def test_depth_and_mask_beside_each_view_recorded_and_resumed(tmp_path):
         assert depth.dtype == np.float32 and depth.shape == (48, 48)
         assert mask.dtype == bool and np.array_equal(mask, depth > 0) and mask.any()
         assert "depth_scale" not in record
+
+
+@pytest.mark.egl
+def test_manifest_parquet_holds_the_same_records_as_the_jsonl(tmp_path):
+    parquet = pytest.importorskip(
+        "pyarrow.parquet", reason='the parquet extra is not installed: pip install -e ".[parquet]"'
+    )
+    meshes, out = three_meshes(tmp_path / "m"), tmp_path / "out"
+    shutil.copy(DATA / "malformed.obj", meshes / "malformed.obj")
+    table_path = tmp_path / "views.parquet"
+    result = render(meshes, out, "--depth", "--manifest", table_path)
+    assert result.returncode == 2, result.stderr  # the malformed file
+    rows = parquet.read_table(table_path).to_pylist()
+    lines = manifest(out)
+    assert len(rows) == len(lines) == 7
+    for row, line in zip(rows, lines, strict=True):
+        assert {k: v for k, v in row.items() if v is not None} == line
+    failure = next(row for row in rows if row["type"] == "failure")
+    assert failure["mesh"].endswith("malformed.obj") and failure["camera"] is None
+
+    wrong = render(meshes, out, "--manifest", tmp_path / "views.csv")
+    assert wrong.returncode == 2
+    assert "views.csv: --manifest writes a Parquet table (name it FILE.parquet" in wrong.stderr

@@ -187,6 +187,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--out", type=Path, required=True, metavar="DIR", help="output folder (made if missing)"
     )
     parser.add_argument(
+        "--manifest",
+        type=Path,
+        metavar="FILE.parquet",
+        help='also write the manifest as a Parquet table (pip install "orbitview[parquet]"), '
+        "each row a view or a failed file; OUT/manifest.jsonl stays the record a rerun "
+        "resumes from",
+    )
+    parser.add_argument(
         "--force",
         action="store_true",
         help="render every view again (by default a PNG already in --out is kept: PNGs "
@@ -311,6 +319,16 @@ def _check_options(args: argparse.Namespace) -> None:
             "--view renders standard views, in place of the ring of --views and --elevation",
             hint="give one or the other",
         )
+    if args.manifest is not None:
+        from orbitview.cli.manifest import import_pyarrow
+
+        if args.manifest.suffix.lower() != ".parquet":
+            raise OrbitviewError(
+                "--manifest writes a Parquet table",
+                args.manifest,
+                "name it FILE.parquet (OUT/manifest.jsonl is always written)",
+            )
+        import_pyarrow()  # missing: say so before anything is read
     if args.ray is not None:
         from orbitview.cli.onray import ADDRESS_PATTERN, LOCAL, import_ray
 
@@ -493,6 +511,17 @@ def run_jobs(
             partial.unlink(missing_ok=True)
 
 
+def _write_table(manifest: Manifest, path: Path) -> None:
+    from orbitview.cli.manifest import write_parquet
+
+    try:
+        write_parquet(manifest.records(), path)
+    except OSError as exc:
+        raise OrbitviewError(
+            f"cannot write the Parquet manifest: {exc.strerror or exc}", path
+        ) from None
+
+
 def main(argv: list[str]) -> int:
     """Entry point of `orbitview render`: 0 if every file was rendered, else 2."""
     args = build_parser().parse_args(argv)
@@ -542,6 +571,8 @@ def main(argv: list[str]) -> int:
         tally = run_jobs(jobs, args.jobs, args.strict, args.out, manifest, args.timeout, args.ray)
     finally:
         manifest.close()
+    if args.manifest is not None:
+        _write_table(manifest, args.manifest)
     tally.there = there
     print(tally.summary(args.out), file=sys.stderr)
     return EXIT_BAD_INPUT if tally.failed else EXIT_OK

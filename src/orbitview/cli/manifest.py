@@ -90,6 +90,11 @@ class Manifest:
         if self._file is not None:
             self._file.write(_line(record))
             self._file.flush()
+            self._lines.append(record)
+
+    def records(self) -> list[dict[str, Any]]:
+        """Every record: those kept from earlier runs, then this run's."""
+        return list(self._lines)
 
     def close(self) -> None:
         if self._file is not None:
@@ -99,3 +104,29 @@ class Manifest:
 
 def _line(record: dict[str, Any]) -> str:
     return json.dumps(record, separators=(", ", ": ")) + "\n"
+
+
+def import_pyarrow() -> Any:
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:
+        from orbitview.errors import OrbitviewError
+
+        raise OrbitviewError(
+            "a Parquet manifest needs pyarrow, which is not installed",
+            hint='pip install "orbitview[parquet]"',
+        ) from None
+    return pyarrow
+
+
+def write_parquet(records: list[dict[str, Any]], path: Path) -> None:
+    """The records as one Parquet table, a row each (a column per key of any record, null
+    where a record has none: failures have no camera, views no error), written whole."""
+    pyarrow = import_pyarrow()
+    columns = list(dict.fromkeys(key for record in records for key in record))
+    rows = [{key: record.get(key) for key in columns} for record in records]
+    table = pyarrow.Table.from_pylist(rows) if rows else pyarrow.table({})
+    partial = path.with_name(f".{path.name}.partial")
+    pyarrow.parquet.write_table(table, partial)
+    os.replace(partial, path)
