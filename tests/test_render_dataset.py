@@ -40,7 +40,7 @@ def stamps(out: Path) -> dict[str, tuple[int, int]]:
     return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in out.glob("*.png")}
 
 
-def render(meshes: Path, out: Path, *options: object) -> subprocess.CompletedProcess:
+def render(meshes: object, out: object, *options: object) -> subprocess.CompletedProcess:
     return orbitview("render", meshes, "--views", "2", "--size", "48x48", "--out", out, *options)
 
 
@@ -300,3 +300,38 @@ def test_manifest_parquet_holds_the_same_records_as_the_jsonl(tmp_path):
     wrong = render(meshes, out, "--manifest", tmp_path / "views.csv")
     assert wrong.returncode == 2
     assert "views.csv: --manifest writes a Parquet table (name it FILE.parquet" in wrong.stderr
+
+
+@pytest.mark.egl
+def test_urls_for_the_inputs_and_the_output_folder_through_fsspec(tmp_path):
+    pytest.importorskip(
+        "fsspec", reason='the remote extra is not installed: pip install -e ".[remote]"'
+    )
+    meshes = three_meshes(tmp_path / "m")
+    out = tmp_path / "bucket" / "views"
+    url_in, url_out = f"file://{meshes}", f"file://{out}"
+    bad = f"file://{DATA / 'malformed.obj'}"
+    first = orbitview(
+        "render", url_in, bad, "--views", "2", "--size", "48x48", "--out", url_out, "--mask"
+    )
+    assert first.returncode == 2, first.stderr
+    assert summary(first) == (
+        f"orbitview: rendered 6 views of 3 meshes into {url_out}; 1 file skipped (2 views failed)"
+    )
+    assert f"{DATA / 'malformed.obj'}: could not be read as .obj" in first.stderr
+    assert "orbitview-in-" not in first.stderr  # the error names the URL, not its copy
+    assert len(list(out.glob("*.png"))) == 12  # views and masks
+    records = manifest(out)
+    views = [r for r in records if r["type"] == "view"]
+    assert {r["mesh"] for r in views} == {f"{url_in}/{name}" for name in MESHES}
+    digest = hashlib.sha256((meshes / "bunny.ply").read_bytes()).hexdigest()
+    assert {r["sha256"] for r in views if r["mesh"].endswith("bunny.ply")} == {digest}
+    assert not list(out.glob(".*partial*"))
+
+    (out / "bunny_000.png").unlink()
+    again = render(url_in, url_out, "--mask")
+    assert again.returncode == 0, again.stderr
+    assert summary(again) == (
+        f"orbitview: rendered 1 view of 1 mesh into {url_out}; 5 views already there"
+    )
+    assert len(manifest(out)) == len(records)  # the view's line replaced, not repeated

@@ -64,6 +64,12 @@ def view_lines(out: Path) -> list[dict]:
     return [line for line in lines if line["type"] == "view"]
 
 
+def final_pngs(out: Path) -> list[Path]:
+    """The PNGs under their final names (pathlib's glob also matches the hidden partial
+    files a killed writer leaves, which a rerun removes)."""
+    return sorted(p for p in out.glob("*.png") if not p.name.startswith("."))
+
+
 def stems(out: Path) -> set[str]:
     return {p.stem.rsplit("_", 1)[0] for p in out.glob("*.png")}
 
@@ -151,7 +157,7 @@ def test_a_run_killed_at_any_moment_leaves_whole_pngs_and_its_rerun_finishes(tmp
         for worker in workers:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(worker, signal.SIGKILL)
-    pngs = sorted(out.glob("*.png"))
+    pngs = final_pngs(out)
     assert 5 <= len(pngs) < 90  # killed mid-run
     for png in pngs:  # every final-named PNG is whole
         with Image.open(png) as image:
@@ -162,7 +168,7 @@ def test_a_run_killed_at_any_moment_leaves_whole_pngs_and_its_rerun_finishes(tmp
     assert rerun.returncode == 0, rerun.stderr
     last = rerun.stderr.strip().splitlines()[-1]
     assert f"{90 - len(pngs)} views" in last and f"{len(pngs)} views already there" in last
-    assert len(list(out.glob("*.png"))) == 90
+    assert len(final_pngs(out)) == 90
     images = [line["image"] for line in view_lines(out)]
-    assert sorted(images) == sorted(p.name for p in out.glob("*.png"))  # each view once
+    assert sorted(images) == [p.name for p in final_pngs(out)]  # each view once
     assert not list(out.glob(".*partial*"))

@@ -15,7 +15,8 @@ import argparse
 import glob
 import os
 import sys
-from collections.abc import Iterable, Iterator
+import time
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,11 +41,14 @@ from orbitview.errors import (
 from orbitview.io.image import PARTIAL_PATTERN
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
+#: How often a run into a URL uploads its manifest (a killed run loses at most this much
+#: of it; the rerun records those views again, without drawing them).
+PUBLISH_SECONDS = 30.0
 #: Worker processes by default: one per core, but each holds a context and a mesh.
 MAX_DEFAULT_JOBS = 8
 
 
-def read_list(name: str) -> list[Path]:
+def read_list(name: str) -> list[str]:
     """The paths of a --from list: one a line, blank lines and # comments skipped; `-`
     reads stdin."""
     try:
@@ -55,17 +59,22 @@ def read_list(name: str) -> list[Path]:
             f"cannot read the list: {reason}", Path(name), "give a text file, one path a line"
         ) from None
     lines = (line.strip() for line in text.splitlines())
-    return [Path(line) for line in lines if line and not line.startswith("#")]
+    return [line for line in lines if line and not line.startswith("#")]
 
 
-def collect_sources(inputs: Iterable[Path], recursive: bool = False) -> list[Path]:
+def collect_sources(inputs: Iterable[str], recursive: bool = False) -> list[Path | str]:
     """Files as given; every mesh file in a folder given (and in its subfolders, if
     `recursive`), sorted; and the files a glob matches (`**` spans folders), sorted. A glob
     that matches nothing is an error, as a missing file is."""
-    from orbitview.io.files import mesh_files_in
+    from orbitview.cli.remote import expand, is_url
+    from orbitview.io.files import mesh_files_in, supported_formats
 
-    sources: list[Path] = []
-    for item in inputs:
+    sources: list[Path | str] = []
+    for name in inputs:
+        if is_url(name):
+            sources.extend(expand(name, recursive, set(supported_formats())))
+            continue
+        item = Path(name)
         if item.is_dir():
             sources.extend(mesh_files_in(item, recursive))
         elif not item.exists() and glob.has_magic(str(item)):
@@ -82,12 +91,15 @@ def collect_sources(inputs: Iterable[Path], recursive: bool = False) -> list[Pat
     return sources
 
 
-def unique_labels(sources: list[Path]) -> list[str]:
+def unique_labels(sources: list[Path | str]) -> list[str]:
     """Output names: the file's stem, or stem plus extension and folders where two
     files would otherwise write the same PNGs (part.stl and part.obj, a/x.ply and b/x.ply)."""
-    stems = [s.stem for s in sources]
+    from orbitview.cli.remote import name_of
+
+    names = [name_of(s) for s in sources]
+    stems = [s.stem for s in names]
     labels = []
-    for source, stem in zip(sources, stems, strict=False):
+    for source, stem in zip(names, stems, strict=False):
         if stems.count(stem) == 1:
             labels.append(stem)
             continue
@@ -162,7 +174,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "inputs",
         nargs="*",
-        type=Path,
         metavar="DIR_OR_FILE",
         help="mesh files, folders and globs ('meshes/**/*.stl', quoted): a folder stands "
         "for its files with an extension orbitview reads (.stl, .obj, .ply, .glb, .3mf, ...)",
@@ -184,7 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
         "stdin; repeatable",
     )
     parser.add_argument(
-        "--out", type=Path, required=True, metavar="DIR", help="output folder (made if missing)"
+        "--out",
+        required=True,
+        metavar="DIR",
+        help="output folder (made if missing), or a URL fsspec writes (s3://, gs://, ...)",
     )
     parser.add_argument(
         "--manifest",
@@ -362,12 +376,18 @@ def make_jobs(args: argparse.Namespace, sources: list[Path]) -> list[Job]:
             crease_deg=args.crease,
             depth=args.depth,
             mask=args.mask,
+            out_url=args.out_url,
         )
         for source, label in zip(sources, unique_labels(sources), strict=False)
     ]
 
 
-def plan_resume(jobs: list[Job], manifest: Manifest, force: bool) -> tuple[list[Job], int]:
+def plan_resume(
+    jobs: list[Job],
+    manifest: Manifest,
+    force: bool,
+    there: Callable[[Path], bool] = Path.is_file,
+) -> tuple[list[Job], int]:
     """Mark in each job the views already there: a final-named PNG is complete (it is
     renamed into place whole), and one the manifest records too is left alone (one it
     does not is recorded, not drawn). With `force`, nothing is there. Returns the jobs
@@ -377,19 +397,19 @@ def plan_resume(jobs: list[Job], manifest: Manifest, force: bool) -> tuple[list[
     if force:
         return jobs, 0
     recorded = manifest.recorded_views()
-    todo, there = [], 0
+    todo, found = [], 0
     for job in jobs:
         skip, record_only = set(), set()
         for suffix in job.suffixes():
             path = job.image(suffix)
-            if not all(output.is_file() for output in job.outputs(suffix)):
+            if not all(there(output) for output in job.outputs(suffix)):
                 continue
             key = (str(job.source), path.relative_to(job.out_dir).as_posix())
             (skip if key in recorded else record_only).add(suffix)
-        there += len(skip) + len(record_only)
+        found += len(skip) + len(record_only)
         if len(skip) < len(job.suffixes()):  # all there and recorded: not even loaded
             todo.append(replace(job, skip=frozenset(skip), record_only=frozenset(record_only)))
-    return todo, there
+    return todo, found
 
 
 @dataclass
@@ -474,10 +494,12 @@ def run_jobs(
     manifest: Manifest | None = None,
     timeout: float | None = None,
     ray: str | None = None,
+    publish: Callable[[], None] | None = None,
 ) -> Tally:
     """Render the jobs with a progress bar of views: on the Ray cluster at `ray` if given,
     else on `workers` processes (or in this process for one and no time limit; None: one
-    per core); each view's record goes into `manifest` as it comes back."""
+    per core); each view's record goes into `manifest` as it comes back, and `publish`
+    (uploading it) is called at most every PUBLISH_SECONDS."""
     import threading
 
     from orbitview.cli.workers import run_in_workers
@@ -488,9 +510,14 @@ def run_jobs(
     tally = Tally(len(jobs), manifest)
     stop = threading.Event()
 
+    published = [time.monotonic()]
+
     def on_view(record: dict[str, Any], rendered: bool) -> None:
         if manifest is not None:
             manifest.write(record)
+        if publish is not None and time.monotonic() - published[0] > PUBLISH_SECONDS:
+            publish()
+            published[0] = time.monotonic()
         if rendered:
             bar.update(1)
 
@@ -509,6 +536,30 @@ def run_jobs(
         # the hidden files a worker stopped mid-write leaves (see io/image.partial_name)
         for partial in out.glob(PARTIAL_PATTERN.format(stem="*", suffix="*")):
             partial.unlink(missing_ok=True)
+
+
+def _output_folder(args: argparse.Namespace) -> Any:
+    """Make the output folder; for a URL, a local staging folder holding its manifest,
+    and the remote.OutputFolder it stands for (else None). Sets args.out and args.out_url."""
+    from orbitview.cli.remote import OutputFolder, is_url
+
+    output = None
+    args.out_url = None
+    if is_url(args.out):
+        output = OutputFolder(args.out)
+        args.out_url, args.out = output.url, output.staging
+        output.fetch(MANIFEST_NAME)
+        return output
+    args.out = Path(args.out)
+    try:
+        args.out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OrbitviewError(
+            f"cannot make the output folder: {exc.strerror or exc}",
+            args.out,
+            "give a folder that can be created or written",
+        ) from None
+    return output
 
 
 def _write_table(manifest: Manifest, path: Path) -> None:
@@ -540,21 +591,18 @@ def main(argv: list[str]) -> int:
             f"no mesh files found in {names} (looked for the extensions "
             f"{', '.join(supported_formats())})"
         )
-    try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OrbitviewError(
-            f"cannot make the output folder: {exc.strerror or exc}",
-            args.out,
-            "give a folder that can be created or written",
-        ) from None
+    output = _output_folder(args)
     try:
         manifest = Manifest(args.out)
     except OSError as exc:
         raise OrbitviewError(
             f"cannot read the manifest: {exc.strerror or exc}", args.out / MANIFEST_NAME
         ) from None
-    jobs, there = plan_resume(make_jobs(args, sources), manifest, args.force)
+    exists = Path.is_file
+    if output is not None:
+        names = output.names()
+        exists = lambda path: path.relative_to(args.out).as_posix() in names  # noqa: E731
+    jobs, there = plan_resume(make_jobs(args, sources), manifest, args.force, exists)
     redo = [
         (str(job.source), job.image(suffix).relative_to(job.out_dir).as_posix())
         for job in jobs
@@ -567,12 +615,18 @@ def main(argv: list[str]) -> int:
         raise OrbitviewError(
             f"cannot write the manifest: {exc.strerror or exc}", manifest.path
         ) from None
+    publish = None if output is None else lambda: output.put(MANIFEST_NAME)
     try:
-        tally = run_jobs(jobs, args.jobs, args.strict, args.out, manifest, args.timeout, args.ray)
+        tally = run_jobs(
+            jobs, args.jobs, args.strict, args.out, manifest, args.timeout, args.ray, publish
+        )
     finally:
         manifest.close()
+        if output is not None:
+            output.put(MANIFEST_NAME)
+            output.close()
     if args.manifest is not None:
         _write_table(manifest, args.manifest)
     tally.there = there
-    print(tally.summary(args.out), file=sys.stderr)
+    print(tally.summary(args.out_url or args.out), file=sys.stderr)
     return EXIT_BAD_INPUT if tally.failed else EXIT_OK

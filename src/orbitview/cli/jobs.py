@@ -8,9 +8,11 @@ view's manifest record as its files are written. Errors come back as text.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,7 +46,7 @@ def ring_orientations(
 
 @dataclass
 class Job:
-    source: Path
+    source: Path | str  # a local path, or a URL (cli/remote.py)
     label: str  # unique among the batch's files: names its PNGs
     out_dir: Path
     views: int
@@ -60,6 +62,7 @@ class Job:
     crease_deg: float = DEFAULT_CREASE_DEG
     depth: str | None = None  # "png" (16-bit) or "npy": a depth image beside each view
     mask: str | None = None  # "png" (8-bit) or "npy": a mask beside each view
+    out_url: str | None = None  # the output folder's URL: out_dir is then a staging folder
     skip: frozenset[str] = frozenset()  # suffixes of views there and recorded: left alone
     record_only: frozenset[str] = frozenset()  # there but not recorded: recorded, not drawn
 
@@ -149,6 +152,37 @@ def _view_record(
     }
 
 
+@contextlib.contextmanager
+def _local_copy(source: Path | str) -> Iterator[Path]:
+    """The mesh as a local file: itself, or a URL's copy in a folder removed afterwards."""
+    from orbitview.cli.remote import fetch, is_url
+
+    if not is_url(source):
+        yield Path(source)
+        return
+    with tempfile.TemporaryDirectory(prefix="orbitview-in-") as folder:
+        yield fetch(str(source), Path(folder))
+
+
+def _named(error: str, job: Job, copies: list[Path]) -> str:
+    """The error, naming the URL where it names the URL's local copy."""
+    for copy in copies:
+        error = error.replace(str(copy), str(job.source))
+    return error
+
+
+def _upload(job: Job, files: list[Path]) -> None:
+    """Put a view's finished files into the output URL, under the same names."""
+    from orbitview.cli.remote import put
+
+    assert job.out_url is not None
+    for file in files:
+        try:
+            put(file, job.out_url, file.relative_to(job.out_dir).as_posix())
+        except OSError as error:
+            raise OSError(error.errno, error.strerror or str(error), job.out_url) from None
+
+
 def _save_extras(offscreen: Any, camera: Camera, extras: dict[str, Path]) -> dict[str, Any]:
     """Write a view's depth and mask files; what the manifest adds: a 16-bit depth PNG's
     scale (depth = value * depth_scale, in the model's units; 0 is no model)."""
@@ -200,17 +234,21 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
     from orbitview.io.loader import load
     from orbitview.io.timelimit import within
 
+    copies: list[Path] = []  # a URL's local copy, named in errors as the URL
     try:
-        model = within(
-            lambda: load(job.source, job.crease_deg, max_unpacked=job.max_unpacked),
-            job.load_timeout,
-            job.source,
-        )
+        with _local_copy(job.source) as local:
+            copies.append(local)
+            model = within(
+                lambda: load(local, job.crease_deg, max_unpacked=job.max_unpacked),
+                job.load_timeout,
+                job.source,
+            )
+            digest = file_sha256(local)
         offscreen = _renderer(job.size)
         offscreen.style = _style(job)
         offscreen.set_model(model)
         up = resolve_up(job.up, model.up)
-        digest = file_sha256(job.source)
+        job.out_dir.mkdir(parents=True, exist_ok=True)  # a staging folder, on a Ray node
         written = []
         for index, (suffix, camera) in enumerate(_cameras(job, model.bounds, up)):
             if suffix in job.skip:
@@ -231,6 +269,8 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
                     where = error.filename or path
                     return Result(job.source, written, f"{where}: cannot write the image: {reason}")
                 record["seconds"] = round(time.perf_counter() - start, 6)
+                if job.out_url is not None:
+                    _upload(job, [path, *extras.values()])
                 written.append(path)
             elif "depth" in extras and job.depth == "png":
                 record["depth_scale"] = _depth_scale(extras["depth"])
@@ -238,6 +278,6 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
                 on_view(record, rendered)
         return Result(job.source, written)
     except OrbitviewError as error:
-        return Result(job.source, [], str(error))
+        return Result(job.source, [], _named(str(error), job, copies))
     except Exception as error:  # one bad mesh must not stop the batch
         return Result(job.source, [], f"{job.source}: {type(error).__name__}: {error}")
