@@ -70,6 +70,22 @@ def test_ray_writes_the_same_images_and_manifest_as_the_local_path(tmp_path):
     failed = {mesh for kind, mesh in records(tmp_path / "ray") if kind == "failure"}
     assert {Path(m).name for m in failed} == {"malformed.obj", "empty.stl"}
 
+    # a job started locally finishes on Ray: only the missing views are rendered there
+    for name in ("bunny_001.png", "teapot_002.png"):
+        (tmp_path / "local" / name).unlink()
+    finish = run(meshes, *options, "--out", tmp_path / "local", "--ray")
+    assert (
+        finish.stderr.strip()
+        .splitlines()[-1]
+        .startswith(
+            f"orbitview: rendered 2 views of 2 meshes into {tmp_path / 'local'}; "
+            "7 views already there"
+        )
+    )
+    for name in pngs:
+        assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+    assert records(tmp_path / "local") == records(tmp_path / "ray")
+
 
 def actor_processes() -> list[int]:
     found = []
