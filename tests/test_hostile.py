@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from commandline import orbitview
+from processes import children
 
 DATA = Path(__file__).parent / "data"
 pytestmark = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
@@ -215,19 +216,6 @@ def test_sigterm_during_a_video_export_leaves_no_partial_file(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
-def _children(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                found.append(int(entry.name))
-    return found
-
-
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads /proc")
 def test_render_workers_end_when_their_parent_is_killed(tmp_path):
     import contextlib
@@ -259,7 +247,7 @@ def test_render_workers_end_when_their_parent_is_killed(tmp_path):
     try:
         deadline = time.monotonic() + 120
         while True:  # until both workers render
-            workers = _children(parent.pid)
+            workers = children(parent.pid)
             pngs = list((tmp_path / "out").glob("*.png")) if (tmp_path / "out").exists() else []
             if len(workers) >= 2 and pngs:
                 break

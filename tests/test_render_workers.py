@@ -19,6 +19,7 @@ import pytest
 from PIL import Image
 
 from commandline import orbitview
+from processes import children
 
 DATA = Path(__file__).parent / "data"
 WAIT = 120  # seconds any condition may take on a loaded 2-core machine
@@ -33,19 +34,6 @@ def slow_mesh(path: Path, triangles: int = 100_000) -> Path:
     with open(path, "wb") as file:
         file.write(b"\0" * 80 + np.uint32(triangles).tobytes() + record.tobytes())
     return path
-
-
-def children(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid and fields[0] != "Z":
-                found.append(int(entry.name))
-    return found
 
 
 def wait_for(condition, what: str, process: subprocess.Popen | None = None) -> None:
