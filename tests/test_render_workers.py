@@ -160,3 +160,29 @@ def test_a_run_killed_at_any_moment_leaves_whole_pngs_and_its_rerun_finishes(tmp
     images = [line["image"] for line in view_lines(out)]
     assert sorted(images) == [p.name for p in final_pngs(out)]  # each view once
     assert not list(out.glob(".*partial*"))
+
+
+@pytest.mark.egl
+def test_a_worker_that_died_between_meshes_is_replaced_before_the_next(tmp_path):
+    import multiprocessing
+
+    from orbitview.cli.jobs import Job
+    from orbitview.cli.workers import _end, _hand, _start
+
+    context = multiprocessing.get_context()
+    worker = _start(context)
+    worker.process.kill()
+    worker.process.join(WAIT)
+    job = Job(DATA / "teapot.stl", "teapot", tmp_path, 1, (32, 32), "auto", 25.0)
+    worker = _hand(worker, job, context)
+    try:
+        assert worker.process.is_alive() and worker.job is job
+        messages = []
+        while not messages or messages[-1][0] != "done":
+            assert worker.conn.poll(WAIT), "no answer from the new worker"
+            messages.append(worker.conn.recv())
+        result = messages[-1][1]
+        assert result.error is None and result.written == [tmp_path / "teapot_000.png"]
+        assert [kind for kind, *_ in messages] == ["view", "done"]
+    finally:
+        _end(worker)

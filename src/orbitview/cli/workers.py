@@ -117,11 +117,9 @@ def run_in_workers(
     finished = False
     try:
         while True:
-            for worker in pool:
+            for index, worker in enumerate(pool):
                 if worker.job is None and pending and not stop.is_set():
-                    worker.job, worker.started = pending.popleft(), time.monotonic()
-                    worker.written = []
-                    worker.conn.send(worker.job)
+                    pool[index] = _hand(worker, pending.popleft(), context)
             busy = [worker for worker in pool if worker.job is not None]
             if not busy:
                 break
@@ -146,6 +144,18 @@ def run_in_workers(
                     worker.conn.send(None)
                 worker.process.join(5)
             _end(worker)  # else (Ctrl-C, an error): at once, mid-mesh
+
+
+def _hand(worker: _Worker, job: Job, context: Any) -> _Worker:
+    """Send `job` to an idle worker; one that died while idle is replaced first."""
+    try:
+        worker.conn.send(job)
+    except OSError:  # a broken pipe: it died between two meshes
+        _end(worker)
+        worker = _start(context)
+        worker.conn.send(job)
+    worker.job, worker.started, worker.written = job, time.monotonic(), []
+    return worker
 
 
 def _outcome(
