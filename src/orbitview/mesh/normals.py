@@ -36,6 +36,7 @@ DEFAULT_CREASE_DEG = 35.0
 #: A crease angle that keeps no edge sharp: smooth vertex normals, the cheap path.
 SMOOTH_DEG = 180.0
 
+_U64 = np.uint64
 #: A normal's three coordinates as one record, for fast gathers (`np.take`).
 _XYZ = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4")])
 
@@ -180,16 +181,7 @@ def crease_normals(
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
     corner_pids = [np.ascontiguousarray(pid[k::3]) for k in range(3)]  # a column a corner
-    sums = np.zeros((3, n_ids))
-
-    def sum_axis(axis: int) -> None:
-        weights = weighted[:, axis].astype(np.float64)
-        for column in corner_pids:
-            sums[axis] += np.bincount(column, weights, n_ids)
-
-    with ThreadPoolExecutor(THREADS) as pool:
-        list(pool.map(sum_axis, range(3)))
-    vertex_normal = _unit_columns(sums)
+    vertex_normal = _vertex_normals(corner_pids, weighted, n_ids)
 
     none = np.zeros(0, np.int64)
     no_sharp = CreaseNormals(vertex_normal, none, none, np.zeros((0, 3), np.float32))
@@ -218,6 +210,20 @@ def crease_normals(
     )
 
 
+def _vertex_normals(corner_pids: list[np.ndarray], weighted: np.ndarray, n_ids: int) -> np.ndarray:
+    """(n_ids, 3) float32: each position's unit sum of the weighted normals around it."""
+    sums = np.zeros((3, n_ids))
+
+    def sum_axis(axis: int) -> None:
+        weights = weighted[:, axis].astype(np.float64)
+        for column in corner_pids:
+            sums[axis] += np.bincount(column, weights, n_ids)
+
+    with ThreadPoolExecutor(THREADS) as pool:
+        list(pool.map(sum_axis, range(3)))
+    return _unit_columns(sums)
+
+
 def smoothing_groups(
     pid: np.ndarray,
     bent: np.ndarray,
@@ -244,21 +250,13 @@ def smoothing_groups(
     del bent_corner
     tri, faces = pid.reshape(-1, 3), None
     if not has_bent.all():  # a CAD part: only the faces along its edges
-        faces = np.flatnonzero(has_bent)
+        faces = _flatnonzero_small(has_bent)
         tri = tri[faces]
     n_nodes = 3 * len(tri)
-    lo_node, hi_node, key = _edges_at(tri, bent)
-    first, second = _edge_pairs(key)
-    del key, tri
-    face_unit = unit if faces is None else unit[faces]
-    joined = _smooth_across(
-        lo_node[first] // 3, lo_node[second] // 3, face_unit, np.cos(np.radians(crease_deg))
-    )
-    first, second = first[joined], second[joined]
-    del joined, face_unit
-    a = np.concatenate([lo_node[first], hi_node[first]])
-    b = np.concatenate([lo_node[second], hi_node[second]])
-    del lo_node, hi_node, first, second
+    packed, index_bits, high = _sorted_edges(tri, len(bent))
+    del tri
+    a, b = _smooth_joins(packed, index_bits, high, unit, faces, np.cos(np.radians(crease_deg)))
+    del packed, high
     root = connected_components(n_nodes, a, b)
     del a, b
     every_corner = len(corners) == 3 * len(weighted)
@@ -271,21 +269,46 @@ def smoothing_groups(
         del place
     del root
     groups, group = _dense(group)
-    sums = np.zeros((3, groups))
-
-    def sum_axis(axis: int) -> None:
-        weights = np.repeat(weighted[:, axis], 3) if face is None else weighted[face, axis]
-        sums[axis] = np.bincount(group, weights, groups)
-
-    with ThreadPoolExecutor(THREADS) as pool:
-        list(pool.map(sum_axis, range(3)))
-    normals = _unit_columns(sums)
-    zero = np.flatnonzero(~(np.einsum("ij,ij->j", sums, sums) > 0))
+    normals, zero = _group_sums(group, groups, weighted, face)
     if len(zero):  # only faces without area: the first corner's own face, or +z
         first_corner = np.empty(groups, np.int64)
         first_corner[group[::-1]] = corners[::-1]
         normals[zero] = _unit_rows(unit[first_corner[zero] // 3].astype(np.float64))
     return corners, group, normals
+
+
+def _group_sums(
+    group: np.ndarray, groups: int, weighted: np.ndarray, face: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """((groups, 3) float32 unit normals, the groups whose sum is 0): the sum of the weighted
+    normals of the faces of each group's corners (`face` of each, None when the corners
+    are all of them, in order), normalised. Summed in float64 an axis at a time and stored
+    as float32 at once, so that no (3, groups) float64 array is ever needed."""
+    normals = np.empty((groups, 3), dtype=np.float32)
+    squares = np.zeros(groups)
+    columns = [group[k::3] for k in range(3)] if face is None else [group]
+
+    def sum_axis(axis: int) -> np.ndarray:
+        weights = weighted[:, axis].astype(np.float64)
+        if face is not None:
+            weights = weights[face]
+        total = np.bincount(columns[0], weights, groups)
+        for column in columns[1:]:
+            total += np.bincount(column, weights, groups)
+        normals[:, axis] = total
+        return np.square(total, out=total)
+
+    for axis in range(3):  # one at a time: each needs three group-sized temporaries
+        squares += sum_axis(axis)
+    length = np.sqrt(squares, out=squares)
+    bad = np.flatnonzero(~(length > 1e-30))
+    zero = bad[~(length[bad] > 0)]
+    length[bad] = 1.0
+    for axis in range(3):
+        column = normals[:, axis]
+        np.divide(column, length, out=column, casting="unsafe")
+    normals[bad] = (0.0, 0.0, 1.0)
+    return normals, zero
 
 
 def _flatnonzero_small(mask: np.ndarray) -> np.ndarray:
@@ -309,111 +332,144 @@ def _dense(labels: np.ndarray) -> tuple[int, np.ndarray]:
 
 
 #: Bytes of arrays per face at the peak of `smoothing_groups`, its result included (the
-#: 3 edges of each face with two 4-byte nodes and an 8-byte key, the sort's keys, the
-#: pairs, the labels; measured on a noisy scan, where every corner is bent: 203).
-#: tests/test_normals.py measures it.
-BYTES_PER_FACE = 224
-
-
-def _edges_at(tri: np.ndarray, bent: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The edges of the triangles `tri` (position ids) that touch a bent vertex: for
-    each, the nodes (3 * triangle + corner) at its lower and its higher position id, and
-    a key (lower id * ids + higher id) equal for equal edges."""
-    n_ids = np.int64(len(bent))
-    node_type = np.int32 if 3 * len(tri) < 2**31 else np.int64
-    every_vertex_bent = bool(bent.all())
-    uses = []
-    for k in range(3):
-        a, b = tri[:, k], tri[:, (k + 1) % 3]
-        use = a != b
-        if not every_vertex_bent:
-            use &= bent[a] | bent[b]
-        uses.append(None if use.all() else use)
-    counts = [len(tri) if use is None else int(np.count_nonzero(use)) for use in uses]
-    total = sum(counts)
-    lo_node = np.empty(total, node_type)
-    hi_node = np.empty(total, node_type)
-    key = np.empty(total, np.int64)
-    node = np.arange(0, 3 * len(tri), 3, dtype=node_type)
-
-    def fill(k: int, start: int) -> None:
-        use, part = uses[k], slice(start, start + counts[k])
-        a, b = tri[:, k], tri[:, (k + 1) % 3]
-        na = node
-        if use is not None:
-            a, b, na = a[use], b[use], node[use]
-        swap = a > b
-        k0, k1 = node_type(k), node_type((k + 1) % 3)
-        np.add(na, np.where(swap, k1, k0), out=lo_node[part])
-        np.add(na, np.where(swap, k0, k1), out=hi_node[part])
-        np.minimum(a, b, out=key[part], casting="unsafe")
-        key[part] *= n_ids
-        key[part] += np.maximum(a, b)
-
-    starts = np.cumsum([0, *counts[:2]])
-    with ThreadPoolExecutor(THREADS) as pool:
-        list(pool.map(fill, range(3), starts))
-    return lo_node, hi_node, key
-
+#: 3 edges of each face as one sorted 8-byte integer each, the joins of smooth edges,
+#: the labels, one axis of the group sums at a time; measured on a noisy scan, where
+#: every corner is bent: 108). tests/test_normals.py measures it.
+BYTES_PER_FACE = 120
 
 #: Faces on one edge compared with each other: all pairs up to this many (an edge of a
 #: 2-manifold has 2); on an edge with more, each face with the next MAX_EDGE_FACES - 1.
 MAX_EDGE_FACES = 8
 
 
-def _edge_pairs(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Index pairs (i, j) of entries with equal keys: every pair on an edge of up to
-    `MAX_EDGE_FACES` faces, and a bounded window on bigger ones. Uses up `key`.
+def _sorted_edges(tri: np.ndarray, n_ids: int) -> tuple[np.ndarray, int, np.ndarray | None]:
+    """The 3 edges of each triangle of `tri` (position ids) as sorted plain integers.
 
-    The sort is of plain integers, in place: the key's low bits with the entry's index
-    below them (several times faster than an argsort). The key's top bits, which fall
-    off, are kept aside (in as few bytes as they need) to tell apart two keys that share
-    the low bits. Pairs are found a chunk at a time: no temporaries of the full size.
+    Edge k of triangle j is entry i = k * len(tri) + j. Its integer holds the edge's key
+    (lower id * `n_ids` + higher id, equal for equal edges) above `index_bits` low bits:
+    4 * i + 2 * (the edge has one id twice) + (its corner k has the higher id). A plain
+    integer sort, in place, is several times faster than an argsort, and the nodes of the
+    edge's two corners follow from the low bits (no arrays of them). The key's top bits
+    that fall off are kept aside in `high` (as few bytes as they need, by entry), to tell
+    apart two keys that share the low bits. Returns (sorted, index_bits, high or None).
     """
-    n = len(key)
-    index_bits = max((n - 1).bit_length(), 1)
-    index_type = np.int32 if n < 2**31 else np.int64
-    packed = key.view(np.uint64)
-    top_bits = int(key.max(initial=0)).bit_length() - (64 - index_bits)
+    t = len(tri)
+    n = 3 * t
+    index_bits = max((4 * n - 1).bit_length(), 1)
+    key_bits = max((n_ids * n_ids - 1).bit_length(), 1)
+    top_bits = key_bits - (64 - index_bits)
     high = None
     if top_bits > 0:
         high_type = np.uint8 if top_bits <= 8 else np.uint16 if top_bits <= 16 else np.uint32
-        high = (packed >> np.uint64(64 - index_bits)).astype(high_type)
-    for part in chunks(n, 1 << 20):
-        packed[part] <<= np.uint64(index_bits)
-        packed[part] |= np.arange(part.start, part.stop, dtype=np.uint64)
+        high = np.empty(n, high_type)
+    packed = np.empty(n, np.uint64)
+    ids, shift, down = _U64(n_ids), _U64(index_bits), _U64(64 - index_bits)
+    count = np.arange(min(t, 1 << 16), dtype=np.uint64)
+
+    def fill(part: slice) -> None:
+        rows, m = tri[part], part.stop - part.start
+        entry, scratch = np.empty(m, np.uint64), np.empty(m, np.uint64)
+        for k in range(3):
+            a, b = rows[:, k], rows[:, (k + 1) % 3]
+            at = slice(k * t + part.start, k * t + part.stop)
+            out = packed[at]
+            np.minimum(a, b, out=out, casting="unsafe")
+            out *= ids
+            np.maximum(a, b, out=scratch, casting="unsafe")
+            out += scratch
+            if high is not None:
+                np.right_shift(out, down, out=scratch)
+                high[at] = scratch
+            out <<= shift
+            np.add(count[:m], _U64(at.start), out=entry)
+            entry <<= _U64(2)
+            flags = np.greater(a, b).view(np.uint8) | (np.equal(a, b).view(np.uint8) << 1)
+            entry |= flags
+            out |= entry
+
+    each_chunk(fill, t, 1 << 16)
     packed.sort()
-    index_mask, low_limit = np.uint64((1 << index_bits) - 1), np.uint64(1 << index_bits)
-    firsts, seconds = [], []
+    return packed, index_bits, high
+
+
+def _smooth_joins(
+    packed: np.ndarray,
+    index_bits: int,
+    high: np.ndarray | None,
+    unit: np.ndarray,
+    faces: np.ndarray | None,
+    cos_limit: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The graph edges (a, b) between corner nodes that a smooth edge joins: for each
+    pair of faces on an edge (every pair on an edge of up to `MAX_EDGE_FACES` faces, a
+    bounded window on bigger ones) whose normals are within the crease angle, or one of
+    which has no area, the two corners at its lower id and the two at its higher id.
+
+    `packed` is `_sorted_edges`'s; a triangle j there is face `faces[j]` of `unit`
+    (all faces when None). Found a chunk at a time: no temporaries of the full size.
+    """
+    n = len(packed)
+    t = n // 3
+    node_type = np.int32 if n < 2**31 else np.int64
+    index_mask, low_limit = _U64((1 << index_bits) - 1), _U64(1 << index_bits)
+    records = np.ascontiguousarray(unit, dtype=np.float32).view(_XYZ).ravel()
+    limit = np.float32(cos_limit - 1e-6)
+    found: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+    parts_a: list[np.ndarray] = []
+    parts_b: list[np.ndarray] = []
+
+    def decode(entry: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(triangle, node offset at the lower id, at the higher id) of entries."""
+        i = (entry >> _U64(2)).astype(node_type)
+        k = (i >= t).view(np.int8) + (i >= 2 * t).view(np.int8)
+        triangle = i - k * node_type(t)
+        after = k + 1
+        after[after == 3] = 0
+        swapped = (entry & _U64(1)).astype(bool)
+        lo = np.where(swapped, after, k)
+        return triangle, lo.astype(node_type), (k + after - lo).astype(node_type)
+
+    def normals_of(triangle: np.ndarray) -> np.ndarray:
+        face = triangle if faces is None else faces[triangle]
+        return np.take(records, face).view(np.float32).reshape(-1, 3)
+
     for step in range(1, MAX_EDGE_FACES):
-        found = 0
-        for part in chunks(n - step, 1 << 20):
+        found.clear()
+
+        def joins_in(part: slice, step: int = step) -> None:
             here = packed[part.start : part.stop]
             there = packed[part.start + step : part.stop + step]
             same = np.flatnonzero((here ^ there) < low_limit)
             if not len(same):
-                continue
-            a = (here[same] & index_mask).astype(index_type)
-            b = (there[same] & index_mask).astype(index_type)
+                return
+            count = len(same)
+            first, second = here[same] & index_mask, there[same] & index_mask
+            keep = (first & _U64(2)) == 0  # an edge from a vertex to itself joins nothing
             if high is not None:
-                exact = high[a] == high[b]
-                a, b = a[exact], b[exact]
-            firsts.append(a)
-            seconds.append(b)
-            found += len(same)
+                keep &= high[first >> _U64(2)] == high[second >> _U64(2)]
+            if not keep.all():
+                first, second = first[keep], second[keep]
+            face_a, lo_a, hi_a = decode(first)
+            face_b, lo_b, hi_b = decode(second)
+            na, nb = normals_of(face_a), normals_of(face_b)
+            dot = np.einsum("ij,ij->i", na, nb)
+            smooth = dot >= limit
+            smooth |= np.einsum("ij,ij->i", na, na) == 0
+            smooth |= np.einsum("ij,ij->i", nb, nb) == 0
+            base_a = face_a[smooth] * node_type(3)
+            base_b = face_b[smooth] * node_type(3)
+            found[part.start] = (
+                count,
+                np.concatenate([base_a + lo_a[smooth], base_a + hi_a[smooth]]),
+                np.concatenate([base_b + lo_b[smooth], base_b + hi_b[smooth]]),
+            )
+
+        each_chunk(joins_in, n - step, 1 << 18)
         if not found:
             break
-    if not firsts:
-        return np.zeros(0, index_type), np.zeros(0, index_type)
-    return np.concatenate(firsts), np.concatenate(seconds)
-
-
-def _smooth_across(
-    face_a: np.ndarray, face_b: np.ndarray, unit: np.ndarray, cos_limit: float
-) -> np.ndarray:
-    """True where the edge between faces a and b is smooth: their normals are within the
-    crease angle, or one has no area (it then takes its neighbours' normal)."""
-    na, nb = unit[face_a], unit[face_b]
-    dot = np.einsum("ij,ij->i", na, nb)
-    no_area = (np.einsum("ij,ij->i", na, na) == 0) | (np.einsum("ij,ij->i", nb, nb) == 0)
-    return (dot >= cos_limit - 1e-6) | no_area
+        for start in sorted(found):
+            parts_a.append(found[start][1])
+            parts_b.append(found[start][2])
+    if not parts_a:
+        return np.zeros(0, node_type), np.zeros(0, node_type)
+    return np.concatenate(parts_a), np.concatenate(parts_b)

@@ -8,7 +8,7 @@ import numpy as np
 
 from orbitview.mesh.chunks import chunks
 from orbitview.mesh.model import TRIANGLES, WHITE, Appearance, Primitive
-from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
+from orbitview.mesh.normals import _XYZ, CreaseNormals, corner_ids, crease_normals
 from orbitview.mesh.weld import weld
 
 
@@ -42,7 +42,7 @@ def surface(
     uvs = look.uvs
     return Primitive(
         TRIANGLES,
-        positions=vertices[source],
+        positions=_rows(vertices, source),
         indices=indices,
         normals=gpu_normals,
         colors=colors,
@@ -79,20 +79,24 @@ def _as_indices(numbers: np.ndarray) -> np.ndarray:
 def _first_of_each(
     weld: np.ndarray,
     group: np.ndarray,
-    by_position: bool,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(first entry of each distinct (weld, group) key, key number of every entry).
+    """(first entry of each distinct (weld, group) key, key number of every entry)."""
+    key = weld.astype(np.int64) * (int(group.max()) + 1) + group
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    return first, inverse
 
-    Groups (dense numbers) never span two positions, so when `weld` is the position id
-    the group alone is the key: no sort.
-    """
-    if not by_position:
-        key = weld.astype(np.int64) * (int(group.max()) + 1) + group
-        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-        return first, inverse
-    first = np.empty(int(group.max()) + 1, dtype=np.int64)
-    first[group[::-1]] = np.arange(len(group) - 1, -1, -1)  # the last write wins
-    return first, group
+
+def _small_index_type(n: int) -> type:
+    return np.int32 if n < 2**31 else np.int64
+
+
+def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """table[index] for a C-contiguous (n, 3) float32 table: gathered as 12-byte records
+    (`np.take`), several times faster than fancy-indexing rows."""
+    if table.dtype != np.float32 or table.ndim != 2 or table.shape[1] != 3:
+        return table[index]
+    records = np.ascontiguousarray(table).view(_XYZ).ravel()
+    return np.take(records, index).view(np.float32).reshape(-1, 3)
 
 
 def _share_vertices(
@@ -109,24 +113,29 @@ def _share_vertices(
     keys are dense (0 to len(first) - 1, each used) and which corner has each key first.
     """
     n = len(weld)
-    split, split_normals = normals.sharp, normals.sharp_normals
+    split = normals.sharp
     if face_colors is not None:  # a vertex between two colours is two vertices
-        split, split_normals = np.arange(n), normals.per_corner(pid)
+        split = np.arange(n)
     if first is not None and not len(split):  # the usual case for big meshes: no work
-        return first, _as_indices(weld), normals.vertex[pid[first]]
+        return first, _as_indices(weld), _rows(normals.vertex, pid[first])
+    corner_type = _small_index_type(n)
     smooth_corners, smooth_weld = None, weld
     if len(split):
         smooth = np.ones(n, dtype=bool)
         smooth[split] = False
-        smooth_corners = np.flatnonzero(smooth)
+        smooth_corners = np.flatnonzero(smooth).astype(corner_type)
+        del smooth
         smooth_weld = weld[smooth_corners]
     used = np.zeros(int(weld.max()) + 1 if n else 0, dtype=bool)
     used[smooth_weld] = True
     n_smooth = int(np.count_nonzero(used))
     if n_smooth < len(used):  # number the used keys 0, 1, 2, ...
-        smooth_weld = (np.cumsum(used, dtype=np.int64) - 1)[smooth_weld]
+        number = np.cumsum(used, dtype=_small_index_type(len(used)))
+        number -= 1
+        smooth_weld = number[smooth_weld]
+        del number
     del used
-    representative = np.empty(n_smooth, dtype=np.int64)
+    representative = np.empty(n_smooth, dtype=corner_type)
     if smooth_corners is None:  # every corner smooth
         indices = _as_indices(smooth_weld)
         for part in chunks(n, 1 << 20):  # in order (later corners win): no corner-sized arange
@@ -135,9 +144,11 @@ def _share_vertices(
         indices = np.empty(n, dtype=np.uint32)
         indices[smooth_corners] = smooth_weld
         representative[smooth_weld] = smooth_corners
-    gpu_normals = normals.vertex[pid[representative]] if n_smooth else np.zeros((0, 3), "f4")
+    del smooth_corners, smooth_weld
+    gpu_normals = _rows(normals.vertex, pid[representative])
     if len(split):
         if face_colors is not None:  # key: position (or vertex), normal and colour
+            split_normals = normals.per_corner(pid)
             columns = [
                 weld[split].astype(np.uint32)[:, None],
                 split_normals.view(np.uint32),
@@ -147,10 +158,17 @@ def _share_vertices(
             rows = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).ravel()
             _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
             new_normals = split_normals[first]
+            split_first = split[first]
+        elif weld is pid:  # a group (dense numbers) is at one position: the key alone
+            inverse = normals.sharp_group
+            split_first = np.empty(len(normals.group_normals), dtype=split.dtype)
+            split_first[inverse] = split  # any corner of a group stands for it
+            new_normals = normals.group_normals
         else:  # key: the smoothing group, which is at one position, and the vertex
-            first, inverse = _first_of_each(weld[split], normals.sharp_group, weld is pid)
+            first, inverse = _first_of_each(weld[split], normals.sharp_group)
             new_normals = normals.group_normals[normals.sharp_group[first]]
-        indices[split] = n_smooth + inverse.ravel()
-        representative = np.concatenate([representative, split[first]])
+            split_first = split[first]
+        indices[split] = inverse.ravel() + np.uint32(n_smooth)
+        representative = np.concatenate([representative, split_first.astype(corner_type)])
         gpu_normals = np.concatenate([gpu_normals, new_normals])
     return representative, indices, gpu_normals
