@@ -123,16 +123,21 @@ def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str)
     if extension(path) == "stl" and stl.is_binary(path, repaired):
         return _from_binary_stl(path, repaired, crease_deg, name)
     if simple is not None:
-        return _from_arrays(*simple, crease_deg, name, path)
+        arrays = list(simple)
+        del simple
+        return _from_arrays(arrays, crease_deg, name, path)
     return from_trimesh(read_file(path, repaired), crease_deg, name, path)
 
 
-def _from_arrays(
-    vertices: np.ndarray, faces: np.ndarray, crease_deg: float, name: str, path: Path
-) -> Model:
-    """A model from plain vertex and face arrays read by a fast path (no trimesh)."""
+def _from_arrays(arrays: list[np.ndarray], crease_deg: float, name: str, path: Path) -> Model:
+    """A model from the plain [vertices, faces] a fast path read (no trimesh). The list is
+    emptied, so that the part alone holds the float64 vertices, and they are let go as
+    soon as their centred float32 copy is made (not kept through the normals' peak)."""
+    vertices, faces = arrays
+    arrays.clear()
     warnings: list[str] = []
     part = triangle_part(vertices, faces, Appearance(), False, warnings)
+    del vertices, faces
     return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
 
@@ -145,7 +150,9 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
         lo, hi = column_bounds(vertices)
         if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
             faces = np.arange(len(vertices)).reshape(-1, 3)
-            return _from_arrays(vertices, faces, crease_deg, name, path)
+            arrays = [vertices, faces]
+            del vertices, faces
+            return _from_arrays(arrays, crease_deg, name, path)
         _check_drawable(lo.astype(np.float64), hi.astype(np.float64), path, path)
         framed = framing([vertices], lo.astype(np.float64), hi.astype(np.float64))
         lo, hi = framed.lo.astype(np.float32), framed.hi.astype(np.float32)

@@ -22,11 +22,15 @@ _KEYWORDS_TO_SPACES = bytes.maketrans(b"vf", b"  ")
 
 
 def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """(vertices (n, 3) float64, faces (m, 3) int64) of a plain triangle OBJ, else None."""
+    """(vertices (n, 3) float64, faces (m, 3) int32, int64 past 2**31 vertices) of a plain
+    triangle OBJ, else None. Each copy of the text is let go as soon as the next is made
+    (a big file's text is bigger than its arrays)."""
     data = Path(path).read_bytes()
     if b"/" in data or b"mtl" in data:
         return None
-    body = _SKIPPED_LINES.sub(b"\n", b"\n" + data)
+    data = b"\n" + data
+    body = _SKIPPED_LINES.sub(b"\n", data)
+    del data
     if body.translate(None, _NUMBER_BYTES + b"vf"):
         return None  # other keywords (vt, vn, l, p, ...) or other characters
     n_vertices, n_faces = body.count(b"v"), body.count(b"f")
@@ -35,7 +39,9 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     try:
         with warnings.catch_warnings():  # older numpy warns where newer raises
             warnings.simplefilter("error", DeprecationWarning)
-            numbers = np.fromstring(body.translate(_KEYWORDS_TO_SPACES), sep=" ")
+            body = body.translate(_KEYWORDS_TO_SPACES)
+            numbers = np.fromstring(body, sep=" ")
+        del body
     except (ValueError, DeprecationWarning):
         return None  # a stray sign or dot: trimesh reads (or explains) the file
     if len(numbers) != 3 * (n_vertices + n_faces):
@@ -48,4 +54,6 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         or not np.array_equal(indices, np.floor(indices))
     ):
         return None  # relative or out-of-range indices: trimesh resolves or reports them
-    return vertices, indices.astype(np.int64).reshape(-1, 3) - 1
+    faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64).reshape(-1, 3)
+    faces -= 1
+    return vertices, faces

@@ -88,8 +88,8 @@ def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int] | 
 
 
 def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """(vertices (n, 3) float64, faces (m, 3) int64) of a plain binary triangle PLY, else
-    None."""
+    """(vertices (n, 3) float64, faces (m, 3) int32, int64 past 2**31 vertices) of a plain
+    binary triangle PLY, else None."""
     parsed = _header(path)
     if parsed is None:
         return None
@@ -126,7 +126,8 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         face_block = np.fromfile(handle, face_type, n_faces)
     if len(face_block) != n_faces or not (face_block["n"] == 3).all():
         return None
-    faces = face_block["i"].astype(np.int64)
+    faces = face_block["i"].astype(np.int32 if n_vertices < 2**31 else np.int64)
+    del face_block
     if faces.min() < 0 or faces.max() >= n_vertices:
         return None  # trimesh reports (or drops) out-of-range indices
     vertices = np.empty((n_vertices, 3))
