@@ -126,7 +126,8 @@ Render views around each mesh into a folder of PNGs: a ring of --views N around 
 axis (STEM_000.png, STEM_001.png, ...), or the standard views that --view names
 (STEM_iso.png). A worker process per core; each loads a mesh once for all its views.
 A rerun renders only the views missing from --out (--force: all of them again), and
-OUT/manifest.jsonl records each view's mesh, camera and matrices as it is written."""
+OUT/manifest.jsonl records each view's mesh, camera and matrices as it is written. A
+worker that crashes or passes --timeout on a file is replaced; --ray runs it on Ray."""
 
 EPILOG = """\
 examples:
@@ -143,6 +144,14 @@ examples:
   orbitview render --from index.txt --views 24 --out dataset/
                                             the meshes a list names (- reads stdin);
                                             run it again to finish an interrupted run
+  orbitview render -r data/ --depth --mask --manifest views.parquet --out views/
+                                            with a 16-bit depth PNG and a mask per view
+  orbitview render -r /shared/meshes --out /shared/views --ray head:6379
+                                            on a Ray cluster (every node sees /shared)
+  orbitview render 's3://bucket/meshes/*.glb' --out s3://bucket/views
+                                            URLs, through fsspec
+  orbitview render -r meshes/ --timeout 600 --out thumbs/
+                                            give up on a file after 10 minutes
 
 exit status:
   0    every file was rendered
