@@ -169,7 +169,9 @@ def test_a_worker_that_died_between_meshes_is_replaced_before_the_next(tmp_path)
     from orbitview.cli.jobs import Job
     from orbitview.cli.workers import _end, _hand, _start
 
-    context = multiprocessing.get_context()
+    # spawned, not forked: this test process may hold EGL contexts of earlier tests, and a
+    # child forked from those cannot make its own (the command's parent never makes one)
+    context = multiprocessing.get_context("spawn")
     worker = _start(context)
     worker.process.kill()
     worker.process.join(WAIT)
