@@ -403,10 +403,8 @@ def test_absurd_sizes_and_frame_counts_are_refused_at_once(tmp_path, args, says)
 
 
 def test_a_text_file_with_a_flipped_byte_gets_the_real_reason(tmp_path):
-    import importlib.util
-
-    if importlib.util.find_spec("charset_normalizer") or importlib.util.find_spec("chardet"):
-        pytest.skip("with an encoding detector installed trimesh takes another path")
+    # with an encoding detector installed (Ray's requests brings charset_normalizer) trimesh
+    # guesses another encoding and fails later: the reason given is the same
     data = (DATA / "box.obj").read_bytes()
     at = data.index(b"v 1.0") + 3
     (tmp_path / "flipped.obj").write_bytes(data[:at] + b"\xff" + data[at + 1 :])

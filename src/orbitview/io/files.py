@@ -174,6 +174,9 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
             f"could not be read as .{ext}: it is nested too deeply", path, "the file is corrupt"
         ) from None
     except Exception as exc:  # trimesh raises many kinds for corrupt input
+        if ext in _ALWAYS_TEXT and not _is_utf8(path, data):
+            # an encoding detector let trimesh guess another encoding, then fail on it
+            raise _not_utf8(path, data, ext) from None
         detail, hint = _explain(exc, ext)
         raise LoadError(f"could not be read as .{ext}: {detail}", path, hint) from exc
     notes = sidecars.notes(checked_elsewhere=ext in ("gltf", "glb"))
@@ -184,6 +187,20 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     if notes and isinstance(getattr(loaded, "metadata", None), dict):
         loaded.metadata.setdefault(SIDECAR_NOTES, []).extend(notes)
     return loaded
+
+
+#: Formats that are text whatever the file (an STL may be binary).
+_ALWAYS_TEXT = ("obj", "off", "gltf", "dxf")
+
+
+def _is_utf8(path: Path, data: bytes | None) -> bool:
+    try:
+        (data if data is not None else path.read_bytes()).decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    except OSError:
+        return True  # unreadable: not the reason to give
+    return True
 
 
 def _not_utf8(path: Path, data: bytes | None, ext: str) -> LoadError:
