@@ -422,7 +422,7 @@ def _smooth_joins(
         """(triangle, node offset at the lower id, at the higher id) of entries."""
         i = (entry >> _U64(2)).astype(node_type)
         k = (i >= t).view(np.int8) + (i >= 2 * t).view(np.int8)
-        triangle = i - k * node_type(t)
+        triangle = i - k.astype(node_type) * node_type(t)  # int8 * t overflows on NumPy 1
         after = k + 1
         after[after == 3] = 0
         swapped = (entry & _U64(1)).astype(bool)
