@@ -37,10 +37,10 @@ def make_dataset(folder: Path, names: list[str], source: Path, count: int) -> Pa
     for k in range(count):
         name = names[k % len(names)]
         target = folder / f"m{k:04d}_{name}"
-        if (source / name).with_suffix(".mtl").exists() or name == "fuze.obj":
-            for extra in source.glob(Path(name).stem + "*"):
-                if extra.is_file() and extra.name != name:
-                    shutil.copy(extra, folder / extra.name)
+        if name.endswith(".obj"):  # its .mtl and textures, named after it
+            for sidecar in source.glob(Path(name).stem + "*"):
+                if sidecar.is_file() and sidecar.name != name:
+                    shutil.copy(sidecar, folder / sidecar.name)
         try:
             os.link(source / name, target)
         except OSError:

@@ -12,12 +12,11 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
-from test_render_workers import slow_mesh
+from test_render_workers import slow_mesh, wait_for
 
 pytest.importorskip("ray", reason='the ray extra is not installed: pip install -e ".[ray]"')
 
@@ -110,13 +109,14 @@ def test_a_ray_actor_killed_mid_run_is_replaced_and_the_job_completes(tmp_path):
                "--size", "256x256", "--out", str(out), "--ray"]  # fmt: skip
     job = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + WAIT
         manifest = out / "manifest.jsonl"
         # one mesh back: both actors are busy with the next ones
-        while not (manifest.exists() and manifest.read_text().count("\n") >= 12):
-            assert job.poll() is None, "the run ended before the first mesh came back"
-            assert time.monotonic() < deadline, "no mesh back from Ray"
-            time.sleep(0.05)
+        wait_for(
+            lambda: manifest.exists() and manifest.read_text().count("\n") >= 12,
+            "first mesh back from Ray",
+            job,
+            WAIT,
+        )
         victims = actor_processes()
         assert victims, "no Ray actor process found"
         os.kill(victims[0], signal.SIGKILL)

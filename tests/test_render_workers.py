@@ -36,11 +36,13 @@ def slow_mesh(path: Path, triangles: int = 100_000) -> Path:
     return path
 
 
-def wait_for(condition, what: str, process: subprocess.Popen | None = None) -> None:
-    deadline = time.monotonic() + WAIT
+def wait_for(
+    condition, what: str, process: subprocess.Popen | None = None, seconds: float = WAIT
+) -> None:
+    deadline = time.monotonic() + seconds
     while not condition():
         assert process is None or process.poll() is None, f"the run ended before {what}"
-        assert time.monotonic() < deadline, f"no {what} after {WAIT} s"
+        assert time.monotonic() < deadline, f"no {what} after {seconds} s"
         time.sleep(0.05)
 
 

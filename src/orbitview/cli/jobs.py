@@ -220,6 +220,16 @@ def _depth_scale(path: Path) -> float | None:
         return None
 
 
+def timed_out(job: Job, seconds: float, replaced: str) -> Result:
+    """The failure of a job that ran past --timeout, whose `replaced` (its worker process,
+    its Ray actor) was killed and replaced."""
+    error = (
+        f"{job.source}: still rendering after {seconds:g} s; gave up (--timeout); "
+        f"its {replaced} was replaced"
+    )
+    return Result(job.source, [], error)
+
+
 #: Called with each view's manifest record and whether it was rendered (or only recorded).
 OnView = Callable[[dict[str, Any], bool], None]
 

@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from orbitview.cli.jobs import Job, OnView, Result, render_job
+from orbitview.cli.jobs import Job, OnView, Result, render_job, timed_out
 from orbitview.errors import OrbitviewError
 
 #: `--ray` with no address: start a local Ray for the run, ended with it.
@@ -168,11 +168,7 @@ def _answers(
         for waiting, _ in reversed(list(slot.calls)[1:]):
             pending.appendleft(waiting)
         _drop(ray, slot)
-        error = (
-            f"{job.source}: still rendering after {timeout:g} s; gave up (--timeout); "
-            "its Ray actor was replaced"
-        )
-        yield job, Result(job.source, [], error)
+        yield job, timed_out(job, timeout, "Ray actor")
 
 
 def _drop(ray: Any, slot: _Slot) -> None:

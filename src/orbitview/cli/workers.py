@@ -23,7 +23,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from orbitview.cli.jobs import Job, OnView, Result, render_job
+from orbitview.cli.jobs import Job, OnView, Result, render_job, timed_out
 
 #: How long the parent waits for a message before it checks the time limits (seconds).
 _POLL_SECONDS = 0.1
@@ -178,9 +178,7 @@ def _outcome(
         except (EOFError, OSError):  # the worker died mid-job
             return job, Result(job.source, worker.written, _death(worker)), True
     if timeout and time.monotonic() - worker.started > timeout:
-        error = (
-            f"{job.source}: still rendering after {timeout:g} s; gave up (--timeout); "
-            "its worker was replaced"
-        )
-        return job, Result(job.source, worker.written, error), True
+        result = timed_out(job, timeout, "worker")
+        result.written = worker.written
+        return job, result, True
     return None
