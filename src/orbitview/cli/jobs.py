@@ -191,15 +191,15 @@ def _save_extras(offscreen: Any, camera: Camera, extras: dict[str, Path]) -> dic
     from orbitview.io.image import save_depth_png, save_mask_png, save_npy
 
     added: dict[str, Any] = {}
+    depth, mask = offscreen.render_depth_and_mask(camera)  # one draw for both
     if "depth" in extras:
         # behind the eye (an orthographic camera inside the model) is in the mask, not depth
-        depth = np.maximum(offscreen.render_depth(camera), 0.0)
+        depth = np.maximum(depth, 0.0)
         if extras["depth"].suffix == ".png":
             added["depth_scale"] = save_depth_png(depth, extras["depth"])
         else:
             save_npy(depth, extras["depth"])
     if "mask" in extras:
-        mask = offscreen.render_mask(camera)
         if extras["mask"].suffix == ".png":
             save_mask_png(mask, extras["mask"])
         else:

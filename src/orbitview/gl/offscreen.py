@@ -131,15 +131,7 @@ class OffscreenRenderer:
         edge pixel is the model's or the background's, never a blend. An orthographic
         camera sees behind its eye point too: a surface there has a negative depth.
         One draw at output size, into a framebuffer kept between calls."""
-        camera = _as_camera(camera, self) if camera is not None else self.default_camera()
-        with self._current():
-            buffer = self._draw_depth(camera)
-        covered = buffer < 1.0
-        near, far = self.renderer.clip_planes(camera)
-        projection = camera.projection_matrix(self.size[0] / self.size[1], near, far)
-        depth = np.zeros(buffer.shape, dtype=np.float32)
-        depth[covered] = _eye_depth(buffer[covered], projection)
-        return depth
+        return self.render_depth_and_mask(camera)[0]
 
     def render_mask(self, camera: Camera | str | None = None) -> np.ndarray:
         """Where the model is in `render(camera)`'s view: shape (height, width) bool, first
@@ -149,6 +141,20 @@ class OffscreenRenderer:
         camera = _as_camera(camera, self) if camera is not None else self.default_camera()
         with self._current():
             return self._draw_depth(camera) < 1.0
+
+    def render_depth_and_mask(
+        self, camera: Camera | str | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """`render_depth` and `render_mask` of one view from the same single draw."""
+        camera = _as_camera(camera, self) if camera is not None else self.default_camera()
+        with self._current():
+            buffer = self._draw_depth(camera)
+        covered = buffer < 1.0
+        near, far = self.renderer.clip_planes(camera)
+        projection = camera.projection_matrix(self.size[0] / self.size[1], near, far)
+        depth = np.zeros(buffer.shape, dtype=np.float32)
+        depth[covered] = _eye_depth(buffer[covered], projection)
+        return depth, covered
 
     def _draw_depth(self, camera: Camera) -> np.ndarray:
         """The depth buffer (0..1, 1 = nothing) of the model alone, top row first."""
