@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import trimesh
@@ -470,3 +474,25 @@ def test_binary_ply_with_colours_or_polygons_goes_through_trimesh(tmp_path, data
     assert load(coloured).primitives[0].colors is not None  # the colours are kept
     assert plyfast.read_simple(data_dir / "cube_quads.ply") is None
     assert plyfast.read_simple(data_dir / "bunny.ply") is None  # ASCII
+
+
+HUGE_PAGES_AFTER_LOAD = """
+import numpy as np, trimesh
+from orbitview.io.loader import load
+load(trimesh.creation.box())
+core = getattr(np, "_core", None) or np.core
+print(core.multiarray._set_madvise_hugepage(True))  # returns the setting it replaces
+"""
+
+
+@pytest.mark.parametrize(("user_setting", "expected"), [(None, "False"), ("1", "True")])
+def test_loading_turns_numpys_huge_pages_off_unless_the_user_chose(user_setting, expected):
+    """Huge pages cost ~10 s per fresh GiB on lazily backed VMs (orbitview.mesh.pages)."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    if user_setting is not None:
+        env["NUMPY_MADVISE_HUGEPAGE"] = user_setting
+    run = subprocess.run(
+        [sys.executable, "-c", HUGE_PAGES_AFTER_LOAD], env=env, capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == expected

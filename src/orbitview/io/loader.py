@@ -51,6 +51,7 @@ from orbitview.mesh.model import (
 )
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 from orbitview.mesh.outliers import framing
+from orbitview.mesh.pages import use_normal_pages
 from orbitview.mesh.surface import surface
 
 
@@ -63,6 +64,7 @@ def load(
     """A `Model` from a path, a trimesh object, or a (vertices, faces) pair.
 
     `max_unpacked`: the most bytes a zip archive (3MF) may unpack to; None: no limit."""
+    use_normal_pages()
     if isinstance(source, (str, os.PathLike)):
         path = check_path(source)
         notes, repaired = check_header(path, max_unpacked)
