@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from orbitview.mesh import normals as normals_module
 from orbitview.mesh.graph import connected_components
 from orbitview.mesh.normals import BYTES_PER_FACE, crease_normals
 from orbitview.mesh.weld import position_ids
@@ -140,9 +141,22 @@ MESHES = {
 }
 
 
+@pytest.fixture(params=["filter", "every corner"])
+def route(request, monkeypatch):
+    """Both ways through `crease_normals`: the filter of bent vertices first (smooth meshes,
+    CAD parts), or every corner straight to the smoothing groups (what a sample of a scan
+    or a CAD soup chooses: nearly every vertex bent)."""
+    if request.param == "filter":
+        monkeypatch.setattr(normals_module, "MIN_SAMPLED", 2**62)
+    else:
+        monkeypatch.setattr(normals_module, "MIN_SAMPLED", 0)
+        monkeypatch.setattr(normals_module, "MOSTLY_BENT", -1.0)
+    return request.param
+
+
 @pytest.mark.parametrize("crease_deg", [20.0, 35.0, 60.0])
 @pytest.mark.parametrize("name", list(MESHES))
-def test_crease_normals_match_the_oracle(name, crease_deg):
+def test_crease_normals_match_the_oracle(name, crease_deg, route):
     vertices, faces = MESHES[name]
     np.testing.assert_allclose(
         ours(vertices, faces, crease_deg), oracle(vertices, faces, crease_deg), atol=2e-5
@@ -150,7 +164,7 @@ def test_crease_normals_match_the_oracle(name, crease_deg):
 
 
 @pytest.mark.parametrize("name", ["fandisk.obj", "bunny.ply", "20mm-xyz-cube.stl", "teapot.stl"])
-def test_shared_meshes_match_the_oracle(data_dir, name):
+def test_shared_meshes_match_the_oracle(data_dir, name, route):
     mesh = trimesh.load(data_dir / name, process=False)
     vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
     np.testing.assert_allclose(
@@ -164,7 +178,7 @@ def test_a_scan_takes_the_cheap_path_at_most_vertices(data_dir):
     assert len(normals.sharp) < 0.5 * mesh.faces.size
 
 
-def test_triangle_soup_gets_the_same_normals_as_the_indexed_mesh():
+def test_triangle_soup_gets_the_same_normals_as_the_indexed_mesh(route):
     vertices, faces = noisy_patch(10, seed=3)
     soup = vertices[faces].reshape(-1, 3)
     soup_normals = crease_normals(soup.astype(np.float32), None, 35.0)
@@ -174,7 +188,7 @@ def test_triangle_soup_gets_the_same_normals_as_the_indexed_mesh():
     )
 
 
-def test_a_big_fan_apex_gets_the_axis_not_a_flat_face_normal():
+def test_a_big_fan_apex_gets_the_axis_not_a_flat_face_normal(route):
     vertices, faces = cone(400)
     normals = ours(vertices, faces, 35.0)
     apex = int(np.argmax(vertices[:, 2]))
@@ -183,7 +197,7 @@ def test_a_big_fan_apex_gets_the_axis_not_a_flat_face_normal():
     np.testing.assert_allclose(at_apex, np.tile([0, 0, 1.0], (len(at_apex), 1)), atol=1e-5)
 
 
-def test_cube_corners_keep_their_face_normals_and_cylinder_sides_are_smooth():
+def test_cube_corners_keep_their_face_normals_and_cylinder_sides_are_smooth(route):
     box = trimesh.creation.box()
     normals = ours(box.vertices, box.faces, 35.0)
     np.testing.assert_allclose(normals, np.repeat(box.face_normals, 3, axis=0), atol=1e-6)
@@ -206,7 +220,17 @@ def test_connected_components_on_a_long_path_and_a_cycle():
     assert set(labels[n:]) == {n}
 
 
-def test_smoothing_groups_stay_within_the_stated_bytes_per_face():
+def test_a_sample_sends_a_noisy_scan_past_the_filter_and_keeps_a_smooth_mesh_on_it():
+    vertices, faces = noisy_patch(300, seed=5)  # nearly every vertex bent
+    scan = crease_normals(vertices.astype(np.float32), faces)
+    assert len(scan.vertex) == 0 and len(scan.sharp) == faces.size  # every corner grouped
+    sphere = trimesh.creation.icosphere(subdivisions=6)  # 81,920 faces, smooth
+    smooth = crease_normals(np.asarray(sphere.vertices, np.float32), np.asarray(sphere.faces))
+    assert len(smooth.vertex) == len(sphere.vertices) and len(smooth.sharp) == 0
+
+
+@pytest.mark.parametrize("every_corner", [False, True])
+def test_smoothing_groups_stay_within_the_stated_bytes_per_face(every_corner):
     import tracemalloc
 
     from orbitview.mesh.normals import face_normals, smoothing_groups
@@ -215,7 +239,7 @@ def test_smoothing_groups_stay_within_the_stated_bytes_per_face():
     ids = position_ids(vertices)
     pid = ids[faces.ravel()]
     weighted, unit = face_normals(vertices.astype(np.float32), faces)
-    bent = np.ones(int(ids.max()) + 1, dtype=bool)
+    bent = None if every_corner else np.ones(int(ids.max()) + 1, dtype=bool)
     tracemalloc.start()
     try:
         before = tracemalloc.get_traced_memory()[0]

@@ -17,12 +17,14 @@ def connected_components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     them alone), then one pass over all the nodes.
     """
     parent = np.arange(n, dtype=a.dtype if n < 2**31 else np.int64)
+    ra, rb = a, b  # at the start every node is its own root
     while len(a):
-        ra, rb = parent[a], parent[b]
         differ = ra != rb
-        if not differ.any():
-            break
-        a, b, ra, rb = a[differ], b[differ], ra[differ], rb[differ]
+        if not differ.all():
+            if not differ.any():
+                break
+            a, b, ra, rb = a[differ], b[differ], ra[differ], rb[differ]
+        del differ
         hooked = np.maximum(ra, rb)
         np.minimum.at(parent, hooked, np.minimum(ra, rb))
         del ra, rb
@@ -33,4 +35,5 @@ def connected_components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
             hooked, further = hooked[moving], further[moving]
             parent[hooked] = further
         parent = parent[parent]
+        ra, rb = parent[a], parent[b]
     return parent

@@ -79,7 +79,8 @@ def face_normals(
     positions: np.ndarray,
     faces: np.ndarray | None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Area-weighted face normals (cross products, float32) and their unit versions.
+    """Area-weighted face normals (cross products, float32, as (3, faces) rows: one per
+    axis, for fast sums) and the unit normals ((faces, 3) float32).
 
     The coordinates are first scaled by a power of two (exact) so that parts measured in
     light years or in nanometres keep their cross products inside float32's range.
@@ -95,7 +96,7 @@ def face_normals(
     if outlying:
         extent = typical
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
-    weighted = np.empty((n_faces, 3), dtype=np.float32)
+    weighted = np.empty((3, n_faces), dtype=np.float32)
     unit = np.empty((n_faces, 3), dtype=np.float32)
     soup = positions.reshape(-1, 3, 3) if faces is None else None
 
@@ -111,7 +112,7 @@ def face_normals(
             overflowed = ~np.isfinite(length)
             cross[:, overflowed] = 0.0
             length[overflowed] = 0.0
-        weighted[part] = cross.T
+        weighted[:, part] = cross
         length[length == 0] = 1.0  # a degenerate face's cross product is 0: its unit too
         unit[part] = (cross / length).T
 
@@ -181,6 +182,11 @@ def crease_normals(
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
     corner_pids = [np.ascontiguousarray(pid[k::3]) for k in range(3)]  # a column a corner
+    limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
+    if crease_deg < 180.0 and _mostly_bent(corner_pids, weighted, unit, limit):
+        corner_pids.clear()  # a scan or a CAD soup: every corner goes to the graph
+        no_vertex = np.zeros((0, 3), np.float32)
+        return CreaseNormals(no_vertex, *smoothing_groups(pid, None, weighted, unit, crease_deg))
     vertex_normal = _vertex_normals(corner_pids, weighted, n_ids)
 
     none = np.zeros(0, np.int64)
@@ -188,7 +194,6 @@ def crease_normals(
     if crease_deg >= 180.0:
         return no_sharp
 
-    limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
     sharp_vertex = np.zeros(n_ids, dtype=bool)
     records = vertex_normal.view(_XYZ).ravel()
 
@@ -210,14 +215,66 @@ def crease_normals(
     )
 
 
+#: Fewer sampled vertices than this (a small mesh): no sample, the filter is cheap.
+MIN_SAMPLED = 2000
+#: One position id in SAMPLE_EVERY (a power of 2) is sampled by `_mostly_bent`.
+SAMPLE_EVERY = 64
+#: With more than this share of the sampled vertices bent, the filter is skipped.
+MOSTLY_BENT = 0.75
+
+
+def _mostly_bent(
+    corner_pids: list[np.ndarray], weighted: np.ndarray, unit: np.ndarray, limit: float
+) -> bool:
+    """Whether nearly every vertex would be bent (a scan, a CAD soup), judged on a sample.
+
+    The filter (vertex normals, then a test of every corner) pays for itself when it
+    spares most vertices the graph of `smoothing_groups`; when it spares almost none,
+    it is a third of the work for nothing. Every face around a sampled position id is
+    summed, so the sampled vertices' normals and bends are exact.
+    """
+    sampled_faces = [np.flatnonzero((column & (SAMPLE_EVERY - 1)) == 0) for column in corner_pids]
+    count = sum(len(faces) for faces in sampled_faces)
+    if count < MIN_SAMPLED:
+        return False
+    pairs = zip(corner_pids, sampled_faces, strict=True)
+    sample = [column[faces] // SAMPLE_EVERY for column, faces in pairs]
+    size = max(int(ids.max(initial=0)) for ids in sample) + 1
+    sums = np.zeros((3, size))
+    for ids, faces in zip(sample, sampled_faces, strict=True):
+        for axis in range(3):
+            sums[axis] += np.bincount(ids, weighted[axis][faces], size)
+    normal = _unit_columns(sums)
+    used = np.zeros(size, dtype=bool)
+    bent = np.zeros(size, dtype=bool)
+    for ids, faces in zip(sample, sampled_faces, strict=True):
+        face_unit = unit[faces]
+        has_area = np.einsum("ij,ij->i", face_unit, face_unit) > 0
+        bent[ids[has_area & (np.einsum("ij,ij->i", normal[ids], face_unit) < limit)]] = True
+        used[ids] = True
+    return np.count_nonzero(bent) > MOSTLY_BENT * np.count_nonzero(used)
+
+
+#: np.add.at got its fast loops in NumPy 1.25; before, bincount is many times faster.
+_FAST_ADD_AT = tuple(int(part) for part in np.__version__.split(".")[:2]) >= (1, 25)
+
+
+def _accumulate(total: np.ndarray, index: np.ndarray, weights: np.ndarray) -> None:
+    """total[index] += weights in place, where an index repeats too (float32 sums: the
+    few faces around a vertex or in a group need no more, and no temporaries)."""
+    if _FAST_ADD_AT:
+        np.add.at(total, index, weights)
+    else:
+        total += np.bincount(index, weights, len(total))
+
+
 def _vertex_normals(corner_pids: list[np.ndarray], weighted: np.ndarray, n_ids: int) -> np.ndarray:
     """(n_ids, 3) float32: each position's unit sum of the weighted normals around it."""
-    sums = np.zeros((3, n_ids))
+    sums = np.zeros((3, n_ids), np.float32)
 
     def sum_axis(axis: int) -> None:
-        weights = weighted[:, axis].astype(np.float64)
         for column in corner_pids:
-            sums[axis] += np.bincount(column, weights, n_ids)
+            _accumulate(sums[axis], column, weighted[axis])
 
     with ThreadPoolExecutor(THREADS) as pool:
         list(pool.map(sum_axis, range(3)))
@@ -226,13 +283,13 @@ def _vertex_normals(corner_pids: list[np.ndarray], weighted: np.ndarray, n_ids: 
 
 def smoothing_groups(
     pid: np.ndarray,
-    bent: np.ndarray,
+    bent: np.ndarray | None,
     weighted: np.ndarray,
     unit: np.ndarray,
     crease_deg: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(corners, group of each, group normals) for every corner at a vertex where
-    `bent[pid]` is set.
+    `bent[pid]` is set (`bent=None`: every corner).
 
     A smoothing group is the set of corners around one vertex whose faces are reachable
     from each other by crossing edges whose two faces are within `crease_deg`; its normal
@@ -242,24 +299,30 @@ def smoothing_groups(
     The graph's nodes are the corners of the faces that have a bent corner, numbered
     3 * (the face's place among them) + (the corner's place in the face).
     """
-    bent_corner = bent[pid]
-    corners = _flatnonzero_small(bent_corner)
+    if bent is None:
+        n_ids = int(pid.max(initial=-1)) + 1
+        corners = np.arange(len(pid), dtype=np.int32 if len(pid) < 2**31 else np.int64)
+        has_bent = None
+    else:
+        n_ids = len(bent)
+        bent_corner = bent[pid]
+        corners = _flatnonzero_small(bent_corner)
+        has_bent = bent_corner.reshape(-1, 3).any(axis=1)
+        del bent_corner
     if not len(corners):
         return corners, corners, np.zeros((0, 3), np.float32)
-    has_bent = bent_corner.reshape(-1, 3).any(axis=1)
-    del bent_corner
     tri, faces = pid.reshape(-1, 3), None
-    if not has_bent.all():  # a CAD part: only the faces along its edges
+    if has_bent is not None and not has_bent.all():  # a CAD part: the faces along its edges
         faces = _flatnonzero_small(has_bent)
         tri = tri[faces]
     n_nodes = 3 * len(tri)
-    packed, index_bits, high = _sorted_edges(tri, len(bent))
+    packed, index_bits, high = _sorted_edges(tri, n_ids)
     del tri
     a, b = _smooth_joins(packed, index_bits, high, unit, faces, np.cos(np.radians(crease_deg)))
     del packed, high
     root = connected_components(n_nodes, a, b)
     del a, b
-    every_corner = len(corners) == 3 * len(weighted)
+    every_corner = len(corners) == len(pid)
     face = None if every_corner else corners // 3
     if faces is None:
         group = root if every_corner else root[corners]
@@ -282,33 +345,23 @@ def _group_sums(
 ) -> tuple[np.ndarray, np.ndarray]:
     """((groups, 3) float32 unit normals, the groups whose sum is 0): the sum of the weighted
     normals of the faces of each group's corners (`face` of each, None when the corners
-    are all of them, in order), normalised. Summed in float64 an axis at a time and stored
-    as float32 at once, so that no (3, groups) float64 array is ever needed."""
-    normals = np.empty((groups, 3), dtype=np.float32)
-    squares = np.zeros(groups)
-    columns = [group[k::3] for k in range(3)] if face is None else [group]
+    are all of them, in order), normalised. Summed in place, an axis to a thread."""
+    sums = np.zeros((3, groups), dtype=np.float32)
+    columns = [group] if face is not None else [group[k::3] for k in range(3)]
 
-    def sum_axis(axis: int) -> np.ndarray:
-        weights = weighted[:, axis].astype(np.float64)
-        if face is not None:
-            weights = weights[face]
-        total = np.bincount(columns[0], weights, groups)
-        for column in columns[1:]:
-            total += np.bincount(column, weights, groups)
-        normals[:, axis] = total
-        return np.square(total, out=total)
+    def sum_axis(axis: int, column: np.ndarray) -> None:
+        weights = weighted[axis] if face is None else weighted[axis][face]
+        _accumulate(sums[axis], column, weights)
 
-    for axis in range(3):  # one at a time: each needs three group-sized temporaries
-        squares += sum_axis(axis)
-    length = np.sqrt(squares, out=squares)
-    bad = np.flatnonzero(~(length > 1e-30))
-    zero = bad[~(length[bad] > 0)]
-    length[bad] = 1.0
-    for axis in range(3):
-        column = normals[:, axis]
-        np.divide(column, length, out=column, casting="unsafe")
-    normals[bad] = (0.0, 0.0, 1.0)
-    return normals, zero
+    for column in columns:  # a corner's column at a time, made contiguous once
+        column = np.ascontiguousarray(column)
+        with ThreadPoolExecutor(THREADS) as pool:
+            list(pool.map(sum_axis, range(3), [column] * 3))
+    squares = np.square(sums[0])
+    for axis in (1, 2):
+        squares += np.square(sums[axis])
+    zero = np.flatnonzero(~(squares > 0))
+    return _unit_columns(sums), zero
 
 
 def _flatnonzero_small(mask: np.ndarray) -> np.ndarray:
