@@ -496,3 +496,27 @@ def test_loading_turns_numpys_huge_pages_off_unless_the_user_chose(user_setting,
     )
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == expected
+
+
+@pytest.mark.parametrize("soup", [False, True])
+def test_a_noisy_scans_gpu_vertices_carry_each_corners_crease_normal(soup, tmp_path):
+    """Nearly every vertex of a noisy scan is bent: every corner is in a smoothing group,
+    and each group becomes one GPU vertex (`surface._group_vertices`); as an indexed mesh
+    and as the triangle soup of a binary STL."""
+    from test_normals import noisy_patch
+
+    vertices, faces = noisy_patch(300, seed=2)
+    source = (vertices, faces)
+    if soup:
+        source = tmp_path / "scan.stl"
+        trimesh.Trimesh(vertices, faces, process=False).export(source)
+    model = load(source)
+    (prim,) = model.primitives
+    drawn = prim.indices.astype(np.int64)
+    assert len(drawn) == faces.size
+    corners = vertices[faces].reshape(-1, 3)
+    np.testing.assert_allclose(prim.positions[drawn] + model.offset, corners, atol=1e-6)
+    f32 = np.asarray(vertices, np.float32)
+    expected = crease_normals(f32, faces).per_corner(position_ids(f32)[faces.ravel()])
+    np.testing.assert_allclose(prim.normals[drawn], expected, atol=1e-4)  # centred: 1e-5 off
+    assert len(prim.positions) < 0.7 * len(corners)  # corners of one group share a vertex

@@ -99,6 +99,15 @@ def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
     return np.take(records, index).view(np.float32).reshape(-1, 3)
 
 
+def _group_vertices(normals: CreaseNormals) -> np.ndarray:
+    """One corner of each smoothing group, when every corner is in one (in order)."""
+    group = normals.sharp_group
+    representative = np.empty(len(normals.group_normals), dtype=_small_index_type(len(group)))
+    for part in chunks(len(group), 1 << 20):  # later corners win: no corner-sized arange
+        representative[group[part]] = np.arange(part.start, part.stop)
+    return representative
+
+
 def _share_vertices(
     weld: np.ndarray,
     pid: np.ndarray,
@@ -118,6 +127,8 @@ def _share_vertices(
         split = np.arange(n)
     if first is not None and not len(split):  # the usual case for big meshes: no work
         return first, _as_indices(weld), _rows(normals.vertex, pid[first])
+    if len(split) == n and weld is pid and face_colors is None:  # every corner in a group
+        return _group_vertices(normals), _as_indices(normals.sharp_group), normals.group_normals
     corner_type = _small_index_type(n)
     smooth_corners, smooth_weld = None, weld
     if len(split):
