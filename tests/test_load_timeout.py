@@ -106,3 +106,27 @@ def test_no_limit_means_no_limit(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "out.png").stat().st_size > 0
+
+
+def test_meanwhile_runs_on_the_calling_thread_while_the_load_runs():
+    """The screenshot path makes its renderer while the file loads: the two must overlap
+    (each here waits for the other to have started, so run one after the other they
+    would both time out) and the renderer must be made on the calling thread."""
+    from orbitview.io.timelimit import within
+
+    load_started, renderer_made = threading.Event(), threading.Event()
+    threads = {}
+
+    def load() -> str:
+        threads["load"] = threading.get_ident()
+        load_started.set()
+        assert renderer_made.wait(30), "the load ran alone"
+        return "model"
+
+    def make_renderer() -> None:
+        threads["meanwhile"] = threading.get_ident()
+        assert load_started.wait(30), "the load did not start first"
+        renderer_made.set()
+
+    assert within(load, 60.0, None, make_renderer) == "model"
+    assert threads["meanwhile"] == threading.get_ident() != threads["load"]

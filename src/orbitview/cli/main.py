@@ -210,8 +210,11 @@ def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Pat
 BIG_FILE_BYTES = 256 * 2**20
 
 
-def load_model(path: Path, args: argparse.Namespace) -> Any:
-    """Load one file, printing its warnings; raises `LoadError` for bad input."""
+def load_model(
+    path: Path, args: argparse.Namespace, meanwhile: Callable[[], None] | None = None
+) -> Any:
+    """Load one file, printing its warnings; raises `LoadError` for bad input.
+    `meanwhile()` runs on this thread while the file loads (see `timelimit.within`)."""
     import time
 
     from orbitview.io.loader import load
@@ -230,6 +233,7 @@ def load_model(path: Path, args: argparse.Namespace) -> Any:
         lambda: load(path, crease_deg(args), max_unpacked=args.max_unpacked),
         args.load_timeout,
         path,
+        meanwhile,
     )
     if big:
         print(
@@ -244,11 +248,32 @@ def load_model(path: Path, args: argparse.Namespace) -> Any:
 
 
 def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tuple[Any, Any]:
-    """(headless renderer holding the loaded file in the command line's style, model)."""
-    from orbitview.gl.offscreen import OffscreenRenderer
+    """(headless renderer holding the loaded file in the command line's style, model).
 
-    model = load_model(path, args)
-    offscreen = OffscreenRenderer(size)
+    The renderer (GL's import, the EGL context, the shaders) is made on this thread while
+    the file loads on its own: a few hundred milliseconds off every screenshot. A failed
+    load is still the error reported first."""
+    made: list[Any] = []
+
+    def make_renderer() -> None:
+        try:
+            from orbitview.gl.offscreen import OffscreenRenderer
+
+            made.append(OffscreenRenderer(size))
+        except BaseException as error:  # raised once the load has had its say
+            made.append(error)
+
+    try:
+        model = load_model(path, args, make_renderer)
+    except BaseException:
+        if made and not isinstance(made[0], BaseException):
+            made[0].release()
+        raise
+    if not made:
+        make_renderer()
+    if isinstance(made[0], BaseException):
+        raise made[0]
+    offscreen = made[0]
     try:
         offscreen.style = make_style(args)
         offscreen.set_model(model)

@@ -9,6 +9,7 @@ thread that is left behind when its time is up: it cannot keep the process from 
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -31,13 +32,21 @@ def timed_out(source: Any, seconds: float) -> LoadError:
     )
 
 
-def within(work: Callable[[], T], seconds: float | None, source: Any = None) -> T:
+def within(
+    work: Callable[[], T],
+    seconds: float | None,
+    source: Any = None,
+    meanwhile: Callable[[], None] | None = None,
+) -> T:
     """`work()`'s result, or `timed_out(source, seconds)` raised once `seconds` pass.
 
     `seconds` of None or 0 means no limit (the work then runs on this thread). Ctrl-C
-    still interrupts the wait.
+    still interrupts the wait. `meanwhile()`, if given, runs on this thread while the
+    work runs on its own (before it, without a limit); it must not raise.
     """
     if not seconds:
+        if meanwhile is not None:
+            meanwhile()
         return work()
     outcome: list[Any] = []
     done = threading.Event()
@@ -49,8 +58,11 @@ def within(work: Callable[[], T], seconds: float | None, source: Any = None) -> 
             outcome.append((False, error))
         done.set()
 
+    started = time.monotonic()
     threading.Thread(target=run, name="orbitview-load", daemon=True).start()
-    if not done.wait(seconds):
+    if meanwhile is not None:
+        meanwhile()
+    if not done.wait(max(seconds - (time.monotonic() - started), 0.0)):
         raise timed_out(source, seconds)
     ok, value = outcome[0]
     if not ok:
