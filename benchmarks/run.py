@@ -580,6 +580,19 @@ def _first_picture(mesh: Path, env: dict, tmp: Path) -> tuple[float, float]:
     return first, done
 
 
+def compile_bytecode() -> None:
+    """Write orbitview's .pyc files, as `pip install` does: under PYTHONDONTWRITEBYTECODE
+    (set on this project's machines) an editable install would otherwise compile every
+    module at every start, some 70-100 ms a run that no user's install pays."""
+    import compileall
+    import importlib.util
+
+    spec = importlib.util.find_spec("orbitview")
+    if spec is not None and spec.submodule_search_locations:
+        for folder in spec.submodule_search_locations:
+            compileall.compile_dir(folder, quiet=1)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
@@ -615,6 +628,7 @@ def main() -> None:
     meshes = [m for m in meshes if m.exists()]
     if not meshes:
         sys.exit("no benchmark meshes: run python benchmarks/make_meshes.py first")
+    compile_bytecode()
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}"
