@@ -118,3 +118,23 @@ def test_duplicate_triangles_are_found_past_two_million_cells():
     n = 3_000_000
     faces = np.array([[n, n + 1, n + 2], [n + 2, n, n + 1], [1, 2, 3], [n + 2, n + 1, 5]])
     np.testing.assert_array_equal(unique_triangles(faces), [0, 2, 3])
+
+
+def test_a_grid_far_off_the_target_is_corrected_more_than_once(monkeypatch, big_sphere):
+    """cad_1m.stl (benchmarks) clustered to 6,353 triangles on the first grid and 79,060 on
+    the corrected one, for a target of 30,000: dragging it ran at 20 frames/s. A third
+    grid, between the two, lands near the target."""
+    import orbitview.mesh.lod as lod
+
+    counts = iter([6_353, 79_060, 20_662])
+    grids = []
+
+    def cluster(primitive, cells, crease_deg):
+        grids.append(cells)
+        kept = next(counts)
+        return Primitive(TRIANGLES, primitive.positions, indices=np.zeros(3 * kept, np.uint32))
+
+    monkeypatch.setattr(lod, "cluster", cluster)
+    reduced = lod._reduced(big_sphere.primitives[0], 30_000, 35.0)
+    assert reduced.element_count == 20_662
+    assert grids[0] < grids[2] < grids[1]

@@ -27,6 +27,8 @@ from orbitview.mesh.surface import surface
 LOD_THRESHOLD = 150_000
 #: About how many triangles the reduced model keeps.
 LOD_TARGET = 30_000
+#: Grids tried again, at most, when the first gives a count far from the target.
+LOD_CORRECTIONS = 2
 #: Point clouds with more points than this get a thinned copy (points are cheaper).
 POINT_THRESHOLD = 1_000_000
 #: About how many points the thinned copy keeps.
@@ -152,15 +154,18 @@ def thin_points(primitive: Primitive, target: int) -> Primitive:
 
 
 def _reduced(primitive: Primitive, share: float, crease_deg: float) -> Primitive:
-    """`primitive` reduced to about `share` elements (one guess of the grid, then one
-    correction when the guess was far off)."""
+    """`primitive` reduced to about `share` elements (one guess of the grid, then up to
+    `LOD_CORRECTIONS` corrections while the count is far off: a CAD soup's cells split by
+    normal, so its count jumps between grids, 6k then 79k triangles for a 30k target)."""
     if primitive.mode == POINTS:
         return thin_points(primitive, int(share))
     # A closed surface on an n-cell grid keeps roughly 4 n^2 triangles.
     cells = max(int(np.sqrt(share / 4.0)), 8)
     reduced = cluster(primitive, cells, crease_deg)
-    count = max(reduced.element_count, 1)
-    if not share / 2 < count < 1.5 * share:  # rougher, flatter or sparser than guessed
+    for _ in range(LOD_CORRECTIONS):
+        count = max(reduced.element_count, 1)
+        if share / 2 < count < 1.5 * share:
+            break  # rougher, flatter or sparser than guessed: a finer or coarser grid
         cells = max(int(cells * min(np.sqrt(share / count), 2.0)), 8)
         reduced = cluster(primitive, cells, crease_deg)
     return reduced
