@@ -144,18 +144,21 @@ def _unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.nd
     return unit
 
 
-def _unit_columns(sums: np.ndarray) -> np.ndarray:
+def _unit_columns(sums: np.ndarray | list[np.ndarray]) -> np.ndarray:
     """(3, n) sums of normals -> (n, 3) float32 unit rows (+z where a sum is 0), written
-    straight into the result: no full-size temporaries for a big mesh."""
+    straight into the result: no full-size temporaries for a big mesh. Given as a list of
+    three rows, each row is let go once written (one row fewer at the peak)."""
     length = np.square(sums[0])
     for axis in (1, 2):
         length += np.square(sums[axis])
     np.sqrt(length, out=length)
     bad = np.flatnonzero(~(length > 1e-30))
     length[bad] = 1.0
-    unit = np.empty((sums.shape[1], 3), dtype=np.float32)
+    unit = np.empty((len(sums[0]), 3), dtype=np.float32)
     for axis in range(3):
         np.divide(sums[axis], length, out=unit[:, axis], casting="same_kind")
+        if isinstance(sums, list):
+            sums[axis] = None
     unit[bad] = (0.0, 0.0, 1.0)
     return unit
 
@@ -299,9 +302,9 @@ def smoothing_groups(
     The graph's nodes are the corners of the faces that have a bent corner, numbered
     3 * (the face's place among them) + (the corner's place in the face).
     """
-    if bent is None:
+    if bent is None:  # every corner: their numbers are made last, off the peak
         n_ids = int(pid.max(initial=-1)) + 1
-        corners = np.arange(len(pid), dtype=np.int32 if len(pid) < 2**31 else np.int64)
+        corners = None
         has_bent = None
     else:
         n_ids = len(bent)
@@ -309,8 +312,9 @@ def smoothing_groups(
         corners = _flatnonzero_small(bent_corner)
         has_bent = bent_corner.reshape(-1, 3).any(axis=1)
         del bent_corner
-    if not len(corners):
-        return corners, corners, np.zeros((0, 3), np.float32)
+    if not len(pid) or (corners is not None and not len(corners)):
+        none = np.zeros(0, np.int32)
+        return none, none, np.zeros((0, 3), np.float32)
     tri, faces = pid.reshape(-1, 3), None
     if has_bent is not None and not has_bent.all():  # a CAD part: the faces along its edges
         faces = _flatnonzero_small(has_bent)
@@ -322,7 +326,7 @@ def smoothing_groups(
     del packed, high
     root = connected_components(n_nodes, a, b)
     del a, b
-    every_corner = len(corners) == len(pid)
+    every_corner = corners is None or len(corners) == len(pid)
     face = None if every_corner else corners // 3
     if faces is None:
         group = root if every_corner else root[corners]
@@ -333,6 +337,8 @@ def smoothing_groups(
     del root
     groups, group = _dense(group)
     normals, zero = _group_sums(group, groups, weighted, face)
+    if corners is None:
+        corners = np.arange(len(pid), dtype=np.int32 if len(pid) < 2**31 else np.int64)
     if len(zero):  # only faces without area: the first corner's own face, or +z
         first_corner = np.empty(groups, np.int64)
         first_corner[group[::-1]] = corners[::-1]
@@ -346,7 +352,7 @@ def _group_sums(
     """((groups, 3) float32 unit normals, the groups whose sum is 0): the sum of the weighted
     normals of the faces of each group's corners (`face` of each, None when the corners
     are all of them, in order), normalised. Summed in place, an axis to a thread."""
-    sums = np.zeros((3, groups), dtype=np.float32)
+    sums = [np.zeros(groups, dtype=np.float32) for _ in range(3)]
     columns = [group] if face is not None else [group[k::3] for k in range(3)]
 
     def sum_axis(axis: int, column: np.ndarray) -> None:
@@ -357,10 +363,7 @@ def _group_sums(
         column = np.ascontiguousarray(column)
         with ThreadPoolExecutor(THREADS) as pool:
             list(pool.map(sum_axis, range(3), [column] * 3))
-    squares = np.square(sums[0])
-    for axis in (1, 2):
-        squares += np.square(sums[axis])
-    zero = np.flatnonzero(~(squares > 0))
+    zero = np.flatnonzero((sums[0] == 0) & (sums[1] == 0) & (sums[2] == 0))
     return _unit_columns(sums), zero
 
 
@@ -386,8 +389,9 @@ def _dense(labels: np.ndarray) -> tuple[int, np.ndarray]:
 
 #: Bytes of arrays per face at the peak of `smoothing_groups`, its result included (the
 #: 3 edges of each face as one sorted 8-byte integer each, the joins of smooth edges,
-#: the labels, one axis of the group sums at a time; measured on a noisy scan, where
-#: every corner is bent: 108). tests/test_normals.py measures it.
+#: the labels, the group sums in float32; measured on a noisy scan, where every corner is
+#: bent: 108 through the filter, 95 when a sample skips it). tests/test_normals.py
+#: measures both.
 BYTES_PER_FACE = 120
 
 #: Faces on one edge compared with each other: all pairs up to this many (an edge of a
