@@ -269,9 +269,7 @@ def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tu
         if made and not isinstance(made[0], BaseException):
             made[0].release()
         raise
-    if not made:
-        make_renderer()
-    if isinstance(made[0], BaseException):
+    if isinstance(made[0], BaseException):  # `within` ran make_renderer in every case
         raise made[0]
     offscreen = made[0]
     try:

@@ -202,12 +202,10 @@ def crease_normals(
 
     def find_bent(part: slice) -> None:  # threads only ever write True: no lost updates
         face_unit = unit[part]
-        has_area = np.einsum("ij,ij->i", face_unit, face_unit) > 0
         for column in corner_pids:
             corner_pid = column[part]
             normal = np.take(records, corner_pid).view(np.float32).reshape(-1, 3)
-            bent = has_area & (np.einsum("ij,ij->i", normal, face_unit) < limit)
-            sharp_vertex[corner_pid[bent]] = True
+            sharp_vertex[corner_pid[_bent(normal, face_unit, limit)]] = True
 
     each_chunk(find_bent, n_faces)
     corner_pids.clear()
@@ -246,16 +244,21 @@ def _mostly_bent(
     sums = np.zeros((3, size))
     for ids, faces in zip(sample, sampled_faces, strict=True):
         for axis in range(3):
-            sums[axis] += np.bincount(ids, weighted[axis][faces], size)
+            _accumulate(sums[axis], ids, weighted[axis][faces])
     normal = _unit_columns(sums)
     used = np.zeros(size, dtype=bool)
     bent = np.zeros(size, dtype=bool)
     for ids, faces in zip(sample, sampled_faces, strict=True):
-        face_unit = unit[faces]
-        has_area = np.einsum("ij,ij->i", face_unit, face_unit) > 0
-        bent[ids[has_area & (np.einsum("ij,ij->i", normal[ids], face_unit) < limit)]] = True
+        bent[ids[_bent(normal[ids], unit[faces], limit)]] = True
         used[ids] = True
     return np.count_nonzero(bent) > MOSTLY_BENT * np.count_nonzero(used)
+
+
+def _bent(vertex_normal: np.ndarray, face_unit: np.ndarray, limit: float) -> np.ndarray:
+    """Which corners are bent: their face (one with area) is more than half the crease
+    angle (`limit`, its cosine) off their vertex's normal."""
+    has_area = np.einsum("ij,ij->i", face_unit, face_unit) > 0
+    return has_area & (np.einsum("ij,ij->i", vertex_normal, face_unit) < limit)
 
 
 #: np.add.at got its fast loops in NumPy 1.25; before, bincount is many times faster.
