@@ -17,7 +17,8 @@ import trimesh
 
 from orbitview.mesh import normals as normals_module
 from orbitview.mesh.graph import connected_components
-from orbitview.mesh.normals import BYTES_PER_FACE, crease_normals
+from orbitview.mesh.groups import BYTES_PER_FACE
+from orbitview.mesh.normals import crease_normals
 from orbitview.mesh.weld import position_ids
 
 
@@ -233,7 +234,8 @@ def test_a_sample_sends_a_noisy_scan_past_the_filter_and_keeps_a_smooth_mesh_on_
 def test_smoothing_groups_stay_within_the_stated_bytes_per_face(every_corner):
     import tracemalloc
 
-    from orbitview.mesh.normals import face_normals, smoothing_groups
+    from orbitview.mesh.groups import smoothing_groups
+    from orbitview.mesh.normals import face_normals
 
     vertices, faces = noisy_patch(300, seed=5)  # 178,802 faces, nearly every vertex bent
     ids = position_ids(vertices)

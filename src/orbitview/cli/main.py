@@ -250,15 +250,17 @@ def load_model(
 def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tuple[Any, Any]:
     """(headless renderer holding the loaded file in the command line's style, model).
 
-    The renderer (GL's import, the EGL context, the shaders) is made on this thread while
-    the file loads on its own: a few hundred milliseconds off every screenshot. A failed
-    load is still the error reported first."""
+    The renderer (GL's import, the EGL context, the shaders) and the image writers are
+    made ready on this thread while the file loads on its own: a few hundred milliseconds
+    off every screenshot. A failed load is still the error reported first."""
     made: list[Any] = []
 
     def make_renderer() -> None:
         try:
             from orbitview.gl.offscreen import OffscreenRenderer
+            from orbitview.io.image import load_writers
 
+            load_writers()
             made.append(OffscreenRenderer(size))
         except BaseException as error:  # raised once the load has had its say
             made.append(error)

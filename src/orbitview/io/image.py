@@ -12,11 +12,22 @@ import numpy as np
 
 #: How the hidden file beside an output is named while it is written (see `partial_name`).
 PARTIAL_PATTERN = ".{stem}.partial{suffix}"
+#: Formats by extension that PIL knows without loading every one of its plugins (asking
+#: PIL for its whole list costs about 40 ms, a few per cent of a 1M-triangle screenshot).
+_COMMON_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".bmp": "BMP"}
 
 
 def partial_name(output: Path) -> Path:
     """The hidden file beside `output` that is written first, then renamed into place."""
     return output.with_name(PARTIAL_PATTERN.format(stem=output.stem, suffix=output.suffix))
+
+
+def load_writers() -> None:
+    """Import PIL's common writers now (about 25 ms), where it costs nothing: while a file
+    loads, say."""
+    from PIL import Image
+
+    Image.preinit()
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
@@ -29,7 +40,8 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     from PIL import Image
 
     path = Path(path)
-    kind = Image.registered_extensions().get(path.suffix.lower(), "PNG")
+    suffix = path.suffix.lower()
+    kind = _COMMON_FORMATS.get(suffix) or Image.registered_extensions().get(suffix, "PNG")
     with _written_in_place(path) as partial:
         Image.fromarray(image).save(
             partial, format=kind, **({"quality": 92} if kind in ("JPEG", "WEBP") else {})

@@ -15,7 +15,7 @@ import numpy as np
 from orbitview.mesh.chunks import CHUNK, column_bounds, each_chunk
 from orbitview.mesh.graph import connected_components
 from orbitview.mesh.model import INWARD, NOT_SOLID, OUTWARD, TRIANGLES, Model
-from orbitview.mesh.normals import cross_rows
+from orbitview.mesh.vectors import cross_rows
 from orbitview.mesh.weld import position_ids
 
 #: A piece whose volume is below this times its area^1.5 counts as flat (a two-sided

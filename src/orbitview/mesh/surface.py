@@ -8,7 +8,8 @@ import numpy as np
 
 from orbitview.mesh.chunks import chunks
 from orbitview.mesh.model import TRIANGLES, WHITE, Appearance, Primitive
-from orbitview.mesh.normals import _XYZ, CreaseNormals, corner_ids, crease_normals
+from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
+from orbitview.mesh.vectors import XYZ, index_type
 from orbitview.mesh.weld import weld
 
 
@@ -86,23 +87,19 @@ def _first_of_each(
     return first, inverse
 
 
-def _small_index_type(n: int) -> type:
-    return np.int32 if n < 2**31 else np.int64
-
-
 def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
     """table[index] for a C-contiguous (n, 3) float32 table: gathered as 12-byte records
     (`np.take`), several times faster than fancy-indexing rows."""
     if table.dtype != np.float32 or table.ndim != 2 or table.shape[1] != 3:
         return table[index]
-    records = np.ascontiguousarray(table).view(_XYZ).ravel()
+    records = np.ascontiguousarray(table).view(XYZ).ravel()
     return np.take(records, index).view(np.float32).reshape(-1, 3)
 
 
 def _group_vertices(normals: CreaseNormals) -> np.ndarray:
     """One corner of each smoothing group, when every corner is in one (in order)."""
     group = normals.sharp_group
-    representative = np.empty(len(normals.group_normals), dtype=_small_index_type(len(group)))
+    representative = np.empty(len(normals.group_normals), dtype=index_type(len(group)))
     for part in chunks(len(group), 1 << 20):  # later corners win: no corner-sized arange
         representative[group[part]] = np.arange(part.start, part.stop)
     return representative
@@ -129,7 +126,7 @@ def _share_vertices(
         return first, _as_indices(weld), _rows(normals.vertex, pid[first])
     if len(split) == n and weld is pid and face_colors is None:  # every corner in a group
         return _group_vertices(normals), _as_indices(normals.sharp_group), normals.group_normals
-    corner_type = _small_index_type(n)
+    corner_type = index_type(n)
     smooth_corners, smooth_weld = None, weld
     if len(split):
         smooth = np.ones(n, dtype=bool)
@@ -141,7 +138,7 @@ def _share_vertices(
     used[smooth_weld] = True
     n_smooth = int(np.count_nonzero(used))
     if n_smooth < len(used):  # number the used keys 0, 1, 2, ...
-        number = np.cumsum(used, dtype=_small_index_type(len(used)))
+        number = np.cumsum(used, dtype=index_type(len(used)))
         number -= 1
         smooth_weld = number[smooth_weld]
         del number
