@@ -212,6 +212,35 @@ def test_cube_corners_keep_their_face_normals_and_cylinder_sides_are_smooth(rout
     np.testing.assert_allclose(normals[side, 2], 0.0, atol=1e-6)  # the caps' edge is sharp
 
 
+def test_a_face_without_area_joins_the_faces_across_its_edges(route):
+    """A sliver (its third corner halfway along an edge, exactly) has no normal: it joins
+    the faces across its edges, here the two sides of a sharp edge, which then share one
+    normal at the edge's ends; that edge has three faces."""
+    vertices = np.array(
+        [[0, 0, 0], [1, 0, 0], [0.5, 1, 0.1], [0.5, -1, 0.8], [0.5, 0, 0], [-1, 0.5, 0]], float
+    )
+    faces = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4], [0, 2, 5]])
+    at_middle = faces.ravel() == 4  # a group of the sliver alone: no normal to agree on
+    normals = ours(vertices, faces, 35.0)
+    np.testing.assert_allclose(
+        normals[~at_middle], oracle(vertices, faces, 35.0)[~at_middle], atol=2e-5
+    )
+    np.testing.assert_allclose(normals[0], normals[4], atol=1e-6)  # joined through the sliver
+
+
+def test_an_edge_of_three_faces_is_seen_within_a_chunk_and_across_chunks():
+    from orbitview.mesh.groups import _has_edge_of_three
+
+    def found(*runs):  # chunk start -> ((first match, last match, neighbours), joins)
+        return {start: ((first, last, near), None, None) for start, first, last, near in runs}
+
+    assert not _has_edge_of_three(found((0, 4, 99, False), (100, 102, 150, False)))
+    assert _has_edge_of_three(found((0, 4, 99, False), (100, 100, 150, False)))  # 99, 100
+    assert _has_edge_of_three(found((0, 4, 50, True), (100, 102, 150, False)))
+    assert not _has_edge_of_three(found((0, 4, 99, False), (200, 200, 250, False)))
+    assert not _has_edge_of_three({})
+
+
 def test_connected_components_on_a_long_path_and_a_cycle():
     n = 100_000
     order = np.random.default_rng(1).permutation(n)  # labels out of path order

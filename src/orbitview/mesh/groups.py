@@ -10,6 +10,9 @@ bytes per face (`BYTES_PER_FACE`), whatever the noise or the valence.
 
 from __future__ import annotations
 
+from itertools import pairwise
+from typing import Any
+
 import numpy as np
 
 from orbitview.mesh.chunks import chunks, each_chunk
@@ -133,6 +136,16 @@ BYTES_PER_FACE = 120
 MAX_EDGE_FACES = 8
 
 
+def _has_edge_of_three(found: dict[int, tuple[tuple[int, int, bool], Any, Any]]) -> bool:
+    """Whether step 1 of `_smooth_joins` matched two neighbouring entries (i, i + 1) and
+    (i + 1, i + 2): three entries of one key, an edge of three faces or more. `found` has
+    each chunk's (first match, last match, whether two of its matches are neighbours)."""
+    runs = [found[start][0] for start in sorted(found)]
+    if any(neighbours for _, _, neighbours in runs):
+        return True
+    return any(last + 1 == first for (_, last, _), (first, _, _) in pairwise(runs))
+
+
 def _sorted_edges(tri: np.ndarray, n_ids: int) -> tuple[np.ndarray, int, np.ndarray | None]:
     """The 3 edges of each triangle of `tri` (position ids) as sorted plain integers.
 
@@ -205,7 +218,8 @@ def _smooth_joins(
     index_mask, low_limit = _U64((1 << index_bits) - 1), _U64(1 << index_bits)
     records = np.ascontiguousarray(unit, dtype=np.float32).view(XYZ).ravel()
     limit = np.float32(cos_limit - 1e-6)
-    found: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
+    found: dict[int, tuple[tuple[int, int, bool], np.ndarray, np.ndarray]] = {}
+    any_without_area = not bool((np.einsum("ij,ij->i", unit, unit) > 0).all())
     parts_a: list[np.ndarray] = []
     parts_b: list[np.ndarray] = []
 
@@ -233,7 +247,8 @@ def _smooth_joins(
             same = np.flatnonzero((here ^ there) < low_limit)
             if not len(same):
                 return
-            count = len(same)
+            # where matches lie: neighbouring ones are an edge of 3 or more faces
+            runs = (int(same[0]), int(same[-1]), bool((np.diff(same) == 1).any()))
             first, second = here[same] & index_mask, there[same] & index_mask
             keep = (first & _U64(2)) == 0  # an edge from a vertex to itself joins nothing
             if high is not None:
@@ -245,12 +260,13 @@ def _smooth_joins(
             na, nb = normals_of(face_a), normals_of(face_b)
             dot = np.einsum("ij,ij->i", na, nb)
             smooth = dot >= limit
-            smooth |= np.einsum("ij,ij->i", na, na) == 0
-            smooth |= np.einsum("ij,ij->i", nb, nb) == 0
+            if any_without_area:
+                smooth |= np.einsum("ij,ij->i", na, na) == 0
+                smooth |= np.einsum("ij,ij->i", nb, nb) == 0
             base_a = face_a[smooth] * node_type(3)
             base_b = face_b[smooth] * node_type(3)
             found[part.start] = (
-                count,
+                runs,
                 np.concatenate([base_a + lo_a[smooth], base_a + hi_a[smooth]]),
                 np.concatenate([base_b + lo_b[smooth], base_b + hi_b[smooth]]),
             )
@@ -261,6 +277,8 @@ def _smooth_joins(
         for start in sorted(found):
             parts_a.append(found[start][1])
             parts_b.append(found[start][2])
+        if step == 1 and not _has_edge_of_three(found):
+            break  # a 2-manifold: no edge has a third face, no later step finds any
     if not parts_a:
         return np.zeros(0, node_type), np.zeros(0, node_type)
     return np.concatenate(parts_a), np.concatenate(parts_b)
