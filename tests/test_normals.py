@@ -279,3 +279,39 @@ def test_smoothing_groups_stay_within_the_stated_bytes_per_face(every_corner):
     finally:
         tracemalloc.stop()
     assert peak <= BYTES_PER_FACE * len(faces), peak / len(faces)
+
+
+def test_smoothing_groups_let_go_of_the_arrays_handed_over():
+    """Handed over in lists, the corners' position ids and the unit face normals are freed
+    inside once used (after the edges, after the joins), not after the call: the peak
+    falls by at least the position ids (with both gone, the joins become the peak)."""
+    import tracemalloc
+
+    from orbitview.mesh.groups import smoothing_groups
+    from orbitview.mesh.normals import face_normals
+
+    vertices, faces = noisy_patch(300, seed=5)
+    ids = position_ids(vertices)
+    weighted = face_normals(vertices.astype(np.float32), faces)[0]
+
+    def peak_above_inputs(hand_over: bool) -> int:
+        tracemalloc.start()
+        try:
+            pid = ids[faces.ravel()]
+            unit = face_normals(vertices.astype(np.float32), faces)[1]
+            before = tracemalloc.get_traced_memory()[0]
+            tracemalloc.reset_peak()
+            if hand_over:
+                pid_over, unit_over = [pid], [unit]
+                del pid, unit
+                smoothing_groups(pid_over, None, weighted, unit_over, 35.0)
+                assert pid_over == [] and unit_over == []
+            else:
+                smoothing_groups(pid, None, weighted, unit, 35.0)
+            return tracemalloc.get_traced_memory()[1] - before
+        finally:
+            tracemalloc.stop()
+
+    position_ids_bytes = faces.size * 4  # int32, one a corner
+    handed, kept = peak_above_inputs(True), peak_above_inputs(False)
+    assert handed <= kept - 0.9 * position_ids_bytes, (handed, kept)

@@ -23,10 +23,10 @@ _U64 = np.uint64
 
 
 def smoothing_groups(
-    pid: np.ndarray,
+    pid: np.ndarray | list[np.ndarray],
     bent: np.ndarray | None,
     weighted: np.ndarray,
-    unit: np.ndarray,
+    unit: np.ndarray | list[np.ndarray],
     crease_deg: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(corners, group of each, group normals) for every corner at a vertex where
@@ -37,9 +37,16 @@ def smoothing_groups(
     is the area-weighted sum of its faces. Cost: one sort of the edges, O(F log F), and at
     most `BYTES_PER_FACE` bytes of arrays per face.
 
+    `pid` (position id of every corner) and `unit` (unit face normals) may each be handed
+    over in a one-element list, which is emptied: the array is then let go here once used
+    (pid after the edges, unit after the joins), off the peak of a big mesh.
+
     The graph's nodes are the corners of the faces that have a bent corner, numbered
     3 * (the face's place among them) + (the corner's place in the face).
     """
+    pid = pid.pop() if isinstance(pid, list) else pid
+    unit = unit.pop() if isinstance(unit, list) else unit
+    n_corners = len(pid)
     if bent is None:  # every corner: their numbers are made last, off the peak
         n_ids = int(pid.max(initial=-1)) + 1
         corners = None
@@ -50,10 +57,11 @@ def smoothing_groups(
         corners = _flatnonzero_small(bent_corner)
         has_bent = bent_corner.reshape(-1, 3).any(axis=1)
         del bent_corner
-    if not len(pid) or (corners is not None and not len(corners)):
+    if not n_corners or (corners is not None and not len(corners)):
         none = np.zeros(0, np.int32)
         return none, none, np.zeros((0, 3), np.float32)
     tri, faces = pid.reshape(-1, 3), None
+    del pid
     if has_bent is not None and not has_bent.all():  # a CAD part: the faces along its edges
         faces = _flatnonzero_small(has_bent)
         tri = tri[faces]
@@ -61,10 +69,10 @@ def smoothing_groups(
     packed, index_bits, high = _sorted_edges(tri, n_ids)
     del tri
     a, b = _smooth_joins(packed, index_bits, high, unit, faces, np.cos(np.radians(crease_deg)))
-    del packed, high
+    del packed, high, unit
     root = connected_components(n_nodes, a, b)
     del a, b
-    every_corner = corners is None or len(corners) == len(pid)
+    every_corner = corners is None or len(corners) == n_corners
     face = None if every_corner else corners // 3
     if faces is None:
         group = root if every_corner else root[corners]
@@ -76,11 +84,12 @@ def smoothing_groups(
     groups, group = _dense(group)
     normals, zero = _group_sums(group, groups, weighted, face)
     if corners is None:
-        corners = np.arange(len(pid), dtype=index_type(len(pid)))
+        corners = np.arange(n_corners, dtype=index_type(n_corners))
     if len(zero):  # only faces without area: the first corner's own face, or +z
         first_corner = np.empty(groups, np.int64)
         first_corner[group[::-1]] = corners[::-1]
-        normals[zero] = unit_rows(unit[first_corner[zero] // 3].astype(np.float64))
+        own_face = weighted[:, first_corner[zero] // 3].T  # its unit normal, or 0
+        normals[zero] = unit_rows(own_face.astype(np.float64))
     return corners, group, normals
 
 

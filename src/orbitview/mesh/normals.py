@@ -144,7 +144,10 @@ def crease_normals(
     if crease_deg < 180.0 and _mostly_bent(corner_pids, weighted, unit, limit):
         corner_pids.clear()  # a scan or a CAD soup: every corner goes to the graph
         no_vertex = np.zeros((0, 3), np.float32)
-        return CreaseNormals(no_vertex, *smoothing_groups(pid, None, weighted, unit, crease_deg))
+        pid_over, unit_over = [pid], [unit]  # handed over: let go inside once used
+        del pid, unit
+        groups = smoothing_groups(pid_over, None, weighted, unit_over, crease_deg)
+        return CreaseNormals(no_vertex, *groups)
     vertex_normal = _vertex_normals(corner_pids, weighted, n_ids)
 
     none = np.zeros(0, np.int64)
@@ -152,7 +155,22 @@ def crease_normals(
     if crease_deg >= 180.0:
         return no_sharp
 
-    sharp_vertex = np.zeros(n_ids, dtype=bool)
+    sharp_vertex = _bent_vertices(corner_pids, vertex_normal, unit, limit)
+    corner_pids.clear()
+    if not sharp_vertex.any():
+        return no_sharp
+    pid_over, unit_over = [pid], [unit]  # handed over: let go inside once used
+    del pid, unit
+    groups = smoothing_groups(pid_over, sharp_vertex, weighted, unit_over, crease_deg)
+    return CreaseNormals(vertex_normal, *groups)
+
+
+def _bent_vertices(
+    corner_pids: list[np.ndarray], vertex_normal: np.ndarray, unit: np.ndarray, limit: float
+) -> np.ndarray:
+    """(position ids,) bool: the vertices with a bent corner (`_bent`), found a chunk of
+    faces at a time on the cores."""
+    sharp_vertex = np.zeros(len(vertex_normal), dtype=bool)
     records = vertex_normal.view(XYZ).ravel()
 
     def find_bent(part: slice) -> None:  # threads only ever write True: no lost updates
@@ -162,13 +180,8 @@ def crease_normals(
             normal = np.take(records, corner_pid).view(np.float32).reshape(-1, 3)
             sharp_vertex[corner_pid[_bent(normal, face_unit, limit)]] = True
 
-    each_chunk(find_bent, n_faces)
-    corner_pids.clear()
-    if not sharp_vertex.any():
-        return no_sharp
-    return CreaseNormals(
-        vertex_normal, *smoothing_groups(pid, sharp_vertex, weighted, unit, crease_deg)
-    )
+    each_chunk(find_bent, len(unit))
+    return sharp_vertex
 
 
 #: Fewer sampled vertices than this (a small mesh): no sample, the filter is cheap.
