@@ -110,3 +110,24 @@ def test_video_options_are_an_error_for_the_window_too(tmp_path):
     """Refused before any window opens: no display is needed to get the message."""
     line = one_error_line(orbitview(TEAPOT, "--frames", "10", cwd=tmp_path))
     assert "--frames is for --turntable and --tour videos" in line
+
+
+@pytest.mark.egl
+def test_a_screenshot_draws_the_gpu_copy_alone_and_the_same_picture():
+    """A one-shot screenshot empties the model's vertex arrays once uploaded (a big mesh's
+    CPU copy would add to the peak of the draw): the picture is the same pixels."""
+    from orbitview.cli.main import _keep_only_the_gpu_copy
+    from orbitview.gl.offscreen import OffscreenRenderer
+    from orbitview.io.loader import load
+
+    model = load(DATA / "fandisk.obj")
+    with OffscreenRenderer((320, 240)) as offscreen:
+        offscreen.set_model(model)
+        camera = offscreen.default_camera()
+        before = offscreen.render(camera)
+        _keep_only_the_gpu_copy(model)
+        after = offscreen.render(camera)
+    surface = model.primitives[0]
+    assert len(surface.positions) == len(surface.indices) == 0
+    assert surface.normals is not None and surface.normals.shape == (0, 3)
+    assert (before != 0).any() and np.array_equal(before, after)

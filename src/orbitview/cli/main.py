@@ -313,8 +313,10 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     size = args.size or DEFAULT_SIZE
     check_image_name(args.screenshot)
     offscreen, model = _uploaded(path, args, size)
+    camera = _start_camera(model, args, size[0] / size[1], path)
+    _keep_only_the_gpu_copy(model)
     with offscreen:
-        image = offscreen.render(_start_camera(model, args, size[0] / size[1], path))
+        image = offscreen.render(camera)
     try:
         save_png(image, args.screenshot)  # in the format the extension names
     except OSError as exc:
@@ -324,6 +326,17 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
             "check the folder is writable",
         ) from exc
     return EXIT_OK
+
+
+def _keep_only_the_gpu_copy(model: Any) -> None:
+    """Empty the model's vertex arrays once the GPU holds them: one picture needs no other
+    copy, and on a big mesh the CPU's (hundreds of MB) would only add to the peak while
+    the picture is drawn (software GL takes about as much again for its work)."""
+    for primitive in model.primitives:
+        for name in ("positions", "indices", "normals", "colors", "uvs"):
+            array = getattr(primitive, name)
+            if array is not None:  # kept as an empty array: "has normals" stays true
+                setattr(primitive, name, array[:0].copy())
 
 
 def run_video(path: Path, args: argparse.Namespace) -> int:
