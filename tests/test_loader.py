@@ -276,6 +276,27 @@ def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path
     np.testing.assert_array_equal(faces, [[0, 1, 2]])
 
 
+def test_obj_fast_path_holds_the_text_at_most_twice(tmp_path):
+    """A big OBJ's text is bigger than its arrays: it is edited in one buffer, and only
+    copied once for the number parser (the regex pass over a copy held it three times)."""
+    import tracemalloc
+
+    from orbitview.io import objfast
+
+    sphere = trimesh.creation.icosphere(subdivisions=6)  # 40,962 vertices, 81,920 faces
+    path = tmp_path / "sphere.obj"
+    _write_obj(path, sphere.vertices, sphere.faces, header="# made by a test\no sphere\n")
+    tracemalloc.start()
+    try:
+        vertices, faces = objfast.read_simple(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(vertices) == len(sphere.vertices) and len(faces) == len(sphere.faces)
+    size = path.stat().st_size
+    assert peak <= 2.2 * size, peak / size
+
+
 def test_messages_escape_control_characters_a_parser_quotes():
     from orbitview.io.files import first_line
 

@@ -8,6 +8,7 @@ goes through trimesh as usual, so the fast path never reads a file differently.
 
 from __future__ import annotations
 
+import os
 import re
 import warnings
 from pathlib import Path
@@ -17,43 +18,91 @@ import numpy as np
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
 #: literal first character lets the regex engine jump from line to line (much faster).
 _SKIPPED_LINES = re.compile(rb"\n(?:#|[ogs](?=[ \t\r\n]))[^\n]*")
+#: The same kind of line as the file's first (no newline before it).
+_SKIPPED_FIRST_LINE = re.compile(rb"(?:#|[ogs](?=[ \t\r\n]))[^\n]*")
 _NUMBER_BYTES = b"0123456789.-+eE \t\r\n"
-_KEYWORDS_TO_SPACES = bytes.maketrans(b"vf", b"  ")
+_SPACE, _KEYWORDS = ord(" "), (ord("v"), ord("f"))
+#: Bytes of the text looked at in one numpy pass: small temporaries.
+_TEXT_CHUNK = 1 << 20
 
 
 def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     """(vertices (n, 3) float64, faces (m, 3) int32, int64 past 2**31 vertices) of a plain
-    triangle OBJ, else None. Each copy of the text is let go as soon as the next is made
-    (a big file's text is bigger than its arrays)."""
-    data = Path(path).read_bytes()
-    if b"/" in data or b"mtl" in data:
+    triangle OBJ, else None. The text is read into one buffer and edited there (a big
+    file's text is bigger than its arrays: a copy of it would be the peak)."""
+    text = _read_text(Path(path))
+    if b"/" in text or b"mtl" in text:
         return None
-    data = b"\n" + data
-    body = _SKIPPED_LINES.sub(b"\n", data)
-    del data
-    if body.translate(None, _NUMBER_BYTES + b"vf"):
+    _blank(text, _skipped_lines(text))
+    if text.translate(None, _NUMBER_BYTES + b"vf"):
         return None  # other keywords (vt, vn, l, p, ...) or other characters
-    n_vertices, n_faces = body.count(b"v"), body.count(b"f")
-    if n_vertices == 0 or n_faces == 0 or body.rfind(b"v") > body.find(b"f"):
+    n_vertices, n_faces = text.count(b"v"), text.count(b"f")
+    if n_vertices == 0 or n_faces == 0 or text.rfind(b"v") > text.find(b"f"):
         return None  # the fast path needs every vertex before the first face
+    _keywords_to_spaces(text)
+    body = bytes(text)  # np.fromstring reads bytes only: one copy, the edited buffer let go
+    del text
     try:
         with warnings.catch_warnings():  # older numpy warns where newer raises
             warnings.simplefilter("error", DeprecationWarning)
-            body = body.translate(_KEYWORDS_TO_SPACES)
             numbers = np.fromstring(body, sep=" ")
-        del body
     except (ValueError, DeprecationWarning):
         return None  # a stray sign or dot: trimesh reads (or explains) the file
+    finally:
+        del body
     if len(numbers) != 3 * (n_vertices + n_faces):
         return None  # a vertex with colours, or a face that is not a triangle
-    vertices = numbers[: 3 * n_vertices].reshape(-1, 3)
     indices = numbers[3 * n_vertices :]
-    if (
-        indices.min() < 1
-        or indices.max() > n_vertices
-        or not np.array_equal(indices, np.floor(indices))
-    ):
+    if indices.min() < 1 or indices.max() > n_vertices or not _whole_numbers(indices):
         return None  # relative or out-of-range indices: trimesh resolves or reports them
     faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64).reshape(-1, 3)
     faces -= 1
+    del indices
+    vertices = numbers[: 3 * n_vertices].reshape(-1, 3).copy()  # lets the indices' part go
     return vertices, faces
+
+
+def _read_text(path: Path) -> bytearray:
+    """The whole file in one buffer that can be edited in place."""
+    with open(path, "rb") as handle:
+        text = bytearray(os.fstat(handle.fileno()).st_size)
+        view, filled = memoryview(text), 0
+        while filled < len(text):
+            count = handle.readinto(view[filled:])
+            if not count:
+                break
+            filled += count
+        view.release()
+    del text[filled:]  # the file shrank while read
+    return text
+
+
+def _skipped_lines(text: bytearray) -> list[tuple[int, int]]:
+    """(start, end) of each comment, object, group and smoothing line."""
+    first = _SKIPPED_FIRST_LINE.match(text)
+    lines = [first.span()] if first else []
+    return lines + [line.span() for line in _SKIPPED_LINES.finditer(text)]
+
+
+def _blank(text: bytearray, spans: list[tuple[int, int]]) -> None:
+    """Spaces over each span, in place: a blank line parses as nothing."""
+    chars = np.frombuffer(text, dtype=np.uint8)
+    for start, end in spans:
+        chars[start:end] = _SPACE
+
+
+def _keywords_to_spaces(text: bytearray) -> None:
+    """Every v and f (the text holds nothing else but numbers) becomes a space, in place,
+    a chunk at a time."""
+    chars = np.frombuffer(text, dtype=np.uint8)
+    for start in range(0, len(chars), _TEXT_CHUNK):
+        part = chars[start : start + _TEXT_CHUNK]
+        np.copyto(part, _SPACE, where=(part == _KEYWORDS[0]) | (part == _KEYWORDS[1]))
+
+
+def _whole_numbers(values: np.ndarray) -> bool:
+    """Whether every value is a whole number, a chunk at a time (no full-size copy)."""
+    return all(
+        np.array_equal(part, np.floor(part))
+        for part in (values[k : k + _TEXT_CHUNK] for k in range(0, len(values), _TEXT_CHUNK))
+    )
