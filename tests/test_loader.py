@@ -215,6 +215,8 @@ def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",  # relative indices
         "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",  # materials
         "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",  # faces before vertices
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2.5\n",  # an index that is not a whole number
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3e0\n",  # nor written as one
     ],
 )
 def test_other_objs_take_the_trimesh_path(tmp_path, text):

@@ -1,7 +1,8 @@
 """A fast path for the plainest OBJ files: only `v x y z` and `f a b c` lines (comments,
 object, group and smoothing lines allowed), as scanners and mesh tools write big meshes.
 
-numpy parses all the numbers in one C call, without importing trimesh. Anything else (UVs,
+numpy parses the numbers in two C calls, without importing trimesh: the vertices as floats,
+the face indices as integers (three times faster than as floats). Anything else (UVs,
 normals, materials, polygons, relative indices, vertex colours) returns None, and the file
 goes through trimesh as usual, so the fast path never reads a file differently.
 """
@@ -39,27 +40,33 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     n_vertices, n_faces = text.count(b"v"), text.count(b"f")
     if n_vertices == 0 or n_faces == 0 or text.rfind(b"v") > text.find(b"f"):
         return None  # the fast path needs every vertex before the first face
+    first_face = text.find(b"f")
     _keywords_to_spaces(text)
-    body = bytes(text)  # np.fromstring reads bytes only: one copy, the edited buffer let go
+    view = memoryview(text)  # np.fromstring reads bytes only: each block copied once
+    vertex_text, face_text = bytes(view[:first_face]), bytes(view[first_face:])
+    view.release()
     del text
     try:
-        with warnings.catch_warnings():  # older numpy warns where newer raises
-            warnings.simplefilter("error", DeprecationWarning)
-            numbers = np.fromstring(body, sep=" ")
+        vertices = _numbers(vertex_text, np.float64)
+        del vertex_text
+        indices = _numbers(face_text, np.int64)  # 3x faster than as floats; 1.5 fails
     except (ValueError, DeprecationWarning):
         return None  # a stray sign or dot: trimesh reads (or explains) the file
-    finally:
-        del body
-    if len(numbers) != 3 * (n_vertices + n_faces):
+    del face_text
+    if len(vertices) != 3 * n_vertices or len(indices) != 3 * n_faces:
         return None  # a vertex with colours, or a face that is not a triangle
-    indices = numbers[3 * n_vertices :]
-    if indices.min() < 1 or indices.max() > n_vertices or not _whole_numbers(indices):
+    if indices.min() < 1 or indices.max() > n_vertices:
         return None  # relative or out-of-range indices: trimesh resolves or reports them
     faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64).reshape(-1, 3)
     faces -= 1
-    del indices
-    vertices = numbers[: 3 * n_vertices].reshape(-1, 3).copy()  # lets the indices' part go
-    return vertices, faces
+    return vertices.reshape(-1, 3), faces
+
+
+def _numbers(text: bytes, dtype: type) -> np.ndarray:
+    """The numbers of a text of numbers and whitespace; ValueError where one is not."""
+    with warnings.catch_warnings():  # older numpy warns where newer raises
+        warnings.simplefilter("error", DeprecationWarning)
+        return np.fromstring(text, sep=" ", dtype=dtype)
 
 
 def _read_text(path: Path) -> bytearray:
@@ -98,11 +105,3 @@ def _keywords_to_spaces(text: bytearray) -> None:
     for start in range(0, len(chars), _TEXT_CHUNK):
         part = chars[start : start + _TEXT_CHUNK]
         np.copyto(part, _SPACE, where=(part == _KEYWORDS[0]) | (part == _KEYWORDS[1]))
-
-
-def _whole_numbers(values: np.ndarray) -> bool:
-    """Whether every value is a whole number, a chunk at a time (no full-size copy)."""
-    return all(
-        np.array_equal(part, np.floor(part))
-        for part in (values[k : k + _TEXT_CHUNK] for k in range(0, len(values), _TEXT_CHUNK))
-    )
