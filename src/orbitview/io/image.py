@@ -41,7 +41,10 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
 
     path = Path(path)
     suffix = path.suffix.lower()
-    kind = _COMMON_FORMATS.get(suffix) or Image.registered_extensions().get(suffix, "PNG")
+    kind = _COMMON_FORMATS.get(suffix)
+    if kind is None:  # every plugin: after preinit(), older Pillow lists only the common ones
+        Image.init()
+        kind = Image.registered_extensions().get(suffix, "PNG")
     with _written_in_place(path) as partial:
         Image.fromarray(image).save(
             partial, format=kind, **({"quality": 92} if kind in ("JPEG", "WEBP") else {})
