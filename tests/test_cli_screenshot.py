@@ -116,7 +116,6 @@ def test_video_options_are_an_error_for_the_window_too(tmp_path):
 def test_a_screenshot_draws_the_gpu_copy_alone_and_the_same_picture():
     """A one-shot screenshot empties the model's vertex arrays once uploaded (a big mesh's
     CPU copy would add to the peak of the draw): the picture is the same pixels."""
-    from orbitview.cli.main import _keep_only_the_gpu_copy
     from orbitview.gl.offscreen import OffscreenRenderer
     from orbitview.io.loader import load
 
@@ -125,7 +124,7 @@ def test_a_screenshot_draws_the_gpu_copy_alone_and_the_same_picture():
         offscreen.set_model(model)
         camera = offscreen.default_camera()
         before = offscreen.render(camera)
-        _keep_only_the_gpu_copy(model)
+        model.empty_vertex_arrays()  # what the screenshot command does once uploaded
         after = offscreen.render(camera)
     surface = model.primitives[0]
     assert len(surface.positions) == len(surface.indices) == 0

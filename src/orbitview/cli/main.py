@@ -314,7 +314,9 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     check_image_name(args.screenshot)
     offscreen, model = _uploaded(path, args, size)
     camera = _start_camera(model, args, size[0] / size[1], path)
-    _keep_only_the_gpu_copy(model)
+    # One picture needs no CPU copy beside the GPU's: on a big mesh it would only add to
+    # the peak while the picture is drawn (software GL takes about as much again).
+    model.empty_vertex_arrays()
     with offscreen:
         image = offscreen.render(camera)
     try:
@@ -326,17 +328,6 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
             "check the folder is writable",
         ) from exc
     return EXIT_OK
-
-
-def _keep_only_the_gpu_copy(model: Any) -> None:
-    """Empty the model's vertex arrays once the GPU holds them: one picture needs no other
-    copy, and on a big mesh the CPU's (hundreds of MB) would only add to the peak while
-    the picture is drawn (software GL takes about as much again for its work)."""
-    for primitive in model.primitives:
-        for name in ("positions", "indices", "normals", "colors", "uvs"):
-            array = getattr(primitive, name)
-            if array is not None:  # kept as an empty array: "has normals" stays true
-                setattr(primitive, name, array[:0].copy())
 
 
 def run_video(path: Path, args: argparse.Namespace) -> int:

@@ -18,9 +18,10 @@ import numpy as np
 
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
 #: literal first character lets the regex engine jump from line to line (much faster).
-_SKIPPED_LINES = re.compile(rb"\n(?:#|[ogs](?=[ \t\r\n]))[^\n]*")
+_SKIPPED_LINE = rb"(?:#|[ogs](?=[ \t\r\n]))[^\n]*"
+_SKIPPED_LINES = re.compile(rb"\n" + _SKIPPED_LINE)
 #: The same kind of line as the file's first (no newline before it).
-_SKIPPED_FIRST_LINE = re.compile(rb"(?:#|[ogs](?=[ \t\r\n]))[^\n]*")
+_SKIPPED_FIRST_LINE = re.compile(_SKIPPED_LINE)
 _NUMBER_BYTES = b"0123456789.-+eE \t\r\n"
 _SPACE, _KEYWORDS = ord(" "), (ord("v"), ord("f"))
 #: Bytes of the text looked at in one numpy pass: small temporaries.
@@ -38,9 +39,9 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     if text.translate(None, _NUMBER_BYTES + b"vf"):
         return None  # other keywords (vt, vn, l, p, ...) or other characters
     n_vertices, n_faces = text.count(b"v"), text.count(b"f")
-    if n_vertices == 0 or n_faces == 0 or text.rfind(b"v") > text.find(b"f"):
-        return None  # the fast path needs every vertex before the first face
     first_face = text.find(b"f")
+    if n_vertices == 0 or n_faces == 0 or text.rfind(b"v") > first_face:
+        return None  # the fast path needs every vertex before the first face
     _keywords_to_spaces(text)
     view = memoryview(text)  # np.fromstring reads bytes only: each block copied once
     vertex_text, face_text = bytes(view[:first_face]), bytes(view[first_face:])

@@ -85,6 +85,16 @@ class Model:
     def count(self, mode: str) -> int:
         return sum(p.element_count for p in self.primitives if p.mode == mode)
 
+    def empty_vertex_arrays(self) -> None:
+        """Let go of every per-vertex array (and the indices), once only the GPU's copy is
+        drawn from: each is kept as an empty array of its kind, so that "has normals" or
+        "has colours" stays true. Counts and everything that reads the arrays see none."""
+        for primitive in self.primitives:
+            for name in ("positions", "indices", "normals", "colors", "uvs"):
+                array = getattr(primitive, name)
+                if array is not None:
+                    setattr(primitive, name, array[:0].copy())
+
     @property
     def triangle_count(self) -> int:
         return self.count(TRIANGLES)

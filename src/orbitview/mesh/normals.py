@@ -22,12 +22,11 @@ costs more than the arithmetic done in it.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from orbitview.mesh.chunks import THREADS, each_chunk
+from orbitview.mesh.chunks import each_chunk
 from orbitview.mesh.groups import smoothing_groups
 from orbitview.mesh.outliers import typical_extent
 from orbitview.mesh.vectors import XYZ, accumulate, cross_rows, unit_columns, unit_rows
@@ -143,25 +142,20 @@ def crease_normals(
     limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
     if crease_deg < 180.0 and _mostly_bent(corner_pids, weighted, unit, limit):
         corner_pids.clear()  # a scan or a CAD soup: every corner goes to the graph
-        no_vertex = np.zeros((0, 3), np.float32)
-        pid_over, unit_over = [pid], [unit]  # handed over: let go inside once used
-        del pid, unit
-        groups = smoothing_groups(pid_over, None, weighted, unit_over, crease_deg)
-        return CreaseNormals(no_vertex, *groups)
-    vertex_normal = _vertex_normals(corner_pids, weighted, n_ids)
-
-    none = np.zeros(0, np.int64)
-    no_sharp = CreaseNormals(vertex_normal, none, none, np.zeros((0, 3), np.float32))
-    if crease_deg >= 180.0:
-        return no_sharp
-
-    sharp_vertex = _bent_vertices(corner_pids, vertex_normal, unit, limit)
-    corner_pids.clear()
-    if not sharp_vertex.any():
-        return no_sharp
+        vertex_normal, bent = np.zeros((0, 3), np.float32), None
+    else:
+        vertex_normal = _vertex_normals(corner_pids, weighted, n_ids)
+        none = np.zeros(0, np.int64)
+        no_sharp = CreaseNormals(vertex_normal, none, none, np.zeros((0, 3), np.float32))
+        if crease_deg >= 180.0:
+            return no_sharp
+        bent = _bent_vertices(corner_pids, vertex_normal, unit, limit)
+        corner_pids.clear()
+        if not bent.any():
+            return no_sharp
     pid_over, unit_over = [pid], [unit]  # handed over: let go inside once used
     del pid, unit
-    groups = smoothing_groups(pid_over, sharp_vertex, weighted, unit_over, crease_deg)
+    groups = smoothing_groups(pid_over, bent, weighted, unit_over, crease_deg)
     return CreaseNormals(vertex_normal, *groups)
 
 
@@ -230,13 +224,10 @@ def _bent(vertex_normal: np.ndarray, face_unit: np.ndarray, limit: float) -> np.
 
 
 def _vertex_normals(corner_pids: list[np.ndarray], weighted: np.ndarray, n_ids: int) -> np.ndarray:
-    """(n_ids, 3) float32: each position's unit sum of the weighted normals around it."""
+    """(n_ids, 3) float32: each position's unit sum of the weighted normals around it
+    (summed in place; `np.add.at` keeps the GIL, so threads would only take turns)."""
     sums = np.zeros((3, n_ids), np.float32)
-
-    def sum_axis(axis: int) -> None:
-        for column in corner_pids:
+    for column in corner_pids:
+        for axis in range(3):
             accumulate(sums[axis], column, weighted[axis])
-
-    with ThreadPoolExecutor(THREADS) as pool:
-        list(pool.map(sum_axis, range(3)))
     return unit_columns(sums)

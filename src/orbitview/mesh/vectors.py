@@ -41,13 +41,13 @@ def unit_rows(vectors: np.ndarray, fallback: np.ndarray | None = None) -> np.nda
     return unit
 
 
-def unit_columns(sums: np.ndarray | list[np.ndarray]) -> np.ndarray:
+def unit_columns(sums: np.ndarray) -> np.ndarray:
     """(3, n) sums of normals -> (n, 3) float32 unit rows (+z where a sum is 0), written
     straight into the result a cache-sized chunk at a time, on the cores: no full-size
     temporaries for a big mesh, and each sum read once."""
     unit = np.empty((len(sums[0]), 3), dtype=np.float32)
 
-    def unit_rows(part: slice) -> None:
+    def normalise(part: slice) -> None:
         length = np.square(sums[0][part])
         for axis in (1, 2):
             length += np.square(sums[axis][part])
@@ -59,7 +59,7 @@ def unit_columns(sums: np.ndarray | list[np.ndarray]) -> np.ndarray:
         if len(bad):
             unit[bad + part.start] = (0.0, 0.0, 1.0)
 
-    each_chunk(unit_rows, len(unit), 1 << 16)
+    each_chunk(normalise, len(unit), 1 << 16)
     return unit
 
 
