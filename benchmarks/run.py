@@ -42,6 +42,24 @@ T = TypeVar("T")
 HERE = Path(__file__).parent
 DATA = HERE / "data"
 SIZE = "1280x720"
+#: `--sizes small`: the files a user opens most, small and real (tests/data, licences there):
+#: the bundled model (MeshLab's OBJ with normals), a scan, a CAD part, an STL of the 3D
+#: printing kind, textured OBJ and glTF (read through trimesh), a point cloud.
+SMALL = [
+    HERE.parent / "assets" / "fandisk.obj",
+    *(
+        HERE.parent / "tests" / "data" / name
+        for name in (
+            "bunny.ply",
+            "cycloidal.ply",
+            "20mm-xyz-cube.stl",
+            "teapot.stl",
+            "fuze.obj",
+            "Duck.glb",
+            "points_bin.ply",
+        )
+    ),
+]
 
 NAIVE = textwrap.dedent("""
     import sys, numpy as np, trimesh, moderngl
@@ -192,7 +210,9 @@ def fmt(result: tuple[float, float] | None, baseline: tuple[float, float] | None
 
 
 def triangles_label(mesh: Path) -> str:
-    """'scan, 4m, STL' from scan_4m.stl."""
+    """'scan, 4m, STL' from scan_4m.stl; a small real file by its name."""
+    if mesh in SMALL:
+        return f"{mesh.name} ({'bundled' if mesh.parent.name == 'assets' else 'tests/data'})"
     kind, _, size = mesh.stem.partition("_")
     return f"{kind}, {size.upper()}, {mesh.suffix[1:].upper()}"
 
@@ -269,6 +289,8 @@ def whole_runs(
 def mesh_size(mesh: Path) -> int:
     """Triangles (or points) the file name promises: scan_4m.stl -> 4,000,000."""
     size = mesh.stem.partition("_")[2]
+    if mesh in SMALL or not size:
+        return 0
     return int(float(size[:-1]) * {"k": 1e3, "m": 1e6}[size[-1]]) if size[-1:] in "km" else 0
 
 
@@ -606,8 +628,8 @@ def main() -> None:
     )
     parser.add_argument(
         "--sizes",
-        default="1m,4m,16m,10m",
-        help="sizes to measure (default: all that make_meshes.py wrote)",
+        default="small,1m,4m,16m,10m",
+        help="sizes to measure (default: all that make_meshes.py wrote; small: real files)",
     )
     parser.add_argument("--kinds", default="smooth,scan,partial,cad,cloud")
     parser.add_argument("--formats", default="stl,ply,obj")
@@ -626,6 +648,8 @@ def main() -> None:
         for ext in args.formats.split(",")
     ]
     meshes = [m for m in meshes if m.exists()]
+    if "small" in args.sizes.split(","):
+        meshes = SMALL + meshes
     if not meshes:
         sys.exit("no benchmark meshes: run python benchmarks/make_meshes.py first")
     compile_bytecode()
@@ -639,13 +663,24 @@ def main() -> None:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
         if "first" in sections:
             first_pictures(
-                [m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6],
+                [
+                    m
+                    for m in meshes
+                    if m.suffix == ".stl" and m not in SMALL and mesh_size(m) <= 4e6
+                ],
                 args.runs,
                 args.peer_python,
                 tmp,
             )
         if "window" in sections:
-            window_frames([m for m in meshes if m.suffix == ".stl" and mesh_size(m) <= 4e6], tmp)
+            window_frames(
+                [
+                    m
+                    for m in meshes
+                    if m.suffix == ".stl" and m not in SMALL and mesh_size(m) <= 4e6
+                ],
+                tmp,
+            )
         if "many" in sections:
             # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
             for name in ("bunny.ply", "fandisk.obj"):

@@ -217,6 +217,12 @@ def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
         "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",  # faces before vertices
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 2.5\n",  # an index that is not a whole number
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3e0\n",  # nor written as one
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n",  # a normal per face
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2 3\n",  # corners with and without
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1/1 2/1/2 3/1/3\n",  # UVs and normals
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//2 3//3\nvn 0 0 1\n",  # normals after faces
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3///3\n",  # three slashes
+        "v 0 n 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1 2 3\n",  # an n of no vn line
     ],
 )
 def test_other_objs_take_the_trimesh_path(tmp_path, text):
@@ -225,6 +231,26 @@ def test_other_objs_take_the_trimesh_path(tmp_path, text):
     path = tmp_path / "odd.obj"
     path.write_text(text)
     assert objfast.read_simple(path) is None
+
+
+def test_obj_fast_path_reads_per_vertex_normals_files_as_trimesh_does(data_dir, tmp_path):
+    """MeshLab's OBJ (the bundled fandisk): vn lines between the v lines and `a//a`
+    corners. Read without trimesh, to the same arrays; the file's normals are skipped."""
+    from orbitview.io import objfast
+
+    path = data_dir / "fandisk.obj"
+    assert b"vn " in path.read_bytes() and b"//" in path.read_bytes()
+    vertices, faces = objfast.read_simple(path)
+    plain = trimesh.load(path, process=False)
+    np.testing.assert_array_equal(vertices, plain.vertices)
+    np.testing.assert_array_equal(faces, plain.faces)
+    shifted = tmp_path / "comment.obj"  # a slash in a comment is no face's
+    shifted.write_bytes(
+        b"# from a/b\nv 0 0 0\nvn 0 0 1\nv 1 0 0\nvn 0 0 1\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//3\n"
+    )
+    vertices, faces = objfast.read_simple(shifted)
+    np.testing.assert_array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_array_equal(faces, [[0, 1, 2]])
 
 
 @pytest.mark.parametrize("index_bits", [None, 60, 63])
@@ -496,7 +522,54 @@ def test_binary_ply_with_colours_or_polygons_goes_through_trimesh(tmp_path, data
     assert plyfast.read_simple(coloured) is None
     assert load(coloured).primitives[0].colors is not None  # the colours are kept
     assert plyfast.read_simple(data_dir / "cube_quads.ply") is None
-    assert plyfast.read_simple(data_dir / "bunny.ply") is None  # ASCII
+
+
+def test_ascii_ply_fast_path_reads_the_bunny_as_trimesh_does(data_dir):
+    """The Stanford bunny: ASCII, with confidence and intensity beside x, y, z."""
+    from orbitview.io import plyfast
+    from orbitview.io.files import read_file
+    from orbitview.io.loader import from_trimesh
+
+    path = data_dir / "bunny.ply"
+    assert b"format ascii" in path.read_bytes()[:100]
+    vertices, faces = plyfast.read_simple(path)
+    plain = trimesh.load(path, process=False)
+    np.testing.assert_array_equal(vertices, plain.vertices)
+    np.testing.assert_array_equal(faces, plain.faces)
+    fast = load(path).primitives[0]
+    slow = from_trimesh(read_file(path), name="bunny.ply", path=path).primitives[0]
+    np.testing.assert_array_equal(fast.positions, slow.positions)
+    np.testing.assert_allclose(fast.normals, slow.normals, atol=1e-6)
+
+
+_ASCII_HEADER = (
+    "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+    "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+)
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        "0 0 0\n1 0 0\n0 1 0\n4 0 1 2 0\n",  # a quad
+        "0 0 0\n1 0 0\n\n0 1 0\n3 0 1 2\n",  # a blank line: trimesh counts it as a row
+        "0 0 0\n1 0 0\n0 1\n0 3 0 1 2\n",  # a number on the wrong line
+        "0 0 0\n1 0 0\n0 1 0\n3 0 1 2.5\n",  # an index that is not a whole number
+        "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",  # out of range
+        "0 0 0\n1 0 x\n0 1 0\n3 0 1 2\n",  # not a number
+    ],
+)
+def test_other_ascii_plys_take_the_trimesh_path(tmp_path, body):
+    from orbitview.io import plyfast
+
+    path = tmp_path / "odd.ply"
+    path.write_text(_ASCII_HEADER + body)
+    assert plyfast.read_simple(path) is None
+    plain = tmp_path / "plain.ply"
+    plain.write_text(_ASCII_HEADER + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    vertices, faces = plyfast.read_simple(plain)
+    np.testing.assert_array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_array_equal(faces, [[0, 1, 2]])
 
 
 HUGE_PAGES_AFTER_LOAD = """

@@ -1,10 +1,14 @@
-"""A fast path for the plainest OBJ files: only `v x y z` and `f a b c` lines (comments,
-object, group and smoothing lines allowed), as scanners and mesh tools write big meshes.
+"""A fast path for the plainest OBJ files: `v x y z`, `vn x y z` and `f a b c` lines (comments,
+object, group and smoothing lines allowed), as scanners and mesh tools write big meshes;
+faces may name each corner's normal as `a//a` (MeshLab's per-vertex normals, as in the
+bundled model).
 
-numpy parses the numbers in two C calls, without importing trimesh: the vertices as floats,
-the face indices as integers (three times faster than as floats). Anything else (UVs,
-normals, materials, polygons, relative indices, vertex colours) returns None, and the file
-goes through trimesh as usual, so the fast path never reads a file differently.
+numpy parses the numbers in two C calls, without importing trimesh (0.7 s on a small
+file): the vertices as floats, the face indices as integers (three times faster than as
+floats). The file's normals are skipped: orbitview computes its own (crease normals).
+Anything else (UVs, normals indexed apart from their vertices, materials, polygons,
+relative indices, vertex colours) returns None, and the file goes through trimesh as
+usual, so the fast path never reads positions or faces differently.
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ _SKIPPED_LINES = re.compile(rb"\n" + _SKIPPED_LINE)
 #: The same kind of line as the file's first (no newline before it).
 _SKIPPED_FIRST_LINE = re.compile(_SKIPPED_LINE)
 _NUMBER_BYTES = b"0123456789.-+eE \t\r\n"
-_SPACE, _KEYWORDS = ord(" "), (ord("v"), ord("f"))
+_SPACE = ord(" ")
+_KEYWORDS = b"vf"  # and the n of vn, and the slashes of a//a, where the file has them
 #: Bytes of the text looked at in one numpy pass: small temporaries.
 _TEXT_CHUNK = 1 << 20
 
@@ -33,16 +38,23 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     triangle OBJ, else None. The text is read into one buffer and edited there (a big
     file's text is bigger than its arrays: a copy of it would be the peak)."""
     text = _read_text(Path(path))
-    if b"/" in text or b"mtl" in text:
+    if b"mtl" in text:
         return None
     _blank(text, _skipped_lines(text))
-    if text.translate(None, _NUMBER_BYTES + b"vf"):
-        return None  # other keywords (vt, vn, l, p, ...) or other characters
-    n_vertices, n_faces = text.count(b"v"), text.count(b"f")
+    if text.translate(None, _NUMBER_BYTES + b"vfn/"):
+        return None  # other keywords (vt, l, p, ...) or other characters
+    n_normals, n_faces = text.count(b"vn"), text.count(b"f")
+    n_vertices = text.count(b"v") - n_normals
     first_face = text.find(b"f")
     if n_vertices == 0 or n_faces == 0 or text.rfind(b"v") > first_face:
-        return None  # the fast path needs every vertex before the first face
-    _keywords_to_spaces(text)
+        return None  # the fast path needs every vertex and normal before the first face
+    if text.count(b"n") != n_normals:
+        return None  # an n that does not start a vn line
+    slashes = text.count(b"/")
+    if slashes and not _all_normal_corners(text, slashes, first_face, n_faces):
+        return None  # a/t, a/t/n (UVs), or corners with and without a normal
+    normal_lines = _normal_lines(text, first_face) if n_normals else None
+    _to_spaces(text, _KEYWORDS + (b"n" if n_normals else b"") + (b"/" if slashes else b""))
     view = memoryview(text)  # np.fromstring reads bytes only: each block copied once
     vertex_text, face_text = bytes(view[:first_face]), bytes(view[first_face:])
     view.release()
@@ -54,13 +66,42 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     except (ValueError, DeprecationWarning):
         return None  # a stray sign or dot: trimesh reads (or explains) the file
     del face_text
-    if len(vertices) != 3 * n_vertices or len(indices) != 3 * n_faces:
+    if len(vertices) != 3 * (n_vertices + n_normals) or len(indices) != 3 * n_faces * (
+        2 if slashes else 1
+    ):
         return None  # a vertex with colours, or a face that is not a triangle
+    if normal_lines is not None:
+        vertices = vertices.reshape(-1, 3)[~normal_lines].ravel()
+    if slashes:
+        corners = indices.reshape(-1, 2)
+        if not np.array_equal(corners[:, 0], corners[:, 1]):
+            return None  # normals indexed apart: trimesh splits such vertices
+        indices = corners[:, 0]
     if indices.min() < 1 or indices.max() > n_vertices:
         return None  # relative or out-of-range indices: trimesh resolves or reports them
     faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64).reshape(-1, 3)
     faces -= 1
     return vertices.reshape(-1, 3), faces
+
+
+def _all_normal_corners(text: bytearray, slashes: int, first_face: int, n_faces: int) -> bool:
+    """Whether the slashes are those of faces whose every corner is `a//n` (two of them
+    per corner, none before the faces); the parse then checks that n is a."""
+    return (
+        slashes == 6 * n_faces and text.count(b"//") == 3 * n_faces and text.find(b"/") > first_face
+    )
+
+
+def _normal_lines(text: bytearray, first_face: int) -> np.ndarray:
+    """Which of the lines before the first face (all v or vn lines by then) are vn lines,
+    in order, found a chunk at a time (no temporaries of the text's size)."""
+    chars = np.frombuffer(text, dtype=np.uint8)
+    starts = [
+        np.flatnonzero(chars[start : min(start + _TEXT_CHUNK, first_face)] == _KEYWORDS[0]) + start
+        for start in range(0, first_face, _TEXT_CHUNK)
+    ]
+    after = np.concatenate(starts) + 1  # a v before the faces is never the last byte
+    return chars[after] == ord("n")
 
 
 def _numbers(text: bytes, dtype: type) -> np.ndarray:
@@ -99,10 +140,13 @@ def _blank(text: bytearray, spans: list[tuple[int, int]]) -> None:
         chars[start:end] = _SPACE
 
 
-def _keywords_to_spaces(text: bytearray) -> None:
-    """Every v and f (the text holds nothing else but numbers) becomes a space, in place,
-    a chunk at a time."""
+def _to_spaces(text: bytearray, letters: bytes) -> None:
+    """Every one of `letters` (the text holds nothing else but numbers) becomes a space, in
+    place, a chunk at a time."""
     chars = np.frombuffer(text, dtype=np.uint8)
     for start in range(0, len(chars), _TEXT_CHUNK):
         part = chars[start : start + _TEXT_CHUNK]
-        np.copyto(part, _SPACE, where=(part == _KEYWORDS[0]) | (part == _KEYWORDS[1]))
+        where = part == letters[0]
+        for letter in letters[1:]:
+            where |= part == letter
+        np.copyto(part, _SPACE, where=where)

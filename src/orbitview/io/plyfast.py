@@ -1,16 +1,17 @@
-"""A fast path for the plainest binary PLY files: vertices with x, y, z (and other scalar
+"""A fast path for the plainest PLY files: vertices with x, y, z (and other scalar
 properties that carry no colour or texture coordinate), and triangles, as scanners and
-mesh tools write big meshes.
+mesh tools write big meshes, little-endian binary or ASCII (the Stanford bunny).
 
-numpy reads both blocks straight from the file, without importing trimesh (half a second)
-or building its mesh object. Anything else (ASCII or big-endian files, colours, texture
-coordinates, face properties, polygons, other elements, indices out of range) returns
-None, and the file goes through trimesh as usual, so the fast path never reads a file
-differently.
+numpy reads both blocks straight from the file (an ASCII body in one parse of its
+numbers), without importing trimesh (half a second) or building its mesh object.
+Anything else (big-endian files, colours, texture coordinates, face properties, polygons,
+other elements, indices out of range) returns None, and the file goes through trimesh as
+usual, so the fast path never reads a file differently.
 """
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -59,9 +60,12 @@ _APPEARANCE = {
 _MAX_HEADER = 1 << 16
 
 
-def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int] | None:
-    """(elements as (name, count, property lines), header length) of a little-endian
-    binary PLY, else None."""
+_FORMATS = {"format binary_little_endian 1.0": "binary", "format ascii 1.0": "ascii"}
+
+
+def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int, str] | None:
+    """(elements as (name, count, property lines), header length, "binary" or "ascii") of
+    a little-endian binary or an ASCII PLY, else None."""
     with open(path, "rb") as handle:
         head = handle.read(_MAX_HEADER)
     end = head.find(b"end_header")
@@ -71,7 +75,8 @@ def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int] | 
     if after < 0:
         return None
     lines = head[:end].decode("ascii", errors="replace").splitlines()
-    if "format binary_little_endian 1.0" not in (line.strip() for line in lines):
+    layout = next((_FORMATS[line.strip()] for line in lines if line.strip() in _FORMATS), None)
+    if layout is None:
         return None
     elements: list[tuple[str, int, list[list[str]]]] = []
     for line in lines[1:]:
@@ -84,16 +89,16 @@ def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int] | 
             elements[-1][2].append(words[1:])
         else:
             return None
-    return elements, after + 1
+    return elements, after + 1, layout
 
 
 def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     """(vertices (n, 3) float64, faces (m, 3) int32, int64 past 2**31 vertices) of a plain
-    binary triangle PLY, else None."""
+    triangle PLY, else None."""
     parsed = _header(path)
     if parsed is None:
         return None
-    elements, offset = parsed
+    elements, offset, layout = parsed
     if [name for name, _, _ in elements] != ["vertex", "face"]:
         return None
     (_, n_vertices, vertex_props), (_, n_faces, face_props) = elements
@@ -115,6 +120,8 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     count_type, index_type = (_TYPES.get(t) for t in face_props[0][1:3])
     if count_type is None or index_type is None or index_type[0] == "f":
         return None
+    if layout == "ascii":
+        return _read_ascii(path, offset, n_vertices, n_faces, fields)
     vertex_type = np.dtype(fields)
     face_type = np.dtype([("n", "<" + count_type), ("i", "<" + index_type, 3)])
     expected = offset + n_vertices * vertex_type.itemsize + n_faces * face_type.itemsize
@@ -133,4 +140,47 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     vertices = np.empty((n_vertices, 3))
     for axis, name in enumerate("xyz"):
         vertices[:, axis] = vertex_block[name]
+    return vertices, faces
+
+
+def _read_ascii(
+    path: Path, offset: int, n_vertices: int, n_faces: int, fields: list[tuple[str, str]]
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The body of an ASCII PLY: a line per vertex, then a line per face (`3 a b c`),
+    each block parsed by numpy in one call; each coordinate goes through its declared
+    type, as trimesh does."""
+    if n_vertices == 0 or n_faces == 0:
+        return None
+    with open(path, "rb") as handle:
+        handle.seek(offset)
+        body = handle.read()
+    newlines = np.flatnonzero(np.frombuffer(body, np.uint8) == ord("\n"))
+    lines = len(newlines) + (not body.endswith(b"\n"))
+    if lines != n_vertices + n_faces or b"\n\n" in body:
+        return None  # trimesh reads a line per element: blank or split lines are its
+    split = int(newlines[n_vertices - 1]) + 1
+    width = len(fields)
+    try:
+        with warnings.catch_warnings():  # older numpy warns where newer raises
+            warnings.simplefilter("error", DeprecationWarning)
+            numbers = np.fromstring(body[:split], sep=" ")
+            face_numbers = np.fromstring(body[split:], sep=" ")
+    except (ValueError, DeprecationWarning):
+        return None
+    del body
+    if len(numbers) != n_vertices * width or len(face_numbers) != 4 * n_faces:
+        return None  # polygons other than triangles, or a vertex line of other length
+    rows = numbers.reshape(n_vertices, width)
+    face_rows = face_numbers.reshape(n_faces, 4)
+    indices = face_rows[:, 1:]
+    if not (face_rows[:, 0] == 3).all() or not np.array_equal(indices, np.floor(indices)):
+        return None
+    if indices.min() < 0 or indices.max() >= n_vertices:
+        return None  # trimesh reports (or drops) out-of-range indices
+    faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64)
+    names = [name for name, _ in fields]
+    vertices = np.empty((n_vertices, 3))
+    for axis, name in enumerate("xyz"):
+        column = names.index(name)
+        vertices[:, axis] = rows[:, column].astype(fields[column][1])
     return vertices, faces
