@@ -663,7 +663,8 @@ def main() -> None:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
         if "first" in sections:
             first_pictures(
-                [
+                [m for m in meshes if m in SMALL[:2]]  # the bundled model, the bunny
+                + [
                     m
                     for m in meshes
                     if m.suffix == ".stl" and m not in SMALL and mesh_size(m) <= 4e6
