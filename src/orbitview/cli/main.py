@@ -21,6 +21,8 @@ from orbitview.cli.options import (
     MAX_FRAMES,
     Parser,
     add_loading_options,
+    add_surface_options,
+    add_up_option,
     crease_deg,
     make_style,
     non_negative_number,
@@ -58,7 +60,7 @@ examples:
 
 def build_parser() -> argparse.ArgumentParser:
     from orbitview.app.keys import bindings_text
-    from orbitview.camera.views import UP_AXES, VIEW_NAMES
+    from orbitview.camera.views import VIEW_NAMES
 
     parser = Parser(
         prog="orbitview",
@@ -101,21 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="the starting standard view (default iso: from above, three-quarter)",
     )
-    parser.add_argument(
-        "--up",
-        choices=("auto", *UP_AXES),
-        default="auto",
-        help="the model's up axis (default auto: z for STL/3MF, else y)",
-    )
-    parser.add_argument(
-        "--crease",
-        type=number_between(0, 180, "degrees"),
-        default=None,
-        metavar="DEG",
-        help="edges sharper than this stay sharp (default 35; 180 = smooth)",
-    )
-    parser.add_argument("--flat", action="store_true", help="flat shading")
-    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    add_up_option(parser)
+    add_surface_options(parser, crease_default=None)
     # The range and default are renderer.POINT_SIZE_RANGE and DEFAULT_POINT_SIZE (not
     # imported here: the renderer imports moderngl, which --help does not need).
     parser.add_argument(

@@ -127,6 +127,37 @@ def crease_deg(args: argparse.Namespace) -> float:
     return DEFAULT_CREASE_DEG if args.crease is None else args.crease
 
 
+def add_up_option(parser: argparse.ArgumentParser, whose: str = "model's") -> None:
+    """--up, for one model or for many (`whose`: "model's" or "models'")."""
+    from orbitview.camera.views import UP_AXES
+
+    parser.add_argument(
+        "--up",
+        choices=("auto", *UP_AXES),
+        default="auto",
+        help=f"the {whose} up axis (default auto: z for STL and 3MF, else y)",
+    )
+
+
+#: `--crease`'s default as the help says it (orbitview.mesh.normals.DEFAULT_CREASE_DEG,
+#: not imported here: it imports numpy, which --help does not need; a test checks them).
+CREASE_HELP_DEFAULT = 35
+
+
+def add_surface_options(parser: argparse.ArgumentParser, crease_default: float | None) -> None:
+    """--crease, --flat and --wireframe: how surfaces are shaded (`crease_default` None:
+    `crease_deg` fills it in)."""
+    parser.add_argument(
+        "--crease",
+        type=number_between(0, 180, "degrees"),
+        default=crease_default,
+        metavar="DEG",
+        help=f"edges sharper than this stay sharp (default {CREASE_HELP_DEFAULT}; 180 = smooth)",
+    )
+    parser.add_argument("--flat", action="store_true", help="flat shading")
+    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+
+
 def add_loading_options(parser: argparse.ArgumentParser) -> None:
     """Options of both commands that limit what loading a file may take."""
     from orbitview.io.headers import MAX_UNPACKED_BYTES

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from orbitview.camera.views import UP_AXES, VIEW_NAMES
+from orbitview.camera.views import VIEW_NAMES
 from orbitview.cli.jobs import DEFAULT_ELEVATION_DEG, DEFAULT_VIEWS
 from orbitview.errors import OrbitviewError
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
@@ -60,9 +60,10 @@ def build_parser() -> argparse.ArgumentParser:
     from orbitview.cli.options import (
         Parser,
         add_loading_options,
+        add_surface_options,
+        add_up_option,
         finite_number,
         non_negative_number,
-        number_between,
         parse_color,
         parse_size,
     )
@@ -146,12 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"worker processes (default: one per core, at most "
         f"{MAX_DEFAULT_JOBS} and one per mesh)",
     )
-    parser.add_argument(
-        "--up",
-        choices=("auto", *UP_AXES),
-        default="auto",
-        help="the models' up axis (default auto: z for STL and 3MF, else y)",
-    )
+    add_up_option(parser, "models'")
     parser.add_argument(
         "--elevation",
         type=finite_number,
@@ -165,15 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="COLOR",
         help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
     )
-    parser.add_argument(
-        "--crease",
-        type=number_between(0, 180, "degrees"),
-        default=DEFAULT_CREASE_DEG,
-        metavar="DEG",
-        help=f"edges sharper than this stay sharp (default {DEFAULT_CREASE_DEG:g}; 180 = smooth)",
-    )
-    parser.add_argument("--flat", action="store_true", help="flat shading")
-    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
+    add_surface_options(parser, crease_default=DEFAULT_CREASE_DEG)
     parser.add_argument(
         "-k",
         "--keep-going",
