@@ -41,16 +41,18 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     if b"mtl" in text:
         return None
     _blank(text, _skipped_lines(text))
-    if text.translate(None, _NUMBER_BYTES + b"vfn/"):
+    others = text.translate(None, _NUMBER_BYTES + _KEYWORDS)  # a plain file: nothing left
+    if others.translate(None, b"n/"):
         return None  # other keywords (vt, l, p, ...) or other characters
-    n_normals, n_faces = text.count(b"vn"), text.count(b"f")
-    n_vertices = text.count(b"v") - n_normals
+    n_normals = others.count(b"n")
+    slashes = len(others) - n_normals
+    del others
+    if n_normals and text.count(b"vn") != n_normals:
+        return None  # an n that does not start a vn line
+    n_faces, n_vertices = text.count(b"f"), text.count(b"v") - n_normals
     first_face = text.find(b"f")
     if n_vertices == 0 or n_faces == 0 or text.rfind(b"v") > first_face:
         return None  # the fast path needs every vertex and normal before the first face
-    if text.count(b"n") != n_normals:
-        return None  # an n that does not start a vn line
-    slashes = text.count(b"/")
     if slashes and not _all_normal_corners(text, slashes, first_face, n_faces):
         return None  # a/t, a/t/n (UVs), or corners with and without a normal
     normal_lines = _normal_lines(text, first_face) if n_normals else None
