@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import platform
 import subprocess
 import sys
 
@@ -579,6 +580,33 @@ load(trimesh.creation.box())
 core = getattr(np, "_core", None) or np.core
 print(core.multiarray._set_madvise_hugepage(True))  # returns the setting it replaces
 """
+
+
+GIVE_BACK = """
+import sys, numpy as np
+from orbitview.mesh.pages import give_back_free_memory
+def rss():
+    return int(open("/proc/self/statm").read().split()[1]) * 4096 / 2**20
+blocks = [np.ones(8000) for _ in range(4000)]  # 64 kB each: the C heap, not mmap
+pin = np.ones(8000)  # keeps the heap's top in use: free() alone cannot shrink it
+del blocks
+before = rss()
+assert give_back_free_memory()
+print(before - rss())
+"""
+
+
+@pytest.mark.skipif(
+    not sys.platform.startswith("linux") or platform.libc_ver()[0] != "glibc",
+    reason="malloc_trim is glibc's",
+)
+def test_freed_heap_memory_is_given_back_before_a_picture_is_drawn():
+    """After a big load the heap keeps freed arrays' pages; a screenshot returns them."""
+    result = subprocess.run(
+        [sys.executable, "-c", GIVE_BACK], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr
+    assert float(result.stdout) > 150, result.stdout  # of the 250 MiB freed
 
 
 @pytest.mark.parametrize(("user_setting", "expected"), [(None, "False"), ("1", "True")])

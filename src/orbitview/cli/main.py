@@ -298,6 +298,7 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     """Headless: load, render once through EGL, write the image."""
     from orbitview.gl.offscreen import DEFAULT_SIZE
     from orbitview.io.image import save_png
+    from orbitview.mesh.pages import give_back_free_memory
 
     size = args.size or DEFAULT_SIZE
     check_image_name(args.screenshot)
@@ -306,6 +307,7 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     # One picture needs no CPU copy beside the GPU's: on a big mesh it would only add to
     # the peak while the picture is drawn (software GL takes about as much again).
     model.empty_vertex_arrays()
+    give_back_free_memory()  # what the load freed, before llvmpipe asks for its own
     with offscreen:
         image = offscreen.render(camera)
     try:

@@ -7,10 +7,15 @@ memory back (Firecracker, cloud VMs with a balloon and free page reporting), eac
 memory took 10-13 s there, against 0.3 s with normal pages, and a 4M-triangle scan spent
 more time in those page faults than in its arithmetic. Normal pages cost a few per cent
 on machines where huge pages are cheap, so orbitview asks for normal ones.
+
+After a big load, the C heap also keeps the pages of many freed arrays (the chunks of the
+passes, an OBJ's text) counted in the process's memory until they are reused;
+`give_back_free_memory` returns them before software GL's own allocations start.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 
 import numpy as np
@@ -27,3 +32,14 @@ def use_normal_pages() -> None:
     switch = getattr(core.multiarray, "_set_madvise_hugepage", None)
     if switch is not None:
         switch(False)
+
+
+def give_back_free_memory() -> bool:
+    """Return the C heap's free pages to the system (glibc's `malloc_trim`); whether this
+    C library can (elsewhere freed memory is left as it is)."""
+    try:
+        trim = ctypes.CDLL(None).malloc_trim
+    except (OSError, AttributeError, TypeError):  # not glibc: macOS, Windows, musl
+        return False
+    trim(0)
+    return True
