@@ -433,23 +433,6 @@ def run_window(paths: list[Path], args: argparse.Namespace) -> int:
     return window.run(paths, args.size, **viewer_options(args))
 
 
-def use_one_malloc_arena() -> None:
-    """Have glibc serve every thread from one malloc arena (M_ARENA_MAX = 1).
-
-    The loader splits big meshes into chunks for two threads; with an arena per thread,
-    each thread's scratch memory is fresh memory, and on virtual machines touching fresh
-    pages costs more than the work done in them (slower and bigger; see the benchmarks).
-    Only the CLI does this: it owns its process. No-op off glibc.
-    """
-    if not sys.platform.startswith("linux"):
-        return
-    import contextlib
-    import ctypes
-
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None).mallopt(-8, 1)  # M_ARENA_MAX from <malloc.h>
-
-
 class Terminated(SystemExit):
     """SIGTERM, raised in the main thread so that every `finally` runs: no partial file
     is left behind, as after Ctrl-C. Exit status 143, as the shell reports."""
@@ -468,8 +451,10 @@ def end_cleanly_on_sigterm() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of `orbitview`; returns the exit status."""
+    from orbitview.mesh.pages import use_one_malloc_arena
+
     argv = sys.argv[1:] if argv is None else list(argv)
-    use_one_malloc_arena()
+    use_one_malloc_arena()  # the CLI owns its process: the library leaves this alone
     if argv[:1] == ["render"]:  # the batch command (a file named render: ./render)
         return _guarded(lambda: _batch(argv[1:]), debug="--debug" in argv)
     args = build_parser().parse_args(argv)

@@ -8,15 +8,18 @@ memory took 10-13 s there, against 0.3 s with normal pages, and a 4M-triangle sc
 more time in those page faults than in its arithmetic. Normal pages cost a few per cent
 on machines where huge pages are cheap, so orbitview asks for normal ones.
 
-After a big load, the C heap also keeps the pages of many freed arrays (the chunks of the
-passes, an OBJ's text) counted in the process's memory until they are reused;
-`give_back_free_memory` returns them before software GL's own allocations start.
+The C heap (glibc's malloc) has its own say in how much memory a big load takes:
+`use_one_malloc_arena` keeps the threads' scratch memory in one arena, and
+`give_back_free_memory` returns the pages of freed arrays (the chunks of the passes, an
+OBJ's text), which the heap keeps counted in the process's memory until they are reused,
+before software GL's own allocations start. Both do nothing off glibc.
 """
 
 from __future__ import annotations
 
 import ctypes
 import os
+from collections.abc import Callable
 
 import numpy as np
 
@@ -34,12 +37,32 @@ def use_normal_pages() -> None:
         switch(False)
 
 
+def _glibc_function(name: str) -> Callable[..., int] | None:
+    """glibc's malloc control `name`, None under another C library (macOS, Windows, musl)."""
+    try:
+        return getattr(ctypes.CDLL(None), name)
+    except (OSError, AttributeError, TypeError):
+        return None
+
+
+def use_one_malloc_arena() -> None:
+    """Have glibc serve every thread from one malloc arena (M_ARENA_MAX = 1).
+
+    The loader splits big meshes into chunks for two threads; with an arena per thread,
+    each thread's scratch memory is fresh memory, and on virtual machines touching fresh
+    pages costs more than the work done in them (slower and bigger; see the benchmarks).
+    For a program that owns its process (the CLI), not for a library's callers.
+    """
+    mallopt = _glibc_function("mallopt")
+    if mallopt is not None:
+        mallopt(-8, 1)  # M_ARENA_MAX from <malloc.h>
+
+
 def give_back_free_memory() -> bool:
     """Return the C heap's free pages to the system (glibc's `malloc_trim`); whether this
     C library can (elsewhere freed memory is left as it is)."""
-    try:
-        trim = ctypes.CDLL(None).malloc_trim
-    except (OSError, AttributeError, TypeError):  # not glibc: macOS, Windows, musl
+    trim = _glibc_function("malloc_trim")
+    if trim is None:
         return False
     trim(0)
     return True
