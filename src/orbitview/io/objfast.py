@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import os
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
+
+from orbitview.io.textnumbers import parse_numbers
+from orbitview.mesh.vectors import index_type
 
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
 #: literal first character lets the regex engine jump from line to line (much faster).
@@ -62,9 +64,9 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     view.release()
     del text
     try:
-        vertices = _numbers(vertex_text, np.float64)
+        vertices = parse_numbers(vertex_text, np.float64)
         del vertex_text
-        indices = _numbers(face_text, np.int64)  # 3x faster than as floats; 1.5 fails
+        indices = parse_numbers(face_text, np.int64)  # 3x faster than as floats; 1.5 fails
     except (ValueError, DeprecationWarning):
         return None  # a stray sign or dot: trimesh reads (or explains) the file
     del face_text
@@ -81,7 +83,7 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         indices = corners[:, 0]
     if indices.min() < 1 or indices.max() > n_vertices:
         return None  # relative or out-of-range indices: trimesh resolves or reports them
-    faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64).reshape(-1, 3)
+    faces = indices.astype(index_type(n_vertices)).reshape(-1, 3)
     faces -= 1
     return vertices.reshape(-1, 3), faces
 
@@ -104,13 +106,6 @@ def _normal_lines(text: bytearray, first_face: int) -> np.ndarray:
     ]
     after = np.concatenate(starts) + 1  # a v before the faces is never the last byte
     return chars[after] == ord("n")
-
-
-def _numbers(text: bytes, dtype: type) -> np.ndarray:
-    """The numbers of a text of numbers and whitespace; ValueError where one is not."""
-    with warnings.catch_warnings():  # older numpy warns where newer raises
-        warnings.simplefilter("error", DeprecationWarning)
-        return np.fromstring(text, sep=" ", dtype=dtype)
 
 
 def _read_text(path: Path) -> bytearray:

@@ -2,8 +2,8 @@
 properties that carry no colour or texture coordinate), and triangles, as scanners and
 mesh tools write big meshes, little-endian binary or ASCII (the Stanford bunny).
 
-numpy reads both blocks straight from the file (an ASCII body in one parse of its
-numbers), without importing trimesh (half a second) or building its mesh object.
+numpy reads both blocks straight from the file (an ASCII body's numbers in one parse a
+block), without importing trimesh (half a second) or building its mesh object.
 Anything else (big-endian files, colours, texture coordinates, face properties, polygons,
 other elements, indices out of range) returns None, and the file goes through trimesh as
 usual, so the fast path never reads a file differently.
@@ -11,10 +11,12 @@ usual, so the fast path never reads a file differently.
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
+
+from orbitview.io.textnumbers import parse_numbers
+from orbitview.mesh.vectors import index_type
 
 _TYPES = {
     "char": "i1",
@@ -117,13 +119,13 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         or face_props[0][3] not in ("vertex_indices", "vertex_index")
     ):
         return None
-    count_type, index_type = (_TYPES.get(t) for t in face_props[0][1:3])
-    if count_type is None or index_type is None or index_type[0] == "f":
+    count_type, stored_index = (_TYPES.get(t) for t in face_props[0][1:3])
+    if count_type is None or stored_index is None or stored_index[0] == "f":
         return None
     if layout == "ascii":
         return _read_ascii(path, offset, n_vertices, n_faces, fields)
     vertex_type = np.dtype(fields)
-    face_type = np.dtype([("n", "<" + count_type), ("i", "<" + index_type, 3)])
+    face_type = np.dtype([("n", "<" + count_type), ("i", "<" + stored_index, 3)])
     expected = offset + n_vertices * vertex_type.itemsize + n_faces * face_type.itemsize
     if n_vertices == 0 or n_faces == 0 or Path(path).stat().st_size != expected:
         return None  # polygons other than triangles (or a truncated file): trimesh
@@ -133,7 +135,7 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         face_block = np.fromfile(handle, face_type, n_faces)
     if len(face_block) != n_faces or not (face_block["n"] == 3).all():
         return None
-    faces = face_block["i"].astype(np.int32 if n_vertices < 2**31 else np.int64)
+    faces = face_block["i"].astype(index_type(n_vertices))
     del face_block
     if faces.min() < 0 or faces.max() >= n_vertices:
         return None  # trimesh reports (or drops) out-of-range indices
@@ -161,10 +163,7 @@ def _read_ascii(
     split = int(newlines[n_vertices - 1]) + 1
     width = len(fields)
     try:
-        with warnings.catch_warnings():  # older numpy warns where newer raises
-            warnings.simplefilter("error", DeprecationWarning)
-            numbers = np.fromstring(body[:split], sep=" ")
-            face_numbers = np.fromstring(body[split:], sep=" ")
+        numbers, face_numbers = parse_numbers(body[:split]), parse_numbers(body[split:])
     except (ValueError, DeprecationWarning):
         return None
     del body
@@ -177,7 +176,7 @@ def _read_ascii(
         return None
     if indices.min() < 0 or indices.max() >= n_vertices:
         return None  # trimesh reports (or drops) out-of-range indices
-    faces = indices.astype(np.int32 if n_vertices < 2**31 else np.int64)
+    faces = indices.astype(index_type(n_vertices))
     names = [name for name, _ in fields]
     vertices = np.empty((n_vertices, 3))
     for axis, name in enumerate("xyz"):
