@@ -33,11 +33,10 @@ def test_help_has_examples():
 
 def test_both_commands_say_the_crease_angle_that_is_used():
     from orbitview.cli.main import build_parser
-    from orbitview.cli.options import CREASE_HELP_DEFAULT, crease_deg
+    from orbitview.cli.options import crease_deg
     from orbitview.cli.render_options import build_parser as build_render_parser
     from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
-    assert CREASE_HELP_DEFAULT == DEFAULT_CREASE_DEG
     assert crease_deg(build_parser().parse_args([])) == DEFAULT_CREASE_DEG
     assert build_render_parser().parse_args(["x", "--out", "y"]).crease == DEFAULT_CREASE_DEG
     for parser in (build_parser(), build_render_parser()):

@@ -139,20 +139,17 @@ def add_up_option(parser: argparse.ArgumentParser, whose: str = "model's") -> No
     )
 
 
-#: `--crease`'s default as the help says it (orbitview.mesh.normals.DEFAULT_CREASE_DEG,
-#: not imported here: it imports numpy, which --help does not need; a test checks them).
-CREASE_HELP_DEFAULT = 35
-
-
 def add_surface_options(parser: argparse.ArgumentParser, crease_default: float | None) -> None:
     """--crease, --flat and --wireframe: how surfaces are shaded (`crease_default` None:
     `crease_deg` fills it in)."""
+    from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+
     parser.add_argument(
         "--crease",
         type=number_between(0, 180, "degrees"),
         default=crease_default,
         metavar="DEG",
-        help=f"edges sharper than this stay sharp (default {CREASE_HELP_DEFAULT}; 180 = smooth)",
+        help=f"edges sharper than this stay sharp (default {DEFAULT_CREASE_DEG:g}; 180 = smooth)",
     )
     parser.add_argument("--flat", action="store_true", help="flat shading")
     parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
