@@ -289,9 +289,8 @@ def whole_runs(
 def mesh_size(mesh: Path) -> int:
     """Triangles (or points) the file name promises: scan_4m.stl -> 4,000,000."""
     size = mesh.stem.partition("_")[2]
-    if mesh in SMALL or not size:
-        return 0
-    return int(float(size[:-1]) * {"k": 1e3, "m": 1e6}[size[-1]]) if size[-1:] in "km" else 0
+    unit = {"k": 1e3, "m": 1e6}.get(size[-1:])  # none on the small real files
+    return int(float(size[:-1]) * unit) if unit else 0
 
 
 def phases(mesh: Path) -> None:
@@ -661,27 +660,14 @@ def main() -> None:
         tmp = Path(name)
         if "whole" in sections:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
+        # The window sections: the generated STLs up to 4M (and for the first picture, the
+        # bundled model and the bunny).
+        stls = [m for m in meshes if m.suffix == ".stl" and 0 < mesh_size(m) <= 4e6]
         if "first" in sections:
-            first_pictures(
-                [m for m in meshes if m in SMALL[:2]]  # the bundled model, the bunny
-                + [
-                    m
-                    for m in meshes
-                    if m.suffix == ".stl" and m not in SMALL and mesh_size(m) <= 4e6
-                ],
-                args.runs,
-                args.peer_python,
-                tmp,
-            )
+            small = [m for m in meshes if m in SMALL[:2]]
+            first_pictures(small + stls, args.runs, args.peer_python, tmp)
         if "window" in sections:
-            window_frames(
-                [
-                    m
-                    for m in meshes
-                    if m.suffix == ".stl" and m not in SMALL and mesh_size(m) <= 4e6
-                ],
-                tmp,
-            )
+            window_frames(stls, tmp)
         if "many" in sections:
             # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
             for name in ("bunny.ply", "fandisk.obj"):
