@@ -184,10 +184,11 @@ def test_progress_updates_every_10_s_into_a_log_and_often_on_a_terminal(monkeypa
 
 
 def test_a_big_file_says_it_is_loading_and_how_long_it_took(monkeypatch, capsys):
-    from orbitview.cli import main as cli
+    from orbitview.cli import headless as cli
+    from orbitview.cli.main import build_parser
 
     monkeypatch.setattr(cli, "BIG_FILE_BYTES", 1)  # the teapot counts as big
-    args = cli.build_parser().parse_args([str(DATA / "teapot.stl")])
+    args = build_parser().parse_args([str(DATA / "teapot.stl")])
     cli.load_model(DATA / "teapot.stl", args)
     err = capsys.readouterr().err
     assert "orbitview: loading teapot.stl (0 MiB)..." in err

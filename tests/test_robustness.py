@@ -340,7 +340,8 @@ def test_some_non_finite_vertices_in_a_file_are_dropped_with_a_warning(tmp_path)
 def test_warnings_are_printed_by_the_cli_with_the_file(tmp_path):
     path = tmp_path / "somenan.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
-    from orbitview.cli.main import build_parser, load_model
+    from orbitview.cli.headless import load_model
+    from orbitview.cli.main import build_parser
 
     args = build_parser().parse_args([str(path)])
     stderr = io.StringIO()
