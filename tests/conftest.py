@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 DATA = Path(__file__).parent / "data"
+
+# Property tests draw new examples on every run: that finds new edge cases here, but it
+# would let a landing fail on a draw that no change caused. CI (CI=true) draws the same
+# examples every time, with no per-example deadline (a shared machine may stall).
+# `--hypothesis-profile thorough` draws many more, to hunt for such edge cases.
+settings.register_profile("ci", derandomize=True, deadline=None)
+settings.register_profile("thorough", max_examples=3000)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session")

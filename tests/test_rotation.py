@@ -73,6 +73,9 @@ def knot_jump(sampler, knot: float, h: float = 1e-6) -> tuple[float, float]:
 def test_slerp_is_unit_and_matches_scipy(q1, q2, t):
     q = slerp(q1, q2, t)
     assert abs(glm.length(q) - 1.0) < 1e-12
+    # A half turn apart (dot 0), both ways round are shortest, and scipy may take the other
+    # one: CI once drew the identity and a half turn about z at t = 1.6e-7.
+    assume(abs(glm.dot(q1, q2)) > 1e-6)
     ref = Slerp([0.0, 1.0], Rotation.concatenate([to_scipy(q1), to_scipy(q2)]))([t])
     assert (ref.inv() * to_scipy(q)).magnitude()[0] < 1e-6
 
