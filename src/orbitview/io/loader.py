@@ -3,11 +3,11 @@
 The pipeline, top to bottom (each step a function of this module or the one named):
 1. `load`: check the path (`files.check_path`) and its header (`headers.check_header`);
 2. `_from_path`: read by the fastest path the format has: `stl.read_binary`,
-   `objfast.read_simple` or `plyfast.read_simple` give plain arrays, anything else goes
-   through trimesh (`files.read_file`);
-3. parts: `scene.world_parts` (or `scene.triangle_part` for plain arrays) gives `Part`s,
-   float64 world-space arrays with the scene-graph transforms applied and bad faces
-   dropped (and reported);
+   `objfast.read_simple` or `plyfast.read_simple` give plain arrays (with a PLY's colours
+   and a point cloud's normals), anything else goes through trimesh (`files.read_file`);
+3. parts: `scene.world_parts` (or `scene.triangle_part` and `scene.point_part` for plain
+   arrays) gives `Part`s, float64 world-space arrays with the scene-graph transforms
+   applied and bad faces dropped (and reported);
 4. `_centred_model`: the whole scene is centred on its bounding-box centre in float64,
    then cast to float32, so a part modelled 1e7 units from the origin renders as crisply
    as one at the origin (`Model.offset` keeps what was subtracted);
@@ -36,7 +36,7 @@ from orbitview.io.files import (
     supported_formats,
 )
 from orbitview.io.headers import MAX_UNPACKED_BYTES, TRUNCATED, check_header
-from orbitview.io.scene import Part, triangle_part, world_parts
+from orbitview.io.scene import Part, point_part, triangle_part, world_parts
 from orbitview.io.upaxis import file_up_axis
 from orbitview.mesh.chunks import chunks, column_bounds
 from orbitview.mesh.model import (
@@ -120,25 +120,47 @@ def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
 
 def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str) -> Model:
     """Read a checked file by the fastest path its format has."""
-    fast_reader = {"obj": objfast.read_simple, "ply": plyfast.read_simple}.get(extension(path))
-    simple = fast_reader(path) if fast_reader is not None and repaired is None else None
-    if extension(path) == "stl" and stl.is_binary(path, repaired):
+    ext = extension(path)
+    if ext == "stl" and stl.is_binary(path, repaired):
         return _from_binary_stl(path, repaired, crease_deg, name)
-    if simple is not None:
-        arrays = list(simple)
-        del simple
-        return _from_arrays(arrays, crease_deg, name, path)
+    if ext == "obj" and repaired is None:
+        simple = objfast.read_simple(path)
+        if simple is not None:
+            arrays = list(simple)
+            del simple
+            return _from_arrays(arrays, Appearance(), crease_deg, name, path)
+    if ext == "ply" and repaired is None:
+        contents = plyfast.read_simple(path)
+        if contents is not None:
+            return _from_ply(contents, crease_deg, name, path)
     return from_trimesh(read_file(path, repaired), crease_deg, name, path)
 
 
-def _from_arrays(arrays: list[np.ndarray], crease_deg: float, name: str, path: Path) -> Model:
+def _from_ply(contents: plyfast.PlyContents, crease_deg: float, name: str, path: Path) -> Model:
+    """A model from what the PLY fast path read: triangles, or a point cloud."""
+    if contents.faces is None:
+        warnings: list[str] = []
+        part = point_part(
+            contents.vertices, contents.vertex_colors, contents.point_normals, warnings
+        )
+        del contents
+        return _centred_model([part], warnings, crease_deg, name, path, path)
+    look = Appearance(vertex_colors=contents.vertex_colors, face_colors=contents.face_colors)
+    arrays = [contents.vertices, contents.faces]
+    del contents
+    return _from_arrays(arrays, look, crease_deg, name, path)
+
+
+def _from_arrays(
+    arrays: list[np.ndarray], look: Appearance, crease_deg: float, name: str, path: Path
+) -> Model:
     """A model from the plain [vertices, faces] a fast path read (no trimesh). The list is
     emptied, so that the part alone holds the float64 vertices, and they are let go as
     soon as their centred float32 copy is made (not kept through the normals' peak)."""
     vertices, faces = arrays
     arrays.clear()
     warnings: list[str] = []
-    part = triangle_part(vertices, faces, Appearance(), False, warnings)
+    part = triangle_part(vertices, faces, look, False, warnings)
     del vertices, faces
     return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
@@ -154,7 +176,7 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
             faces = np.arange(len(vertices)).reshape(-1, 3)
             arrays = [vertices, faces]
             del vertices, faces
-            return _from_arrays(arrays, crease_deg, name, path)
+            return _from_arrays(arrays, Appearance(), crease_deg, name, path)
         _check_drawable(lo.astype(np.float64), hi.astype(np.float64), path, path)
         framed = framing([vertices], lo.astype(np.float64), hi.astype(np.float64))
         lo, hi = framed.lo.astype(np.float32), framed.hi.astype(np.float32)

@@ -1,16 +1,19 @@
-"""A fast path for the plainest PLY files: vertices with x, y, z (and other scalar
-properties that carry no colour or texture coordinate), and triangles, as scanners and
-mesh tools write big meshes, little-endian binary or ASCII (the Stanford bunny).
+"""A fast path for the plain PLY files that scanners, MeshLab and Open3D write: vertices
+with x, y, z (and other scalar properties), 8-bit colours per vertex or per face, and
+triangles or none (a point cloud, whose normals are kept), little-endian binary or ASCII
+(the Stanford bunny).
 
 numpy reads both blocks straight from the file (an ASCII body's numbers in one parse a
 block), without importing trimesh (half a second) or building its mesh object.
-Anything else (big-endian files, colours, texture coordinates, face properties, polygons,
-other elements, indices out of range) returns None, and the file goes through trimesh as
-usual, so the fast path never reads a file differently.
+Anything else (big-endian files, colours other than 8-bit red, green, blue and alpha,
+texture coordinates, other face properties, polygons, other elements, indices out of
+range) returns None, and the file goes through trimesh as usual, so the fast path never
+reads a file differently: the tests compare what both paths draw.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +39,8 @@ _TYPES = {
     "double": "f8",
     "float64": "f8",
 }
-#: Vertex properties trimesh turns into colours or texture coordinates: not this path's.
+#: Vertex properties trimesh turns into colours or texture coordinates (and the diffuse_*
+#: colours, which orbitview reads for points). Of these, this path reads only 8-bit colours.
 _APPEARANCE = {
     "red",
     "green",
@@ -94,65 +98,173 @@ def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int, st
     return elements, after + 1, layout
 
 
-def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """(vertices (n, 3) float64, faces (m, 3) int32, int64 past 2**31 vertices) of a plain
-    triangle PLY, else None."""
+#: The colour channels trimesh reads, in its order; red, green and blue must be there.
+_CHANNELS = ("red", "green", "blue", "alpha")
+#: MeshLab's and PCL's names, which trimesh leaves unread and orbitview reads for points.
+_DIFFUSE = ("diffuse_red", "diffuse_green", "diffuse_blue", "diffuse_alpha")
+
+
+@dataclass
+class PlyContents:
+    """What the fast path read: float64 vertices (n, 3), triangles (m, 3) or None for a
+    point cloud, and what trimesh would keep of the rest: RGBA uint8 colours per vertex,
+    else per face (trimesh prefers the vertex ones), and a point cloud's normals (n, 3)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray | None
+    vertex_colors: np.ndarray | None = None
+    face_colors: np.ndarray | None = None
+    point_normals: np.ndarray | None = None
+
+
+@dataclass
+class _Layout:
+    """The properties of the vertex and face records, as numpy fields."""
+
+    vertex_fields: list[tuple[str, str]]
+    vertex_channels: list[str]  # the colour channels among the vertex fields, or []
+    point_channels: list[str]  # the diffuse_* ones, which only a point cloud shows
+    count_type: str
+    index_type: str
+    face_fields: list[str]  # the face's colour channels, in the file's order
+    face_channels: list[str]  # the same, in trimesh's order (red, green, blue, alpha)
+
+
+def read_simple(path: Path) -> PlyContents | None:
+    """The contents of a plain triangle or point PLY, else None (read it with trimesh)."""
     parsed = _header(path)
     if parsed is None:
         return None
-    elements, offset, layout = parsed
-    if [name for name, _, _ in elements] != ["vertex", "face"]:
+    elements, offset, form = parsed
+    names = [name for name, _, _ in elements]
+    if names not in (["vertex"], ["vertex", "face"]) or elements[0][1] == 0:
         return None
-    (_, n_vertices, vertex_props), (_, n_faces, face_props) = elements
-    fields = []
-    for prop in vertex_props:
-        if len(prop) != 2 or prop[0] not in _TYPES or prop[1] in _APPEARANCE:
-            return None  # a list, an unknown type, or colours / texture coordinates
-        fields.append((prop[1], "<" + _TYPES[prop[0]]))
-    names = [name for name, _ in fields]
-    if not {"x", "y", "z"} <= set(names) or len(set(names)) != len(names):
+    n_vertices = elements[0][1]
+    n_faces = elements[1][1] if len(elements) == 2 else 0
+    layout = _layout(elements[0][2], elements[1][2] if len(elements) == 2 else None)
+    if layout is None:
         return None
-    if (
-        len(face_props) != 1
-        or len(face_props[0]) != 4
-        or face_props[0][0] != "list"
-        or face_props[0][3] not in ("vertex_indices", "vertex_index")
-    ):
+    if form == "ascii":
+        records = _read_ascii(path, offset, n_vertices, n_faces, layout)
+    else:
+        records = _read_binary(path, offset, n_vertices, n_faces, layout)
+    if records is None:
         return None
-    count_type, stored_index = (_TYPES.get(t) for t in face_props[0][1:3])
-    if count_type is None or stored_index is None or stored_index[0] == "f":
-        return None
-    if layout == "ascii":
-        return _read_ascii(path, offset, n_vertices, n_faces, fields)
-    vertex_type = np.dtype(fields)
-    face_type = np.dtype([("n", "<" + count_type), ("i", "<" + stored_index, 3)])
-    expected = offset + n_vertices * vertex_type.itemsize + n_faces * face_type.itemsize
-    if n_vertices == 0 or n_faces == 0 or Path(path).stat().st_size != expected:
-        return None  # polygons other than triangles (or a truncated file): trimesh
-    with open(path, "rb") as handle:
-        handle.seek(offset)
-        vertex_block = np.fromfile(handle, vertex_type, n_vertices)
-        face_block = np.fromfile(handle, face_type, n_faces)
-    if len(face_block) != n_faces or not (face_block["n"] == 3).all():
-        return None
-    faces = face_block["i"].astype(index_type(n_vertices))
-    del face_block
-    if faces.min() < 0 or faces.max() >= n_vertices:
+    vertex_block, indices, face_block = records
+    if indices is not None and (indices.min() < 0 or indices.max() >= n_vertices):
         return None  # trimesh reports (or drops) out-of-range indices
     vertices = np.empty((n_vertices, 3))
     for axis, name in enumerate("xyz"):
         vertices[:, axis] = vertex_block[name]
-    return vertices, faces
+    contents = PlyContents(
+        vertices, None if indices is None else indices.astype(index_type(n_vertices))
+    )
+    contents.vertex_colors = _rgba(vertex_block, layout.vertex_channels)
+    if contents.vertex_colors is None and indices is None:
+        contents.vertex_colors = _rgba(vertex_block, layout.point_channels)
+    if contents.vertex_colors is None and face_block is not None:
+        contents.face_colors = _rgba(face_block, layout.face_channels)
+    if indices is None and {"nx", "ny", "nz"} <= set(vertex_block.dtype.names):
+        contents.point_normals = np.column_stack([vertex_block[n] for n in ("nx", "ny", "nz")])
+    return contents
+
+
+def _layout(vertex_props: list[list[str]], face_props: list[list[str]] | None) -> _Layout | None:
+    """The record fields of a vertex and a face, if this path reads them; else None."""
+    fields = []
+    for prop in vertex_props:
+        if len(prop) != 2 or prop[0] not in _TYPES:
+            return None  # a list, or an unknown type
+        colour = prop[1] in _CHANNELS + _DIFFUSE and _TYPES[prop[0]] == "u1"
+        if prop[1] in _APPEARANCE and not colour:
+            return None  # texture coordinates, or colours trimesh would convert
+        fields.append((prop[1], "<" + _TYPES[prop[0]]))
+    names = [name for name, _ in fields]
+    if not {"x", "y", "z"} <= set(names) or len(set(names)) != len(names):
+        return None
+    vertex_channels, point_channels = _channels(names, _CHANNELS), _channels(names, _DIFFUSE)
+    if vertex_channels is None or point_channels is None:
+        return None
+    if face_props is None:
+        return _Layout(fields, vertex_channels, point_channels, "u1", "i4", [], [])
+    indices, *others = face_props or [[]]
+    if (
+        len(indices) != 4
+        or indices[0] != "list"
+        or indices[3] not in ("vertex_indices", "vertex_index")
+    ):
+        return None
+    count_type, stored_index = (_TYPES.get(t) for t in indices[1:3])
+    if count_type is None or stored_index is None or stored_index[0] == "f":
+        return None
+    if any(len(prop) != 2 or prop[0] not in ("uchar", "uint8") for prop in others):
+        return None  # other face properties than 8-bit colours
+    face_fields = [prop[1] for prop in others]
+    face_channels = _channels(face_fields, _CHANNELS)
+    if face_channels is None or len(face_channels) != len(others):
+        return None
+    return _Layout(
+        fields,
+        vertex_channels,
+        point_channels,
+        count_type,
+        stored_index,
+        face_fields,
+        face_channels,
+    )
+
+
+def _channels(names: list[str], channels: tuple[str, ...]) -> list[str] | None:
+    """The `channels` among property names, in their order: [] without any, the first
+    three (red, green, blue) and maybe the fourth (alpha), else None (a channel missing,
+    or a name twice)."""
+    present = [name for name in channels if name in names]
+    if not present:
+        return []
+    if present[:3] != list(channels[:3]) or len(set(names)) != len(names):
+        return None
+    return present
+
+
+def _rgba(block: np.ndarray, channels: list[str]) -> np.ndarray | None:
+    """RGBA uint8 colours from a record block's channels (alpha 255 where it has none)."""
+    if not channels:
+        return None
+    rgba = np.full((len(block), 4), 255, dtype=np.uint8)
+    for column, name in enumerate(channels):
+        rgba[:, column] = block[name]
+    return rgba
+
+
+def _read_binary(
+    path: Path, offset: int, n_vertices: int, n_faces: int, layout: _Layout
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None] | None:
+    """(vertex records, triangles or None, face records or None) of a binary body."""
+    vertex_type = np.dtype(layout.vertex_fields)
+    face_type = np.dtype(
+        [("n", "<" + layout.count_type), ("i", "<" + layout.index_type, 3)]
+        + [(name, "u1") for name in layout.face_fields]
+    )
+    expected = offset + n_vertices * vertex_type.itemsize + n_faces * face_type.itemsize
+    if Path(path).stat().st_size != expected:
+        return None  # polygons other than triangles (or a truncated file): trimesh
+    with open(path, "rb") as handle:
+        handle.seek(offset)
+        vertex_block = np.fromfile(handle, vertex_type, n_vertices)
+        face_block = np.fromfile(handle, face_type, n_faces) if n_faces else None
+    if face_block is None:
+        return vertex_block, None, None
+    if len(face_block) != n_faces or not (face_block["n"] == 3).all():
+        return None
+    return vertex_block, face_block["i"], face_block if layout.face_fields else None
 
 
 def _read_ascii(
-    path: Path, offset: int, n_vertices: int, n_faces: int, fields: list[tuple[str, str]]
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """The body of an ASCII PLY: a line per vertex, then a line per face (`3 a b c`),
-    each block parsed by numpy in one call; each coordinate goes through its declared
-    type, as trimesh does."""
-    if n_vertices == 0 or n_faces == 0:
-        return None
+    path: Path, offset: int, n_vertices: int, n_faces: int, layout: _Layout
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None] | None:
+    """The body of an ASCII PLY: a line per vertex, then a line per face (`3 a b c`, then
+    its colour), each block parsed by numpy in one call; each value goes through its
+    declared type, as trimesh does."""
     with open(path, "rb") as handle:
         handle.seek(offset)
         body = handle.read()
@@ -160,26 +272,40 @@ def _read_ascii(
     lines = len(newlines) + (not body.endswith(b"\n"))
     if lines != n_vertices + n_faces or b"\n\n" in body:
         return None  # trimesh reads a line per element: blank or split lines are its
-    split = int(newlines[n_vertices - 1]) + 1
-    width = len(fields)
+    split = int(newlines[n_vertices - 1]) + 1 if n_faces else len(body)
+    width, face_width = len(layout.vertex_fields), 4 + len(layout.face_fields)
     try:
         numbers, face_numbers = parse_numbers(body[:split]), parse_numbers(body[split:])
     except (ValueError, DeprecationWarning):
         return None
     del body
-    if len(numbers) != n_vertices * width or len(face_numbers) != 4 * n_faces:
+    if len(numbers) != n_vertices * width or len(face_numbers) != face_width * n_faces:
         return None  # polygons other than triangles, or a vertex line of other length
     rows = numbers.reshape(n_vertices, width)
-    face_rows = face_numbers.reshape(n_faces, 4)
-    indices = face_rows[:, 1:]
-    if not (face_rows[:, 0] == 3).all() or not np.array_equal(indices, np.floor(indices)):
+    vertex_block = np.empty(n_vertices, np.dtype(layout.vertex_fields))
+    for column, (name, kind) in enumerate(layout.vertex_fields):
+        if kind == "<u1" and not _bytes(rows[:, column]):
+            return None
+        vertex_block[name] = rows[:, column].astype(kind)
+    if not n_faces:
+        return vertex_block, None, None
+    face_rows = face_numbers.reshape(n_faces, face_width)
+    if not (face_rows[:, 0] == 3).all() or not _whole(face_rows[:, 1:]):
         return None
-    if indices.min() < 0 or indices.max() >= n_vertices:
-        return None  # trimesh reports (or drops) out-of-range indices
-    faces = indices.astype(index_type(n_vertices))
-    names = [name for name, _ in fields]
-    vertices = np.empty((n_vertices, 3))
-    for axis, name in enumerate("xyz"):
-        column = names.index(name)
-        vertices[:, axis] = rows[:, column].astype(fields[column][1])
-    return vertices, faces
+    face_block = None
+    if layout.face_fields:
+        face_block = np.empty(n_faces, [(name, "u1") for name in layout.face_fields])
+        for column, name in enumerate(layout.face_fields, start=4):
+            if not _bytes(face_rows[:, column]):
+                return None
+            face_block[name] = face_rows[:, column]
+    return vertex_block, face_rows[:, 1:4], face_block
+
+
+def _whole(values: np.ndarray) -> bool:
+    return bool(np.array_equal(values, np.floor(values)))
+
+
+def _bytes(values: np.ndarray) -> bool:
+    """Whether text values are whole numbers 0..255, which a uchar holds as written."""
+    return _whole(values) and (len(values) == 0 or (values.min() >= 0 and values.max() <= 255))

@@ -98,11 +98,26 @@ def _raw_part(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part | None
 
 
 def _raw_points(geom: Any, matrix: np.ndarray, warnings: list[str]) -> Part:
-    """World-space points with their colours and normals, non-finite points dropped."""
+    """World-space points with their colours and normals."""
     positions = _transform(_xyz(geom.vertices), matrix)
-    good = np.isfinite(positions).all(axis=1)
     colors = _point_colors(geom, len(positions))
-    normals = _point_normals(geom, len(positions), matrix)
+    return point_part(positions, colors, _point_normals(geom, len(positions), matrix), warnings)
+
+
+def point_part(
+    positions: np.ndarray,
+    colors: np.ndarray | None,
+    normals: np.ndarray | None,
+    warnings: list[str],
+) -> Part:
+    """World-space points with their RGBA colours and normals (made unit here), the
+    non-finite points dropped (and reported)."""
+    if normals is not None:
+        normals = np.asarray(normals, dtype=np.float64)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+        normals = np.nan_to_num(normals, nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
+    good = np.isfinite(positions).all(axis=1)
     if not good.all():
         warnings.append(
             f"{counted(int((~good).sum()), 'point')} with non-finite coordinates skipped"
@@ -162,9 +177,7 @@ def _point_normals(geom: Any, n: int, matrix: np.ndarray) -> np.ndarray | None:
             normals = normals @ np.linalg.inv(matrix[:3, :3])
         except np.linalg.LinAlgError:
             return None
-    with np.errstate(invalid="ignore", divide="ignore"):
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.nan_to_num(normals, nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
+    return normals
 
 
 def _ply_columns(geom: Any, names: tuple[str, ...]) -> list[np.ndarray]:
