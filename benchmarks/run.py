@@ -4,6 +4,7 @@
     python benchmarks/run.py                    # everything, medians of 5 runs
     python benchmarks/run.py --runs 3 --only whole --sizes 1m --kinds scan,cad
     python benchmarks/run.py --peer-python /path/to/venv/bin/python   # f3d / pyrender there
+    python benchmarks/run.py --only whole --files scan.ply part.stl  # your own files
 
 Every mesh kind that make_meshes.py writes is measured (smooth, scan, partial, cad; STL,
 PLY and OBJ; 1M and 4M triangles; the 16M scan and the 10M-point cloud when present),
@@ -210,9 +211,11 @@ def fmt(result: tuple[float, float] | None, baseline: tuple[float, float] | None
 
 
 def triangles_label(mesh: Path) -> str:
-    """'scan, 4m, STL' from scan_4m.stl; a small real file by its name."""
+    """'scan, 4m, STL' from scan_4m.stl; a small real file, or one of --files, by its name."""
     if mesh in SMALL:
         return f"{mesh.name} ({'bundled' if mesh.parent.name == 'assets' else 'tests/data'})"
+    if mesh.parent != DATA:
+        return f"{mesh.name} ({mesh.stat().st_size / 2**20:.1f} MiB)"
     kind, _, size = mesh.stem.partition("_")
     return f"{kind}, {size.upper()}, {mesh.suffix[1:].upper()}"
 
@@ -287,10 +290,15 @@ def whole_runs(
 
 
 def mesh_size(mesh: Path) -> int:
-    """Triangles (or points) the file name promises: scan_4m.stl -> 4,000,000."""
+    """Triangles (or points) the file name promises: scan_4m.stl -> 4,000,000; for
+    another file, a guess from its size (50 bytes a triangle, as in a binary STL)."""
+    if mesh in SMALL:
+        return 0
     size = mesh.stem.partition("_")[2]
-    unit = {"k": 1e3, "m": 1e6}.get(size[-1:])  # none on the small real files
-    return int(float(size[:-1]) * unit) if unit else 0
+    unit = {"k": 1e3, "m": 1e6}.get(size[-1:])
+    if mesh.parent == DATA and unit:
+        return int(float(size[:-1]) * unit)
+    return mesh.stat().st_size // 50
 
 
 def phases(mesh: Path) -> None:
@@ -627,8 +635,15 @@ def main() -> None:
     )
     parser.add_argument(
         "--sizes",
-        default="small,1m,4m,16m,10m",
-        help="sizes to measure (default: all that make_meshes.py wrote; small: real files)",
+        help="sizes to measure (default: small,1m,4m,16m,10m, all that make_meshes.py "
+        "wrote; small: real files; none: only --files)",
+    )
+    parser.add_argument(
+        "--files",
+        nargs="+",
+        type=Path,
+        default=[],
+        help="mesh files of your own, measured first (then only these, unless --sizes is given)",
     )
     parser.add_argument("--kinds", default="smooth,scan,partial,cad,cloud")
     parser.add_argument("--formats", default="stl,ply,obj")
@@ -640,15 +655,20 @@ def main() -> None:
     )
     args = parser.parse_args()
     sections = set(args.only or ("phases", "whole", "first", "many", "window"))
+    missing = [str(path) for path in args.files if not path.is_file()]
+    if missing:
+        sys.exit("no such file: " + ", ".join(missing))
+    sizes = (args.sizes or ("none" if args.files else "small,1m,4m,16m,10m")).split(",")
     meshes = [
         DATA / f"{kind}_{size}.{ext}"
-        for size in args.sizes.split(",")
+        for size in sizes
         for kind in args.kinds.split(",")
         for ext in args.formats.split(",")
     ]
     meshes = [m for m in meshes if m.exists()]
-    if "small" in args.sizes.split(","):
+    if "small" in sizes:
         meshes = SMALL + meshes
+    meshes = [path.resolve() for path in args.files if path.resolve() not in meshes] + meshes
     if not meshes:
         sys.exit("no benchmark meshes: run python benchmarks/make_meshes.py first")
     compile_bytecode()
@@ -660,14 +680,16 @@ def main() -> None:
         tmp = Path(name)
         if "whole" in sections:
             whole_runs(meshes, args.runs, args.peer_python, tmp)
-        # The window sections: the generated STLs up to 4M (and for the first picture, the
-        # bundled model and the bunny).
-        stls = [m for m in meshes if m.suffix == ".stl" and 0 < mesh_size(m) <= 4e6]
+        # The window sections: --files, and the generated STLs up to 4M (and for the first
+        # picture, the bundled model and the bunny).
+        files = [path.resolve() for path in args.files]
+        stls = [m for m in meshes if m.parent == DATA and m.suffix == ".stl"]
+        stls = [m for m in stls if mesh_size(m) <= 4e6]
         if "first" in sections:
             small = [m for m in meshes if m in SMALL[:2]]
-            first_pictures(small + stls, args.runs, args.peer_python, tmp)
+            first_pictures(files + small + stls, args.runs, args.peer_python, tmp)
         if "window" in sections:
-            window_frames(stls, tmp)
+            window_frames(files + stls, tmp)
         if "many" in sections:
             # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
             for name in ("bunny.ply", "fandisk.obj"):
@@ -675,7 +697,7 @@ def main() -> None:
         # Last: it loads the meshes into this process, and a child forked after that would
         # report this process's peak memory as its own (Linux keeps ru_maxrss across exec).
         if "phases" in sections:
-            chosen = [DATA / name for name in args.phases_of] or [
+            chosen = [Path(n) if Path(n).is_file() else DATA / n for n in args.phases_of] or [
                 m for m in meshes if m.suffix == ".stl" and "4m" in m.stem
             ]
             for mesh in chosen:

@@ -23,7 +23,8 @@ from orbitview.io.loader import load
 
 DATA = Path(__file__).parent / "data"
 EXTENSIONS = ["stl", "obj", "ply", "off", "glb", "gltf", "3mf", "dae", "zip", "dxf"]
-#: Real files small enough to mutate many times within the time budget.
+#: Real files small enough to mutate many times within the time budget (the PLYs: each
+#: kind the fast path reads, and one it leaves to trimesh).
 SEEDS = [
     "teapot.stl",
     "HalfDonut.stl",
@@ -31,6 +32,8 @@ SEEDS = [
     "triangle_with_two_solids.stl",
     "cube_quads.ply",
     "points_bin.ply",
+    "pond.0.ply",
+    "cycloidal.ply",
     "box.obj",
     "cube_with_vertexcolors.obj",
     "polygonfaces.obj",

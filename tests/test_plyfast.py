@@ -209,17 +209,23 @@ def test_other_colours_and_properties_are_left_to_trimesh(tmp_path, case, form):
     assert len(load(path).primitives) == 1
 
 
-def test_an_ascii_colour_past_255_is_left_to_trimesh(tmp_path):
-    path = write_ply(
-        tmp_path / "c.ply",
-        {**_xyz(), **_channels(["red", "green", "blue"], _V)},
-        _BOX.faces,
-        form="ascii",
-    )
-    text = path.read_bytes().split(b"end_header\n")
-    lines = text[1].split(b"\n")
-    lines[0] = b" ".join([*lines[0].split()[:3], b"300", b"0", b"0"])
-    path.write_bytes(text[0] + b"end_header\n" + b"\n".join(lines))
+@pytest.mark.parametrize(
+    "kind, first_line",
+    [
+        ("f4", b"0 0 0 300 0 0"),  # a colour past 255
+        ("f4", b"0 0 0 1.5 0 0"),  # a colour that is not a whole number
+        ("i4", b"0 0.5 0 1 2 3"),  # an integer coordinate that is not a whole number
+        ("i4", b"0 nan 0 1 2 3"),
+    ],
+)
+def test_an_ascii_value_its_type_cannot_hold_is_left_to_trimesh(tmp_path, kind, first_line):
+    """trimesh's cast would wrap or round such a value; the fast path does not guess."""
+    vertex = {**_xyz(_BOX.vertices.round(), kind), **_channels(["red", "green", "blue"], _V)}
+    path = write_ply(tmp_path / "c.ply", vertex, _BOX.faces, form="ascii")
+    head, body = path.read_bytes().split(b"end_header\n")
+    lines = body.split(b"\n")
+    assert plyfast.read_simple(path) is not None  # the file as written takes the fast path
+    path.write_bytes(head + b"end_header\n" + b"\n".join([first_line, *lines[1:]]))
     assert plyfast.read_simple(path) is None
 
 

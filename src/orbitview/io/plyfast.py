@@ -282,9 +282,12 @@ def _read_ascii(
     if len(numbers) != n_vertices * width or len(face_numbers) != face_width * n_faces:
         return None  # polygons other than triangles, or a vertex line of other length
     rows = numbers.reshape(n_vertices, width)
-    vertex_block = np.empty(n_vertices, np.dtype(layout.vertex_fields))
-    for column, (name, kind) in enumerate(layout.vertex_fields):
-        if kind == "<u1" and not _bytes(rows[:, column]):
+    used = {"x", "y", "z", "nx", "ny", "nz", *layout.vertex_channels, *layout.point_channels}
+    fields = [(column, name, kind) for column, (name, kind) in enumerate(layout.vertex_fields)]
+    fields = [field for field in fields if field[1] in used]  # the others are not drawn
+    vertex_block = np.empty(n_vertices, [(name, kind) for _, name, kind in fields])
+    for column, name, kind in fields:
+        if not _fits(rows[:, column], kind):
             return None
         vertex_block[name] = rows[:, column].astype(kind)
     if not n_faces:
@@ -296,7 +299,7 @@ def _read_ascii(
     if layout.face_fields:
         face_block = np.empty(n_faces, [(name, "u1") for name in layout.face_fields])
         for column, name in enumerate(layout.face_fields, start=4):
-            if not _bytes(face_rows[:, column]):
+            if not _fits(face_rows[:, column], "u1"):
                 return None
             face_block[name] = face_rows[:, column]
     return vertex_block, face_rows[:, 1:4], face_block
@@ -306,6 +309,11 @@ def _whole(values: np.ndarray) -> bool:
     return bool(np.array_equal(values, np.floor(values)))
 
 
-def _bytes(values: np.ndarray) -> bool:
-    """Whether text values are whole numbers 0..255, which a uchar holds as written."""
-    return _whole(values) and (len(values) == 0 or (values.min() >= 0 and values.max() <= 255))
+def _fits(values: np.ndarray, kind: str) -> bool:
+    """Whether text values go into their declared type as written: any number into a
+    float, only whole numbers in range into an integer (trimesh's cast would wrap)."""
+    kind = np.dtype(kind)
+    if kind.kind == "f" or len(values) == 0:
+        return True
+    limits = np.iinfo(kind)
+    return _whole(values) and values.min() >= limits.min and values.max() <= limits.max
