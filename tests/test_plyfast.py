@@ -280,6 +280,9 @@ _ASCII_HEADER = (
         "0 0 0\n1 0 0\n0 1 0\n3 0 1 2.5\n",  # an index that is not a whole number
         "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",  # out of range
         "0 0 0\n1 0 x\n0 1 0\n3 0 1 2\n",  # not a number
+        "0 0 0 1 0 0\n \n0 1 0\n3 0 1 2\n",  # two vertices on a line, then a blank one
+        "0 0 0\r1 0 0\n0 1 0\n3 0 1 2\n",  # a lone \r: Python's splitlines breaks there
+        "0 0 0\n1 0\x0c 0\n0 1 0\n3 0 1 2\n",  # a form feed: so does it here
     ],
 )
 def test_other_ascii_plys_take_the_trimesh_path(tmp_path, body):
@@ -291,3 +294,12 @@ def test_other_ascii_plys_take_the_trimesh_path(tmp_path, body):
     contents = plyfast.read_simple(plain)
     np.testing.assert_array_equal(contents.vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     np.testing.assert_array_equal(contents.faces, [[0, 1, 2]])
+
+
+def test_an_ascii_ply_with_windows_line_ends_takes_the_fast_path(tmp_path):
+    path = tmp_path / "crlf.ply"
+    path.write_bytes(
+        (_ASCII_HEADER + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").replace("\n", "\r\n").encode()
+    )
+    assert plyfast.read_simple(path) is not None
+    assert_drawn_alike(path)

@@ -64,6 +64,10 @@ _APPEARANCE = {
     "texture_t",
 }
 _MAX_HEADER = 1 << 16
+#: What an ASCII body may hold here: numbers (nan and inf too), spaces, tabs and line
+#: ends. trimesh splits the text with Python's splitlines, which also breaks lines at a
+#: lone \r, \v, \f and others: files with those are trimesh's.
+_ASCII_BODY_BYTES = b"0123456789+-.eE \t\r\n" + b"nNaAiIfFtTyY"
 
 
 _FORMATS = {"format binary_little_endian 1.0": "binary", "format ascii 1.0": "ascii"}
@@ -268,12 +272,19 @@ def _read_ascii(
     with open(path, "rb") as handle:
         handle.seek(offset)
         body = handle.read()
-    newlines = np.flatnonzero(np.frombuffer(body, np.uint8) == ord("\n"))
+    if body.translate(None, _ASCII_BODY_BYTES) or body.count(b"\r") != body.count(b"\r\n"):
+        return None  # bytes at which trimesh (Python's splitlines) would break a line
+    chars = np.frombuffer(body, np.uint8)
+    newlines = np.flatnonzero(chars == ord("\n"))
     lines = len(newlines) + (not body.endswith(b"\n"))
-    if lines != n_vertices + n_faces or b"\n\n" in body:
-        return None  # trimesh reads a line per element: blank or split lines are its
-    split = int(newlines[n_vertices - 1]) + 1 if n_faces else len(body)
+    if lines != n_vertices + n_faces:
+        return None  # trimesh reads a line per element
     width, face_width = len(layout.vertex_fields), 4 + len(layout.face_fields)
+    per_line = _numbers_per_line(chars, newlines, lines)
+    if (per_line[:n_vertices] != width).any() or (per_line[n_vertices:] != face_width).any():
+        return None  # a blank or split line, polygons other than triangles
+    del chars
+    split = int(newlines[n_vertices - 1]) + 1 if n_faces else len(body)
     try:
         numbers, face_numbers = parse_numbers(body[:split]), parse_numbers(body[split:])
     except (ValueError, DeprecationWarning):
@@ -303,6 +314,16 @@ def _read_ascii(
                 return None
             face_block[name] = face_rows[:, column]
     return vertex_block, face_rows[:, 1:4], face_block
+
+
+def _numbers_per_line(chars: np.ndarray, newlines: np.ndarray, lines: int) -> np.ndarray:
+    """How many numbers (runs of other bytes than spaces, tabs and line ends) start on
+    each line of a text."""
+    space = (chars == ord(" ")) | (chars == ord("\t")) | (chars == ord("\n")) | (chars == ord("\r"))
+    starts = np.flatnonzero(space[:-1] & ~space[1:]) + 1
+    if len(chars) and not space[0]:
+        starts = np.concatenate([[0], starts])
+    return np.bincount(np.searchsorted(newlines, starts), minlength=lines)
 
 
 def _whole(values: np.ndarray) -> bool:
