@@ -539,3 +539,39 @@ def test_a_noisy_scans_gpu_vertices_carry_each_corners_crease_normal(soup, tmp_p
     expected = crease_normals(f32, faces).per_corner(position_ids(f32)[faces.ravel()])
     np.testing.assert_allclose(prim.normals[drawn], expected, atol=1e-4)  # centred: 1e-5 off
     assert len(prim.positions) < 0.7 * len(corners)  # corners of one group share a vertex
+
+
+@pytest.mark.parametrize("ext", ["ply", "obj"])
+def test_a_fast_path_lets_its_float64_vertices_go_before_the_normals(tmp_path, monkeypatch, ext):
+    """The normals are the peak of a load: the float64 vertices a fast reader returned
+    must be freed by then (their centred float32 copy is what the surface uses)."""
+    import weakref
+
+    from orbitview.io import loader, objfast, plyfast
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    path = tmp_path / f"sphere.{ext}"
+    if ext == "ply":
+        sphere.export(path, encoding="binary")
+    else:
+        lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in sphere.vertices.tolist()]
+        lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in sphere.faces.tolist()]
+        path.write_text("\n".join(lines) + "\n")
+    reader = {"ply": plyfast, "obj": objfast}[ext]
+    read, read_vertices = reader.read_simple, []
+
+    def reading(source):
+        got = read(source)
+        read_vertices.append(weakref.ref(got.vertices if ext == "ply" else got[0]))
+        return got
+
+    surface, freed_before_surface = loader.surface, []
+
+    def watched_surface(*args, **kwargs):
+        freed_before_surface.append(read_vertices[0]() is None)
+        return surface(*args, **kwargs)
+
+    monkeypatch.setattr(reader, "read_simple", reading)
+    monkeypatch.setattr(loader, "surface", watched_surface)
+    load(path)
+    assert freed_before_surface == [True]

@@ -137,17 +137,16 @@ def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str)
 
 
 def _from_ply(contents: plyfast.PlyContents, crease_deg: float, name: str, path: Path) -> Model:
-    """A model from what the PLY fast path read: triangles, or a point cloud."""
-    if contents.faces is None:
+    """A model from what the PLY fast path read: triangles, or a point cloud. The arrays
+    are taken out of `contents` (which the caller still holds), so that the part alone
+    holds the float64 vertices."""
+    arrays = [contents.vertices, contents.faces]
+    contents.vertices = contents.faces = None
+    if arrays[1] is None:
         warnings: list[str] = []
-        part = point_part(
-            contents.vertices, contents.vertex_colors, contents.point_normals, warnings
-        )
-        del contents
+        part = point_part(arrays.pop(0), contents.vertex_colors, contents.point_normals, warnings)
         return _centred_model([part], warnings, crease_deg, name, path, path)
     look = Appearance(vertex_colors=contents.vertex_colors, face_colors=contents.face_colors)
-    arrays = [contents.vertices, contents.faces]
-    del contents
     return _from_arrays(arrays, look, crease_deg, name, path)
 
 

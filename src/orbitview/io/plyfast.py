@@ -114,7 +114,7 @@ class PlyContents:
     point cloud, and what trimesh would keep of the rest: RGBA uint8 colours per vertex,
     else per face (trimesh prefers the vertex ones), and a point cloud's normals (n, 3)."""
 
-    vertices: np.ndarray
+    vertices: np.ndarray | None  # None once the loader has taken it
     faces: np.ndarray | None
     vertex_colors: np.ndarray | None = None
     face_colors: np.ndarray | None = None
@@ -155,21 +155,26 @@ def read_simple(path: Path) -> PlyContents | None:
     if records is None:
         return None
     vertex_block, indices, face_block = records
-    if indices is not None and (indices.min() < 0 or indices.max() >= n_vertices):
-        return None  # trimesh reports (or drops) out-of-range indices
+    del records
+    faces = None
+    if indices is not None:
+        if indices.min() < 0 or indices.max() >= n_vertices:
+            return None  # trimesh reports (or drops) out-of-range indices
+        faces = indices.astype(index_type(n_vertices))
+        del indices  # a view of the whole face block: let it go before the vertices
+    face_colors = None
+    if face_block is not None and not layout.vertex_channels:  # trimesh prefers vertex ones
+        face_colors = _rgba(face_block, layout.face_channels)
+    del face_block
     vertices = np.empty((n_vertices, 3))
     for axis, name in enumerate("xyz"):
         vertices[:, axis] = vertex_block[name]
-    contents = PlyContents(
-        vertices, None if indices is None else indices.astype(index_type(n_vertices))
-    )
-    contents.vertex_colors = _rgba(vertex_block, layout.vertex_channels)
-    if contents.vertex_colors is None and indices is None:
-        contents.vertex_colors = _rgba(vertex_block, layout.point_channels)
-    if contents.vertex_colors is None and face_block is not None:
-        contents.face_colors = _rgba(face_block, layout.face_channels)
-    if indices is None and {"nx", "ny", "nz"} <= set(vertex_block.dtype.names):
-        contents.point_normals = np.column_stack([vertex_block[n] for n in ("nx", "ny", "nz")])
+    # A point cloud's colours may be MeshLab's diffuse_* ones (which orbitview reads for points).
+    channels = layout.vertex_channels or (layout.point_channels if faces is None else [])
+    contents = PlyContents(vertices, faces, _rgba(vertex_block, channels), face_colors)
+    if faces is None and {"nx", "ny", "nz"} <= set(vertex_block.dtype.names):
+        normals = [vertex_block[name] for name in ("nx", "ny", "nz")]
+        contents.point_normals = np.column_stack(normals)
     return contents
 
 
