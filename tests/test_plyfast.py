@@ -216,10 +216,12 @@ def test_other_colours_and_properties_are_left_to_trimesh(tmp_path, case, form):
         ("f4", b"0 0 0 1.5 0 0"),  # a colour that is not a whole number
         ("i4", b"0 0.5 0 1 2 3"),  # an integer coordinate that is not a whole number
         ("i4", b"0 nan 0 1 2 3"),
+        ("f4", b"1e39 0 0 1 2 3"),  # past a float32's range: the cast would overflow
     ],
 )
 def test_an_ascii_value_its_type_cannot_hold_is_left_to_trimesh(tmp_path, kind, first_line):
-    """trimesh's cast would wrap or round such a value; the fast path does not guess."""
+    """trimesh's cast would wrap, round or overflow such a value; the fast path does not
+    guess (nor print numpy's warning)."""
     vertex = {**_xyz(_BOX.vertices.round(), kind), **_channels(["red", "green", "blue"], _V)}
     path = write_ply(tmp_path / "c.ply", vertex, _BOX.faces, form="ascii")
     head, body = path.read_bytes().split(b"end_header\n")

@@ -336,10 +336,15 @@ def _whole(values: np.ndarray) -> bool:
 
 
 def _fits(values: np.ndarray, kind: str) -> bool:
-    """Whether text values go into their declared type as written: any number into a
-    float, only whole numbers in range into an integer (trimesh's cast would wrap)."""
+    """Whether text values go into their declared type as written: numbers within a
+    float's range (inf and nan too), only whole numbers in range into an integer
+    (trimesh's cast would wrap them, or overflow to inf, with a warning)."""
     kind = np.dtype(kind)
-    if kind.kind == "f" or len(values) == 0:
+    if len(values) == 0:
         return True
+    if kind.kind == "f":
+        with np.errstate(invalid="ignore"):
+            beyond = np.abs(values) > np.finfo(kind).max
+        return not (beyond & np.isfinite(values)).any()
     limits = np.iinfo(kind)
     return _whole(values) and values.min() >= limits.min and values.max() <= limits.max
