@@ -110,13 +110,15 @@ def point_part(
     normals: np.ndarray | None,
     warnings: list[str],
 ) -> Part:
-    """World-space points with their RGBA colours and normals (made unit here), the
-    non-finite points dropped (and reported)."""
+    """World-space points with their RGBA colours and normals (made unit here, in place
+    where they are float64: a big cloud's normals are not copied twice), the non-finite
+    points dropped (and reported)."""
     if normals is not None:
         normals = np.asarray(normals, dtype=np.float64)
         with np.errstate(invalid="ignore", divide="ignore"):
-            normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
-        normals = np.nan_to_num(normals, nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
+            normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        np.nan_to_num(normals, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        normals = normals.astype(np.float32)
     good = np.isfinite(positions).all(axis=1)
     if not good.all():
         warnings.append(
