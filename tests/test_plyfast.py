@@ -131,6 +131,13 @@ FAST_CASES = [
         True,
     ),
     (
+        "a mesh with diffuse colours (trimesh, and so orbitview, shows none)",
+        {**_xyz(), **_channels(["diffuse_red", "diffuse_green", "diffuse_blue"], _V)},
+        _BOX.faces,
+        {},
+        True,
+    ),
+    (
         "points, no face element",
         {**_xyz(_CLOUD), **_channels(["red", "green", "blue"], 50)},
         None,
@@ -177,11 +184,8 @@ def test_coloured_meshes_and_point_clouds_take_the_fast_path_and_draw_as_trimesh
     path = write_ply(tmp_path / "case.ply", vertex, faces, face_props, form, face_element)
     assert plyfast.read_simple(path) is not None
     drawn = assert_drawn_alike(path)
-    colours = [
-        n for n in ("red", "green", "blue", "alpha") if n in vertex or "diffuse_" + n in vertex
-    ]
-    if colours or face_props:
-        assert drawn.colors is not None
+    coloured = "red" in vertex or face_props or ("diffuse_red" in vertex and faces is None)
+    assert (drawn.colors is not None) == bool(coloured)
 
 
 #: (what the file has, vertex properties, face properties): trimesh reads these its way.
