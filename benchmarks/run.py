@@ -215,7 +215,12 @@ def triangles_label(mesh: Path) -> str:
     if mesh in SMALL:
         return f"{mesh.name} ({'bundled' if mesh.parent.name == 'assets' else 'tests/data'})"
     if mesh.parent != DATA:
-        return f"{mesh.name} ({mesh.stat().st_size / 2**20:.1f} MiB)"
+        size = mesh.stat().st_size
+        return (
+            f"{mesh.name} ({size / 2**20:.1f} MiB)"
+            if size >= 2**20
+            else f"{mesh.name} ({size / 1024:.0f} KiB)"
+        )
     kind, _, size = mesh.stem.partition("_")
     return f"{kind}, {size.upper()}, {mesh.suffix[1:].upper()}"
 
@@ -622,6 +627,18 @@ def compile_bytecode() -> None:
             compileall.compile_dir(folder, quiet=1)
 
 
+def files_of(path: Path) -> list[Path]:
+    """A file itself; a folder's mesh files (any extension orbitview knows, below it too,
+    sorted). Checked without importing trimesh, which the phases section times."""
+    from orbitview.io.files import COMMON_FORMATS
+
+    if not path.is_dir():
+        return [path]
+    return sorted(
+        p for p in path.rglob("*") if p.is_file() and p.suffix[1:].lower() in COMMON_FORMATS
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
@@ -643,7 +660,8 @@ def main() -> None:
         nargs="+",
         type=Path,
         default=[],
-        help="mesh files of your own, measured first (then only these, unless --sizes is given)",
+        help="mesh files or folders of your own, measured first (then only these, unless "
+        "--sizes is given)",
     )
     parser.add_argument("--kinds", default="smooth,scan,partial,cad,cloud")
     parser.add_argument("--formats", default="stl,ply,obj")
@@ -655,6 +673,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     sections = set(args.only or ("phases", "whole", "first", "many", "window"))
+    args.files = [found for path in args.files for found in files_of(path)]
     missing = [str(path) for path in args.files if not path.is_file()]
     if missing:
         sys.exit("no such file: " + ", ".join(missing))
