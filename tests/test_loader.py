@@ -197,7 +197,7 @@ def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
     sphere = trimesh.creation.icosphere(subdivisions=3)
     path = tmp_path / "sphere.obj"
     _write_obj(path, sphere.vertices, sphere.faces)
-    vertices, faces = objfast.read_simple(path)
+    vertices, faces, _ = objfast.read_simple(path)
     plain = trimesh.load(path, process=False)
     np.testing.assert_allclose(vertices, plain.vertices, atol=1e-6)
     np.testing.assert_array_equal(faces, plain.faces)
@@ -212,7 +212,9 @@ def test_plain_obj_fast_path_matches_the_trimesh_path(tmp_path):
     [
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n",  # a quad
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",  # UVs
-        "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n",  # vertex colours
+        "v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 0 0 1 0 0 0\nf 1 2 3\n",  # 6, 3, 9 numbers a line
+        "v 0 0 0 1 0 0 1\nv 1 0 0 0 1 0 1\nv 0 1 0 0 0 1 1\nf 1 2 3\n",  # seven a vertex
+        "v 0 0 0 1 0 0\nvn 0 0 1 0\nv 1 0 0 1 0\nv 0 1 0 1 0 0\nf 1 2 3\n",  # a 4 and a 5
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n",  # relative indices
         "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl x\nf 1 2 3\n",  # materials
         "v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",  # faces before vertices
@@ -241,7 +243,7 @@ def test_obj_fast_path_reads_per_vertex_normals_files_as_trimesh_does(data_dir, 
 
     path = data_dir / "fandisk.obj"
     assert b"vn " in path.read_bytes() and b"//" in path.read_bytes()
-    vertices, faces = objfast.read_simple(path)
+    vertices, faces, _ = objfast.read_simple(path)
     plain = trimesh.load(path, process=False)
     np.testing.assert_array_equal(vertices, plain.vertices)
     np.testing.assert_array_equal(faces, plain.faces)
@@ -249,9 +251,31 @@ def test_obj_fast_path_reads_per_vertex_normals_files_as_trimesh_does(data_dir, 
     shifted.write_bytes(
         b"# from a/b\nv 0 0 0\nvn 0 0 1\nv 1 0 0\nvn 0 0 1\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//3\n"
     )
-    vertices, faces = objfast.read_simple(shifted)
+    vertices, faces, _ = objfast.read_simple(shifted)
     np.testing.assert_array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     np.testing.assert_array_equal(faces, [[0, 1, 2]])
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n",
+        # MeshLab's layout: a normal before each coloured vertex, `a//a` corners
+        "vn 0 0 1\nv 0 0 0 0.2 0.4 0.6\nvn 0 0 1\nv 1 0 0 0.5 0.5 0.5\nvn 0 0 1\n"
+        "v 0 1 0 1 1 1\nf 1//1 2//2 3//3\n",
+        # out of 0..1 (clipped as trimesh does), a Windows line end, an unused vertex
+        "# colours\nv 0 0 0 1.5 -0.2 1e-3\nv 1 0 0 0.1234 0.5 0.998\r\nv 0 1 0 0 0 1\n"
+        "v 5 5 5 1 1 1\ng part\nf 1 2 3\n",
+    ],
+)
+def test_obj_vertex_colours_take_the_fast_path_and_draw_as_trimesh_does(tmp_path, text):
+    from both_paths import assert_drawn_alike
+    from orbitview.io import objfast
+
+    path = tmp_path / "coloured.obj"
+    path.write_text(text)
+    assert objfast.read_simple(path)[2] is not None
+    assert assert_drawn_alike(path).colors is not None
 
 
 @pytest.mark.parametrize("index_bits", [None, 60, 63])
@@ -300,7 +324,7 @@ def test_obj_fast_path_skips_a_bare_object_line_without_eating_the_next(tmp_path
 
     path = tmp_path / "bare_o.obj"
     path.write_bytes(b"# comment\no\nv 0 0 0\ng\nv 1 0 0\ns 1\nv 0 1 0\nf 1 2 3\n")
-    vertices, faces = objfast.read_simple(path)
+    vertices, faces, _ = objfast.read_simple(path)
     np.testing.assert_array_equal(vertices, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     np.testing.assert_array_equal(faces, [[0, 1, 2]])
 
@@ -317,7 +341,7 @@ def test_obj_fast_path_holds_the_text_at_most_twice(tmp_path):
     _write_obj(path, sphere.vertices, sphere.faces, header="# made by a test\no sphere\n")
     tracemalloc.start()
     try:
-        vertices, faces = objfast.read_simple(path)
+        vertices, faces, _ = objfast.read_simple(path)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()

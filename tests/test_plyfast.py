@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from both_paths import assert_drawn_alike
 from orbitview.io import plyfast
-from orbitview.io.files import read_file
-from orbitview.io.loader import from_trimesh, load
+from orbitview.io.loader import load
 
 _PLY_TYPES = {"f4": "float", "f8": "double", "u1": "uchar", "i4": "int", "u4": "uint"}
 
@@ -53,27 +53,6 @@ def write_ply(
 
 def _text(value) -> str:
     return repr(float(value)) if isinstance(value, float) else str(value)
-
-
-def assert_drawn_alike(path):
-    """Both paths give the same primitives, bounds, offset and warnings."""
-    fast = load(path)
-    slow = from_trimesh(read_file(path), name=path.name, path=path)
-    assert fast.warnings == slow.warnings
-    np.testing.assert_array_equal(fast.bounds, slow.bounds)
-    np.testing.assert_array_equal(fast.offset, slow.offset)
-    assert len(fast.primitives) == len(slow.primitives) == 1
-    a, b = fast.primitives[0], slow.primitives[0]
-    assert (a.mode, a.base_color, a.solid) == (b.mode, b.base_color, b.solid)
-    for field in ("positions", "indices", "colors", "uvs", "texture"):
-        x, y = getattr(a, field), getattr(b, field)
-        assert (x is None) == (y is None), field
-        if x is not None:
-            np.testing.assert_array_equal(x, y, err_msg=field)
-    assert (a.normals is None) == (b.normals is None)
-    if a.normals is not None:
-        np.testing.assert_allclose(a.normals, b.normals, atol=1e-6)
-    return a
 
 
 _BOX = trimesh.creation.box()

@@ -124,11 +124,10 @@ def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str)
     if ext == "stl" and stl.is_binary(path, repaired):
         return _from_binary_stl(path, repaired, crease_deg, name)
     if ext == "obj" and repaired is None:
-        simple = objfast.read_simple(path)
-        if simple is not None:
-            arrays = list(simple)
-            del simple
-            return _from_arrays(arrays, Appearance(), crease_deg, name, path)
+        arrays = objfast.read_simple(path)
+        if arrays is not None:
+            look = Appearance(vertex_colors=arrays.pop())
+            return _from_arrays(arrays, look, crease_deg, name, path)
     if ext == "ply" and repaired is None:
         contents = plyfast.read_simple(path)
         if contents is not None:

@@ -1,14 +1,14 @@
 """A fast path for the plainest OBJ files: `v x y z`, `vn x y z` and `f a b c` lines (comments,
 object, group and smoothing lines allowed), as scanners and mesh tools write big meshes;
 faces may name each corner's normal as `a//a` (MeshLab's per-vertex normals, as in the
-bundled model).
+bundled model), and vertices may carry colours, `v x y z r g b` (as MeshLab writes them).
 
 numpy parses the numbers in two C calls, without importing trimesh (0.7 s on a small
 file): the vertices as floats, the face indices as integers (three times faster than as
 floats). The file's normals are skipped: orbitview computes its own (crease normals).
 Anything else (UVs, normals indexed apart from their vertices, materials, polygons,
-relative indices, vertex colours) returns None, and the file goes through trimesh as
-usual, so the fast path never reads positions or faces differently.
+relative indices, vertex lines of other lengths) returns None, and the file goes through
+trimesh as usual, so the fast path never reads a file differently.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orbitview.io.textnumbers import parse_numbers
+from orbitview.io.textnumbers import numbers_per_line, parse_numbers
 from orbitview.mesh.vectors import index_type
 
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
@@ -35,9 +35,10 @@ _KEYWORDS = b"vf"  # and the n of vn, and the slashes of a//a, where the file ha
 _TEXT_CHUNK = 1 << 20
 
 
-def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """(vertices (n, 3) float64, faces (m, 3) int32, int64 past 2**31 vertices) of a plain
-    triangle OBJ, else None. The text is read into one buffer and edited there (a big
+def read_simple(path: Path) -> list[np.ndarray | None] | None:
+    """[vertices (n, 3) float64, faces (m, 3) int32 (int64 past 2**31 vertices), RGBA
+    uint8 vertex colours or None] of a plain triangle OBJ, else None: a list, which the
+    loader empties as it goes. The text is read into one buffer and edited there (a big
     file's text is bigger than its arrays: a copy of it would be the peak)."""
     text = _read_text(Path(path))
     if b"mtl" in text:
@@ -65,16 +66,22 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     del text
     try:
         vertices = parse_numbers(vertex_text, np.float64)
+        colors = None
+        if len(vertices) == 6 * n_vertices + 3 * n_normals and n_vertices:  # x y z r g b?
+            coloured = _coloured_vertices(vertex_text, vertices, normal_lines, n_vertices)
+            if coloured is None:
+                return None
+            vertices, colors = coloured
         del vertex_text
         indices = parse_numbers(face_text, np.int64)  # 3x faster than as floats; 1.5 fails
     except (ValueError, DeprecationWarning):
         return None  # a stray sign or dot: trimesh reads (or explains) the file
     del face_text
-    if len(vertices) != 3 * (n_vertices + n_normals) or len(indices) != 3 * n_faces * (
-        2 if slashes else 1
-    ):
-        return None  # a vertex with colours, or a face that is not a triangle
-    if normal_lines is not None:
+    if colors is None and len(vertices) != 3 * (n_vertices + n_normals):
+        return None  # a vertex line of other length
+    if len(indices) != 3 * n_faces * (2 if slashes else 1):
+        return None  # a face that is not a triangle
+    if normal_lines is not None and colors is None:
         vertices = vertices.reshape(-1, 3)[~normal_lines].ravel()
     if slashes:
         corners = indices.reshape(-1, 2)
@@ -85,7 +92,32 @@ def read_simple(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
         return None  # relative or out-of-range indices: trimesh resolves or reports them
     faces = indices.astype(index_type(n_vertices)).reshape(-1, 3)
     faces -= 1
-    return vertices.reshape(-1, 3), faces
+    return [vertices.reshape(-1, 3), faces, colors]
+
+
+def _coloured_vertices(
+    text: bytes, numbers: np.ndarray, normal_lines: np.ndarray | None, n_vertices: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(positions, RGBA colours) where every vertex line holds six numbers, x y z r g b
+    (as MeshLab writes colours), and every normal line three; else None. The colours are
+    turned into bytes as trimesh does: non-finite ones are 0, the rest clipped to 0..1,
+    times 255, rounded."""
+    chars = np.frombuffer(text, np.uint8)
+    newlines = np.flatnonzero(chars == ord("\n"))
+    counts = numbers_per_line(chars, newlines, len(newlines) + 1)
+    counts = counts[counts > 0]  # the vertex and normal lines, in order
+    is_normal = np.zeros(len(counts), bool) if normal_lines is None else normal_lines
+    if len(counts) != len(is_normal) or not (counts == np.where(is_normal, 3, 6)).all():
+        return None  # a mix trimesh would read its own way (it looks at the first line)
+    starts = (np.cumsum(counts) - counts)[~is_normal]
+    if len(starts) != n_vertices:
+        return None
+    rows = numbers[starts[:, None] + np.arange(6)]
+    values = rows[:, 3:]
+    values[~np.isfinite(values)] = 0.0
+    colors = np.full((n_vertices, 4), 255, dtype=np.uint8)
+    colors[:, :3] = np.clip(values * 255.0, 0.0, 255.0).round()
+    return rows[:, :3].ravel(), colors
 
 
 def _all_normal_corners(text: bytearray, slashes: int, first_face: int, n_faces: int) -> bool:

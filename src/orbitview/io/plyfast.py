@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orbitview.io.textnumbers import parse_numbers
+from orbitview.io.textnumbers import numbers_per_line, parse_numbers
 from orbitview.mesh.vectors import index_type
 
 _TYPES = {
@@ -285,7 +285,7 @@ def _read_ascii(
     if lines != n_vertices + n_faces:
         return None  # trimesh reads a line per element
     width, face_width = len(layout.vertex_fields), 4 + len(layout.face_fields)
-    per_line = _numbers_per_line(chars, newlines, lines)
+    per_line = numbers_per_line(chars, newlines, lines)
     if (per_line[:n_vertices] != width).any() or (per_line[n_vertices:] != face_width).any():
         return None  # a blank or split line, polygons other than triangles
     del chars
@@ -319,16 +319,6 @@ def _read_ascii(
                 return None
             face_block[name] = face_rows[:, column]
     return vertex_block, face_rows[:, 1:4], face_block
-
-
-def _numbers_per_line(chars: np.ndarray, newlines: np.ndarray, lines: int) -> np.ndarray:
-    """How many numbers (runs of other bytes than spaces, tabs and line ends) start on
-    each line of a text."""
-    space = (chars == ord(" ")) | (chars == ord("\t")) | (chars == ord("\n")) | (chars == ord("\r"))
-    starts = np.flatnonzero(space[:-1] & ~space[1:]) + 1
-    if len(chars) and not space[0]:
-        starts = np.concatenate([[0], starts])
-    return np.bincount(np.searchsorted(newlines, starts), minlength=lines)
 
 
 def _whole(values: np.ndarray) -> bool:

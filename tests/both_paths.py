@@ -1,0 +1,33 @@
+"""A check shared by the fast readers' tests: a file drawn as the fast path draws it and
+as trimesh does."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from orbitview.io.files import read_file
+from orbitview.io.loader import from_trimesh, load
+from orbitview.mesh.model import Primitive
+
+
+def assert_drawn_alike(path: Path) -> Primitive:
+    """Both paths give the same primitives, bounds, offset and warnings."""
+    fast = load(path)
+    slow = from_trimesh(read_file(path), name=path.name, path=path)
+    assert fast.warnings == slow.warnings
+    np.testing.assert_array_equal(fast.bounds, slow.bounds)
+    np.testing.assert_array_equal(fast.offset, slow.offset)
+    assert len(fast.primitives) == len(slow.primitives) == 1
+    a, b = fast.primitives[0], slow.primitives[0]
+    assert (a.mode, a.base_color, a.solid) == (b.mode, b.base_color, b.solid)
+    for field in ("positions", "indices", "colors", "uvs", "texture"):
+        x, y = getattr(a, field), getattr(b, field)
+        assert (x is None) == (y is None), field
+        if x is not None:
+            np.testing.assert_array_equal(x, y, err_msg=field)
+    assert (a.normals is None) == (b.normals is None)
+    if a.normals is not None:
+        np.testing.assert_allclose(a.normals, b.normals, atol=1e-6)
+    return a
