@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orbitview.io.textnumbers import numbers_per_line, parse_numbers
+from orbitview.io.textnumbers import newline_offsets, numbers_per_line, parse_numbers
 from orbitview.mesh.vectors import index_type
 
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
@@ -103,20 +103,21 @@ def _coloured_vertices(
     turned into bytes as trimesh does: non-finite ones are 0, the rest clipped to 0..1,
     times 255, rounded."""
     chars = np.frombuffer(text, np.uint8)
-    newlines = np.flatnonzero(chars == ord("\n"))
+    newlines = newline_offsets(chars)
     counts = numbers_per_line(chars, newlines, len(newlines) + 1)
     counts = counts[counts > 0]  # the vertex and normal lines, in order
     is_normal = np.zeros(len(counts), bool) if normal_lines is None else normal_lines
     if len(counts) != len(is_normal) or not (counts == np.where(is_normal, 3, 6)).all():
         return None  # a mix trimesh would read its own way (it looks at the first line)
-    starts = (np.cumsum(counts) - counts)[~is_normal]
-    if len(starts) != n_vertices:
+    if int((~is_normal).sum()) != n_vertices:
         return None
-    rows = numbers[starts[:, None] + np.arange(6)]
-    values = rows[:, 3:]
-    values[~np.isfinite(values)] = 0.0
+    rows = numbers if normal_lines is None else numbers[np.repeat(~is_normal, counts)]
+    rows = rows.reshape(-1, 6)
+    values = np.nan_to_num(rows[:, 3:], nan=0.0, posinf=0.0, neginf=0.0)  # a copy
+    values *= 255.0
+    np.clip(values, 0.0, 255.0, out=values)
     colors = np.full((n_vertices, 4), 255, dtype=np.uint8)
-    colors[:, :3] = np.clip(values * 255.0, 0.0, 255.0).round()
+    colors[:, :3] = np.round(values, out=values)
     return rows[:, :3].ravel(), colors
 
 

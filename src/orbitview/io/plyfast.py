@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from orbitview.io.textnumbers import numbers_per_line, parse_numbers
+from orbitview.io.textnumbers import newline_offsets, numbers_per_line, parse_numbers
 from orbitview.mesh.vectors import index_type
 
 _TYPES = {
@@ -280,7 +280,7 @@ def _read_ascii(
     if body.translate(None, _ASCII_BODY_BYTES) or body.count(b"\r") != body.count(b"\r\n"):
         return None  # bytes at which trimesh (Python's splitlines) would break a line
     chars = np.frombuffer(body, np.uint8)
-    newlines = np.flatnonzero(chars == ord("\n"))
+    newlines = newline_offsets(chars)
     lines = len(newlines) + (not body.endswith(b"\n"))
     if lines != n_vertices + n_faces:
         return None  # trimesh reads a line per element
