@@ -19,7 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from orbitview.io.textnumbers import newline_offsets, numbers_per_line, parse_numbers
+from orbitview.io.textnumbers import (
+    byte_offsets,
+    newline_offsets,
+    numbers_per_line,
+    parse_numbers,
+)
 from orbitview.mesh.vectors import index_type
 
 #: Comment, object, group and smoothing lines, each found by the newline before it: a
@@ -106,11 +111,9 @@ def _coloured_vertices(
     newlines = newline_offsets(chars)
     counts = numbers_per_line(chars, newlines, len(newlines) + 1)
     counts = counts[counts > 0]  # the vertex and normal lines, in order
-    is_normal = np.zeros(len(counts), bool) if normal_lines is None else normal_lines
+    is_normal = np.zeros(n_vertices, bool) if normal_lines is None else normal_lines
     if len(counts) != len(is_normal) or not (counts == np.where(is_normal, 3, 6)).all():
         return None  # a mix trimesh would read its own way (it looks at the first line)
-    if int((~is_normal).sum()) != n_vertices:
-        return None
     rows = numbers if normal_lines is None else numbers[np.repeat(~is_normal, counts)]
     rows = rows.reshape(-1, 6)
     values = np.nan_to_num(rows[:, 3:], nan=0.0, posinf=0.0, neginf=0.0)  # a copy
@@ -133,11 +136,7 @@ def _normal_lines(text: bytearray, first_face: int) -> np.ndarray:
     """Which of the lines before the first face (all v or vn lines by then) are vn lines,
     in order, found a chunk at a time (no temporaries of the text's size)."""
     chars = np.frombuffer(text, dtype=np.uint8)
-    starts = [
-        np.flatnonzero(chars[start : min(start + _TEXT_CHUNK, first_face)] == _KEYWORDS[0]) + start
-        for start in range(0, first_face, _TEXT_CHUNK)
-    ]
-    after = np.concatenate(starts) + 1  # a v before the faces is never the last byte
+    after = byte_offsets(chars[:first_face], _KEYWORDS[0]) + 1  # never past the faces
     return chars[after] == ord("n")
 
 

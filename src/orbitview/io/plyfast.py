@@ -296,7 +296,7 @@ def _read_ascii(
         return None
     del body
     if len(numbers) != n_vertices * width or len(face_numbers) != face_width * n_faces:
-        return None  # polygons other than triangles, or a vertex line of other length
+        return None  # a word numpy parses as more or fewer numbers than it counted
     rows = numbers.reshape(n_vertices, width)
     used = {"x", "y", "z", "nx", "ny", "nz", *layout.vertex_channels, *layout.point_channels}
     fields = [(column, name, kind) for column, (name, kind) in enumerate(layout.vertex_fields)]

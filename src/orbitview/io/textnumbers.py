@@ -22,14 +22,19 @@ _SEPARATOR[[ord(" "), ord("\t"), ord("\n"), ord("\r")]] = True
 _CHUNK = 1 << 22
 
 
-def newline_offsets(chars: np.ndarray, chunk: int = _CHUNK) -> np.ndarray:
-    """Where the newlines of a text (given as bytes) are, found a chunk at a time (no
-    temporary of the text's size)."""
+def byte_offsets(chars: np.ndarray, byte: int, chunk: int = _CHUNK) -> np.ndarray:
+    """Where `byte` is in a text (given as bytes), found a chunk at a time (no temporary
+    of the text's size)."""
     found = [
-        np.flatnonzero(chars[start : start + chunk] == ord("\n")) + start
+        np.flatnonzero(chars[start : start + chunk] == byte) + start
         for start in range(0, len(chars), chunk)
     ]
     return np.concatenate(found) if found else np.zeros(0, dtype=np.intp)
+
+
+def newline_offsets(chars: np.ndarray, chunk: int = _CHUNK) -> np.ndarray:
+    """Where the newlines of a text (given as bytes) are."""
+    return byte_offsets(chars, ord("\n"), chunk)
 
 
 def numbers_per_line(
