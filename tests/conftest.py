@@ -79,3 +79,15 @@ def egl_viewer(offscreen, tmp_path):
     yield make
     for viewer in made:
         viewer.release()
+
+
+@pytest.fixture(params=["numpy", "compiled"])
+def kernel_path(request, monkeypatch) -> str:
+    """Both paths of the per-element loops: numpy's (the fallback and the oracle) and the
+    compiled kernels' (skipped where the install did not build them)."""
+    from orbitview.mesh import kernels
+
+    if request.param == "compiled" and kernels._kernels is None:
+        pytest.skip("the compiled kernels are not built in this install")
+    monkeypatch.setenv("ORBITVIEW_KERNELS", request.param)
+    return request.param

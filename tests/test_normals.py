@@ -142,11 +142,20 @@ MESHES = {
 }
 
 
-@pytest.fixture(params=["filter", "every corner"])
+@pytest.fixture(params=["filter", "every corner", "compiled"])
 def route(request, monkeypatch):
-    """Both ways through `crease_normals`: the filter of bent vertices first (smooth meshes,
-    CAD parts), or every corner straight to the smoothing groups (what a sample of a scan
-    or a CAD soup chooses: nearly every vertex bent)."""
+    """Every way through `crease_normals`: numpy's filter of bent vertices first (smooth
+    meshes, CAD parts), or numpy's every corner straight to the smoothing groups (what a
+    sample of a scan or a CAD soup chooses: nearly every vertex bent), or the compiled
+    kernels (where the install built them)."""
+    from orbitview.mesh import kernels
+
+    if request.param == "compiled":
+        if kernels._kernels is None:
+            pytest.skip("the compiled kernels are not built in this install")
+        monkeypatch.setenv("ORBITVIEW_KERNELS", "compiled")
+        return request.param
+    monkeypatch.setenv("ORBITVIEW_KERNELS", "numpy")
     if request.param == "filter":
         monkeypatch.setattr(normals_module, "MIN_SAMPLED", 2**62)
     else:
@@ -173,7 +182,7 @@ def test_shared_meshes_match_the_oracle(data_dir, name, route):
     )
 
 
-def test_a_scan_takes_the_cheap_path_at_most_vertices(data_dir):
+def test_a_scan_takes_the_cheap_path_at_most_vertices(data_dir, kernel_path):
     mesh = trimesh.load(data_dir / "bunny.ply", process=False)
     normals = crease_normals(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces))
     assert len(normals.sharp) < 0.5 * mesh.faces.size
@@ -250,7 +259,8 @@ def test_connected_components_on_a_long_path_and_a_cycle():
     assert set(labels[n:]) == {n}
 
 
-def test_a_sample_sends_a_noisy_scan_past_the_filter_and_keeps_a_smooth_mesh_on_it():
+def test_a_sample_sends_a_noisy_scan_past_the_filter_and_keeps_a_smooth_mesh_on_it(monkeypatch):
+    monkeypatch.setenv("ORBITVIEW_KERNELS", "numpy")  # the numpy path's own choice
     vertices, faces = noisy_patch(300, seed=5)  # nearly every vertex bent
     scan = crease_normals(vertices.astype(np.float32), faces)
     assert len(scan.vertex) == 0 and len(scan.sharp) == faces.size  # every corner grouped

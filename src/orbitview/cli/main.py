@@ -35,6 +35,7 @@ from orbitview.errors import (
     OrbitviewError,
     print_error,
 )
+from orbitview.mesh import kernels
 
 EXAMPLES = """\
 examples:
@@ -181,7 +182,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--debug", action="store_true", help="show tracebacks of errors (for bug reports)"
     )
-    parser.add_argument("--version", action="version", version=f"orbitview {__version__}")
+    parser.add_argument(
+        "--version",
+        action="version",
+        version=f"orbitview {__version__} ({kernels.description()})",
+    )
     return parser
 
 

@@ -54,7 +54,7 @@ def smoothing_groups(
     else:
         n_ids = len(bent)
         bent_corner = bent[pid]
-        corners = _flatnonzero_small(bent_corner)
+        corners = flatnonzero_small(bent_corner)
         has_bent = bent_corner.reshape(-1, 3).any(axis=1)
         del bent_corner
     if not n_corners or (corners is not None and not len(corners)):
@@ -63,7 +63,7 @@ def smoothing_groups(
     tri, faces = pid.reshape(-1, 3), None
     del pid
     if has_bent is not None and not has_bent.all():  # a CAD part: the faces along its edges
-        faces = _flatnonzero_small(has_bent)
+        faces = flatnonzero_small(has_bent)
         tri = tri[faces]
     n_nodes = 3 * len(tri)
     packed, index_bits, high = _sorted_edges(tri, n_ids)
@@ -113,7 +113,7 @@ def _group_sums(
     return unit_columns(sums), zero
 
 
-def _flatnonzero_small(mask: np.ndarray) -> np.ndarray:
+def flatnonzero_small(mask: np.ndarray) -> np.ndarray:
     """np.flatnonzero as int32 where the indices fit (half the memory), a chunk at a time."""
     if len(mask) >= 2**31:
         return np.flatnonzero(mask)

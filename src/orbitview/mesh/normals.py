@@ -23,11 +23,14 @@ costs more than the arithmetic done in it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
+from types import ModuleType
 
 import numpy as np
 
 from orbitview.mesh.chunks import each_chunk
 from orbitview.mesh.groups import smoothing_groups
+from orbitview.mesh.kernels import MAX_ELEMENTS, compiled
 from orbitview.mesh.outliers import typical_extent
 from orbitview.mesh.vectors import XYZ, accumulate, cross_rows, unit_columns, unit_rows
 from orbitview.mesh.weld import position_ids
@@ -95,6 +98,8 @@ def face_normals(
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
     weighted = np.empty((3, n_faces), dtype=np.float32)
     unit = np.empty((n_faces, 3), dtype=np.float32)
+    if not outlying and _compiled_face_normals(positions, faces, scale, weighted, unit):
+        return weighted, unit
     soup = positions.reshape(-1, 3, 3) if faces is None else None
 
     def normals_of(part: slice) -> None:
@@ -117,17 +122,49 @@ def face_normals(
     return weighted, unit
 
 
+def _compiled_face_normals(
+    positions: np.ndarray,
+    faces: np.ndarray | None,
+    scale: float,
+    weighted: np.ndarray,
+    unit: np.ndarray,
+) -> bool:
+    """`face_normals`' loop by the compiled kernel, a range of faces on each core, where
+    the kernels are built and the arrays are as they take them; False where not."""
+    kernels = compiled()
+    table = positions.reshape(-1, 3) if positions.ndim == 2 else None
+    if kernels is None or table is None or table.dtype != np.float32:
+        return False
+    if not table.flags.c_contiguous or len(table) > MAX_ELEMENTS:
+        return False
+    scale = np.float32(scale)
+    if faces is None:
+        work = partial(kernels.soup_face_normals, table, scale, weighted, unit)
+    else:
+        if faces.dtype not in (np.int32, np.int64) or not faces.flags.c_contiguous:
+            return False
+        if len(faces) and not 0 <= faces.min() <= faces.max() < len(table):
+            return False  # numpy's indexing says what is wrong
+        work = partial(kernels.face_normals, table, faces, scale, weighted, unit)
+    each_chunk(lambda part: work(part.start, part.stop), len(unit), 1 << 16)
+    return True
+
+
 def crease_normals(
     positions: np.ndarray,
     faces: np.ndarray | None,
     crease_deg: float = DEFAULT_CREASE_DEG,
     ids: np.ndarray | None = None,
+    every_corner: bool = False,
 ) -> CreaseNormals:
     """Unit normals for every corner of every face (see `CreaseNormals`).
 
     `faces=None` means `positions` is a triangle soup: corner i is vertex i.
     `crease_deg >= 180` gives fully smooth normals, `crease_deg <= 0` flat ones. `ids`
     are the `position_ids` of the vertices, if the caller has them already.
+    `every_corner` allows the form where, wherever some vertex has a crease, every corner
+    is `sharp` (a vertex without one is a group of its own): the GPU vertices when only
+    positions and normals split them (a scan's creases are everywhere).
     """
     weighted, unit = face_normals(positions, faces)
     n_faces = len(unit)
@@ -138,6 +175,17 @@ def crease_normals(
 
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
+    kernels = compiled()
+    if kernels is not None and len(pid) <= MAX_ELEMENTS:
+        pid = np.ascontiguousarray(pid, dtype=np.int32)
+        if crease_deg >= SMOOTH_DEG:  # no groups: the sums alone, with no table of corners
+            sums = np.zeros((3, n_ids), np.float32)
+            kernels.vertex_normal_sums(pid, weighted, sums)
+            none = np.zeros(0, np.int64)
+            return CreaseNormals(unit_columns(sums), none, none, np.zeros((0, 3), np.float32))
+        return _compiled_crease_normals(
+            kernels, pid, n_ids, weighted, unit, crease_deg, every_corner
+        )
     corner_pids = [np.ascontiguousarray(pid[k::3]) for k in range(3)]  # a column a corner
     limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
     if crease_deg < 180.0 and _mostly_bent(corner_pids, weighted, unit, limit):
@@ -157,6 +205,54 @@ def crease_normals(
     del pid, unit
     groups = smoothing_groups(pid_over, bent, weighted, unit_over, crease_deg)
     return CreaseNormals(vertex_normal, *groups)
+
+
+def _compiled_crease_normals(
+    kernels: ModuleType,
+    pid: np.ndarray,
+    n_ids: int,
+    weighted: np.ndarray,
+    unit: np.ndarray,
+    crease_deg: float,
+    every_corner: bool,
+) -> CreaseNormals:
+    """`crease_normals` by the compiled kernels: a table of each vertex's corners, then
+    per vertex (a range of them on each core) its normal and, where it is bent, the
+    smoothing groups of its corners; the same rules as the numpy path (`_bent`,
+    `groups.smoothing_groups`). A bent vertex whose corners form one group keeps the
+    vertex normal (the same sum), so only the corners of real creases are `sharp`,
+    unless `every_corner` asks for every corner in a group (see `crease_normals`).
+    Memory: about 20 bytes a corner (the table, the groups) beside the face normals."""
+    offsets = np.zeros(n_ids + 1, dtype=np.int64)
+    corners = np.empty(len(pid), dtype=np.int32)
+    kernels.vertex_corners(pid, offsets, corners)
+    vertex = np.empty((n_ids, 3), dtype=np.float32)
+    corner_group = np.full(len(pid), -1, dtype=np.int32)
+    groups_of = np.zeros(n_ids, dtype=np.int32)
+    bent_limit = np.float32(np.cos(np.radians(crease_deg) / 2.0) - 1e-7)
+    smooth_limit = np.float32(np.cos(np.radians(crease_deg)) - 1e-6)
+    args = (pid, offsets, corners, weighted, unit, bent_limit, smooth_limit)
+    args += (vertex, corner_group, groups_of)
+    each_chunk(lambda part: kernels.crease_vertices(*args, part.start, part.stop), n_ids, 1 << 15)
+    if not groups_of.any():  # no crease anywhere: the vertex normals say it all
+        none = np.zeros(0, np.int32)
+        return CreaseNormals(vertex, none, none, np.zeros((0, 3), np.float32))
+    # every_corner: a used vertex without a crease is a group of its own
+    sizes = np.maximum(groups_of, np.diff(offsets) > 0) if every_corner else groups_of
+    first_group = np.zeros(n_ids, dtype=np.int64)
+    np.cumsum(sizes[:-1], out=first_group[1:])
+    normals = np.empty((int(first_group[-1] + sizes[-1]), 3), dtype=np.float32)
+    del sizes
+    args = (offsets, corners, weighted, vertex, groups_of, first_group, every_corner)
+    args += (corner_group, normals)
+    each_chunk(lambda part: kernels.group_normals(*args, part.start, part.stop), n_ids, 1 << 15)
+    del offsets, corners, first_group, groups_of
+    if every_corner:
+        return CreaseNormals(vertex, np.arange(len(pid), dtype=np.int32), corner_group, normals)
+    sharp = np.empty(kernels.count_grouped(corner_group), dtype=np.int32)
+    sharp_group = np.empty(len(sharp), dtype=np.int32)
+    kernels.grouped_corners(corner_group, sharp, sharp_group)
+    return CreaseNormals(vertex, sharp, sharp_group, normals)
 
 
 def _bent_vertices(

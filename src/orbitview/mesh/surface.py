@@ -21,12 +21,13 @@ def surface(
     `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
     """
     ids, first_vertex = weld(vertices, copy=False)
-    normals = crease_normals(vertices, faces, crease_deg, ids)
-    pid = corner_ids(ids, faces)
-    del ids
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.
     has_own_attributes = look.uvs is not None or look.vertex_colors is not None
+    by_position = not has_own_attributes and look.face_colors is None
+    normals = crease_normals(vertices, faces, crease_deg, ids, every_corner=by_position)
+    pid = corner_ids(ids, faces)
+    del ids
     corner_vertex = faces.ravel() if faces is not None else None
     welded = corner_vertex if has_own_attributes else pid
     face_colors = look.face_colors

@@ -7,9 +7,12 @@ to know which vertices are the same point, exactly, and for millions of vertices
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
 from orbitview.mesh.chunks import CHUNK, chunks, each_chunk
+from orbitview.mesh.kernels import MAX_ELEMENTS, compiled
 
 _U64 = np.uint64
 #: A position's three coordinates as one record: gathering records (`np.take`) is several
@@ -51,6 +54,9 @@ def weld(
     mesh). `index_bits` is for tests: more of them leave fewer hash bits, more such runs.
     """
     exact = np.ascontiguousarray(positions, dtype=np.float32).reshape(-1, 3)
+    kernels = compiled()
+    if kernels is not None and index_bits is None and len(exact) <= MAX_ELEMENTS:
+        return _compiled_weld(kernels, exact)
     if copy:
         exact = exact + np.float32(0.0)  # -0.0 -> +0.0
     bits = exact.view(np.uint32)
@@ -71,6 +77,16 @@ def weld(
     first_vertex = np.empty(len(numbers), dtype=np.int64)
     first_vertex[numbers] = first_use
     return ids, _split_off_other_positions(ids, bits, first_vertex)
+
+
+def _compiled_weld(kernels: ModuleType, exact: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`weld` by the compiled hash table: ids exactly in order of first use (-0.0 welds
+    with +0.0 there, so no copy is needed)."""
+    n = len(exact)
+    ids = np.empty(n, dtype=np.int32)
+    first = np.empty(n, dtype=np.int32)
+    count = kernels.weld(exact.view(np.uint32), ids, first)
+    return ids, first[:count].astype(np.int64)
 
 
 def _number_runs(

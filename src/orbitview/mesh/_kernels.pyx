@@ -1,0 +1,625 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
+# cython: initializedcheck=False, nonecheck=False
+"""The per-element loops of mesh preparation, compiled: welding by position, the
+vertex -> corners table, crease normals per vertex, dense numbers of integer keys.
+
+Each kernel is the loop that numpy can only write as several whole-array passes (sorts,
+scatters, gathers). The numpy code in `weld.py`, `normals.py` and `groups.py` stays as
+the fallback and as the tests' oracle: both give the same results to float32 rounding.
+
+Typed memoryviews only (no numpy C headers), so one build serves every numpy. The loops
+over vertices take a [start, stop) range and release the GIL: `kernels.py` runs ranges
+on the machine's cores with Python threads (no OpenMP runtime, safe across fork).
+"""
+
+from libc.stdint cimport int32_t, int64_t, uint32_t, uint64_t
+from libc.stdlib cimport free, malloc, qsort
+from libc.math cimport sqrtf
+from libc.string cimport memset
+
+#: Faces on one edge compared with each other (groups.MAX_EDGE_FACES).
+cdef enum:
+    MAX_EDGE_FACES = 8
+
+
+cdef inline uint64_t _mix(uint64_t h) noexcept nogil:
+    """splitmix64's finaliser: every input bit reaches every output bit."""
+    h ^= h >> 30
+    h *= 0xBF58476D1CE4E5B9ULL
+    h ^= h >> 27
+    h *= 0x94D049BB133111EBULL
+    h ^= h >> 31
+    return h
+
+
+cdef inline uint32_t _plus_zero(uint32_t b) noexcept nogil:
+    """-0.0's bits as +0.0's, so that the two weld."""
+    return 0 if b == 0x80000000U else b
+
+
+cdef inline uint64_t _position_hash(const uint32_t *xyz) noexcept nogil:
+    cdef uint64_t x = _plus_zero(xyz[0]), y = _plus_zero(xyz[1]), z = _plus_zero(xyz[2])
+    return _mix((x | (y << 32)) ^ (z * 0x9E3779B97F4A7C15ULL))
+
+
+cdef extern from *:
+    """
+    #if defined(__GNUC__) || defined(__clang__)
+    #define ORBITVIEW_PREFETCH(address) __builtin_prefetch(address, 1)
+    #else
+    #define ORBITVIEW_PREFETCH(address) ((void)0)
+    #endif
+    """
+    void ORBITVIEW_PREFETCH(const void *address) noexcept nogil
+
+
+cdef struct Slot:
+    uint32_t x, y, z  # a position's bits (-0.0 as +0.0)
+    int32_t id  # its id + 1; 0: the slot is empty
+
+
+#: How many vertices ahead the weld's table slot is prefetched: a big mesh's table is far
+#: bigger than the caches, so each vertex would otherwise wait for memory.
+cdef enum:
+    AHEAD = 16
+
+
+cdef Slot *_new_table(uint64_t capacity) noexcept nogil:
+    cdef Slot *table = <Slot *> malloc(capacity * sizeof(Slot))
+    if table != NULL:
+        memset(table, 0, capacity * sizeof(Slot))
+    return table
+
+
+cdef int64_t _weld(
+    const uint32_t *bits, int64_t n, int32_t *ids, int32_t *first
+) noexcept nogil:
+    """Open addressing with linear probing; a slot holds a position and its id, so a
+    probe reads one place in memory. The table starts at n / 3 slots or more (a soup
+    has about n / 6 positions) and doubles when half full. Returns the number of ids,
+    -1 when out of memory."""
+    cdef uint64_t capacity = 1024, mask, h, slot
+    while capacity < <uint64_t>(n // 3):
+        capacity <<= 1
+    cdef Slot *table = _new_table(capacity)
+    cdef Slot *old
+    cdef uint64_t hashes[AHEAD]
+    if table == NULL:
+        return -1
+    mask = capacity - 1
+    cdef int64_t count = 0, v, j
+    cdef uint32_t x, y, z
+    for v in range(min(n, AHEAD)):
+        hashes[v] = _position_hash(bits + 3 * v)
+    for v in range(n):
+        h = hashes[v % AHEAD]
+        if v + AHEAD < n:
+            hashes[v % AHEAD] = _position_hash(bits + 3 * (v + AHEAD))
+            ORBITVIEW_PREFETCH(&table[hashes[v % AHEAD] & mask])
+        x = _plus_zero(bits[3 * v])
+        y = _plus_zero(bits[3 * v + 1])
+        z = _plus_zero(bits[3 * v + 2])
+        slot = h & mask
+        while True:
+            if table[slot].id == 0:
+                table[slot].x = x
+                table[slot].y = y
+                table[slot].z = z
+                table[slot].id = <int32_t>(count + 1)
+                ids[v] = <int32_t>count
+                first[count] = <int32_t>v
+                count += 1
+                break
+            if table[slot].x == x and table[slot].y == y and table[slot].z == z:
+                ids[v] = table[slot].id - 1
+                break
+            slot = (slot + 1) & mask
+        if <uint64_t>count * 2 > capacity:  # grow: every slot again, into twice the room
+            old = table
+            table = _new_table(2 * capacity)
+            if table == NULL:
+                free(old)
+                return -1
+            mask = 2 * capacity - 1
+            for j in range(<int64_t>capacity):
+                if old[j].id != 0:
+                    slot = _position_hash(&old[j].x) & mask
+                    while table[slot].id != 0:
+                        slot = (slot + 1) & mask
+                    table[slot] = old[j]
+            free(old)
+            capacity *= 2
+    free(table)
+    return count
+
+
+def weld(const uint32_t[:, ::1] bits, int32_t[::1] ids, int32_t[::1] first) -> int:
+    """Ids of (x, y, z) float bits rows into `ids`, numbered in order of first use, and
+    each id's first row into `first` (as long as the rows); returns the number of ids.
+
+    One pass of a hash table: O(n) expected time, 16 bytes per table slot (2 to 4 slots a
+    distinct position) beside the outputs. -0.0 welds with +0.0; other bits must match.
+    """
+    cdef int64_t n = bits.shape[0], count = 0
+    if n == 0:
+        return 0
+    with nogil:
+        count = _weld(&bits[0, 0], n, &ids[0], &first[0])
+    if count < 0:
+        raise MemoryError("welding: no memory for the hash table")
+    return count
+
+
+def vertex_corners(const int32_t[::1] pid, int64_t[::1] offsets, int32_t[::1] corners) -> None:
+    """The corners at each position id: corners[offsets[p] : offsets[p + 1]] are those
+    with pid == p (`offsets` holds ids + 1 zeros on entry), first corners of faces in face
+    order, then second corners, then third: the order in which numpy's path adds up a
+    vertex's normal (a column of corners at a time), so both round alike.
+    A counting sort: two passes over the corners, O(corners + ids)."""
+    cdef int64_t n = pid.shape[0], n_ids = offsets.shape[0] - 1, c, p, total = 0, k, s, f
+    with nogil:
+        for c in range(n):
+            offsets[pid[c] + 1] += 1
+        for p in range(n_ids):
+            total += offsets[p + 1]
+            offsets[p + 1] = total
+        for s in range(3):  # offsets[p] runs ahead while p's corners go in...
+            for f in range(n // 3):
+                c = 3 * f + s
+                p = pid[c]
+                k = offsets[p]
+                corners[k] = <int32_t>c
+                offsets[p] = k + 1
+        for p in range(n_ids - 1, 0, -1):  # ...and is put back to where p's corners start
+            offsets[p] = offsets[p - 1]
+        if n_ids:
+            offsets[0] = 0
+
+
+cdef struct Entry:
+    int64_t other  # position id at the edge's other end
+    int64_t order  # the edge's place in groups._sorted_edges: slot * faces + face
+    int32_t local  # the corner's place among its vertex's corners
+
+
+cdef int _by_edge(const void *a, const void *b) noexcept nogil:
+    cdef const Entry *x = <const Entry *> a
+    cdef const Entry *y = <const Entry *> b
+    if x.other != y.other:
+        return -1 if x.other < y.other else 1
+    if x.order != y.order:
+        return -1 if x.order < y.order else 1
+    return 0
+
+
+cdef inline bint _before(const Entry *x, const Entry *y) noexcept nogil:
+    return x.other < y.other or (x.other == y.other and x.order < y.order)
+
+
+cdef void _sort_entries(Entry *entries, int64_t n) noexcept nogil:
+    """Insertion sort for the usual dozen entries, qsort for a fan's thousands."""
+    cdef int64_t i, j
+    cdef Entry held
+    if n > 32:
+        qsort(entries, n, sizeof(Entry), _by_edge)
+        return
+    for i in range(1, n):
+        held = entries[i]
+        j = i - 1
+        while j >= 0 and _before(&held, &entries[j]):
+            entries[j + 1] = entries[j]
+            j -= 1
+        entries[j + 1] = held
+
+
+cdef inline int32_t _root(int32_t *parent, int32_t i) noexcept nogil:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+cdef inline float _dot(const float *a, const float *b) noexcept nogil:
+    """As numpy's einsum sums a row of 3: left to right, in float32."""
+    cdef float s = a[0] * b[0]
+    s = s + a[1] * b[1]
+    s = s + a[2] * b[2]
+    return s
+
+
+cdef inline void _unit(double x, double y, double z, float *out) noexcept nogil:
+    """(x, y, z) scaled to length 1 into `out`, or +z where its length is about 0."""
+    cdef double length = (x * x + y * y + z * z) ** 0.5
+    if not (length > 1e-30):
+        out[0] = 0.0
+        out[1] = 0.0
+        out[2] = 1.0
+        return
+    out[0] = <float>(x / length)
+    out[1] = <float>(y / length)
+    out[2] = <float>(z / length)
+
+
+cdef inline void _unit_float(float x, float y, float z, float *out) noexcept nogil:
+    """`_unit` in float32, step by step as numpy's `vectors.unit_columns` does it."""
+    cdef float length = x * x
+    length = length + y * y
+    length = length + z * z
+    length = sqrtf(length)
+    if not (length > <float>1e-30):
+        out[0] = 0.0
+        out[1] = 0.0
+        out[2] = 1.0
+        return
+    out[0] = x / length
+    out[1] = y / length
+    out[2] = z / length
+
+
+cdef int64_t _most_corners(const int64_t *offsets, int64_t start, int64_t stop) noexcept nogil:
+    cdef int64_t p, most = 1
+    for p in range(start, stop):
+        if offsets[p + 1] - offsets[p] > most:
+            most = offsets[p + 1] - offsets[p]
+    return most
+
+
+cdef struct Scratch:
+    Entry *entries  # 2 per corner: the vertex's edges
+    int32_t *parent  # per corner: union-find
+    int32_t *label  # per corner: its group
+    float *normal  # per corner: its face's unit normal (0 where the face has no area)
+
+
+cdef inline bint _smooth(const float *a, const float *b, float smooth_limit) noexcept nogil:
+    """Whether an edge between faces of unit normals a and b is smooth: within the crease
+    angle, or one of the faces has no area (its normal is 0)."""
+    return _dot(a, b) >= smooth_limit or _dot(a, a) == 0 or _dot(b, b) == 0
+
+
+cdef inline void _join(int32_t *parent, int32_t i, int32_t j) noexcept nogil:
+    """Union by the smaller corner as root: labels then follow corner order."""
+    cdef int32_t a = _root(parent, i), b = _root(parent, j)
+    if a != b:
+        parent[max(a, b)] = min(a, b)
+
+
+cdef bint _join_all_pairs(int64_t m, Scratch *w, float smooth_limit) noexcept nogil:
+    """Join the corners of every two edges to the same other vertex, for the usual vertex
+    (a dozen edges: all pairs cost less than a sort). Returns False, joining nothing,
+    where an edge has more than MAX_EDGE_FACES faces: their window needs the sort."""
+    cdef int64_t i, j, same
+    for i in range(m):
+        same = 0
+        for j in range(i + 1, m):
+            if w.entries[j].other == w.entries[i].other:
+                same += 1
+        if same >= MAX_EDGE_FACES:
+            return False
+    for i in range(m):
+        for j in range(i + 1, m):
+            if w.entries[j].other == w.entries[i].other and _smooth(
+                w.normal + 3 * w.entries[i].local, w.normal + 3 * w.entries[j].local,
+                smooth_limit
+            ):
+                _join(w.parent, w.entries[i].local, w.entries[j].local)
+    return True
+
+
+cdef void _join_sorted(int64_t m, Scratch *w, float smooth_limit) noexcept nogil:
+    """Join as groups.py does: edges sorted by (other vertex, place in its edge order),
+    each with the next MAX_EDGE_FACES - 1 edges to the same vertex. O(m log m)."""
+    cdef int64_t run = 0, last, i, j
+    _sort_entries(w.entries, m)
+    while run < m:
+        last = run
+        while last + 1 < m and w.entries[last + 1].other == w.entries[run].other:
+            last += 1
+        for i in range(run, last + 1):
+            for j in range(i + 1, min(i + MAX_EDGE_FACES, last + 1)):
+                if _smooth(
+                    w.normal + 3 * w.entries[i].local, w.normal + 3 * w.entries[j].local,
+                    smooth_limit
+                ):
+                    _join(w.parent, w.entries[i].local, w.entries[j].local)
+        run = last + 1
+
+
+cdef int32_t _group_vertex(
+    int64_t p, const int32_t *pid, const int32_t *corners, int64_t count, int64_t faces,
+    const float *unit, float smooth_limit, Scratch *w,
+) noexcept nogil:
+    """The smoothing groups of the `count` corners of position id `p`: corners whose faces
+    share an edge (p, q) and are within the crease angle (or one has no area) are joined,
+    each with the next MAX_EDGE_FACES - 1 faces on that edge in groups.py's edge order.
+    Writes each corner's group (0, 1, ... in order of the corners) to `w.label`; returns
+    the number of groups. O(k^2) for the usual k corners, O(k log k) past that."""
+    cdef int64_t i, m = 0, c, f, s
+    cdef int64_t q
+    cdef int32_t root, groups = 0
+    for i in range(count):
+        c = corners[i]
+        f = c // 3
+        s = c - 3 * f
+        w.parent[i] = <int32_t>i
+        w.label[i] = -1
+        w.normal[3 * i] = unit[3 * f]
+        w.normal[3 * i + 1] = unit[3 * f + 1]
+        w.normal[3 * i + 2] = unit[3 * f + 2]
+        q = pid[3 * f + (1 if s == 0 else 2 if s == 1 else 0)]  # edge s: to the next corner
+        if q != p:
+            w.entries[m].other = q
+            w.entries[m].order = s * faces + f
+            w.entries[m].local = <int32_t>i
+            m += 1
+        s = 2 if s == 0 else s - 1  # edge s - 1: from the corner before
+        q = pid[3 * f + s]
+        if q != p:
+            w.entries[m].other = q
+            w.entries[m].order = s * faces + f
+            w.entries[m].local = <int32_t>i
+            m += 1
+    if m > 32 or not _join_all_pairs(m, w, smooth_limit):
+        _join_sorted(m, w, smooth_limit)
+    for i in range(count):
+        root = _root(w.parent, <int32_t>i)
+        if w.label[root] < 0:
+            w.label[root] = groups
+            groups += 1
+        w.label[i] = w.label[root]
+    return groups
+
+
+def crease_vertices(
+    const int32_t[::1] pid,
+    const int64_t[::1] offsets,
+    const int32_t[::1] corners,
+    const float[:, ::1] weighted,
+    const float[:, ::1] unit,
+    float bent_limit,
+    float smooth_limit,
+    float[:, ::1] vertex_normal,
+    int32_t[::1] corner_group,
+    int32_t[::1] groups_of,
+    int64_t start,
+    int64_t stop,
+) -> None:
+    """For the position ids in [start, stop): the unit sum of the weighted normals of the
+    faces around each (`vertex_normal`); then, at a vertex with a face (with area) more
+    than half the crease angle off that normal (dot < `bent_limit`: normals.py's bent
+    vertex), the smoothing groups of its corners (`corner_group`: 0, 1, ... per vertex,
+    -1 elsewhere) and their number (`groups_of`; 0 where one group holds every corner,
+    whose normal is then the vertex's). O(corners) plus a sort of a bent vertex's edges.
+    """
+    cdef int64_t faces = unit.shape[0], p, i, k, f, count
+    cdef float x, y, z
+    cdef int32_t groups
+    cdef bint bent
+    cdef float *normal
+    cdef const float *wx = &weighted[0, 0]
+    cdef const float *wy = &weighted[1, 0]
+    cdef const float *wz = &weighted[2, 0]
+    cdef const float *face_unit
+    cdef int64_t most = _most_corners(&offsets[0], start, stop)
+    cdef Scratch w
+    w.entries = <Entry *> malloc(2 * most * sizeof(Entry))
+    w.parent = <int32_t *> malloc(2 * most * sizeof(int32_t))
+    w.label = w.parent + most if w.parent != NULL else NULL
+    w.normal = <float *> malloc(3 * most * sizeof(float))
+    if w.entries == NULL or w.parent == NULL or w.normal == NULL:
+        free(w.entries)
+        free(w.parent)
+        free(w.normal)
+        raise MemoryError("crease normals: no memory for a vertex's corners")
+    with nogil:
+        for p in range(start, stop):
+            k = offsets[p]
+            count = offsets[p + 1] - k
+            x = y = z = 0.0
+            for i in range(count):
+                f = corners[k + i] // 3
+                x += wx[f]
+                y += wy[f]
+                z += wz[f]
+            normal = &vertex_normal[p, 0]
+            _unit_float(x, y, z, normal)
+            groups_of[p] = 0
+            bent = False
+            for i in range(count):
+                face_unit = &unit[corners[k + i] // 3, 0]
+                if _dot(face_unit, face_unit) > 0 and _dot(normal, face_unit) < bent_limit:
+                    bent = True
+                    break
+            if not bent:
+                continue
+            groups = _group_vertex(
+                p, &pid[0], &corners[k], count, faces, &unit[0, 0], smooth_limit, &w
+            )
+            if groups > 1:
+                groups_of[p] = groups
+                for i in range(count):
+                    corner_group[corners[k + i]] = w.label[i]
+    free(w.entries)
+    free(w.parent)
+    free(w.normal)
+
+
+def group_normals(
+    const int64_t[::1] offsets,
+    const int32_t[::1] corners,
+    const float[:, ::1] weighted,
+    const float[:, ::1] vertex_normal,
+    const int32_t[::1] groups_of,
+    const int64_t[::1] first_group,
+    bint every_vertex,
+    int32_t[::1] corner_group,
+    float[:, ::1] normals,
+    int64_t start,
+    int64_t stop,
+) -> None:
+    """For the position ids in [start, stop) with groups: each group's unit sum of its
+    corners' weighted face normals, into normals[first_group[p] + group], and each
+    corner's group made global (first_group[p] + its group, in `corner_group`). A group
+    whose sum is 0 (faces without area) takes its first corner's own face, or +z.
+    `every_vertex`: a vertex without groups but with corners is one group too (its normal
+    the vertex's), so that every corner has a group. Sums in float32, as numpy's path."""
+    cdef int64_t p, i, k, f, c, count, g, most = 1
+    cdef int32_t groups
+    for p in range(start, stop):
+        if groups_of[p] > most:
+            most = groups_of[p]
+    cdef float *sums = <float *> malloc(3 * most * sizeof(float))
+    cdef int64_t *first = <int64_t *> malloc(most * sizeof(int64_t))
+    if sums == NULL or first == NULL:
+        free(sums)
+        free(first)
+        raise MemoryError("crease normals: no memory for a vertex's groups")
+    cdef const float *wx = &weighted[0, 0]
+    cdef const float *wy = &weighted[1, 0]
+    cdef const float *wz = &weighted[2, 0]
+    with nogil:
+        for p in range(start, stop):
+            groups = groups_of[p]
+            k = offsets[p]
+            count = offsets[p + 1] - k
+            if groups == 0:
+                if every_vertex and count > 0:
+                    normals[first_group[p], 0] = vertex_normal[p, 0]
+                    normals[first_group[p], 1] = vertex_normal[p, 1]
+                    normals[first_group[p], 2] = vertex_normal[p, 2]
+                    for i in range(count):
+                        corner_group[corners[k + i]] = <int32_t>first_group[p]
+                continue
+            for g in range(groups):
+                sums[3 * g] = sums[3 * g + 1] = sums[3 * g + 2] = 0.0
+                first[g] = -1
+            for i in range(count):
+                c = corners[k + i]
+                g = corner_group[c]
+                f = c // 3
+                sums[3 * g] += wx[f]
+                sums[3 * g + 1] += wy[f]
+                sums[3 * g + 2] += wz[f]
+                if first[g] < 0 or c < first[g]:
+                    first[g] = c
+                corner_group[c] = <int32_t>(first_group[p] + g)
+            for g in range(groups):
+                if sums[3 * g] == 0 and sums[3 * g + 1] == 0 and sums[3 * g + 2] == 0:
+                    f = first[g] // 3
+                    _unit(wx[f], wy[f], wz[f], &normals[first_group[p] + g, 0])
+                else:
+                    _unit_float(sums[3 * g], sums[3 * g + 1], sums[3 * g + 2],
+                                &normals[first_group[p] + g, 0])
+    free(sums)
+    free(first)
+
+
+def count_grouped(const int32_t[::1] corner_group) -> int:
+    """How many corners have a group (>= 0)."""
+    cdef int64_t c, count = 0
+    with nogil:
+        for c in range(corner_group.shape[0]):
+            count += corner_group[c] >= 0
+    return count
+
+
+def grouped_corners(
+    const int32_t[::1] corner_group, int32_t[::1] corners, int32_t[::1] groups
+) -> None:
+    """The corners that have a group, in increasing order, and their groups (arrays as
+    long as `count_grouped` says): numpy's flatnonzero and a gather, in one pass."""
+    cdef int64_t c, k = 0
+    with nogil:
+        for c in range(corner_group.shape[0]):
+            if corner_group[c] >= 0:
+                corners[k] = <int32_t>c
+                groups[k] = corner_group[c]
+                k += 1
+
+
+ctypedef fused index_t:
+    int32_t
+    int64_t
+
+
+cdef inline void _face_normal(
+    const float *a, const float *b, const float *c, float scale,
+    float *wx, float *wy, float *wz, float *unit,
+) noexcept nogil:
+    """One face's cross product (scaled coordinates) and unit normal, each float32 step
+    as normals.face_normals takes it, so both paths give the same bits."""
+    cdef float ax = a[0] * scale, ay = a[1] * scale, az = a[2] * scale
+    cdef float ux = b[0] * scale - ax, uy = b[1] * scale - ay, uz = b[2] * scale - az
+    cdef float vx = c[0] * scale - ax, vy = c[1] * scale - ay, vz = c[2] * scale - az
+    cdef float x = uy * vz - uz * vy, y = uz * vx - ux * vz, z = ux * vy - uy * vx
+    cdef float length = x * x
+    length = length + y * y
+    length = length + z * z
+    length = sqrtf(length)
+    if length == 0:
+        length = 1.0
+    wx[0] = x
+    wy[0] = y
+    wz[0] = z
+    unit[0] = x / length
+    unit[1] = y / length
+    unit[2] = z / length
+
+
+def face_normals(
+    const float[:, ::1] positions,
+    const index_t[:, ::1] faces,
+    float scale,
+    float[:, ::1] weighted,
+    float[:, ::1] unit,
+    int64_t start,
+    int64_t stop,
+) -> None:
+    """For faces [start, stop) of an indexed mesh: area-weighted normals (cross products of
+    the coordinates times `scale`, as (3, faces) rows) and unit normals ((faces, 3)).
+    O(faces), one read of each face's corners."""
+    cdef int64_t f
+    with nogil:
+        for f in range(start, stop):
+            _face_normal(
+                &positions[faces[f, 0], 0], &positions[faces[f, 1], 0],
+                &positions[faces[f, 2], 0], scale,
+                &weighted[0, f], &weighted[1, f], &weighted[2, f], &unit[f, 0],
+            )
+
+
+def soup_face_normals(
+    const float[:, ::1] positions,
+    float scale,
+    float[:, ::1] weighted,
+    float[:, ::1] unit,
+    int64_t start,
+    int64_t stop,
+) -> None:
+    """`face_normals` of a triangle soup: face f is rows 3 f, 3 f + 1, 3 f + 2."""
+    cdef int64_t f
+    with nogil:
+        for f in range(start, stop):
+            _face_normal(
+                &positions[3 * f, 0], &positions[3 * f + 1, 0], &positions[3 * f + 2, 0],
+                scale, &weighted[0, f], &weighted[1, f], &weighted[2, f], &unit[f, 0],
+            )
+
+
+def vertex_normal_sums(
+    const int32_t[::1] pid, const float[:, ::1] weighted, float[:, ::1] sums
+) -> None:
+    """sums[:, pid[c]] += weighted[:, c // 3] for every corner c, a column of corners at a
+    time (first corners of the faces, then second, then third), as numpy's path adds
+    them up: the smooth normals need no table of corners. O(corners)."""
+    cdef int64_t faces = weighted.shape[1], f, s, p
+    cdef float *x = &sums[0, 0]
+    cdef float *y = &sums[1, 0]
+    cdef float *z = &sums[2, 0]
+    with nogil:
+        for s in range(3):
+            for f in range(faces):
+                p = pid[3 * f + s]
+                x[p] += weighted[0, f]
+                y[p] += weighted[1, f]
+                z[p] += weighted[2, f]
