@@ -116,12 +116,20 @@ def test_a_bad_file_dropped_while_the_first_still_loads_falls_back_to_it(tmp_pat
 
 
 @pytest.mark.egl
-def test_a_big_file_shows_first_with_smooth_normals_then_refines_in_place(egl_viewer):
+@pytest.mark.parametrize("name", ["fandisk.obj", "teapot.stl"])
+def test_a_big_file_shows_first_as_read_then_refines_in_place(egl_viewer, tmp_path, name):
+    """The first picture waits for nothing but the read: the triangles as read, faceted
+    (a GPU vertex per corner, no weld); the weld and the crease normals come in the
+    background and replace it with the camera untouched, and the refined picture is the
+    one `--screenshot` writes."""
     import numpy as np
+    from PIL import Image
+
+    from commandline import orbitview
 
     viewer = egl_viewer(files=(), background=True)
     viewer.file_list.preview_bytes = 0  # every file counts as big here
-    viewer.open_files([DATA / "fandisk.obj"])
+    viewer.open_files([DATA / name])
     deadline = time.monotonic() + 60
     while viewer.model is None and time.monotonic() < deadline:
         viewer.work.collect()
@@ -129,6 +137,7 @@ def test_a_big_file_shows_first_with_smooth_normals_then_refines_in_place(egl_vi
     quick = viewer.model
     assert quick is not None and quick.pending_crease_deg == 35.0
     quick_vertices = sum(len(p.positions) for p in quick.primitives)
+    assert quick_vertices == 3 * quick.triangle_count  # as read: nothing shared yet
     camera = viewer.manipulator.camera
     viewer.render_frame()
     first = viewer.image().astype(int)
@@ -136,15 +145,21 @@ def test_a_big_file_shows_first_with_smooth_normals_then_refines_in_place(egl_vi
     wait_collect(viewer.work)
     viewer.advance(0.0)
     assert viewer.model is quick and quick.pending_crease_deg is None
-    assert sum(len(p.positions) for p in quick.primitives) > quick_vertices  # split
+    assert sum(len(p.positions) for p in quick.primitives) < quick_vertices  # welded
     assert viewer.manipulator.camera == camera  # no jump of the camera
     viewer.render_frame()
     refined = viewer.image().astype(int)
-    assert np.abs(refined - first).max() > 40  # the sharp edges now show
+    assert np.abs(refined - first).max() > 40  # smooth shading where the facets were
 
-    direct = egl_viewer(files=(DATA / "fandisk.obj",), background=False)
+    direct = egl_viewer(files=(DATA / name,), background=False)
     direct.render_frame()
     assert np.abs(direct.image().astype(int) - refined).mean() < 0.5  # the same picture
+    shot = tmp_path / "shot.png"
+    run = orbitview(DATA / name, "--screenshot", shot, "--size", "400x300", "--view", "front")
+    assert run.returncode == 0, run.stderr
+    written = np.asarray(Image.open(shot)).astype(int)[..., : refined.shape[-1]]
+    assert written.shape == refined.shape
+    assert np.abs(written - refined).mean() < 0.5, np.abs(written - refined).mean()
 
 
 def test_a_list_of_600_bad_files_is_a_loop_not_a_recursion(tmp_path, capsys):

@@ -31,9 +31,9 @@ needs_kernels = pytest.mark.skipif(
 )
 
 
-def on_path(path: str, monkeypatch: pytest.MonkeyPatch, work, *args):
+def on_path(path: str, monkeypatch: pytest.MonkeyPatch, work, *args, **options):
     monkeypatch.setenv("ORBITVIEW_KERNELS", path)
-    return work(*args)
+    return work(*args, **options)
 
 
 def first_use_numbers(ids: np.ndarray) -> np.ndarray:
@@ -257,3 +257,41 @@ def test_unused_vertices_take_no_gpu_vertex(monkeypatch):
         primitive = surface(vertices, faces, Appearance(), 35.0)
         assert primitive.indices.max() < len(primitive.positions)
         assert not np.isin(primitive.positions, [5.0, 9.0]).all(axis=1).any()
+
+
+def reduced_triangles(model, **options) -> list[tuple[np.ndarray, np.ndarray]]:
+    from orbitview.mesh.lod import reduce_model
+
+    drawn = []
+    for primitive in reduce_model(model, **options).primitives:
+        index = primitive.indices.astype(np.int64)
+        drawn.append((primitive.positions[index], primitive.normals[index]))
+    return drawn
+
+
+@needs_kernels
+@pytest.mark.parametrize("kind", ["smooth", "scan", "partial", "cad"])
+def test_the_level_of_detail_is_the_same_both_ways(kind, monkeypatch):
+    """Vertex clustering numbers its cells in order of first use when compiled (a hash
+    table), in order of their keys in numpy (a sort): the same cells, the same reduced
+    triangles in the same order, the same normals."""
+    vertices, faces = benchmark_kinds()[kind](200_000)[:2]
+    model = on_path("numpy", monkeypatch, load, (vertices, faces))
+    compiled = on_path("compiled", monkeypatch, reduced_triangles, model, target=3000)
+    expected = on_path("numpy", monkeypatch, reduced_triangles, model, target=3000)
+    assert len(compiled) == len(expected) == 1
+    (positions, normals), (numpy_positions, numpy_normals) = compiled[0], expected[0]
+    assert 300 < len(positions) // 3 < 9000
+    np.testing.assert_array_equal(positions, numpy_positions)
+    np.testing.assert_allclose(normals, numpy_normals, atol=2e-6)
+
+
+@needs_kernels
+def test_repeated_triangles_are_found_both_ways(monkeypatch):
+    from orbitview.mesh.lod import unique_triangles
+
+    rng = np.random.default_rng(4)
+    faces = rng.integers(0, 30, size=(5000, 3))
+    faces[::7] = faces[::7, ::-1]  # the same corners wound the other way
+    compiled = on_path("compiled", monkeypatch, unique_triangles, faces)
+    np.testing.assert_array_equal(compiled, on_path("numpy", monkeypatch, unique_triangles, faces))

@@ -17,10 +17,10 @@ from orbitview.errors import OrbitviewError, print_error, warn
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.loader import Model, load
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT, timed_out, within
-from orbitview.mesh.normals import SMOOTH_DEG
+from orbitview.mesh.normals import FACETED_DEG
 
-#: Files bigger than this are shown first with smooth vertex normals, then refined with
-#: crease normals in the background (on a scan, crease normals take most of the load).
+#: Files bigger than this are shown first as read, faceted (no weld, no smoothing groups),
+#: then refined with crease normals in the background (they take most of a big load).
 PREVIEW_BYTES = 32 << 20
 
 
@@ -101,16 +101,14 @@ class FileList:
         )
 
     def _load(self, source: Any) -> Model:
-        """The model of `source`; a big file in the background comes first with smooth
-        normals, its crease normals marked as still to do (`Model.pending_crease_deg`)."""
+        """The model of `source`; a big file in the background comes first faceted, its
+        crease normals marked as still to do (`Model.pending_crease_deg`)."""
         quick = (
-            self.work is not None
-            and self.crease_deg < SMOOTH_DEG
-            and file_size(source) > self.preview_bytes
+            self.work is not None and self.crease_deg > 0 and file_size(source) > self.preview_bytes
         )
         if not quick:
             return load(source, self.crease_deg, max_unpacked=self.max_unpacked)
-        model = load(source, SMOOTH_DEG, max_unpacked=self.max_unpacked)
+        model = load(source, FACETED_DEG, max_unpacked=self.max_unpacked)
         model.pending_crease_deg = self.crease_deg
         return model
 

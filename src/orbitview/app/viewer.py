@@ -181,13 +181,15 @@ class Viewer:
         self.tour = None
         self.dirty = True
         self.log(f"model {model.triangle_count}")
-        self._build_reduced_detail(model)
-        self._refine_normals(model)
+        if model.pending_crease_deg is None:
+            self._build_reduced_detail(model)
+        self._refine_normals(model)  # then the reduced detail, of the refined model
         self._look_for_solids(model)
 
     def _refine_normals(self, model: Model) -> None:
-        """A quick first version of a big file gets its crease normals in the background;
-        the refined picture replaces it in place (same bounds: the camera stays)."""
+        """A quick first version of a big file (its triangles as read, faceted) gets its
+        weld and crease normals in the background; the refined picture replaces it in
+        place (same bounds: the camera stays), and its reduced detail is built next."""
         crease = model.pending_crease_deg
         if crease is None:
             return
@@ -200,12 +202,13 @@ class Viewer:
             self.renderer.refresh_model()
             self.dirty = True
             self.log("crease-normals")
+            self._build_reduced_detail(model)
 
         self._refine(
             model,
             lambda: [with_crease(p, crease) for p in model.primitives],
             ready,
-            "the model keeps smooth normals",
+            "the model stays faceted",
         )
 
     def _build_reduced_detail(self, model: Model) -> None:

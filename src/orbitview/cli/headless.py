@@ -11,7 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from orbitview.cli.options import IMAGE_SUFFIXES, MAX_FRAMES, crease_deg, make_style
+from orbitview.cli.options import IMAGE_SUFFIXES, MAX_FRAMES, loading_crease_deg, make_style
 from orbitview.errors import EXIT_OK, OrbitviewError, warn
 
 
@@ -45,7 +45,7 @@ def load_model(
         )
     started = time.perf_counter()
     model = within(
-        lambda: load(path, crease_deg(args), max_unpacked=args.max_unpacked),
+        lambda: load(path, loading_crease_deg(args), max_unpacked=args.max_unpacked),
         args.load_timeout,
         path,
         meanwhile,

@@ -249,7 +249,9 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
         with _local_copy(job.source) as local:
             copies.append(local)
             model = within(
-                lambda: load(local, job.crease_deg, max_unpacked=job.max_unpacked),
+                lambda: load(
+                    local, 0.0 if job.flat else job.crease_deg, max_unpacked=job.max_unpacked
+                ),
                 job.load_timeout,
                 job.source,
             )

@@ -127,6 +127,12 @@ def crease_deg(args: argparse.Namespace) -> float:
     return DEFAULT_CREASE_DEG if args.crease is None else args.crease
 
 
+def loading_crease_deg(args: argparse.Namespace) -> float:
+    """The crease angle a headless render loads with: under --flat every pixel takes its
+    normal from its facet, so none are computed (0: no weld, no smoothing groups)."""
+    return 0.0 if args.flat else crease_deg(args)
+
+
 def add_up_option(parser: argparse.ArgumentParser, whose: str = "model's") -> None:
     """--up, for one model or for many (`whose`: "model's" or "models'")."""
     from orbitview.camera.views import UP_AXES

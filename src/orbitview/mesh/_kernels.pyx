@@ -1,7 +1,8 @@
 # cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True
 # cython: initializedcheck=False, nonecheck=False
-"""The per-element loops of mesh preparation, compiled: welding by position, the
-vertex -> corners table, crease normals per vertex, dense numbers of integer keys.
+"""The per-element loops of mesh preparation, compiled: welding by position, face
+normals, the vertex -> corners table, crease normals per vertex, and the level of
+detail's vertex clustering (grid cells, normal bins, dense numbers, repeated triangles).
 
 Each kernel is the loop that numpy can only write as several whole-array passes (sorts,
 scatters, gathers). The numpy code in `weld.py`, `normals.py` and `groups.py` stays as
@@ -12,9 +13,9 @@ over vertices take a [start, stop) range and release the GIL: `kernels.py` runs 
 on the machine's cores with Python threads (no OpenMP runtime, safe across fork).
 """
 
-from libc.stdint cimport int32_t, int64_t, uint32_t, uint64_t
+from libc.stdint cimport int32_t, int64_t, uint8_t, uint32_t, uint64_t
 from libc.stdlib cimport free, malloc, qsort
-from libc.math cimport sqrtf
+from libc.math cimport atan, fabs, floor, sqrtf
 from libc.string cimport memset
 
 #: Faces on one edge compared with each other (groups.MAX_EDGE_FACES).
@@ -623,3 +624,193 @@ def vertex_normal_sums(
                 x[p] += weighted[0, f]
                 y[p] += weighted[1, f]
                 z[p] += weighted[2, f]
+
+
+cdef struct KeySlot:
+    int64_t key
+    int32_t number  # its number + 1; 0: the slot is empty
+
+
+cdef int64_t _dense_numbers(
+    const int64_t *keys, int64_t n, int32_t *numbers, int64_t limit
+) noexcept nogil:
+    """Open addressing with linear probing over (key, number) slots; the table starts
+    small (a grid's occupied cells are few) and doubles when half full. Returns the count
+    of distinct keys (`limit` once that many are seen: it stops there), -1 when out of
+    memory."""
+    cdef uint64_t capacity = 1024, mask = 1023, slot
+    cdef KeySlot *table = <KeySlot *> malloc(capacity * sizeof(KeySlot))
+    cdef KeySlot *old
+    if table == NULL:
+        return -1
+    memset(table, 0, capacity * sizeof(KeySlot))
+    cdef int64_t i, j, count = 0, key
+    for i in range(n):
+        key = keys[i]
+        slot = _mix(<uint64_t>key) & mask
+        while table[slot].number != 0 and table[slot].key != key:
+            slot = (slot + 1) & mask
+        if table[slot].number == 0:
+            if count == limit:
+                break
+            table[slot].key = key
+            count += 1
+            table[slot].number = <int32_t>count
+        numbers[i] = table[slot].number - 1
+        if <uint64_t>count * 2 > capacity:  # grow: every slot again, into twice the room
+            old = table
+            table = <KeySlot *> malloc(2 * capacity * sizeof(KeySlot))
+            if table == NULL:
+                free(old)
+                return -1
+            memset(table, 0, 2 * capacity * sizeof(KeySlot))
+            mask = 2 * capacity - 1
+            for j in range(<int64_t>capacity):
+                if old[j].number != 0:
+                    slot = _mix(<uint64_t>old[j].key) & mask
+                    while table[slot].number != 0:
+                        slot = (slot + 1) & mask
+                    table[slot] = old[j]
+            free(old)
+            capacity *= 2
+    free(table)
+    return count
+
+
+def dense_numbers(const int64_t[::1] keys, int32_t[::1] numbers, int64_t limit) -> int:
+    """numbers[i]: the number of keys[i] among the distinct keys, 0, 1, 2, ... in order of
+    first use; returns how many there are, or `limit` (numbers then unfinished) where
+    there are that many or more. One pass of a hash table: O(n) expected time
+    and 16 bytes a slot (2 to 4 slots a distinct key), where np.unique sorts."""
+    cdef int64_t count = 0
+    if keys.shape[0] == 0:
+        return 0
+    with nogil:
+        count = _dense_numbers(&keys[0], keys.shape[0], &numbers[0], limit)
+    if count < 0:
+        raise MemoryError("numbering keys: no memory for the hash table")
+    return count
+
+
+def first_of_each_triangle(
+    const int32_t[:, ::1] faces, uint8_t[::1] first, const int32_t[::1] cell_of=None
+) -> None:
+    """first[i] = 1 where face i is the first with its three corners (in any order),
+    else 0; with `cell_of`, the faces' corners are first mapped through it (lod's cells)
+    and faces that collapse (two corners in one cell) are 0 too. A hash table of the
+    sorted corners: O(faces) expected time, 16 bytes a slot."""
+    cdef bint mapped = cell_of is not None
+    cdef const int32_t *cell = &cell_of[0] if mapped else NULL
+    cdef int64_t n = faces.shape[0], i, j
+    cdef uint64_t capacity = 1024, mask, slot, h
+    while capacity < <uint64_t>(2 * n):
+        capacity <<= 1
+    mask = capacity - 1
+    cdef int32_t a, b, c, t
+    cdef int32_t *table = <int32_t *> malloc(capacity * 4 * sizeof(int32_t))
+    if table == NULL:
+        raise MemoryError("triangles: no memory for the hash table")
+    with nogil:
+        memset(table, 0, capacity * 4 * sizeof(int32_t))
+        for i in range(n):
+            a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+            if mapped:
+                a, b, c = cell[a], cell[b], cell[c]
+                if a == b or b == c or a == c:
+                    first[i] = 0
+                    continue
+            if a > b:
+                t = a; a = b; b = t
+            if b > c:
+                t = b; b = c; c = t
+            if a > b:
+                t = a; a = b; b = t
+            h = _mix((<uint64_t><uint32_t>a | (<uint64_t><uint32_t>b << 32)) ^ (
+                <uint64_t><uint32_t>c * 0x9E3779B97F4A7C15ULL))
+            slot = h & mask
+            first[i] = 1
+            while table[4 * slot + 3] != 0:  # (a, b, c, used)
+                j = 4 * slot
+                if table[j] == a and table[j + 1] == b and table[j + 2] == c:
+                    first[i] = 0
+                    break
+                slot = (slot + 1) & mask
+            if first[i]:
+                table[4 * slot] = a
+                table[4 * slot + 1] = b
+                table[4 * slot + 2] = c
+                table[4 * slot + 3] = 1
+    free(table)
+
+
+def grid_keys(
+    const float[:, ::1] positions,
+    double lo_x, double lo_y, double lo_z,
+    double step,
+    int64_t cells,
+    int64_t[::1] keys,
+    int64_t start,
+    int64_t stop,
+) -> None:
+    """For positions [start, stop): the cell of a grid of `cells` steps of `step` from
+    (lo_x, lo_y, lo_z), clipped to 0..cells per axis, as one key (lod.grid_cells'
+    float64 arithmetic, step for step)."""
+    cdef int64_t i, axis, key
+    cdef double g
+    cdef double lo[3]
+    lo[0] = lo_x
+    lo[1] = lo_y
+    lo[2] = lo_z
+    with nogil:
+        for i in range(start, stop):
+            key = 0
+            for axis in range(3):
+                g = floor((<double>positions[i, axis] - lo[axis]) / step)
+                if not (g > 0):  # below the grid, or NaN
+                    g = 0
+                elif g > cells:
+                    g = <double>cells
+                key = key * (cells + 1) + <int64_t>g
+            keys[i] = key
+
+
+def normal_bins(
+    const float[:, ::1] normals, int64_t k, int64_t[::1] bins, int64_t start, int64_t stop
+) -> None:
+    """For normals [start, stop): the bin of lod.normal_bins (the cube-map face, then a
+    k x k grid of equal angles on it)."""
+    cdef int64_t i, axis, face, iu, iv
+    cdef double x, y, z, major, scale, u, v, quarter = 1.5707963267948966
+    cdef double n[3]
+    with nogil:
+        for i in range(start, stop):
+            n[0] = normals[i, 0]
+            n[1] = normals[i, 1]
+            n[2] = normals[i, 2]
+            axis = 0
+            if fabs(n[1]) > fabs(n[axis]):
+                axis = 1
+            if fabs(n[2]) > fabs(n[axis]):
+                axis = 2
+            major = n[axis]
+            face = axis * 2 + (1 if major < 0 else 0)
+            scale = 1.0 if major == 0 else fabs(major)
+            u = n[(axis + 1) % 3] / scale
+            v = n[(axis + 2) % 3] / scale
+            iu = <int64_t>((atan(u) / quarter + 0.5) * k)
+            iv = <int64_t>((atan(v) / quarter + 0.5) * k)
+            iu = 0 if iu < 0 else k - 1 if iu > k - 1 else iu
+            iv = 0 if iv < 0 else k - 1 if iv > k - 1 else iv
+            bins[i] = (face * k + iu) * k + iv
+
+
+def cell_sums(
+    const int32_t[::1] cell_of, const float[:, ::1] values, double[:, ::1] sums
+) -> None:
+    """sums[cell_of[i]] += values[i] for every row, in float64 and in row order, as
+    np.bincount adds them (the same bits), for lod's cell means. O(rows)."""
+    cdef int64_t i, c, columns = values.shape[1]
+    with nogil:
+        for i in range(values.shape[0]):
+            for c in range(columns):
+                sums[cell_of[i], c] += values[i, c]

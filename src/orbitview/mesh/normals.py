@@ -32,13 +32,15 @@ from orbitview.mesh.chunks import each_chunk
 from orbitview.mesh.groups import smoothing_groups
 from orbitview.mesh.kernels import MAX_ELEMENTS, compiled
 from orbitview.mesh.outliers import typical_extent
-from orbitview.mesh.vectors import XYZ, accumulate, cross_rows, unit_columns, unit_rows
+from orbitview.mesh.vectors import XYZ, accumulate, cross_rows, unit_columns
 from orbitview.mesh.weld import position_ids
 
 #: Edges sharper than this (degrees between face normals) stay sharp.
 DEFAULT_CREASE_DEG = 35.0
 #: A crease angle that keeps no edge sharp: smooth vertex normals, the cheap path.
 SMOOTH_DEG = 180.0
+#: A crease angle that keeps every edge sharp: flat normals, no weld (the quickest).
+FACETED_DEG = 0.0
 
 
 @dataclass
@@ -150,6 +152,14 @@ def _compiled_face_normals(
     return True
 
 
+def flat_normals(positions: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
+    """(faces, 3) float32: each face's unit normal (+z for a face without area)."""
+    unit = face_normals(positions, faces)[1]
+    without_area = np.flatnonzero(~(np.einsum("ij,ij->i", unit, unit) > 0))  # NaN too
+    unit[without_area] = (0.0, 0.0, 1.0)
+    return unit
+
+
 def crease_normals(
     positions: np.ndarray,
     faces: np.ndarray | None,
@@ -166,12 +176,12 @@ def crease_normals(
     is `sharp` (a vertex without one is a group of its own): the GPU vertices when only
     positions and normals split them (a scan's creases are everywhere).
     """
-    weighted, unit = face_normals(positions, faces)
-    n_faces = len(unit)
+    n_faces = len(positions) // 3 if faces is None else len(faces)
     if crease_deg <= 0 or n_faces == 0:
-        flat = unit_rows(unit.astype(np.float64)).astype(np.float32)
-        corners = np.arange(3 * n_faces)
-        return CreaseNormals(np.zeros((0, 3), np.float32), corners, corners, np.repeat(flat, 3, 0))
+        flat = np.repeat(flat_normals(positions, faces), 3, axis=0)
+        corners = np.arange(len(flat))
+        return CreaseNormals(np.zeros((0, 3), np.float32), corners, corners, flat)
+    weighted, unit = face_normals(positions, faces)
 
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1

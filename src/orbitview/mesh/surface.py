@@ -8,7 +8,7 @@ import numpy as np
 
 from orbitview.mesh.chunks import chunks
 from orbitview.mesh.model import TRIANGLES, WHITE, Appearance, Primitive
-from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
+from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals, flat_normals
 from orbitview.mesh.vectors import XYZ, index_type
 from orbitview.mesh.weld import weld
 
@@ -19,7 +19,10 @@ def surface(
     """The triangles primitive: crease normals, and vertices shared wherever they can be.
 
     `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
+    `crease_deg <= 0` (flat normals) needs no weld: see `faceted`.
     """
+    if crease_deg <= 0:
+        return faceted(vertices, faces, look)
     ids, first_vertex = weld(vertices, copy=False)
     # Vertices without attributes of their own are shared by position: this welds the
     # triangle soup of STL files. With UVs or colours, seams must stay split.
@@ -49,6 +52,35 @@ def surface(
         normals=gpu_normals,
         colors=colors,
         uvs=None if uvs is None else uvs[source].astype(np.float32),
+        texture=look.texture,
+        base_color=look.base_color if colors is None else WHITE,
+    )
+
+
+def faceted(vertices: np.ndarray, faces: np.ndarray | None, look: Appearance) -> Primitive:
+    """The triangles primitive with flat normals: a GPU vertex per corner, so no weld and
+    no smoothing groups. A soup (a binary STL) is drawn as read: the quickest picture of
+    a big file, and all that flat shading (which takes its normal from the facet) needs.
+    """
+    normals = np.repeat(flat_normals(vertices, faces), 3, axis=0)
+    corner_vertex = None if faces is None else np.ascontiguousarray(faces, np.int64).ravel()
+
+    def per_corner(values: np.ndarray | None) -> np.ndarray | None:
+        if values is None or corner_vertex is None:
+            return values
+        return _rows(values, corner_vertex)
+
+    colors = per_corner(look.vertex_colors)
+    if colors is None and look.face_colors is not None:
+        colors = np.repeat(look.face_colors, 3, axis=0)
+    uvs = per_corner(look.uvs)
+    return Primitive(
+        TRIANGLES,
+        positions=per_corner(vertices),
+        indices=np.arange(len(normals), dtype=np.uint32),
+        normals=normals,
+        colors=colors,
+        uvs=None if uvs is None else uvs.astype(np.float32),
         texture=look.texture,
         base_color=look.base_color if colors is None else WHITE,
     )
