@@ -23,6 +23,12 @@ from orbitview.mesh.closed import (
 from orbitview.mesh.weld import position_ids
 
 
+@pytest.fixture(autouse=True)
+def both_kernel_paths(kernel_path):
+    """Every test here on numpy's path and on the compiled kernels' (conftest.py)."""
+    return kernel_path
+
+
 def orientation(vertices, faces) -> int:
     vertices = np.asarray(vertices, dtype=np.float32)
     return primitive_orientation(vertices, np.asarray(faces, dtype=np.uint32).ravel())

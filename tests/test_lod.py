@@ -12,6 +12,12 @@ from orbitview.io.loader import POINTS, TRIANGLES, Model, Primitive, load
 from orbitview.mesh.lod import needs_lod, reduce_model, unique_triangles
 
 
+@pytest.fixture(autouse=True)
+def both_kernel_paths(kernel_path):
+    """Every test here on numpy's path and on the compiled kernels' (conftest.py)."""
+    return kernel_path
+
+
 @pytest.fixture(scope="module")
 def big_sphere():
     return load(trimesh.creation.icosphere(subdivisions=7))  # 327,680 triangles

@@ -183,13 +183,14 @@ class Viewer:
         self.log(f"model {model.triangle_count}")
         if model.pending_crease_deg is None:
             self._build_reduced_detail(model)
-        self._refine_normals(model)  # then the reduced detail, of the refined model
-        self._look_for_solids(model)
+            self._look_for_solids(model)
+        self._refine_normals(model)  # else first: then the reduced detail and the solids
 
     def _refine_normals(self, model: Model) -> None:
         """A quick first version of a big file (its triangles as read, faceted) gets its
         weld and crease normals in the background; the refined picture replaces it in
-        place (same bounds: the camera stays), and its reduced detail is built next."""
+        place (same bounds: the camera stays), and its reduced detail and the check for
+        solids follow."""
         crease = model.pending_crease_deg
         if crease is None:
             return
@@ -202,7 +203,8 @@ class Viewer:
             self.renderer.refresh_model()
             self.dirty = True
             self.log("crease-normals")
-            self._build_reduced_detail(model)
+            self._build_reduced_detail(model)  # dragging needs it more than culling
+            self._look_for_solids(model)
 
         self._refine(
             model,

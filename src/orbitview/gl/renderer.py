@@ -247,7 +247,7 @@ class Renderer:
             )
         ]
         normals = primitive.normals
-        if is_surface and normals is None:
+        if is_surface and normals is None and not primitive.faceted:
             normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
         if normals is not None and primitive.mode in (TRIANGLES, POINTS):
             attributes.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
@@ -414,9 +414,8 @@ class Renderer:
         if gpu.mode == POINTS:
             self._draw_lit_points(gpu, orthographic, view, projection)
             return
-        program = self.mesh_program(
-            gpu.vertex_colors, gpu.texture is not None, self.style.flat_shading, orthographic
-        )
+        flat = self.style.flat_shading or gpu.source.faceted
+        program = self.mesh_program(gpu.vertex_colors, gpu.texture is not None, flat, orthographic)
         program["u_view"].write(view)
         program["u_proj"].write(projection)
         program["u_albedo"] = gpu.albedo

@@ -814,3 +814,66 @@ def cell_sums(
         for i in range(values.shape[0]):
             for c in range(columns):
                 sums[cell_of[i], c] += values[i, c]
+
+
+cdef inline int32_t _next_corner(int64_t c) noexcept nogil:
+    """The corner after c in its face (0 -> 1 -> 2 -> 0)."""
+    return <int32_t>(c + 1 if c % 3 != 2 else c - 2)
+
+
+def closed_pieces(const int32_t[:, ::1] corners, int64_t n_ids, int32_t[::1] piece) -> bool:
+    """Whether the faces (position ids of their corners, none degenerate) close up: each
+    directed edge a -> b once, and its partner b -> a once. If so, piece[f] is the
+    smallest face of f's piece (faces joined across edges), as closed.py's numpy path
+    finds it. Each edge is looked up among the corners of its far end (a table of each
+    vertex's corners, a counting sort): O(corners x valence), no sort of the edges."""
+    cdef int64_t faces = corners.shape[0], n = 3 * faces, c, d, k, a, b, i, found, same
+    cdef int64_t *offsets = <int64_t *> malloc((n_ids + 1) * sizeof(int64_t))
+    cdef int32_t *at = <int32_t *> malloc(max(n, 1) * sizeof(int32_t))
+    cdef const int32_t *pid = &corners[0, 0]
+    cdef int32_t root_a, root_b, partner = 0
+    cdef bint closed = True
+    if offsets == NULL or at == NULL:
+        free(offsets)
+        free(at)
+        raise MemoryError("closed check: no memory for the table of corners")
+    with nogil:
+        memset(offsets, 0, (n_ids + 1) * sizeof(int64_t))
+        for c in range(n):
+            offsets[pid[c] + 1] += 1
+        for i in range(n_ids):
+            offsets[i + 1] += offsets[i]
+        for c in range(n):
+            at[offsets[pid[c]]] = <int32_t>c
+            offsets[pid[c]] += 1
+        for i in range(n_ids, 0, -1):
+            offsets[i] = offsets[i - 1]
+        offsets[0] = 0
+        for i in range(faces):
+            piece[i] = <int32_t>i
+        for c in range(n):
+            a = pid[c]
+            b = pid[_next_corner(c)]
+            same = 0  # edges a -> b: this one, and no other
+            for k in range(offsets[a], offsets[a + 1]):
+                if pid[_next_corner(at[k])] == b:
+                    same += 1
+            found = 0  # edges b -> a: exactly one
+            for k in range(offsets[b], offsets[b + 1]):
+                d = at[k]
+                if pid[_next_corner(d)] == a:
+                    found += 1
+                    partner = <int32_t>(d // 3)
+            if same != 1 or found != 1:
+                closed = False
+                break
+            root_a = _root(&piece[0], <int32_t>(c // 3))
+            root_b = _root(&piece[0], partner)
+            if root_a != root_b:
+                piece[max(root_a, root_b)] = min(root_a, root_b)
+        if closed:
+            for i in range(faces):
+                piece[i] = _root(&piece[0], <int32_t>i)
+    free(offsets)
+    free(at)
+    return closed

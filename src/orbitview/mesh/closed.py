@@ -14,6 +14,7 @@ import numpy as np
 
 from orbitview.mesh.chunks import CHUNK, column_bounds, each_chunk
 from orbitview.mesh.graph import connected_components
+from orbitview.mesh.kernels import MAX_ELEMENTS, compiled
 from orbitview.mesh.model import INWARD, NOT_SOLID, OUTWARD, TRIANGLES, Model
 from orbitview.mesh.vectors import cross_rows
 from orbitview.mesh.weld import position_ids
@@ -46,11 +47,9 @@ def solid_orientation(
     all_proper = bool(proper.all())
     if not all_proper:
         corners = corners[proper]
-    partners = _edge_partners(corners) if len(corners) else None
-    if partners is None:
+    piece = _pieces(corners) if len(corners) else None
+    if piece is None:
         return NOT_SOLID
-    links = partners // 3
-    piece = connected_components(len(corners), links[:, 0], links[:, 1])
     low, high = column_bounds(vertices)
     volumes, areas = _volumes_and_areas(vertices, faces, (low + high) / 2)
     if not all_proper:
@@ -86,6 +85,21 @@ def primitive_orientation(positions: np.ndarray, indices: np.ndarray | None) -> 
         return solid_orientation(ids, positions, None)
     faces = np.asarray(indices).reshape(-1, 3)
     return solid_orientation(ids[faces], positions, faces)
+
+
+def _pieces(corners: np.ndarray) -> np.ndarray | None:
+    """The piece of each face (its smallest face joined to it across edges), None unless
+    every directed edge has exactly one partner (`_edge_partners`)."""
+    kernels = compiled()
+    if kernels is not None and corners.size <= MAX_ELEMENTS and corners.max() <= MAX_ELEMENTS:
+        piece = np.empty(len(corners), dtype=np.int32)
+        ids = np.ascontiguousarray(corners, dtype=np.int32)
+        return piece if kernels.closed_pieces(ids, int(corners.max()) + 1, piece) else None
+    partners = _edge_partners(corners)
+    if partners is None:
+        return None
+    links = partners // 3
+    return connected_components(len(corners), links[:, 0], links[:, 1])
 
 
 def _edge_partners(corners: np.ndarray) -> np.ndarray | None:

@@ -48,6 +48,9 @@ class Primitive:
     #: For surfaces: OUTWARD / INWARD when it bounds solids (so back faces may be
     #: skipped), NOT_SOLID when not, None until `closed.find_solids` has looked.
     solid: int | None = None
+    #: For surfaces: shaded by their facets (flat shading, whatever the style), so they
+    #: need no normals (`normals` is None): a big file's first picture, a flat render.
+    faceted: bool = False
 
     @property
     def element_count(self) -> int:
@@ -65,7 +68,7 @@ class Model:
     offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world centre
     name: str = "model"
     warnings: list[str] = field(default_factory=list)
-    #: Set on a quick first version (smooth vertex normals) of a big file shown in the
+    #: Set on a quick first version (faceted, as read) of a big file shown in the
     #: window: the crease angle still to apply, in the background (surface.with_crease).
     pending_crease_deg: float | None = None
     #: The up axis ("y" or "z") the file says it has (its format, or its exporter), what

@@ -8,7 +8,7 @@ import numpy as np
 
 from orbitview.mesh.chunks import chunks
 from orbitview.mesh.model import TRIANGLES, WHITE, Appearance, Primitive
-from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals, flat_normals
+from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
 from orbitview.mesh.vectors import XYZ, index_type
 from orbitview.mesh.weld import weld
 
@@ -19,7 +19,7 @@ def surface(
     """The triangles primitive: crease normals, and vertices shared wherever they can be.
 
     `vertices` are centred float32 without -0.0; `faces=None` means a triangle soup.
-    `crease_deg <= 0` (flat normals) needs no weld: see `faceted`.
+    `crease_deg <= 0` (flat shading) needs no weld and no normals: see `faceted`.
     """
     if crease_deg <= 0:
         return faceted(vertices, faces, look)
@@ -58,11 +58,10 @@ def surface(
 
 
 def faceted(vertices: np.ndarray, faces: np.ndarray | None, look: Appearance) -> Primitive:
-    """The triangles primitive with flat normals: a GPU vertex per corner, so no weld and
-    no smoothing groups. A soup (a binary STL) is drawn as read: the quickest picture of
-    a big file, and all that flat shading (which takes its normal from the facet) needs.
-    """
-    normals = np.repeat(flat_normals(vertices, faces), 3, axis=0)
+    """The triangles primitive shaded by its facets: a GPU vertex per corner, no normals
+    (the renderer takes each pixel's from its facet), so no weld and no smoothing groups.
+    A soup (a binary STL) is drawn as read: the quickest picture of a big file, and all
+    that flat shading needs."""
     corner_vertex = None if faces is None else np.ascontiguousarray(faces, np.int64).ravel()
 
     def per_corner(values: np.ndarray | None) -> np.ndarray | None:
@@ -74,15 +73,16 @@ def faceted(vertices: np.ndarray, faces: np.ndarray | None, look: Appearance) ->
     if colors is None and look.face_colors is not None:
         colors = np.repeat(look.face_colors, 3, axis=0)
     uvs = per_corner(look.uvs)
+    positions = per_corner(vertices)
     return Primitive(
         TRIANGLES,
-        positions=per_corner(vertices),
-        indices=np.arange(len(normals), dtype=np.uint32),
-        normals=normals,
+        positions=positions,
+        indices=np.arange(len(positions), dtype=np.uint32),
         colors=colors,
         uvs=None if uvs is None else uvs.astype(np.float32),
         texture=look.texture,
         base_color=look.base_color if colors is None else WHITE,
+        faceted=True,
     )
 
 
@@ -97,10 +97,23 @@ def with_crease(primitive: Primitive, crease_deg: float) -> Primitive:
         uvs=primitive.uvs,
         texture=primitive.texture,
     )
-    faces = primitive.indices.reshape(-1, 3).astype(np.int64)
+    faces = None  # a soup as read (see `faceted`): welded as a binary STL is
+    if look.uvs is not None or look.vertex_colors is not None or not _is_soup(primitive):
+        faces = primitive.indices.reshape(-1, 3).astype(np.int64)
     refined = surface(primitive.positions + np.float32(0.0), faces, look, crease_deg)
     refined.solid = primitive.solid
     return refined
+
+
+def _is_soup(primitive: Primitive) -> bool:
+    """Whether the indices are 0, 1, 2, ... (a GPU vertex per corner, in order)."""
+    indices = primitive.indices
+    if len(indices) != len(primitive.positions):
+        return False
+    return all(
+        np.array_equal(indices[part], np.arange(part.start, part.stop, dtype=indices.dtype))
+        for part in chunks(len(indices), 1 << 20)
+    )
 
 
 def _as_indices(numbers: np.ndarray) -> np.ndarray:
