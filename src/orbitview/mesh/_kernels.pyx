@@ -257,6 +257,20 @@ cdef inline void _unit_float(float x, float y, float z, float *out) noexcept nog
     out[2] = z / length
 
 
+cdef inline void _face_unit(float x, float y, float z, float *out) noexcept nogil:
+    """A face's unit normal from its cross product, as `_face_normal` (and numpy) take it:
+    a face without area keeps 0."""
+    cdef float length = x * x
+    length = length + y * y
+    length = length + z * z
+    length = sqrtf(length)
+    if length == 0:
+        length = 1.0
+    out[0] = x / length
+    out[1] = y / length
+    out[2] = z / length
+
+
 cdef int64_t _most_corners(const int64_t *offsets, int64_t start, int64_t stop) noexcept nogil:
     cdef int64_t p, most = 1
     for p in range(start, stop):
@@ -328,13 +342,14 @@ cdef void _join_sorted(int64_t m, Scratch *w, float smooth_limit) noexcept nogil
 
 cdef int32_t _group_vertex(
     int64_t p, const int32_t *pid, const int32_t *corners, int64_t count, int64_t faces,
-    const float *unit, float smooth_limit, Scratch *w,
+    float smooth_limit, Scratch *w,
 ) noexcept nogil:
     """The smoothing groups of the `count` corners of position id `p`: corners whose faces
     share an edge (p, q) and are within the crease angle (or one has no area) are joined,
     each with the next MAX_EDGE_FACES - 1 faces on that edge in groups.py's edge order.
-    Writes each corner's group (0, 1, ... in order of the corners) to `w.label`; returns
-    the number of groups. O(k^2) for the usual k corners, O(k log k) past that."""
+    `w.normal` holds the corners' unit face normals. Writes each corner's group (0, 1,
+    ... in order of the corners) to `w.label`; returns the number of groups. O(k^2) for
+    the usual k corners, O(k log k) past that."""
     cdef int64_t i, m = 0, c, f, s
     cdef int64_t q
     cdef int32_t root, groups = 0
@@ -344,9 +359,6 @@ cdef int32_t _group_vertex(
         s = c - 3 * f
         w.parent[i] = <int32_t>i
         w.label[i] = -1
-        w.normal[3 * i] = unit[3 * f]
-        w.normal[3 * i + 1] = unit[3 * f + 1]
-        w.normal[3 * i + 2] = unit[3 * f + 2]
         q = pid[3 * f + (1 if s == 0 else 2 if s == 1 else 0)]  # edge s: to the next corner
         if q != p:
             w.entries[m].other = q
@@ -376,7 +388,6 @@ def crease_vertices(
     const int64_t[::1] offsets,
     const int32_t[::1] corners,
     const float[:, ::1] weighted,
-    const float[:, ::1] unit,
     float bent_limit,
     float smooth_limit,
     float[:, ::1] vertex_normal,
@@ -390,9 +401,11 @@ def crease_vertices(
     than half the crease angle off that normal (dot < `bent_limit`: normals.py's bent
     vertex), the smoothing groups of its corners (`corner_group`: 0, 1, ... per vertex,
     -1 elsewhere) and their number (`groups_of`; 0 where one group holds every corner,
-    whose normal is then the vertex's). O(corners) plus a sort of a bent vertex's edges.
+    whose normal is then the vertex's). The faces' unit normals are worked out from the
+    weighted ones as normals.face_normals does (the same bits), not stored.
+    O(corners) plus a sort of a bent vertex's edges.
     """
-    cdef int64_t faces = unit.shape[0], p, i, k, f, count
+    cdef int64_t faces = weighted.shape[1], p, i, k, f, count
     cdef float x, y, z
     cdef int32_t groups
     cdef bint bent
@@ -400,7 +413,6 @@ def crease_vertices(
     cdef const float *wx = &weighted[0, 0]
     cdef const float *wy = &weighted[1, 0]
     cdef const float *wz = &weighted[2, 0]
-    cdef const float *face_unit
     cdef int64_t most = _most_corners(&offsets[0], start, stop)
     cdef Scratch w
     w.entries = <Entry *> malloc(2 * most * sizeof(Entry))
@@ -422,20 +434,21 @@ def crease_vertices(
                 x += wx[f]
                 y += wy[f]
                 z += wz[f]
+                _face_unit(wx[f], wy[f], wz[f], w.normal + 3 * i)
             normal = &vertex_normal[p, 0]
             _unit_float(x, y, z, normal)
             groups_of[p] = 0
             bent = False
             for i in range(count):
-                face_unit = &unit[corners[k + i] // 3, 0]
-                if _dot(face_unit, face_unit) > 0 and _dot(normal, face_unit) < bent_limit:
+                if (
+                    _dot(w.normal + 3 * i, w.normal + 3 * i) > 0
+                    and _dot(normal, w.normal + 3 * i) < bent_limit
+                ):
                     bent = True
                     break
             if not bent:
                 continue
-            groups = _group_vertex(
-                p, &pid[0], &corners[k], count, faces, &unit[0, 0], smooth_limit, &w
-            )
+            groups = _group_vertex(p, &pid[0], &corners[k], count, faces, smooth_limit, &w)
             if groups > 1:
                 groups_of[p] = groups
                 for i in range(count):
@@ -455,6 +468,7 @@ def group_normals(
     bint every_vertex,
     int32_t[::1] corner_group,
     float[:, ::1] normals,
+    int32_t[::1] group_corner,
     int64_t start,
     int64_t stop,
 ) -> None:
@@ -463,7 +477,10 @@ def group_normals(
     corner's group made global (first_group[p] + its group, in `corner_group`). A group
     whose sum is 0 (faces without area) takes its first corner's own face, or +z.
     `every_vertex`: a vertex without groups but with corners is one group too (its normal
-    the vertex's), so that every corner has a group. Sums in float32, as numpy's path."""
+    the vertex's), so that every corner has a group. Each group's first corner goes to
+    `group_corner` (None: not wanted). Sums in float32, as numpy's path."""
+    cdef bint corner_wanted = group_corner is not None
+    cdef int32_t *group_corners = &group_corner[0] if corner_wanted else NULL
     cdef int64_t p, i, k, f, c, count, g, most = 1
     cdef int32_t groups
     for p in range(start, stop):
@@ -490,6 +507,8 @@ def group_normals(
                     normals[first_group[p], 2] = vertex_normal[p, 2]
                     for i in range(count):
                         corner_group[corners[k + i]] = <int32_t>first_group[p]
+                    if corner_wanted:
+                        group_corners[first_group[p]] = corners[k]
                 continue
             for g in range(groups):
                 sums[3 * g] = sums[3 * g + 1] = sums[3 * g + 2] = 0.0
@@ -505,6 +524,8 @@ def group_normals(
                     first[g] = c
                 corner_group[c] = <int32_t>(first_group[p] + g)
             for g in range(groups):
+                if corner_wanted:
+                    group_corners[first_group[p] + g] = <int32_t>first[g]
                 if sums[3 * g] == 0 and sums[3 * g + 1] == 0 and sums[3 * g + 2] == 0:
                     f = first[g] // 3
                     _unit(wx[f], wy[f], wz[f], &normals[first_group[p] + g, 0])
@@ -553,18 +574,11 @@ cdef inline void _face_normal(
     cdef float ux = b[0] * scale - ax, uy = b[1] * scale - ay, uz = b[2] * scale - az
     cdef float vx = c[0] * scale - ax, vy = c[1] * scale - ay, vz = c[2] * scale - az
     cdef float x = uy * vz - uz * vy, y = uz * vx - ux * vz, z = ux * vy - uy * vx
-    cdef float length = x * x
-    length = length + y * y
-    length = length + z * z
-    length = sqrtf(length)
-    if length == 0:
-        length = 1.0
     wx[0] = x
     wy[0] = y
     wz[0] = z
-    unit[0] = x / length
-    unit[1] = y / length
-    unit[2] = z / length
+    if unit != NULL:
+        _face_unit(x, y, z, unit)
 
 
 def face_normals(
@@ -577,15 +591,17 @@ def face_normals(
     int64_t stop,
 ) -> None:
     """For faces [start, stop) of an indexed mesh: area-weighted normals (cross products of
-    the coordinates times `scale`, as (3, faces) rows) and unit normals ((faces, 3)).
-    O(faces), one read of each face's corners."""
+    the coordinates times `scale`, as (3, faces) rows) and unit normals ((faces, 3); None:
+    not wanted). O(faces), one read of each face's corners."""
     cdef int64_t f
+    cdef float *out = NULL if unit is None else &unit[0, 0]
     with nogil:
         for f in range(start, stop):
             _face_normal(
                 &positions[faces[f, 0], 0], &positions[faces[f, 1], 0],
                 &positions[faces[f, 2], 0], scale,
-                &weighted[0, f], &weighted[1, f], &weighted[2, f], &unit[f, 0],
+                &weighted[0, f], &weighted[1, f], &weighted[2, f],
+                NULL if out == NULL else out + 3 * f,
             )
 
 
@@ -599,11 +615,13 @@ def soup_face_normals(
 ) -> None:
     """`face_normals` of a triangle soup: face f is rows 3 f, 3 f + 1, 3 f + 2."""
     cdef int64_t f
+    cdef float *out = NULL if unit is None else &unit[0, 0]
     with nogil:
         for f in range(start, stop):
             _face_normal(
                 &positions[3 * f, 0], &positions[3 * f + 1, 0], &positions[3 * f + 2, 0],
-                scale, &weighted[0, f], &weighted[1, f], &weighted[2, f], &unit[f, 0],
+                scale, &weighted[0, f], &weighted[1, f], &weighted[2, f],
+                NULL if out == NULL else out + 3 * f,
             )
 
 

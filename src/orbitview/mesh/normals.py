@@ -57,6 +57,8 @@ class CreaseNormals:
     sharp: np.ndarray  # (k,) int64 corner indices, increasing
     sharp_group: np.ndarray  # (k,) int64, dense: 0 to len(group_normals) - 1
     group_normals: np.ndarray  # (groups, 3) float32
+    #: A corner of each group, where the kernels found them on the way (else None).
+    group_corner: np.ndarray | None = None
 
     @property
     def sharp_normals(self) -> np.ndarray:
@@ -80,9 +82,11 @@ def corner_ids(ids: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
 def face_normals(
     positions: np.ndarray,
     faces: np.ndarray | None,
-) -> tuple[np.ndarray, np.ndarray]:
+    with_unit: bool = True,
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Area-weighted face normals (cross products, float32, as (3, faces) rows: one per
-    axis, for fast sums) and the unit normals ((faces, 3) float32).
+    axis, for fast sums) and the unit normals ((faces, 3) float32; `with_unit=False`: the
+    compiled kernels do without them, and then they are None).
 
     The coordinates are first scaled by a power of two (exact) so that parts measured in
     light years or in nanometres keep their cross products inside float32's range.
@@ -99,9 +103,11 @@ def face_normals(
         extent = typical
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
     weighted = np.empty((3, n_faces), dtype=np.float32)
-    unit = np.empty((n_faces, 3), dtype=np.float32)
+    unit = np.empty((n_faces, 3), dtype=np.float32) if with_unit else None
     if not outlying and _compiled_face_normals(positions, faces, scale, weighted, unit):
         return weighted, unit
+    if unit is None:
+        unit = np.empty((n_faces, 3), dtype=np.float32)
     soup = positions.reshape(-1, 3, 3) if faces is None else None
 
     def normals_of(part: slice) -> None:
@@ -129,7 +135,7 @@ def _compiled_face_normals(
     faces: np.ndarray | None,
     scale: float,
     weighted: np.ndarray,
-    unit: np.ndarray,
+    unit: np.ndarray | None,
 ) -> bool:
     """`face_normals`' loop by the compiled kernel, a range of faces on each core, where
     the kernels are built and the arrays are as they take them; False where not."""
@@ -148,7 +154,7 @@ def _compiled_face_normals(
         if len(faces) and not 0 <= faces.min() <= faces.max() < len(table):
             return False  # numpy's indexing says what is wrong
         work = partial(kernels.face_normals, table, faces, scale, weighted, unit)
-    each_chunk(lambda part: work(part.start, part.stop), len(unit), 1 << 16)
+    each_chunk(lambda part: work(part.start, part.stop), weighted.shape[1], 1 << 16)
     return True
 
 
@@ -181,20 +187,24 @@ def crease_normals(
         flat = np.repeat(flat_normals(positions, faces), 3, axis=0)
         corners = np.arange(len(flat))
         return CreaseNormals(np.zeros((0, 3), np.float32), corners, corners, flat)
-    weighted, unit = face_normals(positions, faces)
-
+    kernels = compiled()
+    if kernels is not None and 3 * n_faces > MAX_ELEMENTS:
+        kernels = None
+    weighted, unit = face_normals(positions, faces, with_unit=kernels is None)
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
-    kernels = compiled()
-    if kernels is not None and len(pid) <= MAX_ELEMENTS:
+    if kernels is not None:
+        del unit
         pid = np.ascontiguousarray(pid, dtype=np.int32)
         if crease_deg >= SMOOTH_DEG:  # no groups: the sums alone, with no table of corners
             sums = np.zeros((3, n_ids), np.float32)
             kernels.vertex_normal_sums(pid, weighted, sums)
             none = np.zeros(0, np.int64)
             return CreaseNormals(unit_columns(sums), none, none, np.zeros((0, 3), np.float32))
+        handed_over = [pid]  # let go inside once used
+        del pid
         return _compiled_crease_normals(
-            kernels, pid, n_ids, weighted, unit, crease_deg, every_corner
+            kernels, handed_over, n_ids, weighted, crease_deg, every_corner
         )
     corner_pids = [np.ascontiguousarray(pid[k::3]) for k in range(3)]  # a column a corner
     limit = np.cos(np.radians(crease_deg) / 2.0) - 1e-7
@@ -219,10 +229,9 @@ def crease_normals(
 
 def _compiled_crease_normals(
     kernels: ModuleType,
-    pid: np.ndarray,
+    handed_over: list[np.ndarray],
     n_ids: int,
     weighted: np.ndarray,
-    unit: np.ndarray,
     crease_deg: float,
     every_corner: bool,
 ) -> CreaseNormals:
@@ -232,7 +241,11 @@ def _compiled_crease_normals(
     `groups.smoothing_groups`). A bent vertex whose corners form one group keeps the
     vertex normal (the same sum), so only the corners of real creases are `sharp`,
     unless `every_corner` asks for every corner in a group (see `crease_normals`).
-    Memory: about 20 bytes a corner (the table, the groups) beside the face normals."""
+    The corners' position ids come in a one-element list, emptied: they are let go
+    once the groups are found. Memory at the peak: the weighted face normals and 3 int32
+    per corner (its position id, its place in the table, its group), and per vertex its
+    normal, its table offset and its groups (`BYTES_PER_FACE_COMPILED`)."""
+    pid = handed_over.pop()
     offsets = np.zeros(n_ids + 1, dtype=np.int64)
     corners = np.empty(len(pid), dtype=np.int32)
     kernels.vertex_corners(pid, offsets, corners)
@@ -241,9 +254,12 @@ def _compiled_crease_normals(
     groups_of = np.zeros(n_ids, dtype=np.int32)
     bent_limit = np.float32(np.cos(np.radians(crease_deg) / 2.0) - 1e-7)
     smooth_limit = np.float32(np.cos(np.radians(crease_deg)) - 1e-6)
-    args = (pid, offsets, corners, weighted, unit, bent_limit, smooth_limit)
-    args += (vertex, corner_group, groups_of)
+    args = [pid, offsets, corners, weighted, bent_limit, smooth_limit]
+    args += [vertex, corner_group, groups_of]
     each_chunk(lambda part: kernels.crease_vertices(*args, part.start, part.stop), n_ids, 1 << 15)
+    n_corners = len(pid)
+    args.clear()
+    del pid
     if not groups_of.any():  # no crease anywhere: the vertex normals say it all
         none = np.zeros(0, np.int32)
         return CreaseNormals(vertex, none, none, np.zeros((0, 3), np.float32))
@@ -252,13 +268,15 @@ def _compiled_crease_normals(
     first_group = np.zeros(n_ids, dtype=np.int64)
     np.cumsum(sizes[:-1], out=first_group[1:])
     normals = np.empty((int(first_group[-1] + sizes[-1]), 3), dtype=np.float32)
+    group_corner = np.empty(len(normals), dtype=np.int32) if every_corner else None
     del sizes
     args = (offsets, corners, weighted, vertex, groups_of, first_group, every_corner)
-    args += (corner_group, normals)
+    args += (corner_group, normals, group_corner)
     each_chunk(lambda part: kernels.group_normals(*args, part.start, part.stop), n_ids, 1 << 15)
     del offsets, corners, first_group, groups_of
     if every_corner:
-        return CreaseNormals(vertex, np.arange(len(pid), dtype=np.int32), corner_group, normals)
+        every = np.arange(n_corners, dtype=np.int32)
+        return CreaseNormals(vertex, every, corner_group, normals, group_corner)
     sharp = np.empty(kernels.count_grouped(corner_group), dtype=np.int32)
     sharp_group = np.empty(len(sharp), dtype=np.int32)
     kernels.grouped_corners(corner_group, sharp, sharp_group)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from orbitview.mesh.chunks import chunks
+from orbitview.mesh.chunks import chunks, each_chunk
 from orbitview.mesh.model import TRIANGLES, WHITE, Appearance, Primitive
 from orbitview.mesh.normals import CreaseNormals, corner_ids, crease_normals
 from orbitview.mesh.vectors import XYZ, index_type
@@ -139,11 +139,15 @@ def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
     if table.dtype != np.float32 or table.ndim != 2 or table.shape[1] != 3:
         return table[index]
     records = np.ascontiguousarray(table).view(XYZ).ravel()
-    return np.take(records, index).view(np.float32).reshape(-1, 3)
+    rows = np.empty(len(index), dtype=XYZ)
+    each_chunk(lambda part: np.take(records, index[part], out=rows[part]), len(index), 1 << 20)
+    return rows.view(np.float32).reshape(-1, 3)
 
 
 def _group_vertices(normals: CreaseNormals) -> np.ndarray:
     """One corner of each smoothing group, when every corner is in one (in order)."""
+    if normals.group_corner is not None:
+        return normals.group_corner
     group = normals.sharp_group
     representative = np.empty(len(normals.group_normals), dtype=index_type(len(group)))
     for part in chunks(len(group), 1 << 20):  # later corners win: no corner-sized arange
