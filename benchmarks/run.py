@@ -11,6 +11,8 @@ PLY and OBJ; 1M and 4M triangles; the 16M scan and the 10M-point cloud when pres
 and the whole-run table says on each row whether orbitview wins or loses against f3d.
 
 Sections, in the order they run:
+- kernels: the steps the compiled kernels do (weld, crease normals, level of detail, closed
+  check), on the numpy path (ORBITVIEW_KERNELS=numpy, the baseline) and compiled;
 - whole: `orbitview FILE --screenshot out.png --size 1280x720`, process start to file, with
   peak memory; beside it the naive trimesh.load + moderngl path and, when their Python
   packages are importable by --peer-python, f3d and pyrender doing the same job (the
@@ -225,11 +227,29 @@ def triangles_label(mesh: Path) -> str:
     return f"{kind}, {size.upper()}, {mesh.suffix[1:].upper()}"
 
 
-def verdict(ours: tuple[float, float] | None, theirs: tuple[float, float] | None) -> str:
+#: The targets against f3d (issue 25): a generated mesh in at most 0.8x f3d's time, a small
+#: real file in at most 1.0x; peak memory at most 1.0x; a window's first picture of a big
+#: mesh in at most 0.6x f3d's whole run to PNG.
+TIME_TARGET, SMALL_TIME_TARGET, MEMORY_TARGET, FIRST_PICTURE_TARGET = 0.8, 1.0, 1.0, 0.6
+
+
+def verdict(
+    ours: tuple[float, float] | None,
+    theirs: tuple[float, float] | None,
+    time_target: float = TIME_TARGET,
+) -> str:
+    """'wins' where both targets hold, else '**loses**' and which."""
     if ours is None or theirs is None:
         return ""
     time_ratio, memory_ratio = ours[0] / theirs[0], ours[1] / theirs[1]
-    lost = [what for what, ratio in (("time", time_ratio), ("memory", memory_ratio)) if ratio > 1.0]
+    lost = [
+        what
+        for what, ratio, target in (
+            ("time", time_ratio, time_target),
+            ("memory", memory_ratio, MEMORY_TARGET),
+        )
+        if ratio > target
+    ]
     return "wins" if not lost else "**loses** (" + ", ".join(lost) + ")"
 
 
@@ -279,7 +299,8 @@ def whole_runs(
         result = interleaved_runs(commands, runs)
         row = [triangles_label(mesh), fmt(result["ours"], result.get("f3d"))]
         if have_f3d:
-            row += [fmt(result["f3d"]), verdict(result["ours"], result["f3d"])]
+            target = SMALL_TIME_TARGET if mesh in SMALL else TIME_TARGET
+            row += [fmt(result["f3d"]), verdict(result["ours"], result["f3d"], target)]
         if have_pyrender:
             row.append(fmt(result["pyrender"]) if "pyrender" in result else "(not run)")
         row.append(fmt(result["naive"]) if "naive" in result else "(not run)")
@@ -304,6 +325,53 @@ def mesh_size(mesh: Path) -> int:
     if mesh.parent == DATA and unit:
         return int(float(size[:-1]) * unit)
     return mesh.stat().st_size // 50
+
+
+KERNEL_STEPS = ("weld", "crease normals", "level of detail", "closed check")
+
+
+def kernel_steps(mesh: Path, runs: int) -> None:
+    """The steps the compiled kernels took over, each timed on both paths in one process
+    (ORBITVIEW_KERNELS=numpy is the baseline), medians of `runs`: welding by position,
+    crease normals (35 degrees), the level of detail, the closed-solid check."""
+    import numpy as np
+
+    from orbitview.io.loader import load
+    from orbitview.mesh import kernels
+    from orbitview.mesh.closed import primitive_orientation
+    from orbitview.mesh.lod import reduce_model
+    from orbitview.mesh.normals import crease_normals
+    from orbitview.mesh.weld import weld
+
+    if kernels.compiled() is None:
+        print(f"\n(kernels: skipped, {kernels.description()})")
+        return
+    model = load(mesh)
+    triangles = next(p for p in model.primitives if p.indices is not None)
+    soup = triangles.positions[triangles.indices.astype(np.int64)]  # as a file stores it
+    steps = {
+        "weld": lambda: weld(soup),
+        "crease normals": lambda: crease_normals(soup, None, 35.0),
+        "level of detail": lambda: reduce_model(model),
+        "closed check": lambda: primitive_orientation(triangles.positions, triangles.indices),
+    }
+    rows = []
+    for label in KERNEL_STEPS:
+        seconds = {}
+        for path in ("numpy", "compiled"):
+            os.environ["ORBITVIEW_KERNELS"] = path
+            times = []
+            for _ in range(runs):
+                start = time.perf_counter()
+                steps[label]()
+                times.append(time.perf_counter() - start)
+            seconds[path] = statistics.median(times)
+        os.environ.pop("ORBITVIEW_KERNELS")
+        numpy_ms, compiled_ms = seconds["numpy"] * 1000, seconds["compiled"] * 1000
+        speedup = f"{numpy_ms / compiled_ms:.1f}x"
+        rows.append([label, f"{numpy_ms:.0f} ms", f"{compiled_ms:.0f} ms", speedup])
+    title = f"Kernels for {triangles_label(mesh)}: numpy vs compiled, median of {runs}"
+    print_table(title, ["step", "numpy (baseline)", "compiled", "speed-up"], rows)
 
 
 def phases(mesh: Path) -> None:
@@ -564,7 +632,8 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
             if theirs:
                 f3d = statistics.median(theirs)
                 ratio = first / f3d
-                row += [f"{f3d:.2f} s", f"{ratio:.2f}x" + ("" if ratio <= 1.2 else " (**loses**)")]
+                lost = "" if ratio <= FIRST_PICTURE_TARGET else " (**loses**)"
+                row += [f"{f3d:.2f} s", f"{ratio:.2f}x{lost}"]
             rows.append(row)
             print(" | ".join(row), file=sys.stderr)
     finally:
@@ -576,7 +645,7 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
             "first picture",
             "refined (crease normals, reduced detail)",
             "f3d: process start to PNG",
-            "first picture vs f3d (target <= 1.2x)",
+            f"first picture vs f3d (target <= {FIRST_PICTURE_TARGET}x)",
         ],
         rows,
     )
@@ -643,7 +712,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument(
-        "--only", choices=("phases", "whole", "many", "window", "first"), action="append"
+        "--only",
+        choices=("kernels", "phases", "whole", "many", "window", "first"),
+        action="append",
     )
     parser.add_argument(
         "--peer-python",
@@ -672,7 +743,7 @@ def main() -> None:
         help="file names for the phase table (default: one of each kind)",
     )
     args = parser.parse_args()
-    sections = set(args.only or ("phases", "whole", "first", "many", "window"))
+    sections = set(args.only or ("kernels", "phases", "whole", "first", "many", "window"))
     args.files = [found for path in args.files for found in files_of(path)]
     missing = [str(path) for path in args.files if not path.is_file()]
     if missing:
@@ -715,10 +786,13 @@ def main() -> None:
                 render_many(HERE.parent / "tests" / "data" / name, 100, args.peer_python, tmp)
         # Last: it loads the meshes into this process, and a child forked after that would
         # report this process's peak memory as its own (Linux keeps ru_maxrss across exec).
+        chosen = [Path(n) if Path(n).is_file() else DATA / n for n in args.phases_of] or [
+            m for m in meshes if m.suffix == ".stl" and "4m" in m.stem
+        ]
+        if "kernels" in sections:
+            for mesh in chosen:
+                kernel_steps(mesh, min(args.runs, 3))
         if "phases" in sections:
-            chosen = [Path(n) if Path(n).is_file() else DATA / n for n in args.phases_of] or [
-                m for m in meshes if m.suffix == ".stl" and "4m" in m.stem
-            ]
             for mesh in chosen:
                 phases(mesh)
 
