@@ -280,7 +280,9 @@ cdef int64_t _most_corners(const int64_t *offsets, int64_t start, int64_t stop) 
 
 
 cdef struct Scratch:
-    Entry *entries  # 2 per corner: the vertex's edges
+    int32_t *other  # 2 per corner: the far end of its edge to the next corner, and of
+                    # its edge from the corner before (-1: an edge from the vertex to itself)
+    Entry *entries  # the same edges, for the sort where an edge has many faces
     int32_t *parent  # per corner: union-find
     int32_t *label  # per corner: its group
     float *normal  # per corner: its face's unit normal (0 where the face has no area)
@@ -300,24 +302,24 @@ cdef inline void _join(int32_t *parent, int32_t i, int32_t j) noexcept nogil:
 
 
 cdef bint _join_all_pairs(int64_t m, Scratch *w, float smooth_limit) noexcept nogil:
-    """Join the corners of every two edges to the same other vertex, for the usual vertex
-    (a dozen edges: all pairs cost less than a sort). Returns False, joining nothing,
-    where an edge has more than MAX_EDGE_FACES faces: their window needs the sort."""
+    """Join the corners of every two edges to the same other vertex (`w.other`; edge e
+    belongs to corner e // 2), for the usual vertex: a dozen edges, where comparing all
+    pairs costs less than a sort. Returns False where an edge has more than
+    MAX_EDGE_FACES faces (some joins then made): their window needs the sort."""
     cdef int64_t i, j, same
+    cdef int32_t far
     for i in range(m):
+        far = w.other[i]
+        if far < 0:
+            continue
         same = 0
         for j in range(i + 1, m):
-            if w.entries[j].other == w.entries[i].other:
+            if w.other[j] == far:
                 same += 1
+                if _smooth(w.normal + 3 * (i >> 1), w.normal + 3 * (j >> 1), smooth_limit):
+                    _join(w.parent, <int32_t>(i >> 1), <int32_t>(j >> 1))
         if same >= MAX_EDGE_FACES:
             return False
-    for i in range(m):
-        for j in range(i + 1, m):
-            if w.entries[j].other == w.entries[i].other and _smooth(
-                w.normal + 3 * w.entries[i].local, w.normal + 3 * w.entries[j].local,
-                smooth_limit
-            ):
-                _join(w.parent, w.entries[i].local, w.entries[j].local)
     return True
 
 
@@ -350,9 +352,8 @@ cdef int32_t _group_vertex(
     `w.normal` holds the corners' unit face normals. Writes each corner's group (0, 1,
     ... in order of the corners) to `w.label`; returns the number of groups. O(k^2) for
     the usual k corners, O(k log k) past that."""
-    cdef int64_t i, m = 0, c, f, s
-    cdef int64_t q
-    cdef int32_t root, groups = 0
+    cdef int64_t i, m = 0, c, f, s, e
+    cdef int32_t q, root, groups = 0
     for i in range(count):
         c = corners[i]
         f = c // 3
@@ -360,19 +361,24 @@ cdef int32_t _group_vertex(
         w.parent[i] = <int32_t>i
         w.label[i] = -1
         q = pid[3 * f + (1 if s == 0 else 2 if s == 1 else 0)]  # edge s: to the next corner
-        if q != p:
-            w.entries[m].other = q
+        w.other[2 * i] = q if q != p else -1
+        q = pid[3 * f + (2 if s == 0 else s - 1)]  # edge s - 1: from the corner before
+        w.other[2 * i + 1] = q if q != p else -1
+    if count > 32 or not _join_all_pairs(2 * count, w, smooth_limit):
+        for i in range(count):
+            w.parent[i] = <int32_t>i
+        for e in range(2 * count):
+            if w.other[e] < 0:
+                continue
+            c = corners[e >> 1]
+            f = c // 3
+            s = c - 3 * f
+            if e & 1:
+                s = 2 if s == 0 else s - 1
+            w.entries[m].other = w.other[e]
             w.entries[m].order = s * faces + f
-            w.entries[m].local = <int32_t>i
+            w.entries[m].local = <int32_t>(e >> 1)
             m += 1
-        s = 2 if s == 0 else s - 1  # edge s - 1: from the corner before
-        q = pid[3 * f + s]
-        if q != p:
-            w.entries[m].other = q
-            w.entries[m].order = s * faces + f
-            w.entries[m].local = <int32_t>i
-            m += 1
-    if m > 32 or not _join_all_pairs(m, w, smooth_limit):
         _join_sorted(m, w, smooth_limit)
     for i in range(count):
         root = _root(w.parent, <int32_t>i)
@@ -397,7 +403,8 @@ def crease_vertices(
     int64_t stop,
 ) -> None:
     """For the position ids in [start, stop): the unit sum of the weighted normals of the
-    faces around each (`vertex_normal`); then, at a vertex with a face (with area) more
+    faces around each (`weighted`: (faces, 3) rows, a face's in one cache line;
+    `vertex_normal`); then, at a vertex with a face (with area) more
     than half the crease angle off that normal (dot < `bent_limit`: normals.py's bent
     vertex), the smoothing groups of its corners (`corner_group`: 0, 1, ... per vertex,
     -1 elsewhere) and their number (`groups_of`; 0 where one group holds every corner,
@@ -405,19 +412,18 @@ def crease_vertices(
     weighted ones as normals.face_normals does (the same bits), not stored.
     O(corners) plus a sort of a bent vertex's edges.
     """
-    cdef int64_t faces = weighted.shape[1], p, i, k, f, count
+    cdef int64_t faces = weighted.shape[0], p, i, k, f, count
     cdef float x, y, z
     cdef int32_t groups
     cdef bint bent
     cdef float *normal
-    cdef const float *wx = &weighted[0, 0]
-    cdef const float *wy = &weighted[1, 0]
-    cdef const float *wz = &weighted[2, 0]
+    cdef const float *rows = &weighted[0, 0]
     cdef int64_t most = _most_corners(&offsets[0], start, stop)
     cdef Scratch w
     w.entries = <Entry *> malloc(2 * most * sizeof(Entry))
-    w.parent = <int32_t *> malloc(2 * most * sizeof(int32_t))
+    w.parent = <int32_t *> malloc(4 * most * sizeof(int32_t))
     w.label = w.parent + most if w.parent != NULL else NULL
+    w.other = w.parent + 2 * most if w.parent != NULL else NULL
     w.normal = <float *> malloc(3 * most * sizeof(float))
     if w.entries == NULL or w.parent == NULL or w.normal == NULL:
         free(w.entries)
@@ -431,10 +437,10 @@ def crease_vertices(
             x = y = z = 0.0
             for i in range(count):
                 f = corners[k + i] // 3
-                x += wx[f]
-                y += wy[f]
-                z += wz[f]
-                _face_unit(wx[f], wy[f], wz[f], w.normal + 3 * i)
+                x += rows[3 * f]
+                y += rows[3 * f + 1]
+                z += rows[3 * f + 2]
+                _face_unit(rows[3 * f], rows[3 * f + 1], rows[3 * f + 2], w.normal + 3 * i)
             normal = &vertex_normal[p, 0]
             _unit_float(x, y, z, normal)
             groups_of[p] = 0
@@ -492,9 +498,7 @@ def group_normals(
         free(sums)
         free(first)
         raise MemoryError("crease normals: no memory for a vertex's groups")
-    cdef const float *wx = &weighted[0, 0]
-    cdef const float *wy = &weighted[1, 0]
-    cdef const float *wz = &weighted[2, 0]
+    cdef const float *rows = &weighted[0, 0]
     with nogil:
         for p in range(start, stop):
             groups = groups_of[p]
@@ -517,9 +521,9 @@ def group_normals(
                 c = corners[k + i]
                 g = corner_group[c]
                 f = c // 3
-                sums[3 * g] += wx[f]
-                sums[3 * g + 1] += wy[f]
-                sums[3 * g + 2] += wz[f]
+                sums[3 * g] += rows[3 * f]
+                sums[3 * g + 1] += rows[3 * f + 1]
+                sums[3 * g + 2] += rows[3 * f + 2]
                 if first[g] < 0 or c < first[g]:
                     first[g] = c
                 corner_group[c] = <int32_t>(first_group[p] + g)
@@ -528,7 +532,8 @@ def group_normals(
                     group_corners[first_group[p] + g] = <int32_t>first[g]
                 if sums[3 * g] == 0 and sums[3 * g + 1] == 0 and sums[3 * g + 2] == 0:
                     f = first[g] // 3
-                    _unit(wx[f], wy[f], wz[f], &normals[first_group[p] + g, 0])
+                    _unit(rows[3 * f], rows[3 * f + 1], rows[3 * f + 2],
+                          &normals[first_group[p] + g, 0])
                 else:
                     _unit_float(sums[3 * g], sums[3 * g + 1], sums[3 * g + 2],
                                 &normals[first_group[p] + g, 0])
@@ -566,7 +571,7 @@ ctypedef fused index_t:
 
 cdef inline void _face_normal(
     const float *a, const float *b, const float *c, float scale,
-    float *wx, float *wy, float *wz, float *unit,
+    float *weighted, int64_t stride, float *unit,
 ) noexcept nogil:
     """One face's cross product (scaled coordinates) and unit normal, each float32 step
     as normals.face_normals takes it, so both paths give the same bits."""
@@ -574,9 +579,9 @@ cdef inline void _face_normal(
     cdef float ux = b[0] * scale - ax, uy = b[1] * scale - ay, uz = b[2] * scale - az
     cdef float vx = c[0] * scale - ax, vy = c[1] * scale - ay, vz = c[2] * scale - az
     cdef float x = uy * vz - uz * vy, y = uz * vx - ux * vz, z = ux * vy - uy * vx
-    wx[0] = x
-    wy[0] = y
-    wz[0] = z
+    weighted[0] = x
+    weighted[stride] = y
+    weighted[2 * stride] = z
     if unit != NULL:
         _face_unit(x, y, z, unit)
 
@@ -586,21 +591,23 @@ def face_normals(
     const index_t[:, ::1] faces,
     float scale,
     float[:, ::1] weighted,
+    bint rows,
     float[:, ::1] unit,
     int64_t start,
     int64_t stop,
 ) -> None:
     """For faces [start, stop) of an indexed mesh: area-weighted normals (cross products of
-    the coordinates times `scale`, as (3, faces) rows) and unit normals ((faces, 3); None:
-    not wanted). O(faces), one read of each face's corners."""
+    the coordinates times `scale`: `rows`, as (faces, 3), else as (3, faces)) and unit
+    normals ((faces, 3); None: not wanted). O(faces), one read of each face's corners."""
     cdef int64_t f
     cdef float *out = NULL if unit is None else &unit[0, 0]
+    cdef float *cross = &weighted[0, 0]
+    cdef int64_t step = 3 if rows else 1, stride = 1 if rows else weighted.shape[1]
     with nogil:
         for f in range(start, stop):
             _face_normal(
                 &positions[faces[f, 0], 0], &positions[faces[f, 1], 0],
-                &positions[faces[f, 2], 0], scale,
-                &weighted[0, f], &weighted[1, f], &weighted[2, f],
+                &positions[faces[f, 2], 0], scale, cross + step * f, stride,
                 NULL if out == NULL else out + 3 * f,
             )
 
@@ -609,6 +616,7 @@ def soup_face_normals(
     const float[:, ::1] positions,
     float scale,
     float[:, ::1] weighted,
+    bint rows,
     float[:, ::1] unit,
     int64_t start,
     int64_t stop,
@@ -616,22 +624,23 @@ def soup_face_normals(
     """`face_normals` of a triangle soup: face f is rows 3 f, 3 f + 1, 3 f + 2."""
     cdef int64_t f
     cdef float *out = NULL if unit is None else &unit[0, 0]
+    cdef float *cross = &weighted[0, 0]
+    cdef int64_t step = 3 if rows else 1, stride = 1 if rows else weighted.shape[1]
     with nogil:
         for f in range(start, stop):
             _face_normal(
                 &positions[3 * f, 0], &positions[3 * f + 1, 0], &positions[3 * f + 2, 0],
-                scale, &weighted[0, f], &weighted[1, f], &weighted[2, f],
-                NULL if out == NULL else out + 3 * f,
+                scale, cross + step * f, stride, NULL if out == NULL else out + 3 * f,
             )
 
 
 def vertex_normal_sums(
     const int32_t[::1] pid, const float[:, ::1] weighted, float[:, ::1] sums
 ) -> None:
-    """sums[:, pid[c]] += weighted[:, c // 3] for every corner c, a column of corners at a
-    time (first corners of the faces, then second, then third), as numpy's path adds
-    them up: the smooth normals need no table of corners. O(corners)."""
-    cdef int64_t faces = weighted.shape[1], f, s, p
+    """sums[:, pid[c]] += weighted[c // 3] (rows: (faces, 3)) for every corner c, a column
+    of corners at a time (first corners of the faces, then second, then third), as
+    numpy's path adds them up: the smooth normals need no table of corners. O(corners)."""
+    cdef int64_t faces = weighted.shape[0], f, s, p
     cdef float *x = &sums[0, 0]
     cdef float *y = &sums[1, 0]
     cdef float *z = &sums[2, 0]
@@ -639,9 +648,9 @@ def vertex_normal_sums(
         for s in range(3):
             for f in range(faces):
                 p = pid[3 * f + s]
-                x[p] += weighted[0, f]
-                y[p] += weighted[1, f]
-                z[p] += weighted[2, f]
+                x[p] += weighted[f, 0]
+                y[p] += weighted[f, 1]
+                z[p] += weighted[f, 2]
 
 
 cdef struct KeySlot:

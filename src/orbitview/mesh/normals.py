@@ -82,11 +82,12 @@ def corner_ids(ids: np.ndarray, faces: np.ndarray | None) -> np.ndarray:
 def face_normals(
     positions: np.ndarray,
     faces: np.ndarray | None,
-    with_unit: bool = True,
+    for_kernels: bool = False,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Area-weighted face normals (cross products, float32, as (3, faces) rows: one per
-    axis, for fast sums) and the unit normals ((faces, 3) float32; `with_unit=False`: the
-    compiled kernels do without them, and then they are None).
+    axis, for fast sums) and the unit normals ((faces, 3) float32). `for_kernels`: as the
+    compiled kernels read them, the cross products as (faces, 3) rows (a face's in one
+    cache line) and no unit normals (None: the kernels work them out).
 
     The coordinates are first scaled by a power of two (exact) so that parts measured in
     light years or in nanometres keep their cross products inside float32's range.
@@ -102,12 +103,17 @@ def face_normals(
     if outlying:
         extent = typical
     scale = np.float32(2.0 ** -np.ceil(np.log2(2.0 * extent))) if 0 < extent < np.inf else 1
+    if for_kernels:
+        rows = np.empty((n_faces, 3), dtype=np.float32)
+        if not outlying and _compiled_face_normals(positions, faces, scale, rows, None):
+            return rows, None
+        del rows
+        weighted = face_normals(positions, faces)[0]
+        return np.ascontiguousarray(weighted.T), None
     weighted = np.empty((3, n_faces), dtype=np.float32)
-    unit = np.empty((n_faces, 3), dtype=np.float32) if with_unit else None
+    unit = np.empty((n_faces, 3), dtype=np.float32)
     if not outlying and _compiled_face_normals(positions, faces, scale, weighted, unit):
         return weighted, unit
-    if unit is None:
-        unit = np.empty((n_faces, 3), dtype=np.float32)
     soup = positions.reshape(-1, 3, 3) if faces is None else None
 
     def normals_of(part: slice) -> None:
@@ -138,7 +144,8 @@ def _compiled_face_normals(
     unit: np.ndarray | None,
 ) -> bool:
     """`face_normals`' loop by the compiled kernel, a range of faces on each core, where
-    the kernels are built and the arrays are as they take them; False where not."""
+    the kernels are built and the arrays are as they take them; False where not.
+    `unit` None: the cross products as (faces, 3) rows, without unit normals."""
     kernels = compiled()
     table = positions.reshape(-1, 3) if positions.ndim == 2 else None
     if kernels is None or table is None or table.dtype != np.float32:
@@ -147,14 +154,15 @@ def _compiled_face_normals(
         return False
     scale = np.float32(scale)
     if faces is None:
-        work = partial(kernels.soup_face_normals, table, scale, weighted, unit)
+        work = partial(kernels.soup_face_normals, table, scale, weighted, unit is None, unit)
     else:
         if faces.dtype not in (np.int32, np.int64) or not faces.flags.c_contiguous:
             return False
         if len(faces) and not 0 <= faces.min() <= faces.max() < len(table):
             return False  # numpy's indexing says what is wrong
-        work = partial(kernels.face_normals, table, faces, scale, weighted, unit)
-    each_chunk(lambda part: work(part.start, part.stop), weighted.shape[1], 1 << 16)
+        work = partial(kernels.face_normals, table, faces, scale, weighted, unit is None, unit)
+    n_faces = len(weighted) if unit is None else weighted.shape[1]
+    each_chunk(lambda part: work(part.start, part.stop), n_faces, 1 << 16)
     return True
 
 
@@ -190,7 +198,7 @@ def crease_normals(
     kernels = compiled()
     if kernels is not None and 3 * n_faces > MAX_ELEMENTS:
         kernels = None
-    weighted, unit = face_normals(positions, faces, with_unit=kernels is None)
+    weighted, unit = face_normals(positions, faces, for_kernels=kernels is not None)
     pid = corner_ids(position_ids(positions) if ids is None else ids, faces)
     n_ids = int(pid.max()) + 1
     if kernels is not None:
