@@ -4,7 +4,8 @@ The pipeline, top to bottom (each step a function of this module or the one name
 1. `load`: check the path (`files.check_path`) and its header (`headers.check_header`);
 2. `_from_path`: read by the fastest path the format has: `stl.read_binary`,
    `objfast.read_simple` or `plyfast.read_simple` give plain arrays (with a PLY's colours
-   and a point cloud's normals), anything else goes through trimesh (`files.read_file`);
+   and a point cloud's normals), `gltffast.read_simple` a glTF's one textured or coloured
+   mesh in world space; anything else goes through trimesh (`files.read_file`);
 3. parts: `scene.world_parts` (or `scene.triangle_part` and `scene.point_part` for plain
    arrays) gives `Part`s, float64 world-space arrays with the scene-graph transforms
    applied and bad faces dropped (and reported);
@@ -20,13 +21,14 @@ in place, without a second copy.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from orbitview.errors import LoadError
-from orbitview.io import objfast, plyfast, stl
+from orbitview.io import gltffast, objfast, plyfast, stl
 from orbitview.io.files import (
     SIDECAR_NOTES,
     check_path,
@@ -132,6 +134,10 @@ def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str)
         contents = plyfast.read_simple(path)
         if contents is not None:
             return _from_ply(contents, crease_deg, name, path)
+    if ext in ("glb", "gltf") and repaired is None:
+        mesh = gltffast.read_simple(path)
+        if mesh is not None:
+            return _from_gltf(mesh, crease_deg, name, path)
     return from_trimesh(read_file(path, repaired), crease_deg, name, path)
 
 
@@ -147,6 +153,19 @@ def _from_ply(contents: plyfast.PlyContents, crease_deg: float, name: str, path:
         return _centred_model([part], warnings, crease_deg, name, path, path)
     look = Appearance(vertex_colors=contents.vertex_colors, face_colors=contents.face_colors)
     return _from_arrays(arrays, look, crease_deg, name, path)
+
+
+def _from_gltf(mesh: gltffast.GltfMesh, crease_deg: float, name: str, path: Path) -> Model:
+    """A model from the glTF fast path's world-space mesh, built (and its failures
+    explained) as `from_trimesh` builds trimesh's."""
+
+    def build() -> Model:
+        warnings: list[str] = []
+        part = triangle_part(mesh.vertices, mesh.faces, mesh.look, mesh.mirrored, warnings)
+        mesh.vertices = mesh.faces = None  # type: ignore[assignment]  # the part holds them
+        return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
+
+    return _explained(build, path)
 
 
 def _from_arrays(
@@ -226,8 +245,13 @@ def from_trimesh(
     shapes) is a `LoadError` naming the file, never another exception.
     """
     where = path if path is not None else name
+    return _explained(lambda: _from_trimesh(obj, crease_deg, name, path, where), where)
+
+
+def _explained(build: Callable[[], Model], where: Any) -> Model:
+    """`build()`, any failure a `LoadError` naming `where`."""
     try:
-        return _from_trimesh(obj, crease_deg, name, path, where)
+        return build()
     except LoadError as error:
         if error.path is None:
             error.path = str(where)
