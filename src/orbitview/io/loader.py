@@ -4,8 +4,9 @@ The pipeline, top to bottom (each step a function of this module or the one name
 1. `load`: check the path (`files.check_path`) and its header (`headers.check_header`);
 2. `_from_path`: read by the fastest path the format has: `stl.read_binary`,
    `objfast.read_simple` or `plyfast.read_simple` give plain arrays (with a PLY's colours
-   and a point cloud's normals), `gltffast.read_simple` a glTF's one textured or coloured
-   mesh in world space; anything else goes through trimesh (`files.read_file`);
+   and a point cloud's normals), `objtextured.read_textured` a textured OBJ's one mesh,
+   `gltffast.read_simple` a glTF's one textured or coloured mesh in world space;
+   anything else goes through trimesh (`files.read_file`);
 3. parts: `scene.world_parts` (or `scene.triangle_part` and `scene.point_part` for plain
    arrays) gives `Part`s, float64 world-space arrays with the scene-graph transforms
    applied and bad faces dropped (and reported);
@@ -28,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from orbitview.errors import LoadError
-from orbitview.io import gltffast, objfast, plyfast, stl
+from orbitview.io import gltffast, objfast, objtextured, plyfast, stl
 from orbitview.io.files import (
     SIDECAR_NOTES,
     check_path,
@@ -130,6 +131,9 @@ def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str)
         if arrays is not None:
             look = Appearance(vertex_colors=arrays.pop())
             return _from_arrays(arrays, look, crease_deg, name, path)
+        textured = objtextured.read_textured(path)
+        if textured is not None:
+            return _from_textured_obj(textured, crease_deg, name, path)
     if ext == "ply" and repaired is None:
         contents = plyfast.read_simple(path)
         if contents is not None:
@@ -163,6 +167,22 @@ def _from_gltf(mesh: gltffast.GltfMesh, crease_deg: float, name: str, path: Path
         warnings: list[str] = []
         part = triangle_part(mesh.vertices, mesh.faces, mesh.look, mesh.mirrored, warnings)
         mesh.vertices = mesh.faces = None  # type: ignore[assignment]  # the part holds them
+        return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
+
+    return _explained(build, path)
+
+
+def _from_textured_obj(
+    mesh: objtextured.TexturedObj, crease_deg: float, name: str, path: Path
+) -> Model:
+    """A model from the textured OBJ fast path's mesh, built (and its failures explained)
+    as `from_trimesh` builds trimesh's, the material files not found reported first."""
+
+    def build() -> Model:
+        warnings: list[str] = []
+        part = triangle_part(mesh.vertices, mesh.faces, mesh.look, False, warnings)
+        mesh.vertices = mesh.faces = None  # type: ignore[assignment]  # the part holds them
+        warnings[:0] = mesh.notes
         return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
     return _explained(build, path)
