@@ -632,7 +632,8 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
             if theirs:
                 f3d = statistics.median(theirs)
                 ratio = first / f3d
-                lost = "" if ratio <= FIRST_PICTURE_TARGET else " (**loses**)"
+                big = mesh_size(mesh) >= 3_000_000  # the target is for big meshes
+                lost = " (**loses**)" if big and ratio > FIRST_PICTURE_TARGET else ""
                 row += [f"{f3d:.2f} s", f"{ratio:.2f}x{lost}"]
             rows.append(row)
             print(" | ".join(row), file=sys.stderr)
@@ -645,7 +646,7 @@ def first_pictures(meshes: list[Path], runs: int, peer: str, tmp: Path) -> None:
             "first picture",
             "refined (crease normals, reduced detail)",
             "f3d: process start to PNG",
-            f"first picture vs f3d (target <= {FIRST_PICTURE_TARGET}x)",
+            f"first picture vs f3d (target at 4M: <= {FIRST_PICTURE_TARGET}x)",
         ],
         rows,
     )

@@ -719,32 +719,58 @@ def dense_numbers(const int64_t[::1] keys, int32_t[::1] numbers, int64_t limit) 
     return count
 
 
+cdef struct TriangleSlot:
+    int32_t a, b, c  # a triangle's corners, sorted
+    int32_t used
+
+
+cdef inline uint64_t _triangle_hash(int32_t a, int32_t b, int32_t c) noexcept nogil:
+    return _mix((<uint64_t><uint32_t>a | (<uint64_t><uint32_t>b << 32)) ^ (
+        <uint64_t><uint32_t>c * 0x9E3779B97F4A7C15ULL))
+
+
+cdef TriangleSlot *_grown(TriangleSlot *old, uint64_t capacity) noexcept nogil:
+    """A table of twice `capacity` slots holding `old`'s triangles (`old` is freed);
+    NULL when out of memory."""
+    cdef TriangleSlot *table = <TriangleSlot *> malloc(2 * capacity * sizeof(TriangleSlot))
+    cdef uint64_t j, slot, mask = 2 * capacity - 1
+    if table != NULL:
+        memset(table, 0, 2 * capacity * sizeof(TriangleSlot))
+        for j in range(capacity):
+            if old[j].used:
+                slot = _triangle_hash(old[j].a, old[j].b, old[j].c) & mask
+                while table[slot].used:
+                    slot = (slot + 1) & mask
+                table[slot] = old[j]
+    free(old)
+    return table
+
+
 def first_of_each_triangle(
     const int32_t[:, ::1] faces, uint8_t[::1] first, const int32_t[::1] cell_of=None
 ) -> None:
     """first[i] = 1 where face i is the first with its three corners (in any order),
     else 0; with `cell_of`, the faces' corners are first mapped through it (lod's cells)
     and faces that collapse (two corners in one cell) are 0 too. A hash table of the
-    sorted corners: O(faces) expected time, 16 bytes a slot."""
+    sorted corners, starting small (a level of detail keeps few) and doubling when half
+    full: O(faces) expected time, 16 bytes a slot."""
     cdef bint mapped = cell_of is not None
     cdef const int32_t *cell = &cell_of[0] if mapped else NULL
-    cdef int64_t n = faces.shape[0], i, j
-    cdef uint64_t capacity = 1024, mask, slot, h
-    while capacity < <uint64_t>(2 * n):
-        capacity <<= 1
-    mask = capacity - 1
+    cdef int64_t n = faces.shape[0], i, count = 0
+    cdef uint64_t capacity = 1024, mask = 1023, slot
     cdef int32_t a, b, c, t
-    cdef int32_t *table = <int32_t *> malloc(capacity * 4 * sizeof(int32_t))
+    cdef bint out_of_memory = False
+    cdef TriangleSlot *table = <TriangleSlot *> malloc(capacity * sizeof(TriangleSlot))
     if table == NULL:
         raise MemoryError("triangles: no memory for the hash table")
     with nogil:
-        memset(table, 0, capacity * 4 * sizeof(int32_t))
+        memset(table, 0, capacity * sizeof(TriangleSlot))
         for i in range(n):
             a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+            first[i] = 0
             if mapped:
                 a, b, c = cell[a], cell[b], cell[c]
                 if a == b or b == c or a == c:
-                    first[i] = 0
                     continue
             if a > b:
                 t = a; a = b; b = t
@@ -752,22 +778,29 @@ def first_of_each_triangle(
                 t = b; b = c; c = t
             if a > b:
                 t = a; a = b; b = t
-            h = _mix((<uint64_t><uint32_t>a | (<uint64_t><uint32_t>b << 32)) ^ (
-                <uint64_t><uint32_t>c * 0x9E3779B97F4A7C15ULL))
-            slot = h & mask
-            first[i] = 1
-            while table[4 * slot + 3] != 0:  # (a, b, c, used)
-                j = 4 * slot
-                if table[j] == a and table[j + 1] == b and table[j + 2] == c:
-                    first[i] = 0
-                    break
+            slot = _triangle_hash(a, b, c) & mask
+            while table[slot].used and not (
+                table[slot].a == a and table[slot].b == b and table[slot].c == c
+            ):
                 slot = (slot + 1) & mask
-            if first[i]:
-                table[4 * slot] = a
-                table[4 * slot + 1] = b
-                table[4 * slot + 2] = c
-                table[4 * slot + 3] = 1
+            if table[slot].used:
+                continue  # seen before
+            table[slot].a = a
+            table[slot].b = b
+            table[slot].c = c
+            table[slot].used = 1
+            first[i] = 1
+            count += 1
+            if <uint64_t>count * 2 > capacity:
+                table = _grown(table, capacity)
+                if table == NULL:
+                    out_of_memory = True
+                    break
+                capacity *= 2
+                mask = capacity - 1
     free(table)
+    if out_of_memory:
+        raise MemoryError("triangles: no memory for the hash table")
 
 
 def grid_keys(
