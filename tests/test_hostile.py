@@ -532,3 +532,18 @@ def test_a_views_file_in_a_folder_that_cannot_be_entered_is_one_line(egl_viewer,
         assert "cannot read the bookmarks: Permission denied" in capsys.readouterr().err
     finally:
         locked.chmod(0o755)
+
+
+def test_a_zip_of_a_version_zipfile_cannot_read_is_one_line(tmp_path):
+    """A 3MF whose directory asks for a newer zip version (the fuzzer flipped one byte of
+    pyramids.3mf to that): zipfile raises NotImplementedError, the user reads one line."""
+    from orbitview.errors import LoadError
+    from orbitview.io.loader import load
+
+    data = bytearray((Path(__file__).parent / "data" / "pyramids.3mf").read_bytes())
+    directory = data.find(b"PK\x01\x02")
+    data[directory + 6] = 64  # version needed to extract: 6.4
+    path = tmp_path / "newer.3mf"
+    path.write_bytes(bytes(data))
+    with pytest.raises(LoadError, match="not a valid zip archive"):
+        load(path)

@@ -558,7 +558,14 @@ def _check_zip(path: Path, head: bytes, max_unpacked: int | None) -> list[str]:
     try:
         with zipfile.ZipFile(path) as archive:
             members = archive.infolist()
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, ValueError, EOFError, OSError) as exc:
+    except (
+        zipfile.BadZipFile,
+        zipfile.LargeZipFile,
+        NotImplementedError,  # a version or method this zipfile cannot read
+        ValueError,
+        EOFError,
+        OSError,
+    ) as exc:
         raise LoadError(
             f"not a valid zip archive ({first_line(exc) or type(exc).__name__})",
             path,
