@@ -216,7 +216,6 @@ READ_VARIANTS = {
     "float rgb colours": _colours("f4", 3),
     "float rgba colours": _colours("f4", 4),
     "8-bit colours": _colours("u1", 4),
-    "16-bit colours": _colours("u2", 3),
     "colours beside a material": _colours("f4", 3, material=True),
     "no indices": _no_indices,
 }
@@ -261,6 +260,8 @@ def _strided_past_its_view(tree, binary):
 
 
 LEFT_TO_TRIMESH = {
+    # trimesh 5.0 (the floor) and its newest releases make 8-bit colours of them differently:
+    "16-bit colours": _colours("u2", 3),
     "draco required": _require_draco,
     "an accessor past its buffer": _accessor_past_its_buffer,
     "a strided accessor past its view": _strided_past_its_view,

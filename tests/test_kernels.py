@@ -55,8 +55,24 @@ def both_welds(positions: np.ndarray, monkeypatch) -> None:
     assert sorted(first.tolist()) == sorted(numpy_first.tolist())
 
 
+def ill_conditioned(vertices, faces, pid: np.ndarray) -> np.ndarray:
+    """Per corner: whether the weighted normals around its vertex cancel out (back-to-back
+    folds of a scan: their sum is rounding noise, which float32 and float64 sums, in any
+    order, turn into different directions; NumPy before 1.25 sums in float64)."""
+    from orbitview.mesh.normals import face_normals
+
+    weighted = face_normals(vertices, faces)[0].T.astype(np.float64)
+    face_of_corner = np.arange(len(pid)) // 3
+    sums = np.zeros((int(pid.max()) + 1, 3))
+    sizes = np.zeros(len(sums))
+    np.add.at(sums, pid, weighted[face_of_corner])
+    np.add.at(sizes, pid, np.linalg.norm(weighted, axis=1)[face_of_corner])
+    return (np.linalg.norm(sums, axis=1) < 1e-3 * sizes)[pid]
+
+
 def both_normals(vertices, faces, crease_deg, monkeypatch) -> None:
-    """Per-corner normals of both paths agree, in both of the compiled path's forms."""
+    """Per-corner normals of both paths agree, in both of the compiled path's forms (but at
+    the few vertices whose faces cancel out, where no sum has a direction to agree on)."""
     vertices = np.asarray(vertices, dtype=np.float32) + np.float32(0.0)
     pid = {}
 
@@ -67,9 +83,13 @@ def both_normals(vertices, faces, crease_deg, monkeypatch) -> None:
         return result.per_corner(corner_ids(ids, faces))
 
     expected = on_path("numpy", monkeypatch, normals)
-    for every_corner in (False, True):
+    noise = np.zeros(len(expected), dtype=bool)
+    if len(expected) and crease_deg > 0:
+        noise = ill_conditioned(vertices, faces, pid["numpy"])
+    assert np.count_nonzero(noise) <= 0.01 * len(expected)
+    for every_corner in (False, True):  # float32 rounding: NumPy 1's sums are float64
         got = on_path("compiled", monkeypatch, normals, every_corner)
-        np.testing.assert_allclose(got, expected, atol=2e-6)
+        np.testing.assert_allclose(got[~noise], expected[~noise], atol=1e-5)
 
 
 @needs_kernels

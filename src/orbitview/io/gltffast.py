@@ -1,6 +1,7 @@
 """A fast path for the commonest glTF 2.0 files (.glb, and .gltf with data: URIs or files
 beside it): one mesh of one triangle primitive, drawn by one node of the scene, plain or
-with COLOR_0 vertex colours, or with a material's base colour and its base colour texture.
+with COLOR_0 vertex colours (float or 8-bit), or with a material's base colour and its
+base colour texture.
 
 numpy reads the accessors and Pillow the texture, without importing trimesh (a second on
 a small file). The reader copies trimesh's reading step by step, so that the model drawn
@@ -358,16 +359,15 @@ def _factor(values: np.ndarray) -> tuple[int, int, int, int]:
 
 
 def _vertex_colors(colors: np.ndarray) -> np.ndarray:
-    """COLOR_0 as `to_rgba` turns it into (n, 4) uint8 (floats scaled and rounded,
-    16-bit colours scaled down, 8-bit ones kept)."""
+    """COLOR_0 as `to_rgba` turns it into (n, 4) uint8 (floats scaled and rounded, 8-bit
+    ones kept). 16-bit colours are trimesh's: the trimesh releases this project allows
+    scale them down in different ways."""
     if colors.dtype.kind == "f":
         colors = colors.copy()
         colors[~np.isfinite(colors)] = 0.0
         colors = np.clip(colors * 255, 0.0, 255).round()
-    elif colors.dtype == np.uint16:
-        colors = (colors.astype(np.float64) * (255 / 65535.0)).round().astype(np.uint8)
     elif colors.dtype != np.uint8:
-        raise _Refused("signed colours")
+        raise _Refused("16-bit or signed colours")
     if colors.shape[1] == 3:
         colors = np.column_stack((colors, 255 * np.ones(len(colors))))
     return np.ascontiguousarray(colors.astype(np.uint8))
