@@ -3,6 +3,8 @@ as trimesh does."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -31,3 +33,14 @@ def assert_drawn_alike(path: Path) -> Primitive:
     if a.normals is not None:
         np.testing.assert_allclose(a.normals, b.normals, atol=1e-6)
     return a
+
+
+def loads_without_trimesh(path: Path) -> bool:
+    """Whether loading `path` in a fresh process leaves trimesh unimported (a fast path)."""
+    code = (
+        "import sys; from orbitview.io.loader import load; "
+        f"load({str(path)!r}); print('trimesh' in sys.modules)"
+    )
+    child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert child.returncode == 0, child.stderr
+    return child.stdout.strip() == "False"

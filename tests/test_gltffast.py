@@ -8,15 +8,13 @@ from __future__ import annotations
 import copy
 import json
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from trimesh.visual.color import DEFAULT_COLOR
 
-from both_paths import assert_drawn_alike
+from both_paths import assert_drawn_alike, loads_without_trimesh
 from orbitview.errors import LoadError
 from orbitview.io import gltffast
 from orbitview.io.files import read_file
@@ -109,15 +107,7 @@ def test_the_duck_is_textured_upright_and_read_without_trimesh():
     assert duck.texture.shape == (512, 512, 4) and duck.base_color == (255, 255, 255, 255)
     size = model.bounds[1] - model.bounds[0]
     assert size[1] > size[2]  # the duck stands on y
-    code = (
-        "import sys; from orbitview.io.loader import load; "
-        "load('tests/data/Duck.glb'); print('trimesh' in sys.modules)"
-    )
-    child = subprocess.run(
-        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60
-    )
-    assert child.returncode == 0, child.stderr
-    assert child.stdout.strip() == "False"
+    assert loads_without_trimesh(DATA / "Duck.glb")
 
 
 def test_trimeshs_default_colour_is_the_fast_paths():

@@ -7,15 +7,13 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from trimesh.visual.color import DEFAULT_COLOR
 
-from both_paths import assert_drawn_alike
+from both_paths import assert_drawn_alike, loads_without_trimesh
 from orbitview.errors import LoadError
 from orbitview.io import objtextured
 from orbitview.io.files import read_file
@@ -67,15 +65,7 @@ def test_fuze_is_textured_and_read_without_trimesh():
     assert model.warnings == []
     (fuze,) = model.primitives
     assert fuze.texture is not None and fuze.uvs is not None
-    code = (
-        "import sys; from orbitview.io.loader import load; "
-        "load('tests/data/fuze.obj'); print('trimesh' in sys.modules)"
-    )
-    child = subprocess.run(
-        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=60
-    )
-    assert child.returncode == 0, child.stderr
-    assert child.stdout.strip() == "False"
+    assert loads_without_trimesh(DATA / "fuze.obj")
 
 
 def test_trimeshs_default_colour_is_the_fast_paths():
