@@ -44,3 +44,20 @@ def loads_without_trimesh(path: Path) -> bool:
     child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert child.returncode == 0, child.stderr
     return child.stdout.strip() == "False"
+
+
+def assert_loads_as_trimesh_reads_it(path: Path, same_warnings: bool = False) -> None:
+    """`load` gives trimesh's model (as many primitives, the same bounds; the same warnings
+    if asked), or a one-line `LoadError` naming the file."""
+    from orbitview.errors import LoadError
+
+    try:
+        model = load(path)
+    except LoadError as error:
+        assert str(error).startswith(f"{path}: ") and "\n" not in str(error)
+        return
+    slow = from_trimesh(read_file(path), name=path.name, path=path)
+    if same_warnings:
+        assert model.warnings == slow.warnings
+    assert len(model.primitives) == len(slow.primitives)
+    np.testing.assert_array_equal(model.bounds, slow.bounds)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from trimesh.visual.color import DEFAULT_COLOR
 
-from both_paths import assert_drawn_alike, loads_without_trimesh
+from both_paths import assert_drawn_alike, assert_loads_as_trimesh_reads_it, loads_without_trimesh
 from orbitview.errors import LoadError
 from orbitview.io import gltffast
 from orbitview.io.files import read_file
@@ -279,19 +279,7 @@ LEFT_TO_TRIMESH = {
 def test_files_outside_the_common_case_are_left_to_trimesh(tmp_path, change):
     path = duck_variant(tmp_path, change)
     assert gltffast.read_simple(path) is None
-    _loads_as_trimesh_reads_it(path)
-
-
-def _loads_as_trimesh_reads_it(path: Path) -> None:
-    """`load` gives trimesh's model, or a one-line `LoadError` naming the file."""
-    try:
-        model = load(path)
-    except LoadError as error:
-        assert str(error).startswith(f"{path}: ") and "\n" not in str(error)
-        return
-    slow = from_trimesh(read_file(path), name=path.name, path=path)
-    assert len(model.primitives) == len(slow.primitives)
-    np.testing.assert_array_equal(model.bounds, slow.bounds)
+    assert_loads_as_trimesh_reads_it(path)
 
 
 def test_a_truncated_glb_is_refused_with_one_line(tmp_path):
@@ -334,4 +322,4 @@ def test_a_buffer_given_as_base64_that_is_not_is_left_to_trimesh(tmp_path):
     path = tmp_path / "box.gltf"
     path.write_text(json.dumps(tree))
     assert gltffast.read_simple(path) is None
-    _loads_as_trimesh_reads_it(path)
+    assert_loads_as_trimesh_reads_it(path)

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 from trimesh.visual.color import DEFAULT_COLOR
 
-from both_paths import assert_drawn_alike, loads_without_trimesh
-from orbitview.errors import LoadError
+from both_paths import assert_drawn_alike, assert_loads_as_trimesh_reads_it, loads_without_trimesh
 from orbitview.io import objtextured
 from orbitview.io.files import read_file
 from orbitview.io.loader import from_trimesh, load
@@ -168,20 +167,7 @@ LEFT_TO_TRIMESH = {
 def test_files_outside_the_common_case_are_left_to_trimesh(tmp_path, change):
     path = fuze_variant(tmp_path, **change)
     assert objtextured.read_textured(path) is None
-    _loads_as_trimesh_reads_it(path)
-
-
-def _loads_as_trimesh_reads_it(path: Path) -> None:
-    """`load` gives trimesh's model, or a one-line `LoadError` naming the file."""
-    try:
-        model = load(path)
-    except LoadError as error:
-        assert str(error).startswith(f"{path}: ") and "\n" not in str(error)
-        return
-    slow = from_trimesh(read_file(path), name=path.name, path=path)
-    assert model.warnings == slow.warnings
-    assert len(model.primitives) == len(slow.primitives)
-    np.testing.assert_array_equal(model.bounds, slow.bounds)
+    assert_loads_as_trimesh_reads_it(path, same_warnings=True)
 
 
 def test_a_cut_or_garbled_file_never_raises(tmp_path):
