@@ -97,23 +97,12 @@ def with_crease(primitive: Primitive, crease_deg: float) -> Primitive:
         uvs=primitive.uvs,
         texture=primitive.texture,
     )
-    faces = None  # a soup as read (see `faceted`): welded as a binary STL is
-    if look.uvs is not None or look.vertex_colors is not None or not _is_soup(primitive):
+    faces = None  # a faceted primitive is a soup as read: welded as a binary STL is
+    if look.uvs is not None or look.vertex_colors is not None or not primitive.faceted:
         faces = primitive.indices.reshape(-1, 3).astype(np.int64)
     refined = surface(primitive.positions + np.float32(0.0), faces, look, crease_deg)
     refined.solid = primitive.solid
     return refined
-
-
-def _is_soup(primitive: Primitive) -> bool:
-    """Whether the indices are 0, 1, 2, ... (a GPU vertex per corner, in order)."""
-    indices = primitive.indices
-    if len(indices) != len(primitive.positions):
-        return False
-    return all(
-        np.array_equal(indices[part], np.arange(part.start, part.stop, dtype=indices.dtype))
-        for part in chunks(len(indices), 1 << 20)
-    )
 
 
 def _as_indices(numbers: np.ndarray) -> np.ndarray:
