@@ -51,14 +51,28 @@ class CreaseNormals:
     the `sharp` corners. Those are split into smoothing groups: the sharp corner `sharp[i]`
     is in group `sharp_group[i]`, whose normal is `group_normals[sharp_group[i]]`. Corners
     of one group share a vertex position and a normal, so they can share a GPU vertex.
+    `sharp_corners=None` says that every corner is sharp (`sharp_group` then has one
+    entry per corner), without a corner-sized table of 0, 1, 2, ... to say it.
     """
 
     vertex: np.ndarray  # (number of position ids, 3) float32
-    sharp: np.ndarray  # (k,) int64 corner indices, increasing
+    sharp_corners: np.ndarray | None  # (k,) corner indices, increasing; None: every corner
     sharp_group: np.ndarray  # (k,) int64, dense: 0 to len(group_normals) - 1
     group_normals: np.ndarray  # (groups, 3) float32
     #: A corner of each group, where the kernels found them on the way (else None).
     group_corner: np.ndarray | None = None
+
+    @property
+    def every_corner_sharp(self) -> bool:
+        """Whether every corner is in a smoothing group (`sharp_group[corner]`)."""
+        return self.sharp_corners is None
+
+    @property
+    def sharp(self) -> np.ndarray:
+        """(k,) the sharp corners' indices, increasing."""
+        if self.sharp_corners is None:
+            return np.arange(len(self.sharp_group))
+        return self.sharp_corners
 
     @property
     def sharp_normals(self) -> np.ndarray:
@@ -67,7 +81,7 @@ class CreaseNormals:
 
     def per_corner(self, pid: np.ndarray) -> np.ndarray:
         """(corners, 3) float32: every corner's normal spelled out (for small meshes)."""
-        if len(self.sharp) == len(pid):  # flat: every corner has its own
+        if self.every_corner_sharp or len(self.sharp) == len(pid):  # flat, or every corner
             return self.sharp_normals
         normals = self.vertex[pid]
         normals[self.sharp] = self.sharp_normals
@@ -265,7 +279,6 @@ def _compiled_crease_normals(
     args = [pid, offsets, corners, weighted, bent_limit, smooth_limit]
     args += [vertex, corner_group, groups_of]
     each_chunk(lambda part: kernels.crease_vertices(*args, part.start, part.stop), n_ids, 1 << 15)
-    n_corners = len(pid)
     args.clear()
     del pid
     if not groups_of.any():  # no crease anywhere: the vertex normals say it all
@@ -283,8 +296,7 @@ def _compiled_crease_normals(
     each_chunk(lambda part: kernels.group_normals(*args, part.start, part.stop), n_ids, 1 << 15)
     del offsets, corners, first_group, groups_of
     if every_corner:
-        every = np.arange(n_corners, dtype=np.int32)
-        return CreaseNormals(vertex, every, corner_group, normals, group_corner)
+        return CreaseNormals(vertex, None, corner_group, normals, group_corner)
     sharp = np.empty(kernels.count_grouped(corner_group), dtype=np.int32)
     sharp_group = np.empty(len(sharp), dtype=np.int32)
     kernels.grouped_corners(corner_group, sharp, sharp_group)

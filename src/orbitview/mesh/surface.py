@@ -29,15 +29,23 @@ def surface(
     has_own_attributes = look.uvs is not None or look.vertex_colors is not None
     by_position = not has_own_attributes and look.face_colors is None
     normals = crease_normals(vertices, faces, crease_deg, ids, every_corner=by_position)
-    pid = corner_ids(ids, faces)
-    del ids
     corner_vertex = faces.ravel() if faces is not None else None
-    welded = corner_vertex if has_own_attributes else pid
     face_colors = look.face_colors
-    # A soup's every vertex is a corner: each id is used, and its first vertex stands for it.
-    first = first_vertex if faces is None and not has_own_attributes else None
-    representative, indices, gpu_normals = _share_vertices(welded, pid, normals, face_colors, first)
-    del pid, welded, normals
+    if normals.every_corner_sharp:  # a GPU vertex per smoothing group, as it stands
+        del ids
+        representative, indices = _group_vertices(normals), _as_indices(normals.sharp_group)
+        gpu_normals = normals.group_normals
+    else:
+        pid = corner_ids(ids, faces)
+        del ids
+        welded = corner_vertex if has_own_attributes else pid
+        # A soup's every vertex is a corner: each id is used, its first vertex stands for it.
+        first = first_vertex if faces is None and not has_own_attributes else None
+        representative, indices, gpu_normals = _share_vertices(
+            welded, pid, normals, face_colors, first
+        )
+        del pid, welded
+    del normals
     source = representative if corner_vertex is None else corner_vertex[representative]
     colors = None
     if look.vertex_colors is not None:
@@ -124,12 +132,18 @@ def _first_of_each(
 
 def _rows(table: np.ndarray, index: np.ndarray) -> np.ndarray:
     """table[index] for a C-contiguous (n, 3) float32 table: gathered as 12-byte records
-    (`np.take`), several times faster than fancy-indexing rows."""
+    (`np.take`), several times faster than fancy-indexing rows. The indices are the
+    loader's own, always in range: `mode="clip"` spares the copy that `np.take` makes of
+    every `out=` in its default mode (4x the time of the gather itself)."""
     if table.dtype != np.float32 or table.ndim != 2 or table.shape[1] != 3:
         return table[index]
     records = np.ascontiguousarray(table).view(XYZ).ravel()
     rows = np.empty(len(index), dtype=XYZ)
-    each_chunk(lambda part: np.take(records, index[part], out=rows[part]), len(index), 1 << 20)
+
+    def gather(part: slice) -> None:
+        np.take(records, index[part], out=rows[part], mode="clip")
+
+    each_chunk(gather, len(index), 1 << 20)
     return rows.view(np.float32).reshape(-1, 3)
 
 
