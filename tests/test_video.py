@@ -20,12 +20,13 @@ from pyglm import glm
 
 from imagecompare import difference_fraction
 from orbitview.camera.camera import Camera
+from orbitview.camera.paths import turntable_path
 from orbitview.camera.rotation import slerp
 from orbitview.camera.snapping import rotation_angle
 from orbitview.camera.tour import CameraPath
 from orbitview.camera.views import standard_orientation
 from orbitview.io.loader import load
-from orbitview.io.video import output_kind, turntable_path
+from orbitview.io.video import output_kind
 
 DATA = Path(__file__).parent / "data"
 
@@ -191,7 +192,7 @@ def test_tour_velocity_is_continuous_at_keys_but_piecewise_slerp_jumps():
 
 @pytest.mark.egl
 def test_tour_frame_at_each_knot_equals_a_still_render(fresh):
-    from orbitview.io.video import render_path
+    from orbitview.gl.sequence import render_path
 
     fresh.resize((160, 120))
     fresh.set_model(load(DATA / "fandisk.obj"))
@@ -262,7 +263,9 @@ GIF_MEMORY = """
 import resource, sys, tracemalloc
 from pathlib import Path
 from orbitview import Camera, OffscreenRenderer
-from orbitview.io.video import render_path, turntable_path, write_frames
+from orbitview.camera.paths import turntable_path
+from orbitview.gl.sequence import render_path
+from orbitview.io.video import write_frames
 frames, mesh, out = int(sys.argv[1]), sys.argv[2], Path(sys.argv[3])
 renderer = OffscreenRenderer((320, 240))
 path = turntable_path(Camera().fit(renderer.set_model(mesh).bounds))
@@ -623,9 +626,9 @@ def test_a_turntable_at_an_elevation_frames_the_box_in_every_frame():
     from pyglm import glm
 
     from orbitview.camera.camera import Camera
+    from orbitview.camera.paths import turntable_path
     from orbitview.camera.trackball import turntable_angles
     from orbitview.camera.views import standard_orientation
-    from orbitview.io.video import turntable_path
 
     lo, hi = np.array([0.0, 0.0, 0.0]), np.array([8.0, 1.0, 1.0])  # a long bar
     start = Camera(orientation=standard_orientation("front")).fit((lo, hi), 16 / 9)

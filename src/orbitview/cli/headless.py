@@ -149,9 +149,13 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
 
 def run_video(path: Path, args: argparse.Namespace) -> int:
     """Headless turntable or tour to a video file or PNG frames."""
+    from orbitview.camera.paths import turntable_path
+    from orbitview.camera.tour import CameraPath
     from orbitview.camera.views import resolve_up
     from orbitview.gl.offscreen import DEFAULT_SIZE
+    from orbitview.gl.sequence import render_path
     from orbitview.io import video
+    from orbitview.io.bookmarks import load_views
 
     if args.output is None:
         raise OrbitviewError(
@@ -176,19 +180,19 @@ def run_video(path: Path, args: argparse.Namespace) -> int:
             f"--frames must be 1 to {MAX_FRAMES:,} (an hour at 30 frames a second), got {frames:,}"
         )
     size = args.size or DEFAULT_SIZE
-    views = video.load_views(args.tour) if args.tour is not None else None
+    views = load_views(args.tour) if args.tour is not None else None
     offscreen, model = _uploaded(path, args, size)
     if views is not None:
-        camera_path = video.CameraPath(views, loop=args.loop)
+        camera_path = CameraPath(views, loop=args.loop)
     else:
         start = _start_camera(model, args, size[0] / size[1], path)
-        camera_path = video.turntable_path(
+        camera_path = turntable_path(
             start, resolve_up(args.up, model.up), model.bounds, size[0] / size[1], args.elevation
         )
     with offscreen:
         try:
             written = video.write_frames(
-                video.render_path(offscreen, camera_path, frames), args.output, fps, frames
+                render_path(offscreen, camera_path, frames), args.output, fps, frames
             )
         except OSError as exc:
             full = exc.errno == errno.ENOSPC

@@ -4,7 +4,8 @@ Format: a JSON list whose entry i is bookmark slot i + 1 (F1 is the first entry,
 ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing empty slots are left
 out. The window reads it at start and rewrites it (atomically) whenever a bookmark is
 saved, and never overwrites a file it could not read; `--tour` plays its views in order,
-empty slots skipped. `read_views` and `write_views` are the one reader and writer.
+empty slots skipped (`load_views`). `read_views` and `write_views` are the one reader and
+writer.
 """
 
 from __future__ import annotations
@@ -56,6 +57,18 @@ def read_views(path: Path) -> list[Camera | None]:
             path,
             "each entry needs target, distance and orientation",
         ) from exc
+
+
+def load_views(path: Path) -> list[Camera]:
+    """The views of a views file in order, empty slots skipped (what `--tour` plays)."""
+    views = [v for v in read_views(path) if v is not None]
+    if not views:
+        raise OrbitviewError(
+            "the views file holds only empty slots",
+            path,
+            "save bookmarks in the window with Ctrl+F1-F9 first",
+        )
+    return views
 
 
 def write_views(path: Path, views: Sequence[Camera | None]) -> None:

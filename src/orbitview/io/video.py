@@ -1,6 +1,6 @@
-"""Headless camera animations to files: turntables and SQUAD tours as MP4, GIF or PNGs.
+"""The video writers: frames to MP4, GIF or numbered PNGs, for turntables and tours.
 
-Frames come from one `OffscreenRenderer` (the mesh is uploaded once) and are written as
+Frames (from `orbitview.gl.sequence.render_path`, the mesh uploaded once) are written as
 they come: memory does not grow with the frame count (ffmpeg takes MP4 frames one by one,
 and GIFs are written frame by frame here, where Pillow's save would hold them all).
 Writers never leave a broken file: MP4 and GIF go to a temporary name beside the target
@@ -12,81 +12,19 @@ from __future__ import annotations
 
 import errno
 import itertools
-import math
 import os
 import struct
 from collections.abc import Iterable, Iterator
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pyglm import glm
 
-from orbitview.camera.camera import Camera
-from orbitview.camera.tour import CameraPath
-from orbitview.camera.views import up_vector
 from orbitview.errors import OrbitviewError, counted, warn
-from orbitview.io.bookmarks import read_views
 from orbitview.io.image import partial_name, save_png
 
 DEFAULT_FRAMES = 120
 DEFAULT_FPS = 30
-TURNTABLE_KEYS = 4  # quarter turns: SQUAD through them is a uniform spin
-
-
-def turntable_path(
-    start: Camera,
-    up: str = "y",
-    bounds: Any = None,
-    aspect: float = 1.0,
-    elevation_deg: float | None = None,
-) -> CameraPath:
-    """A seamless 360-degree loop about the model's up axis, starting at `start`.
-
-    `elevation_deg` tilts the start view to that height above the model's equator (it
-    keeps its bearing); with `bounds`, the distance frames the box in every frame of the
-    turn, not only the first (a long part swings wider than it starts).
-    """
-    axis = up_vector(up)
-    if elevation_deg is not None:
-        start = replace(start, orientation=_at_elevation(start.orientation, up, elevation_deg))
-    turn = [
-        glm.normalize(start.orientation * glm.angleAxis(2.0 * math.pi * k / 32, axis))
-        for k in range(32)
-    ]
-    if bounds is not None:
-        start = start.fit(bounds, aspect=aspect, orientations=turn)
-    keys = [
-        replace(start, orientation=turn[k * 32 // TURNTABLE_KEYS]) for k in range(TURNTABLE_KEYS)
-    ]
-    return CameraPath(keys, loop=True)
-
-
-def _at_elevation(orientation: glm.quat, up: str, elevation_deg: float) -> glm.quat:
-    """`orientation` turned to look down at the model from `elevation_deg` above its
-    equator, keeping the bearing it looks from."""
-    from orbitview.camera.trackball import turntable_angles, turntable_quat
-    from orbitview.camera.views import up_rotation
-
-    stand = up_rotation(up)
-    yaw, _pitch, _roll = turntable_angles(orientation * glm.inverse(stand))
-    return glm.normalize(turntable_quat(yaw, math.radians(elevation_deg), 0.0) * stand)
-
-
-def load_views(path: Path) -> list[Camera]:
-    """The views of a views file (see bookmarks.py) in order, empty slots skipped."""
-    views = [v for v in read_views(path) if v is not None]
-    if not views:
-        raise OrbitviewError(
-            "the views file holds only empty slots",
-            path,
-            "save bookmarks in the window with Ctrl+F1-F9 first",
-        )
-    return views
-
-
-# --- writers -------------------------------------------------------------------------
 
 
 def output_kind(output: Path) -> str:
@@ -294,12 +232,3 @@ def _bounding_box(mask: np.ndarray) -> tuple[int, int, int, int]:
     if rows.size == 0:
         return 0, 0, 1, 1
     return int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1
-
-
-# --- rendering -----------------------------------------------------------------------
-
-
-def render_path(offscreen: Any, path: CameraPath, frames: int) -> Iterator[np.ndarray]:
-    """Frames along `path`, all cameras sampled at once (SquadPath's vectorised form)."""
-    for camera in path.cameras(path.frame_fractions(frames)):
-        yield offscreen.render(camera)
