@@ -44,11 +44,7 @@ def test_reduced_copy_renders_like_the_full_model(fresh, big_sphere):
     camera = Camera().fit(big_sphere.bounds)
     full = fresh.render(camera)
     fresh.renderer.set_reduced_model(reduce_model(big_sphere))
-    fresh.renderer.reduced_detail = True
-    try:
-        reduced = fresh.render(camera)
-    finally:
-        fresh.renderer.reduced_detail = False
+    reduced = fresh.render(camera, reduced_detail=True)
     assert difference_fraction(reduced, full) < 0.02
 
 

@@ -28,11 +28,7 @@ def picture(fresh, panels, ui_scale: float = 1.0, size=SIZE) -> np.ndarray:
     fresh.resize(size)
     fresh.renderer.set_model(None)
     fresh.style = RenderStyle(ui_scale=ui_scale).with_background(GREY)
-    fresh.renderer.text_panels = list(panels)
-    try:
-        return fresh.render(Camera()).astype(int)
-    finally:
-        fresh.renderer.text_panels = []
+    return fresh.render(Camera(), panels=panels).astype(int)
 
 
 def changed(image: np.ndarray, background: np.ndarray) -> np.ndarray:
@@ -132,18 +128,19 @@ def test_a_panel_too_tall_for_the_frame_shrinks_to_fit_it(fresh):
 def test_every_kind_of_frame_shows_the_same_panel(offscreen, mode, fast):
     """The window's frames (still: supersampled or multisampled; moving: drawn straight
     at output size) show a panel as the headless ones do, in the same place and shade."""
+    from orbitview.gl.frame import Frame
     from orbitview.gl.renderer import Renderer
     from orbitview.gl.target import OffscreenTarget
 
     offscreen.resize(SIZE)  # the shared context, current
     renderer = Renderer(offscreen.ctx)
-    renderer.style = RenderStyle().with_background(GREY)
+    style = RenderStyle().with_background(GREY)
     target = OffscreenTarget(offscreen.ctx, SIZE, antialias=mode)
     try:
-        target.draw(renderer, Camera(), fast=fast)
+        target.draw(renderer, Frame(Camera(), style), fast=fast)
         plain = target.read().astype(int)
-        renderer.text_panels = [TextPanel(("Flat shading on",), "top-right")]
-        target.draw(renderer, Camera(), fast=fast)
+        panels = (TextPanel(("Flat shading on",), "top-right"),)
+        target.draw(renderer, Frame(Camera(), style, panels), fast=fast)
         image = target.read().astype(int)
     finally:
         target.close()

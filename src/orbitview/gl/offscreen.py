@@ -12,8 +12,7 @@ from __future__ import annotations
 import contextlib
 import threading
 import weakref
-from collections.abc import Iterator
-from dataclasses import replace
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +22,10 @@ import numpy as np
 from orbitview.camera.camera import Camera
 from orbitview.camera.views import start_camera
 from orbitview.gl.context import create_context
-from orbitview.gl.renderer import Renderer, RenderStyle
+from orbitview.gl.frame import Frame, RenderStyle
+from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import AUTO, OffscreenTarget
+from orbitview.gl.text import TextPanel
 from orbitview.io.loader import Model, load
 from orbitview.mesh.closed import find_solids
 
@@ -63,6 +64,8 @@ class OffscreenRenderer:
                 self.ctx.release()
             raise
         self._depth = _DepthTarget(self.ctx)
+        #: How `render` draws unless a call says otherwise.
+        self.style = RenderStyle()
         self._model_seen = (0, 0)  # (id of the model last drawn, views drawn of it)
         self._closed = False
         self._finalizer = weakref.finalize(
@@ -79,14 +82,6 @@ class OffscreenRenderer:
     @property
     def size(self) -> tuple[int, int]:
         return self.target.size
-
-    @property
-    def style(self) -> RenderStyle:
-        return self.renderer.style
-
-    @style.setter
-    def style(self, style: RenderStyle) -> None:
-        self.renderer.style = style
 
     @property
     def model(self) -> Model | None:
@@ -113,13 +108,24 @@ class OffscreenRenderer:
             return Camera()
         return start_camera(self.model.bounds, aspect=self.size[0] / self.size[1])
 
-    def render(self, camera: Camera | str | None = None) -> np.ndarray:
+    def render(
+        self,
+        camera: Camera | str | None = None,
+        style: RenderStyle | None = None,
+        *,
+        panels: Sequence[TextPanel] = (),
+        reduced_detail: bool = False,
+    ) -> np.ndarray:
         """One picture, shape (height, width, 3) uint8, first row at the top. `camera` may
-        be a standard view's name ('front', 'iso', ...) framing the model."""
+        be a standard view's name ('front', 'iso', ...) framing the model; `style`
+        defaults to `self.style`; `panels` are text drawn over the picture, last;
+        `reduced_detail` draws the level of detail the window shows while moving."""
         camera = _as_camera(camera, self) if camera is not None else self.default_camera()
+        style = self.style if style is None else style
+        frame = Frame(camera, style, tuple(panels), reduced_detail)
         with self._current():
             self._look_for_solids()
-            self.target.draw(self.renderer, camera)
+            self.target.draw(self.renderer, frame)
             return self.target.read()
 
     def render_depth(self, camera: Camera | str | None = None) -> np.ndarray:
@@ -158,16 +164,9 @@ class OffscreenRenderer:
 
     def _draw_depth(self, camera: Camera) -> np.ndarray:
         """The depth buffer (0..1, 1 = nothing) of the model alone, top row first."""
-        renderer = self.renderer
         framebuffer = self._depth.framebuffer(self.size)
-        style, panels, reduced = renderer.style, renderer.text_panels, renderer.reduced_detail
-        try:
-            # Back-face culling stays as the user set it: it changes what the picture shows.
-            renderer.style = replace(style, show_axes=False, show_grid=False, wireframe=False)
-            renderer.text_panels, renderer.reduced_detail = [], False
-            renderer.render(camera, framebuffer, self.size, background=False)
-        finally:
-            renderer.style, renderer.text_panels, renderer.reduced_detail = style, panels, reduced
+        frame = Frame(camera, self.style).model_only()
+        self.renderer.render(frame, framebuffer, self.size, background=False)
         data = framebuffer.read(components=1, attachment=-1, dtype="f4")
         width, height = self.size
         return np.frombuffer(data, dtype=np.float32).reshape(height, width)[::-1].copy()

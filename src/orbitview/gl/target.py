@@ -101,16 +101,18 @@ class OffscreenTarget:
         self.mode = mode
         self.size = (width, height)
 
-    def draw(self, renderer: Any, camera: Any, fast: bool = False) -> None:
-        """Draw `camera`'s view; `fast` skips anti-aliasing (frames while moving)."""
+    def draw(self, renderer: Any, frame: Any, fast: bool = False) -> None:
+        """Draw `renderer`'s model as the `Frame` asks; `fast` skips anti-aliasing (frames
+        while moving)."""
+        frame = renderer.as_frame(frame)  # TRANSITION (issue 26): the viewer's Camera
         self._fast = fast or self.framebuffer is self.resolved
         if self._fast:
-            renderer.render(camera, self.resolved, self.size)
+            renderer.render(frame, self.resolved, self.size)
         else:
             # Supersampled frames get their background in the resolve, at output size.
-            self._background = (renderer.style.background_top, renderer.style.background_bottom)
+            self._background = (frame.style.background_top, frame.style.background_bottom)
             renderer.render(
-                camera,
+                frame,
                 self.framebuffer,
                 self.render_size,
                 pixel_scale=self.pixel_scale,
