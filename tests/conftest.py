@@ -32,7 +32,7 @@ def offscreen():
 
     renderer = OffscreenRenderer((320, 240))
     yield renderer
-    renderer.release()
+    renderer.close()
 
 
 @pytest.fixture()

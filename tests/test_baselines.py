@@ -144,7 +144,7 @@ def _without_antialiasing(fresh, data_dir):
     try:
         return _render_case(plain, data_dir, *FANDISK)
     finally:
-        plain.release()
+        plain.close()
 
 
 def _crease_10_degrees(fresh, data_dir):

@@ -286,10 +286,10 @@ def test_two_offscreen_renderers_take_turns(data_dir):
             assert np.array_equal(first.render(), before)
             assert np.array_equal(second.render(), bunny)
         finally:
-            second.release()
+            second.close()
         assert np.array_equal(first.render(), before)
     finally:
-        first.release()
+        first.close()
 
 
 def test_bigger_points_cover_more_pixels(fresh, data_dir):

@@ -288,7 +288,7 @@ def headless(offscreen):
             )
 
     yield Headless()
-    renderer.release()
+    renderer.close()
 
 
 def foreground(image: np.ndarray, background: np.ndarray) -> np.ndarray:

@@ -203,8 +203,6 @@ class OffscreenRenderer:
                 self._closed = True
                 self._finalizer()
 
-    release = close
-
     def __enter__(self) -> OffscreenRenderer:
         return self
 
