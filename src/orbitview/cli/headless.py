@@ -84,7 +84,7 @@ def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tu
         model = load_model(path, args, make_renderer)
     except BaseException:
         if made and not isinstance(made[0], BaseException):
-            made[0].release()
+            made[0].close()
         raise
     if isinstance(made[0], BaseException):  # `within` ran make_renderer in every case
         raise made[0]
@@ -93,7 +93,7 @@ def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tu
         offscreen.style = make_style(args)
         offscreen.set_model(model)
     except BaseException:
-        offscreen.release()
+        offscreen.close()
         raise
     return offscreen, model
 
