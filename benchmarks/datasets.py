@@ -62,7 +62,7 @@ def _plain_worker(args: tuple[str, str, int, tuple[int, int]]) -> int:
 
     import orbitview
     from orbitview.camera.camera import Camera
-    from orbitview.cli.jobs import ring_orientations
+    from orbitview.dataset.jobs import ring_orientations
 
     path, out, views, size = args
     model = orbitview.load(path)
@@ -93,7 +93,7 @@ def _plain_loop(meshes: str, out: str, views: str, size: str) -> None:
 
 def _jobs(meshes: Path, out: Path, views: int, size: tuple[int, int]) -> list:
     from orbitview.cli.batch import unique_labels
-    from orbitview.cli.jobs import Job
+    from orbitview.dataset.jobs import Job
     from orbitview.io.files import mesh_files_in
 
     out.mkdir()
@@ -104,10 +104,10 @@ def _jobs(meshes: Path, out: Path, views: int, size: tuple[int, int]) -> list:
 
 
 def ray_actors(ray, meshes: Path, out: Path, views: int, size: tuple[int, int]) -> float:
-    """orbitview's Ray path (cli/onray.py: an actor per CPU, a mesh at a time), Ray started."""
+    """orbitview's Ray path (dataset/onray.py: an actor per CPU, a mesh at a time), Ray started."""
     import threading
 
-    from orbitview.cli.onray import run_on_ray
+    from orbitview.dataset.onray import run_on_ray
 
     jobs = _jobs(meshes, out, views, size)
     start = time.perf_counter()
@@ -119,7 +119,7 @@ def ray_actors(ray, meshes: Path, out: Path, views: int, size: tuple[int, int]) 
 def ray_tasks(ray, meshes: Path, out: Path, views: int, size: tuple[int, int], batch: int) -> float:
     """The other way: Ray tasks of `batch` meshes each (a Ray worker process keeps its EGL
     context between tasks, as render_job's renderer is per process)."""
-    from orbitview.cli.jobs import render_job
+    from orbitview.dataset.jobs import render_job
 
     @ray.remote(num_cpus=1)
     def render_batch(jobs: list) -> int:

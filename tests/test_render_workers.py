@@ -168,8 +168,8 @@ def test_a_run_killed_at_any_moment_leaves_whole_pngs_and_its_rerun_finishes(tmp
 def test_a_worker_that_died_between_meshes_is_replaced_before_the_next(tmp_path):
     import multiprocessing
 
-    from orbitview.cli.jobs import Job
-    from orbitview.cli.workers import _end, _hand, _start
+    from orbitview.dataset.jobs import Job
+    from orbitview.dataset.workers import _end, _hand, _start
 
     # spawned, not forked: this test process may hold EGL contexts of earlier tests, and a
     # child forked from those cannot make its own (the command's parent never makes one)

@@ -520,7 +520,7 @@ def test_batch_output_names_never_collide():
 
 @pytest.mark.parametrize("up", ["y", "z"])
 def test_render_views_ring_the_up_axis_at_the_elevation(up):
-    from orbitview.cli.jobs import ring_orientations
+    from orbitview.dataset.jobs import ring_orientations
 
     axis = {"y": 1, "z": 2}[up]
     eyes = [np.array(glm.inverse(q) * glm.vec3(0, 0, 1)) for q in ring_orientations(6, 25.0, up)]

@@ -21,14 +21,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from orbitview.cli.jobs import (
+from orbitview.cli.render_options import MAX_DEFAULT_JOBS, build_parser, check_options
+from orbitview.dataset.jobs import (
     Job,
     OnView,
     Result,
     render_job,
 )
-from orbitview.cli.manifest import MANIFEST_NAME, Manifest
-from orbitview.cli.render_options import MAX_DEFAULT_JOBS, build_parser, check_options
+from orbitview.dataset.manifest import MANIFEST_NAME, Manifest
 from orbitview.errors import (
     EXIT_BAD_INPUT,
     EXIT_OK,
@@ -61,7 +61,7 @@ def collect_sources(inputs: Iterable[str], recursive: bool = False) -> list[Path
     """Files as given; every mesh file in a folder given (and in its subfolders, if
     `recursive`), sorted; and the files a glob matches (`**` spans folders), sorted. A glob
     that matches nothing is an error, as a missing file is."""
-    from orbitview.cli.remote import expand, is_url
+    from orbitview.dataset.remote import expand, is_url
     from orbitview.io.files import mesh_files_in, supported_formats
 
     sources: list[Path | str] = []
@@ -89,7 +89,7 @@ def collect_sources(inputs: Iterable[str], recursive: bool = False) -> list[Path
 def unique_labels(sources: list[Path | str]) -> list[str]:
     """Output names: the file's stem, or stem plus extension and folders where two
     files would otherwise write the same PNGs (part.stl and part.obj, a/x.ply and b/x.ply)."""
-    from orbitview.cli.remote import name_of
+    from orbitview.dataset.remote import name_of
 
     names = [name_of(s) for s in sources]
     stems = [s.stem for s in names]
@@ -262,7 +262,7 @@ def run_jobs(
     (uploading it) is called at most every PUBLISH_SECONDS."""
     import threading
 
-    from orbitview.cli.workers import run_in_workers
+    from orbitview.dataset.workers import run_in_workers
     from orbitview.io.progress import progress_bar
 
     total = sum(job.view_count for job in jobs)
@@ -282,7 +282,7 @@ def run_jobs(
             bar.update(1)
 
     if ray is not None:
-        from orbitview.cli.onray import run_on_ray
+        from orbitview.dataset.onray import run_on_ray
 
         results = run_on_ray(jobs, ray, workers, on_view, stop, timeout)
     elif workers == 1 and not timeout:
@@ -301,7 +301,7 @@ def run_jobs(
 def _output_folder(args: argparse.Namespace) -> Any:
     """Make the output folder; for a URL, a local staging folder holding its manifest,
     and the remote.OutputFolder it stands for (else None). Sets args.out and args.out_url."""
-    from orbitview.cli.remote import OutputFolder, is_url
+    from orbitview.dataset.remote import OutputFolder, is_url
 
     output = None
     args.out_url = None
@@ -323,7 +323,7 @@ def _output_folder(args: argparse.Namespace) -> Any:
 
 
 def _write_table(manifest: Manifest, path: Path) -> None:
-    from orbitview.cli.manifest import write_parquet
+    from orbitview.dataset.manifest import write_parquet
 
     try:
         write_parquet(manifest.records(), path)

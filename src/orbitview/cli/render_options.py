@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from orbitview.camera.views import VIEW_NAMES
-from orbitview.cli.jobs import DEFAULT_ELEVATION_DEG, DEFAULT_VIEWS
+from orbitview.dataset.jobs import DEFAULT_ELEVATION_DEG, DEFAULT_VIEWS
 from orbitview.errors import OrbitviewError
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
@@ -224,7 +224,7 @@ def check_options(args: argparse.Namespace) -> None:
             hint="give one or the other",
         )
     if args.manifest is not None:
-        from orbitview.cli.manifest import import_pyarrow
+        from orbitview.dataset.manifest import import_pyarrow
 
         if args.manifest.suffix.lower() != ".parquet":
             raise OrbitviewError(
@@ -234,7 +234,7 @@ def check_options(args: argparse.Namespace) -> None:
             )
         import_pyarrow()  # missing: say so before anything is read
     if args.ray is not None:
-        from orbitview.cli.onray import ADDRESS_PATTERN, LOCAL, import_ray
+        from orbitview.dataset.onray import ADDRESS_PATTERN, LOCAL, import_ray
 
         if not ADDRESS_PATTERN.fullmatch(args.ray):  # `--ray meshes/`: a path, not an address
             args.inputs.append(Path(args.ray))

@@ -23,7 +23,7 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from orbitview.cli.jobs import Job, OnView, Result, render_job, timed_out
+from orbitview.dataset.jobs import Job, OnView, Result, render_job, timed_out
 
 #: How long the parent waits for a message before it checks the time limits (seconds).
 _POLL_SECONDS = 0.1

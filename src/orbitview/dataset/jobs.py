@@ -20,7 +20,7 @@ from typing import Any
 from pyglm import glm
 
 from orbitview.camera.camera import Camera
-from orbitview.cli.manifest import file_sha256, matrix_rows
+from orbitview.dataset.manifest import file_sha256, matrix_rows
 from orbitview.errors import OrbitviewError
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
@@ -46,7 +46,7 @@ def ring_orientations(
 
 @dataclass
 class Job:
-    source: Path | str  # a local path, or a URL (cli/remote.py)
+    source: Path | str  # a local path, or a URL (dataset/remote.py)
     label: str  # unique among the batch's files: names its PNGs
     out_dir: Path
     views: int
@@ -155,7 +155,7 @@ def _view_record(
 @contextlib.contextmanager
 def _local_copy(source: Path | str) -> Iterator[Path]:
     """The mesh as a local file: itself, or a URL's copy in a folder removed afterwards."""
-    from orbitview.cli.remote import fetch, is_url
+    from orbitview.dataset.remote import fetch, is_url
 
     if not is_url(source):
         yield Path(source)
@@ -173,7 +173,7 @@ def _named(error: str, job: Job, copies: list[Path]) -> str:
 
 def _upload(job: Job, files: list[Path]) -> None:
     """Put a view's finished files into the output URL, under the same names."""
-    from orbitview.cli.remote import put
+    from orbitview.dataset.remote import put
 
     assert job.out_url is not None
     for file in files:

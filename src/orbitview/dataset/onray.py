@@ -20,7 +20,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from orbitview.cli.jobs import Job, OnView, Result, render_job, timed_out
+from orbitview.dataset.jobs import Job, OnView, Result, render_job, timed_out
 from orbitview.errors import OrbitviewError
 
 #: `--ray` with no address: start a local Ray for the run, ended with it.
