@@ -44,6 +44,7 @@ class OffscreenTarget:
         if self.antialias not in (MULTISAMPLE, SUPERSAMPLE, NONE):
             raise ValueError(f"unknown anti-aliasing mode {antialias!r}")
         self._objects: list[Any] = []
+        self._framebuffers = None
         self._program = None
         self._fast = False
         self._background = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -73,33 +74,52 @@ class OffscreenTarget:
         if (width, height) == self.size:
             return
         self.release()
-        ctx = self.ctx
-        out_color = ctx.renderbuffer((width, height), 4)
-        out_depth = ctx.depth_renderbuffer((width, height))
-        self.resolved = ctx.framebuffer([out_color], out_depth)
-        self._objects = [self.resolved, out_color, out_depth]
         mode = self.antialias
         factor = SSAA_FACTOR if mode == SUPERSAMPLE else 1
         if max(width, height) * factor > largest:
             mode, factor = NONE, 1  # too big to supersample: draw at output size
         self.pixel_scale = factor
         self.render_size = (width * factor, height * factor)
-        if mode == MULTISAMPLE:
+        self.mode = mode
+        self.size = (width, height)
+
+    @property
+    def framebuffer(self) -> moderngl.Framebuffer:
+        """Where frames are drawn, at `render_size`."""
+        return self._allocated()[0]
+
+    @property
+    def resolved(self) -> moderngl.Framebuffer:
+        """The output-size picture (the same framebuffer when nothing is resolved)."""
+        return self._allocated()[1]
+
+    def _allocated(self) -> tuple[moderngl.Framebuffer, moderngl.Framebuffer]:
+        """(framebuffer, resolved), made on first use: a headless picture's load runs
+        while its renderer is made, and framebuffers made then would only add to the
+        load's peak memory (software GL fills them as it makes them)."""
+        if self._framebuffers is not None:
+            return self._framebuffers
+        ctx, (width, height) = self.ctx, self.size
+        out_color = ctx.renderbuffer((width, height), 4)
+        out_depth = ctx.depth_renderbuffer((width, height))
+        resolved = ctx.framebuffer([out_color], out_depth)
+        self._objects = [resolved, out_color, out_depth]
+        if self.mode == MULTISAMPLE:
             samples = min(MSAA_SAMPLES, ctx.max_samples)
             color = ctx.renderbuffer((width, height), 4, samples=samples)
             depth = ctx.depth_renderbuffer((width, height), samples=samples)
-            self.framebuffer = ctx.framebuffer([color], depth)
-            self._objects += [self.framebuffer, color, depth]
-        elif mode == SUPERSAMPLE:
+            framebuffer = ctx.framebuffer([color], depth)
+            self._objects += [framebuffer, color, depth]
+        elif self.mode == SUPERSAMPLE:
             self._texture = ctx.texture(self.render_size, 4)
             self._texture.filter = (moderngl.LINEAR, moderngl.LINEAR)  # the resolve needs it
             depth = ctx.depth_renderbuffer(self.render_size)
-            self.framebuffer = ctx.framebuffer([self._texture], depth)
-            self._objects += [self.framebuffer, self._texture, depth]
+            framebuffer = ctx.framebuffer([self._texture], depth)
+            self._objects += [framebuffer, self._texture, depth]
         else:
-            self.framebuffer = self.resolved
-        self.mode = mode
-        self.size = (width, height)
+            framebuffer = resolved
+        self._framebuffers = (framebuffer, resolved)
+        return self._framebuffers
 
     def draw(self, renderer: Any, frame: Any, fast: bool = False) -> None:
         """Draw `renderer`'s model as the `Frame` asks; `fast` skips anti-aliasing (frames
@@ -155,6 +175,7 @@ class OffscreenTarget:
         for obj in self._objects:
             obj.release()
         self._objects = []
+        self._framebuffers: tuple[moderngl.Framebuffer, moderngl.Framebuffer] | None = None
         self.size = (0, 0)
 
     def close(self) -> None:
