@@ -319,3 +319,20 @@ def test_lines_are_as_bright_supersampled_as_drawn_plain(data_dir):
         brightest.append(np.percentile((image - background).max(axis=2), 99.9))
     supersampled, plain = brightest
     assert plain > 100 and supersampled > 0.85 * plain
+
+
+def test_letting_go_of_the_arrays_while_uploading_draws_the_same_picture(fresh, data_dir):
+    """One headless picture uploads with `let_go`: the model's arrays are emptied as their
+    buffers are made (software GL holds both copies in main memory), and the picture is
+    the one drawn from a model that keeps them, colours and translucency included."""
+    fresh.resize((160, 120))
+    for name in ("bunny.ply", "fuze.obj"):
+        kept = fresh.set_model(data_dir / name)
+        picture = fresh.render("iso")
+        model = load(data_dir / name)
+        fresh.set_model(model, let_go=True)
+        assert all(len(p.positions) == 0 for p in model.primitives)
+        assert all(p.indices is None or len(p.indices) == 0 for p in model.primitives)
+        np.testing.assert_array_equal(fresh.render("iso"), picture)
+        np.testing.assert_array_equal(fresh.render("iso"), picture)  # no solids looked for
+        assert model.triangle_count == 0 < kept.triangle_count

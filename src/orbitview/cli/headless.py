@@ -62,8 +62,11 @@ def load_model(
     return model
 
 
-def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tuple[Any, Any]:
+def _uploaded(
+    path: Path, args: argparse.Namespace, size: tuple[int, int], one_picture: bool = False
+) -> tuple[Any, Any]:
     """(headless renderer holding the loaded file in the command line's style, model).
+    `one_picture`: the model's arrays are let go as they are uploaded (see `gpu.upload`).
 
     The renderer (GL's import, the EGL context, the shaders) and the image writers are
     made ready on this thread while the file loads on its own: a few hundred milliseconds
@@ -91,7 +94,7 @@ def _uploaded(path: Path, args: argparse.Namespace, size: tuple[int, int]) -> tu
     offscreen = made[0]
     try:
         offscreen.style = make_style(args)
-        offscreen.set_model(model)
+        offscreen.set_model(model, let_go=one_picture)
     except BaseException:
         offscreen.close()
         raise
@@ -128,11 +131,10 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
 
     size = args.size or DEFAULT_SIZE
     check_image_name(args.screenshot)
-    offscreen, model = _uploaded(path, args, size)
-    camera = _start_camera(model, args, size[0] / size[1], path)
     # One picture needs no CPU copy beside the GPU's: on a big mesh it would only add to
     # the peak while the picture is drawn (software GL takes about as much again).
-    model.empty_vertex_arrays()
+    offscreen, model = _uploaded(path, args, size, one_picture=True)
+    camera = _start_camera(model, args, size[0] / size[1], path)
     give_back_free_memory()  # what the load freed, before llvmpipe asks for its own
     with offscreen:
         image = offscreen.render(camera)

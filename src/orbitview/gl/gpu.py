@@ -91,36 +91,51 @@ class GpuPrimitive:
         self._arrays.clear()
 
 
-def upload(ctx: moderngl.Context, primitive: Primitive) -> GpuPrimitive:
-    """Copy `primitive`'s arrays into GPU buffers (normals packed, see `pack_normals`)."""
+def upload(ctx: moderngl.Context, primitive: Primitive, let_go: bool = False) -> GpuPrimitive:
+    """Copy `primitive`'s arrays into GPU buffers (normals packed, see `pack_normals`).
+
+    `let_go`: empty each of `primitive`'s arrays (as `Model.empty_vertex_arrays` does)
+    as soon as its buffer is made, for a caller that only draws from the GPU's copy (one
+    headless picture): with software GL both copies are in main memory, and holding the
+    CPU's until the end would add them all to the peak.
+    """
+    gpu = GpuPrimitive(primitive, [])  # its facts (translucency) read before any let go
+
+    def buffer(name: str, data: np.ndarray) -> moderngl.Buffer:
+        made = ctx.buffer(data)
+        del data
+        array = getattr(primitive, name)
+        if let_go and array is not None:
+            setattr(primitive, name, array[:0].copy())
+        return made
+
     is_surface = primitive.mode == TRIANGLES
-    attributes = [
-        (
-            ctx.buffer(np.ascontiguousarray(primitive.positions, dtype="f4")),
-            "3f4",
-            "in_position",
-        )
-    ]
+    positions = np.ascontiguousarray(primitive.positions, dtype="f4")
+    gpu.attributes.append((buffer("positions", positions), "3f4", "in_position"))
+    del positions
     normals = primitive.normals
     if is_surface and normals is None and not primitive.faceted:
         normals = np.tile(np.float32([0.0, 0.0, 1.0]), (len(primitive.positions), 1))
     if normals is not None and primitive.mode in (TRIANGLES, POINTS):
-        attributes.append((ctx.buffer(pack_normals(normals)), "3f1 x1", "in_normal"))
+        packed = pack_normals(normals)
+        del normals
+        gpu.attributes.append((buffer("normals", packed), "3f1 x1", "in_normal"))
+        del packed
     if primitive.colors is not None:
-        attributes.append(
-            (ctx.buffer(np.ascontiguousarray(primitive.colors, dtype="u1")), "4f1", "in_color")
-        )
-    texture = None
+        colors = np.ascontiguousarray(primitive.colors, dtype="u1")
+        gpu.attributes.append((buffer("colors", colors), "4f1", "in_color"))
+        del colors
     if is_surface and primitive.texture is not None and primitive.uvs is not None:
-        attributes.append(
-            (ctx.buffer(np.ascontiguousarray(primitive.uvs, dtype="f4")), "2f4", "in_uv")
-        )
         image = primitive.texture
+        uvs = np.ascontiguousarray(primitive.uvs, dtype="f4")
+        gpu.attributes.append((buffer("uvs", uvs), "2f4", "in_uv"))
+        del uvs
         texture = ctx.texture((image.shape[1], image.shape[0]), 4, image.tobytes())
         texture.build_mipmaps()
         texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         texture.repeat_x = texture.repeat_y = True
-    index_buffer = None
+        gpu.texture = texture
     if primitive.indices is not None:
-        index_buffer = ctx.buffer(np.ascontiguousarray(primitive.indices, dtype="u4"))
-    return GpuPrimitive(primitive, attributes, index_buffer, texture)
+        indices = np.ascontiguousarray(primitive.indices, dtype="u4")
+        gpu.index_buffer = buffer("indices", indices)
+    return gpu

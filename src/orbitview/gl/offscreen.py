@@ -91,15 +91,18 @@ class OffscreenRenderer:
         with self._current():
             self.target.resize(size)
 
-    def set_model(self, model: Model | Any) -> Model:
-        """Upload a `Model` (or anything `load` takes); returns the Model."""
+    def set_model(self, model: Model | Any, let_go: bool = False) -> Model:
+        """Upload a `Model` (or anything `load` takes); returns the Model. `let_go`
+        empties its arrays as they are uploaded, for one picture of a big mesh (its
+        solids are never looked for: that needs the arrays)."""
         if not isinstance(model, Model):
             model = load(model)
         for primitive in model.primitives:
             primitive.solid = None  # it may have been edited since it was last looked at
         with self._current():
-            self.renderer.set_model(model)
-            self._model_seen = (id(model), 0)
+            self.renderer.set_model(model, let_go)
+            # views drawn of it so far; past the second, solids are not looked for
+            self._model_seen = (id(model), 2 if let_go else 0)
         return model
 
     def default_camera(self) -> Camera:

@@ -128,15 +128,17 @@ class Renderer:
         return self._mesh_programs[key]
 
     # --- uploading ------------------------------------------------------------------
-    def set_model(self, model: Model | None) -> None:
-        """Upload `model` (replacing the previous one); None clears the scene."""
+    def set_model(self, model: Model | None, let_go: bool = False) -> None:
+        """Upload `model` (replacing the previous one); None clears the scene. `let_go`
+        empties the model's arrays as they are uploaded (see `gpu.upload`)."""
         for gpu in self._gpu + self._gpu_reduced:
             gpu.release()
         self._gpu, self._gpu_reduced = [], []
         self.model = model
         if model is not None:
             self._sphere = (glm.vec3(*model.centre), model.radius)
-            self._gpu = [upload(self.ctx, p) for p in model.primitives if len(p.positions)]
+            shown = [p for p in model.primitives if len(p.positions)]
+            self._gpu = [upload(self.ctx, p, let_go) for p in shown]
 
     def refresh_model(self) -> None:
         """Upload the current model's primitives again (their normals were refined),
