@@ -1,4 +1,5 @@
-"""The key bindings table: GLFW's own integer codes, one command each, one printed table."""
+"""The key bindings table: the input values are GLFW's own codes, one command each, one
+printed table."""
 
 from __future__ import annotations
 
@@ -6,19 +7,29 @@ import glfw
 import pytest
 
 from orbitview.app import keys
-from orbitview.camera import manipulator
+from orbitview.camera.inputs import (
+    MODIFIER_MASK,
+    InputAction,
+    Key,
+    Modifier,
+    MouseButton,
+    function_key,
+)
 
 
 def test_key_codes_are_glfws():
-    for name in dir(keys):
-        if name == "KEY_BINDINGS":
-            continue
-        if name.startswith(("KEY_", "MOD_")) or name in ("PRESS", "RELEASE", "REPEAT"):
-            assert getattr(keys, name) == getattr(glfw, name), name
+    """The window passes GLFW's codes through as these values (app/window.py)."""
+    for key in Key:
+        assert key == getattr(glfw, f"KEY_{key.name.removeprefix('DIGIT_')}"), key.name
+    for action in InputAction:
+        assert action == getattr(glfw, action.name), action.name
+    for bit in Modifier:
+        assert bit == getattr(glfw, f"MOD_{bit.name}"), bit.name
     for n in range(1, 13):
-        assert keys.fkey(n) == getattr(glfw, f"KEY_F{n}")
-    for n in range(10):
-        assert keys.KEY_KP_0 + n == getattr(glfw, f"KEY_KP_{n}")
+        assert function_key(n) == getattr(glfw, f"KEY_F{n}")
+    for digit in "1379":
+        assert Key[f"KP_{digit}"] == getattr(glfw, f"KEY_KP_{digit}")
+    assert MODIFIER_MASK == glfw.MOD_SHIFT | glfw.MOD_CONTROL | glfw.MOD_ALT | glfw.MOD_SUPER
 
 
 def test_letters_and_digits_are_their_ascii_codes_as_in_glfw():
@@ -41,14 +52,21 @@ def test_modifier_keys_hold_their_glfw_bits():
 
 
 def test_manipulator_codes_are_glfws():
-    assert manipulator.LEFT == glfw.MOUSE_BUTTON_LEFT
-    assert manipulator.RIGHT == glfw.MOUSE_BUTTON_RIGHT
-    assert manipulator.MIDDLE == glfw.MOUSE_BUTTON_MIDDLE
-    assert (manipulator.PRESS, manipulator.RELEASE) == (glfw.PRESS, glfw.RELEASE)
-    assert manipulator.MOD_SHIFT == glfw.MOD_SHIFT
-    assert manipulator.MOD_CONTROL == glfw.MOD_CONTROL
-    assert manipulator.MOD_ALT == glfw.MOD_ALT
-    assert manipulator.MOD_SUPER == glfw.MOD_SUPER
+    assert MouseButton.LEFT == glfw.MOUSE_BUTTON_LEFT
+    assert MouseButton.RIGHT == glfw.MOUSE_BUTTON_RIGHT
+    assert MouseButton.MIDDLE == glfw.MOUSE_BUTTON_MIDDLE
+    assert (InputAction.PRESS, InputAction.RELEASE) == (glfw.PRESS, glfw.RELEASE)
+    assert Modifier.SHIFT == glfw.MOD_SHIFT
+    assert Modifier.CONTROL == glfw.MOD_CONTROL
+    assert Modifier.ALT == glfw.MOD_ALT
+    assert Modifier.SUPER == glfw.MOD_SUPER
+
+
+def test_every_bound_key_is_named():
+    """Another front end maps its events to `Key`: every key of the table is one."""
+    for binding in keys.KEY_BINDINGS:
+        assert isinstance(binding.key, Key), binding
+    assert set(keys.MODIFIER_KEYS) <= set(Key)
 
 
 @pytest.mark.parametrize(

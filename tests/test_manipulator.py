@@ -9,26 +9,17 @@ import numpy as np
 import pytest
 from pyglm import glm
 
+from orbitview.camera.bindings import BINDINGS, Action, binding_for, bindings_markdown
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.camera.manipulator import (
-    BINDINGS,
-    INERTIA_TAU,
-    LEFT,
-    MIDDLE,
-    MOD_CONTROL,
-    MOD_SHIFT,
-    PRESS,
-    RELEASE,
-    RIGHT,
-    WHEEL_STEP,
-    ZOOM_DRAG_RATE,
-    Action,
-    ButtonState,
-    CameraManipulator,
-    Mode,
-    binding_for,
-    bindings_markdown,
-)
+from orbitview.camera.inertia import INERTIA_TAU
+from orbitview.camera.inputs import InputAction, Modifier, MouseButton
+from orbitview.camera.manipulator import WHEEL_STEP, ZOOM_DRAG_RATE, ButtonState, CameraManipulator
+from orbitview.camera.trackball import Mode
+
+# The manipulator's inputs are values, not GLFW's module: this file never imports glfw.
+LEFT, RIGHT, MIDDLE = MouseButton.LEFT, MouseButton.RIGHT, MouseButton.MIDDLE
+PRESS, RELEASE = InputAction.PRESS, InputAction.RELEASE
+MOD_SHIFT, MOD_CONTROL = Modifier.SHIFT, Modifier.CONTROL
 
 W, H = 800, 600
 CX, CY = W / 2, H / 2

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from pyglm import glm
 from scipy.spatial.transform import Rotation, Slerp
 
-from orbitview.camera.rotation import SquadPath, intermediate, quat_slerp, slerp, squad
+from orbitview.camera.rotation import SquadPath, quat_slerp_plain, slerp, squad
 from quaternions import quat_conj, quat_exp, quat_log, quat_mul
 
 # --- helpers ----------------------------------------------------------------------------
@@ -116,7 +116,8 @@ def test_slerp_tiny_angle_lerps_and_normalises():
 
 @given(quats, quats, ts)
 def test_numpy_slerp_equals_scalar(q1, q2, t):
-    assert np.allclose(quat_slerp(arr(q1), arr(q2), t), arr(slerp(q1, q2, t)), atol=1e-9)
+    """The batch form a two-key path samples is the scalar shortest-arc slerp."""
+    assert np.allclose(SquadPath([q1, q2]).sample([t])[0], arr(slerp(q1, q2, t)), atol=1e-9)
 
 
 # --- numpy helpers ------------------------------------------------------------------------
@@ -144,14 +145,23 @@ def test_squad_with_keys_as_controls_is_plain_slerp():
         assert np.allclose(arr(squad(q1, q2, q1, q2, t)), arr(slerp(q1, q2, t)), atol=1e-12)
 
 
+def intermediate(q_prev, q, q_next):
+    """Shoemake's SQUAD helper quaternion s = exp(-(log(q_next q^-1) + log(q_prev q^-1)) / 4) q,
+    written out here: what a uniform path's control points must be."""
+    inv = glm.inverse(q)
+    return glm.normalize(glm.exp((glm.log(q_next * inv) + glm.log(q_prev * inv)) / -4.0) * q)
+
+
 def test_intermediate_is_the_formula():
     rng = np.random.default_rng(1)
-    a, b, c = SquadPath(random_keys(rng, 3)).keys  # hemisphere-aligned keys
+    path = SquadPath(random_keys(rng, 3))
+    a, b, c = path.keys  # hemisphere-aligned keys
     inv = glm.inverse(b)
     expected = glm.exp(-(glm.log(c * inv) + glm.log(a * inv)) / 4.0) * b
-    assert np.allclose(arr(intermediate(a, b, c)), arr(glm.normalize(expected)), atol=1e-12)
-    # a key between two equal neighbours has no tangent: the control point is the key
-    assert same_rotation(intermediate(a, b, a), glm.exp(-glm.log(a * inv) / 2.0) * b)
+    assert np.allclose(arr(path.controls[1]), arr(glm.normalize(expected)), atol=1e-12)
+    # a key between two equal neighbours: its control point turns half way back to them
+    controls = SquadPath([a, b, a]).controls
+    assert same_rotation(controls[1], glm.exp(-glm.log(a * inv) / 2.0) * b)
 
 
 def test_uniform_path_controls_are_intermediate():
@@ -200,7 +210,7 @@ def test_piecewise_slerp_jumps_where_squad_is_smooth():
     def piecewise(tq: np.ndarray) -> np.ndarray:
         i = np.clip(np.searchsorted(knots, tq, side="right") - 1, 0, len(knots) - 2)
         u = (tq - knots[i]) / (knots[i + 1] - knots[i])
-        return quat_slerp(keys[i], keys[i + 1], u)
+        return quat_slerp_plain(keys[i], keys[i + 1], u)  # the keys share a hemisphere
 
     for t in knots[1:-1]:
         slerp_jump, _ = knot_jump(piecewise, float(t))
@@ -282,8 +292,6 @@ def test_keys_alternating_with_their_half_turn_give_a_finite_path_through_the_ke
 
 
 def test_squad_and_plain_slerp_of_exact_opposites_stay_finite():
-    from orbitview.camera.rotation import quat_slerp_plain
-
     q = glm.dquat(1.0, 0.0, 0.0, 0.0)
     for t in (0.0, 0.25, 0.5, 1.0):
         result = squad(q, -q, q, -q, t)

@@ -18,7 +18,8 @@ from PIL import Image
 from pyglm import glm
 
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.camera.manipulator import CameraManipulator, Mode
+from orbitview.camera.manipulator import CameraManipulator
+from orbitview.camera.trackball import Mode
 from orbitview.camera.views import standard_orientation
 
 pytestmark = pytest.mark.egl
@@ -701,6 +702,6 @@ def test_a_message_is_drawn_over_the_window_picture_but_not_into_screenshots(egl
     corner = (slice(SIZE[1] - 50, SIZE[1]), slice(0, SIZE[0] // 2))  # bottom-left
     assert (np.abs(shown[corner].astype(int) - clean[corner]).max(axis=2) > 40).sum() > 50
     assert np.array_equal(viewer.image(), clean)  # screenshots stay clean
-    since = viewer.message[1]
+    since = viewer.messages.current[1]
     assert viewer.text_panels(now=since + 2.25)[0].alpha == pytest.approx(0.5)  # fading
     assert viewer.text_panels(now=since + 3.0) == []  # gone

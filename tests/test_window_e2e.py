@@ -27,12 +27,15 @@ from pyglm import glm
 
 from imagecompare import difference_fraction
 from orbitview.camera.camera import Camera
-from orbitview.camera.manipulator import LEFT, MOD_CONTROL, PRESS, RELEASE, CameraManipulator
+from orbitview.camera.inputs import InputAction, Modifier, MouseButton
+from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.views import standard_orientation, up_rotation
 from orbitview.io.loader import load
 from xvfb import missing_tools, wait_for
 
 pytestmark = pytest.mark.display
+LEFT, MOD_CONTROL = MouseButton.LEFT, Modifier.CONTROL
+PRESS, RELEASE = InputAction.PRESS, InputAction.RELEASE
 
 DATA = Path(__file__).parent / "data"
 SIZE = (800, 600)

@@ -2,8 +2,10 @@
 
 `COMMANDS` maps every command named in `keys.KEY_BINDINGS` to a function of the viewer;
 the functions see the viewer only through `ViewerLike`, the part of `Viewer` (viewer.py)
-they use, so the viewer holds the state, the events and the drawing, and this table is
-plain data a test (or another front end) can check.
+they use: its camera driver (`camera.driver.CameraDriver`) for every camera move, the
+renderer's style, the bookmarks, the clipboard and the file list. So the viewer holds the
+state, the events and the drawing, and this table is plain data a test (or another front
+end) can check.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
-from orbitview.camera.manipulator import Mode
+from orbitview.camera.driver import CameraDriver
+from orbitview.camera.trackball import Mode
 from orbitview.camera.views import VIEW_NAMES
 from orbitview.gl.renderer import POINT_SIZE_RANGE
 
@@ -26,26 +29,20 @@ POINT_SIZE_STEP = 1.25
 class ViewerLike(Protocol):
     """What the commands use of the viewer."""
 
-    manipulator: Any  # camera.manipulator.CameraManipulator
+    driver: CameraDriver
     renderer: Any  # gl.renderer.Renderer
-    history: Any  # camera.history.CameraHistory
     bookmarks: dict[int, Camera]
     bookmark_file: Any  # io.bookmarks.BookmarkFile
     clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None
-    model: Any  # mesh.model.Model or None
-    snap: bool
-    tour: Any
-    transition: Any
     on_quit: Callable[[], None]
 
     @property
     def camera(self) -> Camera: ...
 
-    def animate_to(self, camera: Camera, record: bool = True) -> None: ...
+    @property
+    def model(self) -> Any: ...  # mesh.model.Model or None
 
     def fitted(self, camera: Camera) -> Camera: ...
-
-    def view(self, name: str) -> None: ...
 
     def step_file(self, direction: int) -> bool: ...
 
@@ -64,14 +61,15 @@ def toggle_style(viewer: ViewerLike, field_name: str) -> None:
 
 def toggle_projection(viewer: ViewerLike) -> None:
     projection = ORTHOGRAPHIC if viewer.camera.projection == PERSPECTIVE else PERSPECTIVE
-    viewer.manipulator.camera = replace(viewer.camera, projection=projection)
-    viewer.history.push(viewer.camera)
+    viewer.driver.manipulator.camera = replace(viewer.camera, projection=projection)
+    viewer.driver.history.push(viewer.camera)
     viewer.say(f"{projection} projection")
 
 
 def cycle_mode(viewer: ViewerLike) -> None:
-    mode = MODES[(MODES.index(viewer.manipulator.mode) + 1) % len(MODES)]
-    viewer.manipulator.set_mode(mode)
+    manipulator = viewer.driver.manipulator
+    mode = MODES[(MODES.index(manipulator.mode) + 1) % len(MODES)]
+    manipulator.set_mode(mode)
     viewer.say(f"{mode.name.lower()} rotation")
 
 
@@ -83,19 +81,20 @@ def scale_points(viewer: ViewerLike, factor: float) -> None:
 
 
 def toggle_inertia(viewer: ViewerLike) -> None:
-    viewer.manipulator.inertia_enabled = not viewer.manipulator.inertia_enabled
-    viewer.manipulator.stop_inertia()
-    viewer.say(f"inertia {'on' if viewer.manipulator.inertia_enabled else 'off'}")
+    manipulator = viewer.driver.manipulator
+    manipulator.inertia_enabled = not manipulator.inertia_enabled
+    manipulator.stop_inertia()
+    viewer.say(f"inertia {'on' if manipulator.inertia_enabled else 'off'}")
 
 
 def toggle_snap(viewer: ViewerLike) -> None:
-    viewer.snap = not viewer.snap
-    viewer.say(f"snap to standard views {'on' if viewer.snap else 'off'}")
+    viewer.driver.snap = not viewer.driver.snap
+    viewer.say(f"snap to standard views {'on' if viewer.driver.snap else 'off'}")
 
 
 def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
     if camera is not None:
-        viewer.animate_to(camera, record=False)
+        viewer.driver.animate_to(camera, record=False)
 
 
 def copy_camera(viewer: ViewerLike) -> None:
@@ -119,7 +118,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     if viewer.model is not None and not sees_model(viewer, camera):
         viewer.say("the pasted camera does not look at the model; F fits it back")
-    viewer.animate_to(camera)
+    viewer.driver.animate_to(camera)
 
 
 def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
@@ -143,31 +142,27 @@ def recall_bookmark(viewer: ViewerLike, slot: int) -> None:
     if camera is None:
         viewer.say(f"no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
         return
-    viewer.animate_to(camera)
+    viewer.driver.animate_to(camera)
 
 
 def toggle_tour(viewer: ViewerLike) -> None:
     """Play (or stop) a looped SQUAD tour through the bookmarks; it needs two or more."""
-    from orbitview.camera.tour import LoopedTour
-
-    if viewer.tour is not None:
-        viewer.tour = None
+    if viewer.driver.tour is not None:
+        viewer.driver.stop_tour()
         return
     cameras = [viewer.bookmarks[k] for k in sorted(viewer.bookmarks)]
     if len(cameras) < 2:
         viewer.say("a tour needs two or more bookmarks (Ctrl+F1-F9 saves one)")
         return
-    viewer.manipulator.stop_inertia()
-    viewer.transition = None
-    viewer.tour = LoopedTour(cameras)
+    viewer.driver.play_tour(cameras)
 
 
 Command = Callable[[ViewerLike], None]
 
 #: Every command a key can run, by the name `keys.KEY_BINDINGS` gives it.
 COMMANDS: dict[str, Command] = {
-    "reset": lambda v: v.animate_to(v.manipulator.home),
-    "fit": lambda v: v.animate_to(v.fitted(v.camera)),
+    "reset": lambda v: v.driver.animate_to(v.driver.manipulator.home),
+    "fit": lambda v: v.driver.animate_to(v.fitted(v.camera)),
     "projection": toggle_projection,
     "mode": cycle_mode,
     "wireframe": lambda v: toggle_style(v, "wireframe"),
@@ -181,15 +176,15 @@ COMMANDS: dict[str, Command] = {
     "screenshot": lambda v: v.screenshot(),
     "copy camera": copy_camera,
     "paste camera": paste_camera,
-    "undo": lambda v: history_step(v, v.history.undo()),
-    "redo": lambda v: history_step(v, v.history.redo()),
+    "undo": lambda v: history_step(v, v.driver.history.undo()),
+    "redo": lambda v: history_step(v, v.driver.history.redo()),
     "tour": toggle_tour,
     "snap": toggle_snap,
     "next": lambda v: v.step_file(+1),
     "previous": lambda v: v.step_file(-1),
     "help": lambda v: v.toggle_help(),
     "quit": lambda v: v.on_quit(),
-    **{f"view {name}": (lambda v, n=name: v.view(n)) for name in VIEW_NAMES},
+    **{f"view {name}": (lambda v, n=name: v.driver.view(n)) for name in VIEW_NAMES},
     **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},
     **{f"recall {n}": (lambda v, n=n: recall_bookmark(v, n)) for n in range(1, 10)},
 }

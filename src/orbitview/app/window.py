@@ -3,7 +3,9 @@
 It opens an OpenGL 3.3 core window, passes GLFW's callback arguments to the `Viewer`
 (cursor positions scaled to framebuffer pixels for HiDPI screens), and redraws only when
 something changed: otherwise it sleeps in `glfw.wait_events`, so an idle window costs
-next to no CPU.
+next to no CPU. GLFW's buttons, actions, modifier bits and key codes are the values of
+`orbitview.camera.inputs` (tests/test_keys.py checks them against glfw's constants), so
+they are passed on as they come: this is the one module that knows they are GLFW's.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from typing import Any
 import glfw
 import moderngl
 
+from orbitview.app.framelog import FrameLog
 from orbitview.app.keys import MODIFIER_KEYS
 from orbitview.app.viewer import Viewer
 from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
@@ -130,8 +133,7 @@ class Window:
         )
 
     def _finish_setup(self, sources: list[Any]) -> None:
-        log = os.environ.get("ORBITVIEW_FRAME_LOG")
-        self.viewer.frame_log = open(log, "a", encoding="utf-8") if log else None  # noqa: SIM115
+        self.viewer.frame_log = FrameLog.from_environment()
         self._install_callbacks()
         self._shown_title = ""
         if not self.viewer.open_files(sources):
@@ -231,7 +233,7 @@ class Window:
                 started = time.perf_counter()
                 self.viewer.draw(self.ctx.screen)
                 glfw.swap_buffers(self.window)
-                if self.viewer.frame_log is not None:
+                if self.viewer.frame_log.enabled:
                     self.viewer.log(f"present {time.perf_counter() - started:.4f}")
             if self.viewer.file_list.nothing_loaded:
                 return EXIT_BAD_INPUT
@@ -251,10 +253,8 @@ class Window:
             self._shown_title = title
 
     def close(self) -> None:
-        log = getattr(getattr(self, "viewer", None), "frame_log", None)
-        if log is not None:
-            log.close()
-            self.viewer.frame_log = None
+        if hasattr(self, "viewer"):
+            self.viewer.frame_log.close()
         if self.window is not None:
             self.viewer.release() if hasattr(self, "viewer") else None
             glfw.destroy_window(self.window)

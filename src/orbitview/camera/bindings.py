@@ -1,8 +1,7 @@
-"""The mouse bindings, as data, and GLFW's integer codes for buttons and modifiers.
+"""The mouse bindings, as data: which drag or wheel does what under which modifiers.
 
-Codes are GLFW's (without importing glfw): buttons LEFT 0, RIGHT 1, MIDDLE 2; actions
-RELEASE 0, PRESS 1; modifier bits SHIFT 1, CONTROL 2, ALT 4, SUPER 8. The window's help,
-`--help` and the README print `BINDINGS`; the manipulator looks drags up in it.
+Inputs are the values of `orbitview.camera.inputs` (buttons, modifier bits). The window's
+help, `--help` and the README print `BINDINGS`; the manipulator looks drags up in it.
 """
 
 from __future__ import annotations
@@ -10,10 +9,7 @@ from __future__ import annotations
 from enum import Enum
 from typing import NamedTuple
 
-LEFT, RIGHT, MIDDLE = 0, 1, 2
-RELEASE, PRESS = 0, 1
-MOD_SHIFT, MOD_CONTROL, MOD_ALT, MOD_SUPER = 1, 2, 4, 8
-MOD_MASK = MOD_SHIFT | MOD_CONTROL | MOD_ALT | MOD_SUPER  # caps/num lock bits ignored
+from orbitview.camera.inputs import MODIFIER_MASK, Modifier, MouseButton
 
 
 class Action(Enum):
@@ -26,22 +22,36 @@ class Action(Enum):
 
 class Binding(NamedTuple):
     input: str
-    mods: int
+    mods: Modifier
     action: Action
     description: str
 
 
+_NONE = Modifier(0)
+
 #: The mouse bindings, as data: the window's help and the README print this table.
 BINDINGS: tuple[Binding, ...] = (
-    Binding("left drag", 0, Action.ROTATE, "rotate (trackball, arcball or turntable mode)"),
-    Binding("left drag", MOD_SHIFT, Action.PAN, "pan: the point under the cursor follows it"),
-    Binding("middle drag", 0, Action.PAN, "pan: the point under the cursor follows it"),
-    Binding("right drag", 0, Action.ZOOM, "zoom: drag up moves closer, down moves away"),
-    Binding("wheel", 0, Action.ZOOM, "zoom: one step per notch, up moves closer"),
-    Binding("wheel", MOD_CONTROL, Action.ZOOM_TO_CURSOR, "zoom toward the point under the cursor"),
+    Binding("left drag", _NONE, Action.ROTATE, "rotate (trackball, arcball or turntable mode)"),
+    Binding("left drag", Modifier.SHIFT, Action.PAN, "pan: the point under the cursor follows it"),
+    Binding("middle drag", _NONE, Action.PAN, "pan: the point under the cursor follows it"),
+    Binding("right drag", _NONE, Action.ZOOM, "zoom: drag up moves closer, down moves away"),
+    Binding("wheel", _NONE, Action.ZOOM, "zoom: one step per notch, up moves closer"),
+    Binding(
+        "wheel", Modifier.CONTROL, Action.ZOOM_TO_CURSOR, "zoom toward the point under the cursor"
+    ),
 )
-_BUTTON_INPUTS = {LEFT: "left drag", RIGHT: "right drag", MIDDLE: "middle drag"}
-_MOD_NAMES = ((MOD_SHIFT, "Shift"), (MOD_CONTROL, "Ctrl"), (MOD_ALT, "Alt"), (MOD_SUPER, "Super"))
+#: The input name of each button's drag in `BINDINGS`.
+BUTTON_INPUTS = {
+    MouseButton.LEFT: "left drag",
+    MouseButton.RIGHT: "right drag",
+    MouseButton.MIDDLE: "middle drag",
+}
+_MOD_NAMES = (
+    (Modifier.SHIFT, "Shift"),
+    (Modifier.CONTROL, "Ctrl"),
+    (Modifier.ALT, "Alt"),
+    (Modifier.SUPER, "Super"),
+)
 
 
 _DEFAULT_TABLE = {(b.input, b.mods): b.action for b in BINDINGS}
@@ -49,7 +59,7 @@ _DEFAULT_TABLE = {(b.input, b.mods): b.action for b in BINDINGS}
 
 def binding_for(input_name: str, mods: int) -> Action:
     """The action for an input under modifier bits: an exact match, else the plain binding."""
-    mods &= MOD_MASK
+    mods &= MODIFIER_MASK
     return _DEFAULT_TABLE.get((input_name, mods), _DEFAULT_TABLE.get((input_name, 0), Action.NONE))
 
 

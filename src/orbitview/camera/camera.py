@@ -153,6 +153,48 @@ class Camera:
         m = glm.mat3_cast(self.orientation)
         return np.array(m.to_list(), dtype=np.float64).T
 
+    # --- the screen -----------------------------------------------------------------
+    def screen_axes(self) -> tuple[glm.vec3, glm.vec3]:
+        """The screen's right and up directions in world space (for pans and zooms)."""
+        inv = glm.inverse(self.orientation)
+        return inv * glm.vec3(1.0, 0.0, 0.0), inv * glm.vec3(0.0, 1.0, 0.0)
+
+    def units_per_pixel(self, height: float) -> float:
+        """World units per pixel of a `height`-pixel view, in the plane through the target
+        facing the eye (the same for both projections)."""
+        return 2.0 * self.ortho_half_height() / height
+
+    def pivot_target(self, pivot: glm.vec3, orientation: glm.quat) -> glm.vec3:
+        """The target that keeps the world point `pivot` where this camera shows it, once
+        turned to `orientation`: q' (p - t') = q (p - t), so t' = p - q'^-1 q (p - t)."""
+        seen = self.orientation * (pivot - self.target)
+        return pivot - glm.inverse(orientation) * seen
+
+    def unproject(
+        self,
+        x: float,
+        y: float,
+        depth: float,
+        size: tuple[int, int],
+        near: float | None = None,
+        far: float | None = None,
+    ) -> glm.vec3 | None:
+        """The world point drawn at (x, y) of a `size` (width, height) view with depth-buffer
+        value `depth` (0 at the near plane, 1 at the far one), or None where there is none.
+
+        (x, y) are pixels from the top-left corner, y down, as the cursor's; a pixel's
+        centre is at +0.5. `near` and `far` are the planes the picture was drawn with (the
+        renderer's `clip_planes`); without them, those of `projection_matrix`.
+        """
+        width, height = size
+        projection = self.projection_matrix(width / height, near, far)
+        inverse = glm.inverse(projection * self.view_matrix())
+        ndc = glm.vec4(2.0 * x / width - 1.0, 1.0 - 2.0 * y / height, 2.0 * depth - 1.0, 1.0)
+        world = inverse * ndc
+        if world.w == 0:
+            return None
+        return glm.vec3(world) / world.w
+
     # --- framing --------------------------------------------------------------------
     def fit(
         self,

@@ -4,26 +4,18 @@ Conventions (the same as `orbitview.camera.camera` and `orbitview.camera.trackba
 - window pixels, origin top-left, y down; times in seconds; angles in radians;
 - w-first `glm.quat`; rotations from drags are applied in view space
   (orientation = normalize(delta * orientation)); right-handed, world +y is up;
-- GLFW integer codes, without importing glfw (defined in `orbitview.camera.bindings`, re-exported
-  here): buttons LEFT 0, RIGHT 1, MIDDLE 2; actions RELEASE 0, PRESS 1; modifier bits
-  SHIFT 1, CONTROL 2, ALT 4, SUPER 8. A GLFW app passes its callback arguments straight
-  through (dropping the window argument).
+- inputs are the values of `orbitview.camera.inputs` (`MouseButton`, `InputAction`,
+  `Modifier`): GLFW's numbers, so a GLFW app passes its callback arguments straight through
+  (dropping the window argument), and any other front end maps its events to those names.
 
 Rates: a left drag across the window height turns 180 degrees (trackball, turntable);
 a right drag across the height scales the distance by `ZOOM_DRAG_RATE` = 4; one wheel
 notch up divides it by `WHEEL_STEP`. Pans move the target by 2*distance*tan(fov_y/2)/height
 world units per pixel (orthographic: 2*ortho_half_height/height, the same number here).
 
-Modes (`Mode`, switchable at any time, also mid-drag, without a jump: all work on the one
-orientation, and a switch re-anchors a drag in progress at the current pose):
-- TRACKBALL: each cursor event composes a small view-space turn (`trackball.drag_rotation`);
-- ARCBALL: Shoemake's arcball on Bell's sphere + hyperbolic sheet, always computed from the
-  orientation saved when the drag started, so dragging out and back restores it exactly;
-- TURNTABLE: yaw about the model's up axis (world +y, or z with `up_rotation`) and pitch
-  about the screen's horizontal axis, clamped to
-  +-90 degrees. Yaw/pitch/roll are read from the current orientation when a turntable drag
-  starts, so entering turntable from a rolled pose never jumps; the roll is then levelled
-  lazily, shrinking by exp(-LEVEL_RATE * dragged_pixels / height). A level pose never rolls.
+Modes (`trackball.Mode`: trackball, arcball, turntable) are switchable at any time, also
+mid-drag, without a jump: all work on the one orientation, and a switch re-anchors a drag
+in progress at the current pose.
 Inertia (`step(dt)`) replays the release velocity (pixels/second over the last
 INERTIA_WINDOW, see `orbitview.camera.inertia`) as a decaying drag in the current mode (arcball
 spins like the trackball).
@@ -44,38 +36,18 @@ from enum import Enum
 
 from pyglm import glm
 
-from orbitview.camera.bindings import (  # noqa: F401  (re-exported: the manipulator's codes)
-    _BUTTON_INPUTS,
-    BINDINGS,
-    LEFT,
-    MIDDLE,
-    MOD_ALT,
-    MOD_CONTROL,
-    MOD_MASK,
-    MOD_SHIFT,
-    MOD_SUPER,
-    PRESS,
-    RELEASE,
-    RIGHT,
-    Action,
-    Binding,
-    binding_for,
-    bindings_markdown,
-    mods_label,
-)
+from orbitview.camera.bindings import BUTTON_INPUTS, Action, binding_for
 from orbitview.camera.camera import Camera
-from orbitview.camera.inertia import (  # noqa: F401  (INERTIA_TAU re-exported for callers)
-    INERTIA_TAU,
-    decay_step,
-    release_velocity,
-)
+from orbitview.camera.inertia import decay_step, release_velocity
+from orbitview.camera.inputs import MODIFIER_MASK, InputAction, Modifier, MouseButton
 from orbitview.camera.trackball import (
-    RADIANS_PER_HEIGHT,
+    Mode,
     arcball_point,
     arcball_rotation,
     drag_rotation,
     turntable_angles,
     turntable_quat,
+    turntable_step,
 )
 
 ZOOM_DRAG_RATE = math.log(4.0)  #: distance *= exp(rate * dy / height)
@@ -86,22 +58,6 @@ PAN_LIMIT_FACTOR = 1e4  #: the target stays this many scene radii from its home
 MAX_COORD = 1e6  #: cursor coordinates are clamped to +-this many pixels
 MAX_SIZE = 1e5  #: larger window sizes are taken for garbage and ignored
 MAX_SCROLL = 20.0  #: notches per scroll event, at most
-LEVEL_RATE = 3.0  #: turntable: roll *= exp(-rate * dragged_pixels / height)
-
-
-class Mode(Enum):
-    """How a left drag rotates; all share the camera's quaternion, so switching never jumps."""
-
-    TRACKBALL = "trackball"  # small view-space rotations composed per cursor event
-    ARCBALL = "arcball"  # Shoemake/Bell arcball from the drag-start pose: path independent
-    TURNTABLE = "turntable"  # yaw about the up axis, pitch clamped to +-90 deg, roll eased out
-
-    @classmethod
-    def _missing_(cls, value: object) -> Mode | None:
-        """Accept names in any case: Mode("Arcball") is Mode.ARCBALL."""
-        if isinstance(value, str):
-            return next((m for m in cls if m.value == value.lower()), None)
-        return None
 
 
 class ButtonState(Enum):
@@ -170,7 +126,7 @@ class CameraManipulator:
         self.mode = Mode(mode)
         self.inertia_enabled = inertia_enabled
         self.up_rotation = glm.quat() if up_rotation is None else glm.normalize(up_rotation)
-        self.modifiers = 0
+        self.modifiers = Modifier(0)
         self.version = 0
         self._changed = False
         self._cursor: tuple[float, float] | None = None
@@ -193,11 +149,11 @@ class CameraManipulator:
         self._commit(camera)
         self._reanchor()
 
-    def button_state(self, button: int) -> ButtonState:
+    def button_state(self, button: MouseButton | int) -> ButtonState:
         drag = self._drags.get(button)
         return drag.state if drag else ButtonState.IDLE
 
-    def drag_action(self, button: int) -> Action | None:
+    def drag_action(self, button: MouseButton | int) -> Action | None:
         """What the drag of `button` does (fixed at its press), or None when it is up."""
         drag = self._drags.get(button)
         return drag.action if drag else None
@@ -228,22 +184,26 @@ class CameraManipulator:
 
     def set_modifiers(self, mods: int) -> None:
         """Modifier bits from the window's key callback (GLFW's scroll callback has none)."""
-        self.modifiers = int(mods) & MOD_MASK
+        self.modifiers = int(mods) & MODIFIER_MASK
 
     # --- GLFW-shaped callbacks -----------------------------------------------------------
     def mouse_button(
-        self, button: int, action: int, mods: int = 0, time: float | None = None
+        self,
+        button: MouseButton | int,
+        action: InputAction | int,
+        mods: int = 0,
+        time: float | None = None,
     ) -> None:
         """GLFW mouse-button callback: press starts a drag, release ends it."""
-        if button not in _BUTTON_INPUTS or action not in (PRESS, RELEASE):
+        if button not in BUTTON_INPUTS or action not in (InputAction.PRESS, InputAction.RELEASE):
             return
         try:
-            self.modifiers = int(mods) & MOD_MASK
+            self.modifiers = int(mods) & MODIFIER_MASK
         except (TypeError, ValueError):
-            self.modifiers = 0
-        if action == PRESS:
+            self.modifiers = Modifier(0)
+        if action == InputAction.PRESS:
             self.stop_inertia()
-            input_name = _BUTTON_INPUTS[button]
+            input_name = BUTTON_INPUTS[button]
             self._drags[button] = _Drag(binding_for(input_name, self.modifiers))
             return
         drag = self._drags.pop(button, None)
@@ -283,9 +243,9 @@ class CameraManipulator:
             return
         notches = min(max(notches, -MAX_SCROLL), MAX_SCROLL)
         try:
-            held = self.modifiers if mods is None else int(mods) & MOD_MASK
+            held = self.modifiers if mods is None else int(mods) & MODIFIER_MASK
         except (TypeError, ValueError):
-            held = 0
+            held = Modifier(0)
         action = binding_for("wheel", held)
         if action is Action.NONE:
             return
@@ -339,18 +299,11 @@ class CameraManipulator:
         try:
             camera = dataclasses.replace(self._camera, **changes)
             if self.pivot is not None and "orientation" in changes and "target" not in changes:
-                camera = self._about_pivot(camera)
+                target = self._camera.pivot_target(self.pivot, camera.orientation)
+                camera = dataclasses.replace(camera, target=target)
         except (ValueError, TypeError, OverflowError):
             return
         self._commit(camera)
-
-    def _about_pivot(self, turned: Camera) -> Camera:
-        """`turned` (the camera with its new orientation) moved so that the pivot keeps
-        its place in the eye's frame: q' (p - t') = q (p - t), so
-        t' = p - q'^-1 q (p - t)."""
-        before, pivot = self._camera, self.pivot
-        seen = before.orientation * (pivot - before.target)
-        return dataclasses.replace(turned, target=pivot - glm.inverse(turned.orientation) * seen)
 
     def _anchor(self, drag: _Drag, point: tuple[float, float]) -> None:
         drag.start = drag.last = point
@@ -410,33 +363,19 @@ class CameraManipulator:
     def _turntable(
         self, angles: tuple[float, float, float], dx: float, dy: float
     ) -> tuple[float, float, float]:
-        """Yaw by dx, pitch by dy (clamped to +-pi/2), ease roll out; returns the new angles."""
-        yaw, pitch, roll = angles
-        rate = RADIANS_PER_HEIGHT / self.height
-        yaw = math.remainder(yaw + rate * dx, 2.0 * math.pi)
-        pitch = min(max(pitch + rate * dy, -math.pi / 2.0), math.pi / 2.0)
-        roll *= math.exp(-LEVEL_RATE * math.hypot(dx, dy) / self.height)
-        self._replace(
-            orientation=glm.normalize(turntable_quat(yaw, pitch, roll) * self.up_rotation)
-        )
-        return yaw, pitch, roll
+        """Turn the turntable by a drag of (dx, dy) pixels; returns the new angles."""
+        angles = turntable_step(angles, dx, dy, self.height)
+        self._replace(orientation=glm.normalize(turntable_quat(*angles) * self.up_rotation))
+        return angles
 
     def _turntable_angles(self) -> tuple[float, float, float]:
         """Yaw, pitch, roll of the current view about the model's up axis."""
         return turntable_angles(self._camera.orientation * glm.inverse(self.up_rotation))
 
-    def _units_per_pixel(self) -> float:
-        """World units per pixel in the plane through the target, facing the eye."""
-        return 2.0 * self._camera.ortho_half_height() / self.height
-
-    def _screen_axes(self) -> tuple[glm.vec3, glm.vec3]:
-        inv = glm.inverse(self._camera.orientation)
-        return inv * glm.vec3(1.0, 0.0, 0.0), inv * glm.vec3(0.0, 1.0, 0.0)
-
     def _pan(self, dx: float, dy: float) -> None:
         """Move the target so the scene follows the cursor by (dx, dy) pixels."""
-        right, up = self._screen_axes()
-        units = self._units_per_pixel()
+        right, up = self._camera.screen_axes()
+        units = self._camera.units_per_pixel(self.height)
         target = self._camera.target - right * (units * dx) + up * (units * dy)
         offset = target - self.home.target
         limit = PAN_LIMIT_FACTOR * self.scene_radius
@@ -456,6 +395,6 @@ class CameraManipulator:
         f = distance / cam.distance
         ax = min(max(anchor[0], 0.0), self.width) - self.width / 2.0
         ay = min(max(anchor[1], 0.0), self.height) - self.height / 2.0
-        right, up = self._screen_axes()
-        offset = (right * ax - up * ay) * self._units_per_pixel()
+        right, up = cam.screen_axes()
+        offset = (right * ax - up * ay) * cam.units_per_pixel(self.height)
         self._replace(distance=distance, target=cam.target + offset * (1.0 - f))

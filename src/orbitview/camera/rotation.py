@@ -50,15 +50,6 @@ def slerp(q1: Quat, q2: Quat, t: float) -> Quat:
     return glm.normalize(glm.slerp(q1, q2, t))
 
 
-def intermediate(q_prev: Quat, q: Quat, q_next: Quat) -> Quat:
-    """SQUAD control point for key q: s = exp(-(log(q_next q^-1) + log(q_prev q^-1)) / 4) q.
-
-    The keys must already be on one hemisphere (consecutive dot products >= 0).
-    """
-    inv = glm.inverse(q)
-    return glm.normalize(glm.exp((glm.log(q_next * inv) + glm.log(q_prev * inv)) / -4.0) * q)
-
-
 def squad(q1: Quat, q2: Quat, s1: Quat, s2: Quat, t: float) -> Quat:
     """Shoemake's spherical quadrangle: slerp(slerp(q1, q2, t), slerp(s1, s2, t), 2t(1-t)).
 
@@ -103,14 +94,6 @@ def quat_slerp_plain(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     return out / np.linalg.norm(out, axis=-1, keepdims=True)
 
 
-def quat_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """Batch shortest-arc slerp (the numpy twin of `slerp`)."""
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    sign = np.where(np.sum(a * b, axis=-1, keepdims=True) < 0.0, -1.0, 1.0)
-    return quat_slerp_plain(a, b * sign, t)
-
-
 # --- the path ------------------------------------------------------------------------
 def _to_array(q: Quat) -> np.ndarray:
     return np.array([q.w, q.x, q.y, q.z], dtype=np.float64)
@@ -122,9 +105,11 @@ class SquadPath:
     `times` defaults to uniform knots 0, 1/(n-1), ..., 1 (a single key sits at 0). Times
     outside [times[0], times[-1]] clamp to the end keys. Consecutive keys are put on one
     hemisphere, and the ends are padded by duplicating the end keys. For uniform knots the
-    control points are exactly `intermediate(...)`; for uneven knots the tangent is weighted
-    by the neighbouring segment durations so the angular velocity is still continuous in
-    time (it equals the central difference (A_prev + A_next) / (dt_prev + dt_next)).
+    control points are Shoemake's
+    s_i = exp(-(log(q_{i+1} q_i^-1) + log(q_{i-1} q_i^-1)) / 4) q_i; for uneven knots the
+    tangent is weighted by the neighbouring segment durations so the angular velocity is
+    still continuous in time (it equals the central difference (A_prev + A_next) /
+    (dt_prev + dt_next)).
     Two keys give a plain constant-speed slerp; one key a constant path.
     """
 

@@ -9,21 +9,48 @@ Conventions (the same as `orbitview.camera.camera`):
   `RADIANS_PER_HEIGHT` (pi, i.e. 180 degrees) in trackball and turntable mode, so a drag
   of W/4 pixels turns by pi * W / (4 * H); the window width never changes the rate.
 
+Modes (`Mode`, what a left drag uses):
+- TRACKBALL: each cursor event composes a small view-space turn (`drag_rotation`);
+- ARCBALL: Shoemake's arcball on Bell's sphere + hyperbolic sheet, always computed from the
+  orientation saved when the drag started, so dragging out and back restores it exactly;
+- TURNTABLE: yaw about the model's up axis (world +y, or z with the manipulator's
+  `up_rotation`) and pitch about the screen's horizontal axis, clamped to +-90 degrees.
+  Yaw/pitch/roll are read from the current orientation when a turntable drag starts, so
+  entering turntable from a rolled pose never jumps; the roll is then levelled lazily,
+  shrinking by exp(-LEVEL_RATE * dragged_pixels / height). A level pose never rolls.
+
 Pure functions of numbers and glm values: no window, no GL, no time.
 """
 
 from __future__ import annotations
 
 import math
+from enum import Enum
 
 from pyglm import glm
 
 #: Trackball / turntable rate: radians per drag of one window height.
 RADIANS_PER_HEIGHT = math.pi
+LEVEL_RATE = 3.0  #: turntable: roll *= exp(-rate * dragged_pixels / height)
 
 _X = glm.vec3(1.0, 0.0, 0.0)
 _Y = glm.vec3(0.0, 1.0, 0.0)
 _Z = glm.vec3(0.0, 0.0, 1.0)
+
+
+class Mode(Enum):
+    """How a left drag rotates; all share the camera's quaternion, so switching never jumps."""
+
+    TRACKBALL = "trackball"  # small view-space rotations composed per cursor event
+    ARCBALL = "arcball"  # Shoemake/Bell arcball from the drag-start pose: path independent
+    TURNTABLE = "turntable"  # yaw about the up axis, pitch clamped to +-90 deg, roll eased out
+
+    @classmethod
+    def _missing_(cls, value: object) -> Mode | None:
+        """Accept names in any case: Mode("Arcball") is Mode.ARCBALL."""
+        if isinstance(value, str):
+            return next((m for m in cls if m.value == value.lower()), None)
+        return None
 
 
 def drag_rotation(dx: float, dy: float, height: float) -> glm.quat:
@@ -88,4 +115,17 @@ def turntable_angles(q: glm.quat) -> tuple[float, float, float]:
     rest = glm.inverse(glm.angleAxis(pitch, _X)) * glm.inverse(glm.angleAxis(roll, _Z)) * q
     yaw = 2.0 * math.atan2(rest.y, rest.w)
     yaw = math.atan2(math.sin(yaw), math.cos(yaw))
+    return yaw, pitch, roll
+
+
+def turntable_step(
+    angles: tuple[float, float, float], dx: float, dy: float, height: float
+) -> tuple[float, float, float]:
+    """The turntable's (yaw, pitch, roll) after a drag of (dx, dy) pixels: yaw by dx,
+    pitch by dy (clamped to +-pi/2), the roll eased out by the length of the drag."""
+    yaw, pitch, roll = angles
+    rate = RADIANS_PER_HEIGHT / height
+    yaw = math.remainder(yaw + rate * dx, 2.0 * math.pi)
+    pitch = min(max(pitch + rate * dy, -math.pi / 2.0), math.pi / 2.0)
+    roll *= math.exp(-LEVEL_RATE * math.hypot(dx, dy) / height)
     return yaw, pitch, roll

@@ -1,0 +1,66 @@
+"""What the window tells its user: one line at a time, and the key table on request.
+
+A line (a mode toggled, a bookmark saved, a file that failed) goes to the terminal as
+before and is shown over the picture for `MESSAGE_SECONDS`, then fades out over
+`FADE_SECONDS`, where someone using the window looks. H shows the key table over the
+picture until H is pressed again. Times are `time.monotonic()` seconds.
+"""
+
+from __future__ import annotations
+
+import time
+
+from orbitview.app.keys import bindings_text
+from orbitview.errors import print_error
+from orbitview.gl.text import FADE_SECONDS, MESSAGE_SECONDS, TextPanel, message_alpha
+
+
+class Messages:
+    """The line last said (and when) and whether the help table is shown."""
+
+    def __init__(self) -> None:
+        #: The line last said to the user, and when: shown until it has faded.
+        self.current: tuple[str, float] | None = None
+        self.help_shown = False
+
+    def say(self, text: str, error: bool = False, echo: bool = True) -> None:
+        """One line for the user: on the terminal (stderr for an error; `echo` False when
+        it was printed already), and over the picture for a couple of seconds."""
+        if echo and error:
+            print_error(text)
+        elif echo:
+            print(f"orbitview: {text}", flush=True)
+        self.current = (("error: " if error else "") + text, time.monotonic())
+
+    def toggle_help(self) -> None:
+        """H: the key table over the picture (and on the terminal), H again hides it."""
+        self.help_shown = not self.help_shown
+        if self.help_shown:
+            print(f"orbitview controls:\n{bindings_text()}", flush=True)
+
+    def panels(self, now: float | None = None) -> list[TextPanel]:
+        """What is drawn over the picture: the help table, the message while it shows."""
+        panels = []
+        if self.help_shown:
+            panels.append(TextPanel(tuple(bindings_text().splitlines()), corner="centre"))
+        if self.current is not None:
+            text, since = self.current
+            alpha = message_alpha((time.monotonic() if now is None else now) - since)
+            if alpha > 0.0:
+                panels.append(TextPanel((text,), corner="bottom-left", alpha=alpha))
+        return panels
+
+    def fading(self) -> bool:
+        """True while the message fades out (frames are drawn then)."""
+        if self.current is None:
+            return False
+        age = time.monotonic() - self.current[1]
+        return MESSAGE_SECONDS < age < MESSAGE_SECONDS + FADE_SECONDS
+
+    def expire(self) -> bool:
+        """Forget the message once it has faded out; True then (one more frame, without
+        it)."""
+        if self.current is not None and message_alpha(time.monotonic() - self.current[1]) <= 0:
+            self.current = None
+            return True
+        return False
