@@ -85,6 +85,29 @@ def test_viewer_shows_a_big_model_reduced_while_moving_and_full_at_rest(egl_view
     assert not viewer.renderer.reduced_detail  # screenshots are always full quality
 
 
+@pytest.mark.parametrize(
+    ("full_seconds", "moving", "full", "fast"),
+    [
+        (0.0, True, False, False),  # no full frame timed yet
+        (0.01, True, False, False),  # full frames are quick enough
+        (0.1, True, False, True),  # slow: moving frames the fast way
+        (0.1, False, False, False),  # at rest: in full
+        (0.1, True, True, False),  # a screenshot: in full
+    ],
+)
+def test_the_frame_budget_draws_moving_frames_fast_only_when_full_ones_are_slow(
+    full_seconds, moving, full, fast
+):
+    from orbitview.app.framebudget import FrameBudget
+
+    budget = FrameBudget()
+    budget.drawn(full_seconds, fast=False)
+    assert budget.fast(moving, full) is fast
+    budget.drawn(0.001, fast=True)
+    assert budget.full_seconds == full_seconds and budget.last_seconds == 0.001
+    assert budget.came_to_rest(moving=False) and not budget.came_to_rest(moving=True)
+
+
 @pytest.mark.egl
 def test_events_during_a_background_load_are_safe(egl_viewer):
     viewer = egl_viewer(background=True)  # bunny, loading

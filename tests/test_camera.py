@@ -217,3 +217,43 @@ def test_depth_of_a_point_agrees_with_the_view_matrix():
         expected = -(camera.view_matrix() * glm.vec4(*point, 1.0)).z
         assert abs(camera.depth_of(point) - expected) < 1e-5
     assert Camera(distance=1e30).depth_of((0, 0, 0)) == 1e30  # the float32 matrix gives NaN
+
+
+@pytest.mark.parametrize("cam", CAMERAS)
+@pytest.mark.parametrize("pixel", [(0.5, 0.5), (160.5, 120.5), (301.25, 17.75)])
+def test_unproject_inverts_the_projection_of_a_point_drawn_at_a_pixel(cam: Camera, pixel):
+    size = (320, 240)
+    near, far = cam.clip_planes(2.0)
+    depth = 0.37
+    point = cam.unproject(*pixel, depth, size, near, far)
+    clip = cam.projection_matrix(size[0] / size[1], near, far) * cam.view_matrix()
+    seen = clip * glm.vec4(point, 1.0)
+    ndc = glm.vec3(seen) / seen.w
+    x, y = (ndc.x + 1) / 2 * size[0], (1 - ndc.y) / 2 * size[1]  # top-left origin, y down
+    assert (x, y) == pytest.approx(pixel, abs=1e-2)
+    assert (ndc.z + 1) / 2 == pytest.approx(depth, abs=1e-4)
+
+
+def test_unproject_puts_the_screen_centre_on_the_view_axis():
+    cam = Camera(target=(1, 2, 3), distance=5.0, orientation=glm.angleAxis(0.4, glm.vec3(0, 1, 0)))
+    point = cam.unproject(160.0, 120.0, 0.5, (320, 240))
+    axis = glm.normalize(cam.target - cam.eye)
+    assert glm.length(glm.cross(glm.normalize(point - cam.eye), axis)) < 1e-4
+
+
+def test_screen_axes_and_units_per_pixel_are_what_a_pan_moves_by():
+    cam = Camera(distance=2.0, orientation=glm.angleAxis(1.0, glm.vec3(0, 0, 1)))
+    right, up = cam.screen_axes()
+    assert np.allclose(cam.orientation * right, [1, 0, 0], atol=1e-6)
+    assert np.allclose(cam.orientation * up, [0, 1, 0], atol=1e-6)
+    assert cam.units_per_pixel(100) == pytest.approx(2 * 2.0 * math.tan(math.radians(22.5)) / 100)
+
+
+def test_pivot_target_keeps_the_pivot_where_the_eye_sees_it():
+    cam = Camera(target=(0.5, 0, 0), distance=3.0)
+    pivot = glm.vec3(1.0, 0.5, -0.2)
+    turned = glm.angleAxis(0.8, glm.normalize(glm.vec3(1, 1, 0)))
+    moved = dataclasses.replace(cam, orientation=turned, target=cam.pivot_target(pivot, turned))
+    before = cam.view_matrix() * glm.vec4(pivot, 1.0)
+    after = moved.view_matrix() * glm.vec4(pivot, 1.0)
+    assert np.allclose(list(before), list(after), atol=1e-5)

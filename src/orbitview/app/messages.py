@@ -50,17 +50,19 @@ class Messages:
                 panels.append(TextPanel((text,), corner="bottom-left", alpha=alpha))
         return panels
 
-    def fading(self) -> bool:
+    def fading(self, now: float | None = None) -> bool:
         """True while the message fades out (frames are drawn then)."""
         if self.current is None:
             return False
-        age = time.monotonic() - self.current[1]
+        age = (time.monotonic() if now is None else now) - self.current[1]
         return MESSAGE_SECONDS < age < MESSAGE_SECONDS + FADE_SECONDS
 
-    def expire(self) -> bool:
+    def expire(self, now: float | None = None) -> bool:
         """Forget the message once it has faded out; True then (one more frame, without
         it)."""
-        if self.current is not None and message_alpha(time.monotonic() - self.current[1]) <= 0:
-            self.current = None
-            return True
-        return False
+        if self.current is None:
+            return False
+        if message_alpha((time.monotonic() if now is None else now) - self.current[1]) > 0:
+            return False
+        self.current = None
+        return True

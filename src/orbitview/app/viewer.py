@@ -19,6 +19,7 @@ import moderngl
 import numpy as np
 from pyglm import glm
 
+from orbitview.app.background import BackgroundWork
 from orbitview.app.commands import COMMANDS
 from orbitview.app.filelist import FileList
 from orbitview.app.framebudget import FrameBudget
@@ -157,8 +158,7 @@ class Viewer:
         return self.session.file_list.index
 
     @property
-    def work(self) -> Any:
-        """The background work (`app.background.BackgroundWork`), or None."""
+    def work(self) -> BackgroundWork | None:
         return self.session.work
 
     # --- files -------------------------------------------------------------------------
