@@ -11,6 +11,7 @@ import trimesh
 from pyglm import glm
 
 from orbitview.camera.camera import ORTHOGRAPHIC, Camera
+from orbitview.gl.frame import Frame
 from orbitview.io.loader import load
 from orbitview.mesh.closed import (
     INWARD,
@@ -164,7 +165,8 @@ def pictures(fresh, model, cameras, solid):
         primitive.solid = solid
     fresh.resize(SIZE)
     fresh.renderer.set_model(model)
-    return [fresh.target.draw(fresh.renderer, camera) or fresh.target.read() for camera in cameras]
+    frames = [Frame(camera, fresh.style) for camera in cameras]
+    return [fresh.target.draw(fresh.renderer, frame) or fresh.target.read() for frame in frames]
 
 
 def cameras_around(model, inside: bool = False):
