@@ -92,8 +92,8 @@ def _plain_loop(meshes: str, out: str, views: str, size: str) -> None:
 
 
 def _jobs(meshes: Path, out: Path, views: int, size: tuple[int, int]) -> list:
-    from orbitview.cli.batch import unique_labels
     from orbitview.dataset.jobs import Job
+    from orbitview.dataset.sources import unique_labels
     from orbitview.io.files import mesh_files_in
 
     out.mkdir()

@@ -245,6 +245,6 @@ def test_the_public_names_stay_where_users_found_them():
 
     for name in orbitview.__all__:
         assert getattr(orbitview, name) is not None, name
-    from orbitview import rotation
+    from orbitview.camera import rotation
 
     assert rotation.slerp is orbitview.slerp

@@ -196,3 +196,42 @@ def test_a_big_file_says_it_is_loading_and_how_long_it_took(monkeypatch, capsys)
     monkeypatch.setattr(cli, "BIG_FILE_BYTES", 256 * 2**20)
     cli.load_model(DATA / "teapot.stl", args)
     assert capsys.readouterr().err == ""  # small files load quietly
+
+
+def test_the_old_views_file_option_says_its_new_name(tmp_path):
+    """`orbitview FILE --views F.json` was the bookmarks file; `--views N` is now only
+    `orbitview render`'s count of views."""
+    for args in ([str(DATA / "teapot.stl"), "--views", "v.json"], ["--views"]):
+        result = orbitview(*args)
+        assert result.returncode == 2 and "Traceback" not in result.stderr
+        (line,) = result.stderr.strip().splitlines()
+        assert line.startswith("orbitview: error: --views FILE is now --bookmarks FILE")
+    from orbitview.cli.main import build_parser
+
+    assert build_parser().parse_args(["--bookmarks", "v.json"]).bookmarks == Path("v.json")
+
+
+def test_both_commands_read_an_option_both_have_one_way():
+    from orbitview.cli.main import build_parser
+    from orbitview.cli.render_options import build_parser as build_render_parser
+
+    for parser, before in ((build_parser(), []), (build_render_parser(), ["x", "--out", "y"])):
+        for bad in ("95", "-90.5", "nan"):
+            with pytest.raises(SystemExit):
+                parser.parse_args([*before, "--elevation", bad])
+        assert parser.parse_args([*before, "--elevation", "-90"]).elevation == -90
+        assert parser.parse_args([*before]).up == "auto"
+
+
+def test_the_render_commands_defaults_are_the_librarys():
+    from orbitview.cli.render_options import build_parser, dataset_config
+    from orbitview.dataset.config import DatasetConfig
+
+    config = dataset_config(build_parser().parse_args(["meshes", "--out", "thumbs"]))
+    assert config == DatasetConfig(["meshes"], "thumbs")
+    given = build_parser().parse_args(
+        ["m", "--out", "o", "--view", "iso", "--view", "top", "--manifest", "v.parquet", "-r"]
+    )
+    assert dataset_config(given) == DatasetConfig(
+        ["m"], "o", standard_views=("iso", "top"), parquet=Path("v.parquet"), recursive=True
+    )

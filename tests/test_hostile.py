@@ -67,7 +67,7 @@ def test_a_tour_file_that_is_a_pipe_is_refused(tmp_path):
 
 
 def test_a_bookmarks_file_that_is_a_pipe_is_reported_not_waited_on(tmp_path):
-    # What the window does at start with --views FILE (it used to block there for ever).
+    # What the window does at start with --bookmarks FILE (it used to block there for ever).
     os.mkfifo(tmp_path / "views.json")
     code = (
         "import sys; from orbitview.io.bookmarks import BookmarkFile; "

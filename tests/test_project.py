@@ -1,4 +1,5 @@
-"""The project's own promises: CI runs exactly the test command the README gives."""
+"""The project's own promises: CI runs exactly the test command the README gives, and
+the README lists every public name."""
 
 from __future__ import annotations
 
@@ -30,3 +31,16 @@ def test_the_readme_install_and_run_command_starts_the_bundled_viewer():
         "python3 -m venv .venv && . .venv/bin/activate && pip install . && orbitview"
         in readme_commands()
     )
+
+
+def test_every_public_name_imports_and_the_readme_lists_it():
+    import orbitview
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("\n### From Python\n") :]
+    section = section[: section.index("\n### ", 1)]
+    for name in orbitview.__all__:
+        assert getattr(orbitview, name) is not None, name
+        assert re.search(rf"`(orbitview\.)?{re.escape(name)}[`(]", section), (
+            f"orbitview.{name} is not in the README's From Python"
+        )

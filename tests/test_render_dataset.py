@@ -335,3 +335,74 @@ def test_urls_for_the_inputs_and_the_output_folder_through_fsspec(tmp_path):
         f"orbitview: rendered 1 view of 1 mesh into {url_out}; 5 views already there"
     )
     assert len(manifest(out)) == len(records)  # the view's line replaced, not repeated
+
+
+@pytest.mark.egl
+def test_the_readme_renders_a_dataset_from_python(tmp_path):
+    import re
+    import sys
+
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    section = readme[readme.index("\n### Rendering datasets\n") :]
+    (example,) = re.findall(r"```python\n(.*?)```", section, re.S)
+    three_meshes(tmp_path / "meshes")
+    result = subprocess.run(
+        [sys.executable, "-c", example],
+        cwd=tmp_path, capture_output=True, text=True, timeout=TIMEOUT,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == ["12 views, 0 files failed"]
+    assert result.stderr == ""  # no bar, no summary: printing is the command line's
+    assert len(list((tmp_path / "thumbs").glob("*_00[0-3].png"))) == 12
+
+
+@pytest.mark.egl
+def test_render_dataset_tells_its_progress_and_returns_the_tally(tmp_path):
+    from orbitview import DatasetConfig, DatasetProgress, OrbitviewError, render_dataset
+
+    class Recorded(DatasetProgress):
+        def __init__(self) -> None:
+            self.calls: list[tuple] = []
+
+        def start(self, views: int) -> None:
+            self.calls.append(("start", views))
+
+        def advance(self, views: int) -> None:
+            self.calls.append(("advance", views))
+
+        def failed(self, error: str) -> None:
+            self.calls.append(("failed", error))
+
+        def close(self) -> None:
+            self.calls.append(("close",))
+
+    meshes = three_meshes(tmp_path / "m")
+    shutil.copy(DATA / "malformed.obj", meshes / "malformed.obj")
+    config = DatasetConfig(meshes, tmp_path / "out", views=2, size=(32, 32), jobs=1)
+    progress = Recorded()
+    tally = render_dataset(config, progress)
+    assert (tally.rendered, tally.meshes, tally.failed, tally.failed_views) == (6, 3, 1, 2)
+    assert not tally.ok and tally.out == str(tmp_path / "out")
+    (error,) = tally.errors
+    assert "malformed.obj: could not be read as .obj" in error
+    assert progress.calls[0] == ("start", 8) and progress.calls[-1] == ("close",)
+    assert sum(call[1] for call in progress.calls if call[0] == "advance") == 8
+    assert ("failed", error) in progress.calls
+    again = render_dataset(config)  # nothing left but the bad file
+    assert (again.rendered, again.already_there, again.failed) == (0, 6, 1)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(OrbitviewError, match="no mesh files found in"):
+        render_dataset(DatasetConfig(tmp_path / "empty", tmp_path / "o"))
+
+
+def test_the_dataset_layer_needs_neither_the_window_nor_the_command_line():
+    from test_architecture import GRAPH
+
+    strays = sorted(
+        f"{module} -> {target}"
+        for module, targets in GRAPH.items()
+        if module.startswith("orbitview.dataset")
+        for target in targets
+        if target.startswith(("orbitview.app", "orbitview.cli"))
+    )
+    assert not strays, strays

@@ -438,7 +438,7 @@ def test_render_many_views_of_a_folder(tmp_path):
 
 
 def test_render_uses_a_worker_per_core_by_default(monkeypatch):
-    from orbitview.cli import batch
+    from orbitview.dataset import batch
 
     monkeypatch.setattr(batch.os, "sched_getaffinity", lambda _: {0, 1})
     assert [batch.default_jobs(n) for n in (1, 2, 6)] == [1, 2, 2]
@@ -502,7 +502,7 @@ def test_tour_skips_the_empty_slots_the_window_writes(tmp_path):
 
 
 def test_batch_output_names_never_collide():
-    from orbitview.cli.batch import unique_labels
+    from orbitview.dataset.sources import unique_labels
 
     labels = unique_labels(
         [

@@ -272,7 +272,9 @@ def headless(offscreen):
 
         def depth_at(self, path: Path, camera: Camera, size, pixel) -> float | None:
             renderer.renderer.set_model(self.model(path))
-            return renderer.renderer.depth_at(camera, size, pixel)
+            from orbitview.gl.frame import Frame
+
+            return renderer.renderer.depth_at(Frame(camera, renderer.style), size, pixel)
 
         def clip_planes(self, path: Path, camera: Camera) -> tuple[float, float]:
             renderer.renderer.set_model(self.model(path))
@@ -615,7 +617,7 @@ def test_copy_and_paste_the_camera_through_the_x_clipboard(launch, headless):
 
 def test_bookmarks_survive_a_restart(launch, headless, tmp_path):
     views = tmp_path / "views.json"
-    app = launch([BUNNY], "--views", str(views))
+    app = launch([BUNNY], "--bookmarks", str(views))
     app.key("3", "ctrl+F2")  # right view into slot 2
     wait_for(
         lambda: views.exists() and views.read_text().strip().endswith("]"),
@@ -628,7 +630,7 @@ def test_bookmarks_survive_a_restart(launch, headless, tmp_path):
     assert Camera.from_dict(saved[1]) == right
     app.key("q")
     app.process.wait(timeout=TIMEOUT)
-    again = launch([BUNNY], "--views", str(views))
+    again = launch([BUNNY], "--bookmarks", str(views))
     again.key("F2")
     assert difference_fraction(again.screenshot(SIZE), headless.render(BUNNY, right)) <= SAME
 

@@ -15,21 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from orbitview import __version__
-from orbitview.cli.options import (
-    MAX_FRAMES,
-    Parser,
-    add_loading_options,
-    add_surface_options,
-    add_up_option,
-    crease_deg,
-    make_style,
-    non_negative_number,
-    number_between,
-    parse_color,
-    parse_size,
-    pictures_dir,
-    positive_number,
-)
+from orbitview.cli.options import Parser, crease_deg, make_style, pictures_dir
 from orbitview.errors import (
     EXIT_INTERNAL,
     OrbitviewError,
@@ -56,8 +42,9 @@ examples:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `orbitview` command's parser, from the rows of schema.py."""
     from orbitview.app.keys import bindings_text
-    from orbitview.camera.views import VIEW_NAMES
+    from orbitview.cli import schema as o
 
     parser = Parser(
         prog="orbitview",
@@ -68,120 +55,18 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument(
-        "files",
-        nargs="*",
-        metavar="FILE_OR_FOLDER",
-        help="mesh files, or folders of them (searched recursively), to open "
-        "(default: the bundled model)",
-    )
-    parser.add_argument(
-        "--screenshot",
-        metavar="IMAGE",
-        type=Path,
-        help="render headless to this image and exit (no window, no display): PNG, or "
-        "JPEG, WebP, BMP or TIFF by the extension (.jpg, .webp, ...); its folder must exist",
-    )
-    parser.add_argument(
-        "--size",
-        type=parse_size,
-        metavar="WxH",
-        help="window or image size in pixels (default 1280x800 window, 1280x720 image)",
-    )
-    parser.add_argument(
-        "--background",
-        type=parse_color,
-        metavar="COLOR",
-        help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
-    )
-    parser.add_argument(
-        "--view",
-        choices=VIEW_NAMES,
-        default=None,
-        help="the starting standard view (default iso: from above, three-quarter)",
-    )
-    add_up_option(parser)
-    add_surface_options(parser, crease_default=None)
-    # The range and default are renderer.POINT_SIZE_RANGE and DEFAULT_POINT_SIZE (not
-    # imported here: the renderer imports moderngl, which --help does not need).
-    parser.add_argument(
-        "--point-size",
-        type=number_between(1, 40, "pixels"),
-        default=None,
-        metavar="PIXELS",
-        help="size of the points of point clouds (default 3; + and - change it in the window)",
-    )
+    o.add_options(parser, o.FILES, o.SCREENSHOT, o.SIZE, o.BACKGROUND, o.VIEW, o.UP)
+    o.add_options(parser, o.CREASE, o.FLAT, o.WIREFRAME, o.POINT_SIZE)
     video = parser.add_argument_group(
         "video (headless)",
         "--output, --frames, --fps and --loop are for --turntable and --tour only\n"
         "(anywhere else they are an error, not ignored)",
     )
-    video.add_argument(
-        "--turntable",
-        action="store_true",
-        help="render a 360-degree turn about the model's up axis to --output",
-    )
-    video.add_argument(
-        "--tour",
-        type=Path,
-        metavar="VIEWS.json",
-        help="render a smooth tour through saved views to --output",
-    )
-    video.add_argument(
-        "--output",
-        type=Path,
-        metavar="FILE",
-        help="video file: .mp4, .gif, or a PNG pattern such as f_%%04d.png",
-    )
-    video.add_argument(
-        "--frames",
-        type=int,
-        default=None,
-        metavar="N",
-        help=f"number of frames (default 120, at most {MAX_FRAMES:,})",
-    )
-    video.add_argument(
-        "--fps", type=positive_number, default=None, help="frames per second (default 30)"
-    )
-    video.add_argument(
-        "--loop", action="store_true", help="close the tour: its end runs back into its first view"
-    )
-    video.add_argument(
-        "--elevation",
-        type=number_between(-90, 90, "degrees"),
-        default=None,
-        metavar="DEG",
-        help="the turntable's height above the model's equator (default: the start view's, "
-        "35 for iso)",
-    )
+    o.add_options(video, o.TURNTABLE, o.TOUR, o.OUTPUT, o.FRAMES, o.FPS, o.LOOP, o.ELEVATION)
     window = parser.add_argument_group("window")
-    window.add_argument(
-        "--no-inertia", action="store_true", help="no spinning on after a flick of the mouse"
-    )
-    window.add_argument(
-        "--transition-ms",
-        type=non_negative_number,
-        default=350.0,
-        metavar="MS",
-        help="length of animated view changes (default 350, 0 = jump)",
-    )
-    window.add_argument(
-        "--screenshot-dir",
-        type=Path,
-        metavar="DIR",
-        help="where the screenshot key (P, F12) writes (default: your pictures folder, "
-        "XDG_PICTURES_DIR in ~/.config/user-dirs.dirs or ~/Pictures, else the current folder)",
-    )
-    window.add_argument(
-        "--views",
-        type=Path,
-        metavar="JSON",
-        help="bookmarks file: loaded at start, saved on change",
-    )
-    add_loading_options(parser)
-    parser.add_argument(
-        "--debug", action="store_true", help="show tracebacks of errors (for bug reports)"
-    )
+    o.add_options(window, o.NO_INERTIA, o.TRANSITION_MS, o.SCREENSHOT_DIR, o.BOOKMARKS)
+    o.add_options(window, o.OLD_VIEWS)
+    o.add_options(parser, o.LOAD_TIMEOUT, o.MAX_UNPACKED, o.DEBUG)
     parser.add_argument(
         "--version",
         action="version",
@@ -228,7 +113,7 @@ def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
         "inertia": not args.no_inertia,
         "transition": args.transition_ms / 1000.0,
         "screenshot_dir": args.screenshot_dir or pictures_dir(),
-        "views_file": args.views,
+        "views_file": args.bookmarks,
         "load_timeout": args.load_timeout,
         "max_unpacked": args.max_unpacked,
     }

@@ -1,5 +1,6 @@
 """Option parsing shared by `orbitview` and `orbitview render`: a parser whose usage
-errors are one line, and the types and styles both commands' options use."""
+errors are one line, and the types and styles both commands' options use (the options
+themselves are rows of schema.py)."""
 
 from __future__ import annotations
 
@@ -121,67 +122,14 @@ def make_style(args: argparse.Namespace) -> Any:
 
 
 def crease_deg(args: argparse.Namespace) -> float:
-    """The crease angle `--crease` asks for, or the default."""
-    from orbitview.mesh.normals import DEFAULT_CREASE_DEG
-
-    return DEFAULT_CREASE_DEG if args.crease is None else args.crease
+    """The crease angle `--crease` asks for (its default: the loader's)."""
+    return args.crease
 
 
 def loading_crease_deg(args: argparse.Namespace) -> float:
     """The crease angle a headless render loads with: under --flat every pixel takes its
     normal from its facet, so none are computed (0: no weld, no smoothing groups)."""
     return 0.0 if args.flat else crease_deg(args)
-
-
-def add_up_option(parser: argparse.ArgumentParser, whose: str = "model's") -> None:
-    """--up, for one model or for many (`whose`: "model's" or "models'")."""
-    from orbitview.camera.views import UP_AXES
-
-    parser.add_argument(
-        "--up",
-        choices=("auto", *UP_AXES),
-        default="auto",
-        help=f"the {whose} up axis (default auto: z for STL and 3MF, else y)",
-    )
-
-
-def add_surface_options(parser: argparse.ArgumentParser, crease_default: float | None) -> None:
-    """--crease, --flat and --wireframe: how surfaces are shaded (`crease_default` None:
-    `crease_deg` fills it in)."""
-    from orbitview.mesh.normals import DEFAULT_CREASE_DEG
-
-    parser.add_argument(
-        "--crease",
-        type=number_between(0, 180, "degrees"),
-        default=crease_default,
-        metavar="DEG",
-        help=f"edges sharper than this stay sharp (default {DEFAULT_CREASE_DEG:g}; 180 = smooth)",
-    )
-    parser.add_argument("--flat", action="store_true", help="flat shading")
-    parser.add_argument("--wireframe", action="store_true", help="draw the wireframe over it")
-
-
-def add_loading_options(parser: argparse.ArgumentParser) -> None:
-    """Options of both commands that limit what loading a file may take."""
-    from orbitview.io.headers import MAX_UNPACKED_BYTES
-    from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
-
-    parser.add_argument(
-        "--load-timeout",
-        type=non_negative_number,
-        default=DEFAULT_LOAD_TIMEOUT,
-        metavar="SECONDS",
-        help=f"give up on a file still loading after this long (default "
-        f"{DEFAULT_LOAD_TIMEOUT:g}; 0 = no limit)",
-    )
-    parser.add_argument(
-        "--max-unpacked",
-        type=parse_bytes,
-        default=MAX_UNPACKED_BYTES,
-        metavar="SIZE",
-        help=f"refuse zip archives (3MF) that unpack to more than this (default "
-        f"{MAX_UNPACKED_BYTES >> 30}G; 0 = only the machine's memory limits it)",
-    )
 
 
 _UNITS = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}

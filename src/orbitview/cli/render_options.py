@@ -1,18 +1,18 @@
-"""The options of `orbitview render`: its parser, its help, and the checks of what it is
-given, before anything is read (`batch.py` runs what they ask for)."""
+"""The options of `orbitview render`: its parser, its help, and what it is given as a
+`DatasetConfig`, before anything is read (`batch.py` runs it and prints how it went)."""
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+import re
+from dataclasses import fields
 
-from orbitview.camera.views import VIEW_NAMES
-from orbitview.dataset.jobs import DEFAULT_ELEVATION_DEG, DEFAULT_VIEWS
+from orbitview.cli.options import Parser
+from orbitview.dataset.config import LOCAL_RAY, DatasetConfig
 from orbitview.errors import OrbitviewError
-from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
-#: Worker processes by default: one per core, but each holds a context and a mesh.
-MAX_DEFAULT_JOBS = 8
+#: What --ray takes as an address rather than as a mesh path after it.
+ADDRESS_PATTERN = re.compile(r"auto|local|ray://\S+|[\w.-]+:\d+")
 
 DESCRIPTION = """\
 Render views around each mesh into a folder of PNGs: a ring of --views N around the up
@@ -57,16 +57,9 @@ exit status:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from orbitview.cli.options import (
-        Parser,
-        add_loading_options,
-        add_surface_options,
-        add_up_option,
-        finite_number,
-        non_negative_number,
-        parse_color,
-        parse_size,
-    )
+    """The `orbitview render` command's parser, from the rows of schema.py: what it parses
+    is a `DatasetConfig`'s fields, by name (see `dataset_config`)."""
+    from orbitview.cli import schema as o
 
     parser = Parser(
         prog="orbitview render",
@@ -74,173 +67,29 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument(
-        "inputs",
-        nargs="*",
-        metavar="DIR_OR_FILE",
-        help="mesh files, folders and globs ('meshes/**/*.stl', quoted): a folder stands "
-        "for its files with an extension orbitview reads (.stl, .obj, .ply, .glb, .3mf, ...)",
-    )
-    parser.add_argument(
-        "-r",
-        "--recursive",
-        action="store_true",
-        help="search the folders given in their subfolders too",
-    )
-    parser.add_argument(
-        "--from",
-        dest="lists",
-        action="append",
-        default=[],
-        metavar="LIST",
-        help="also the files and folders this text file names, one a line (blank lines and "
-        "lines starting with # skipped; relative paths from the current folder); - reads "
-        "stdin; repeatable",
-    )
-    parser.add_argument(
-        "--out",
-        required=True,
-        metavar="DIR",
-        help="output folder (made if missing), or a URL fsspec writes (s3://, gs://, ...)",
-    )
-    parser.add_argument(
-        "--manifest",
-        type=Path,
-        metavar="FILE.parquet",
-        help='also write the manifest as a Parquet table (pip install "orbitview[parquet]"), '
-        "each row a view or a failed file; OUT/manifest.jsonl stays the record a rerun "
-        "resumes from",
-    )
-    parser.add_argument(
-        "--force",
-        action="store_true",
-        help="render every view again (by default a PNG already in --out is kept: PNGs "
-        "are written whole or not at all, so one there is complete)",
-    )
-    parser.add_argument(
-        "--views",
-        type=int,
-        default=None,
-        metavar="N",
-        help=f"views per mesh, evenly around its up axis (default {DEFAULT_VIEWS})",
-    )
-    parser.add_argument(
-        "--view",
-        action="append",
-        choices=VIEW_NAMES,
-        metavar="NAME",
-        help="render this standard view instead of the ring, framed as orbitview --view NAME "
-        "frames it; repeat it for several (one of: " + ", ".join(VIEW_NAMES) + ")",
-    )
-    parser.add_argument(
-        "--size",
-        type=parse_size,
-        default=(512, 512),
-        metavar="WxH",
-        help="image size (default 512x512)",
-    )
-    parser.add_argument(
-        "--jobs",
-        type=int,
-        default=None,
-        metavar="N",
-        help=f"worker processes (default: one per core, at most "
-        f"{MAX_DEFAULT_JOBS} and one per mesh)",
-    )
-    add_up_option(parser, "models'")
-    parser.add_argument(
-        "--elevation",
-        type=finite_number,
-        default=None,
-        metavar="DEG",
-        help=f"camera height of the ring above the equator (default {DEFAULT_ELEVATION_DEG:g})",
-    )
-    parser.add_argument(
-        "--background",
-        type=parse_color,
-        metavar="COLOR",
-        help="solid background: a name, #rrggbb or r,g,b (default: gradient)",
-    )
-    add_surface_options(parser, crease_default=DEFAULT_CREASE_DEG)
-    parser.add_argument(
-        "-k",
-        "--keep-going",
-        dest="strict",
-        action="store_false",
-        default=False,
-        help="report a bad file and render the others (the default; the exit status is still 2)",
-    )
-    parser.add_argument(
-        "--strict",
-        dest="strict",
-        action="store_true",
-        help="stop at the first bad file (exit status 2); the last of the two given wins",
-    )
-    parser.add_argument(
-        "--depth",
-        nargs="?",
-        const="png",
-        choices=("png", "npy"),
-        help="also a depth image per view, STEM_000_depth.png: 16-bit, depth = value * the "
-        "manifest's depth_scale (model units along the view axis, 0 where no model is); "
-        "--depth npy: float32 depths in model units, STEM_000_depth.npy",
-    )
-    parser.add_argument(
-        "--mask",
-        nargs="?",
-        const="png",
-        choices=("png", "npy"),
-        help="also a mask per view, STEM_000_mask.png: 255 where the model is, else 0; "
-        "--mask npy: a boolean array",
-    )
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const="local",
-        default=None,
-        metavar="ADDRESS",
-        help='render on a Ray cluster (pip install "orbitview[ray]"): ADDRESS is the '
-        "head node's (host:port, ray://host:port, or auto for RAY_ADDRESS); without it, "
-        "a local Ray started for the run. --jobs then counts Ray actors (default: one per "
-        "CPU of the cluster)",
-    )
-    parser.add_argument(
-        "--timeout",
-        type=non_negative_number,
-        default=0,
-        metavar="SECONDS",
-        help="give up on a file whose views take longer than this in all (its worker "
-        "process is replaced, the file reported as failed); default 0: no limit",
-    )
-    add_loading_options(parser)
+    o.add_options(parser, o.INPUTS, o.RECURSIVE, o.FROM, o.OUT, o.MANIFEST, o.FORCE, o.VIEWS)
+    o.add_options(parser, o.STANDARD_VIEWS, o.IMAGE_SIZE, o.JOBS, o.UP, o.RING_ELEVATION)
+    o.add_options(parser, o.BACKGROUND, o.CREASE, o.FLAT, o.WIREFRAME, o.KEEP_GOING, o.STRICT)
+    o.add_options(parser, o.DEPTH, o.MASK, o.RAY, o.TIMEOUT, o.LOAD_TIMEOUT, o.MAX_UNPACKED)
     return parser
 
 
-def check_options(args: argparse.Namespace) -> None:
-    """Refuse what would be ignored or meaningless; fill in the ring's defaults."""
-    if args.view and (args.views is not None or args.elevation is not None):
+def dataset_config(args: argparse.Namespace) -> DatasetConfig:
+    """What the command line asks for, as the library's value: refuses what would be
+    ignored, and fills in the ring's defaults where --view did not take its place."""
+    if args.standard_views and (args.views is not None or args.elevation is not None):
         raise OrbitviewError(
             "--view renders standard views, in place of the ring of --views and --elevation",
             hint="give one or the other",
         )
-    if args.manifest is not None:
-        from orbitview.dataset.manifest import import_pyarrow
-
-        if args.manifest.suffix.lower() != ".parquet":
-            raise OrbitviewError(
-                "--manifest writes a Parquet table",
-                args.manifest,
-                "name it FILE.parquet (OUT/manifest.jsonl is always written)",
-            )
-        import_pyarrow()  # missing: say so before anything is read
-    if args.ray is not None:
-        from orbitview.dataset.onray import ADDRESS_PATTERN, LOCAL, import_ray
-
-        if not ADDRESS_PATTERN.fullmatch(args.ray):  # `--ray meshes/`: a path, not an address
-            args.inputs.append(Path(args.ray))
-            args.ray = LOCAL
-        import_ray()  # missing: say so before anything is read
-    args.views = DEFAULT_VIEWS if args.views is None else args.views
-    args.elevation = DEFAULT_ELEVATION_DEG if args.elevation is None else args.elevation
-    if args.views < 1 or (args.jobs is not None and args.jobs < 1):
-        raise OrbitviewError("--views and --jobs must be at least 1")
+    inputs = list(args.inputs)
+    ray = args.ray
+    if ray is not None and not ADDRESS_PATTERN.fullmatch(ray):  # `--ray meshes/`: a path
+        inputs.append(ray)
+        ray = LOCAL_RAY
+    values = {f.name: getattr(args, f.name) for f in fields(DatasetConfig)}
+    values.update(inputs=inputs, ray=ray, standard_views=args.standard_views or ())
+    for name in ("views", "elevation"):  # not given: the library's default
+        if values[name] is None:
+            del values[name]
+    return DatasetConfig(**values)

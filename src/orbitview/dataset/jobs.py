@@ -20,13 +20,11 @@ from typing import Any
 from pyglm import glm
 
 from orbitview.camera.camera import Camera
+from orbitview.dataset.config import DEFAULT_ELEVATION_DEG
 from orbitview.dataset.manifest import file_sha256, matrix_rows
 from orbitview.errors import OrbitviewError
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
-
-DEFAULT_ELEVATION_DEG = 25.0
-DEFAULT_VIEWS = 8
 
 
 def ring_orientations(

@@ -106,23 +106,11 @@ def _line(record: dict[str, Any]) -> str:
     return json.dumps(record, separators=(", ", ": ")) + "\n"
 
 
-def import_pyarrow() -> Any:
-    try:
-        import pyarrow
-        import pyarrow.parquet
-    except ImportError:
-        from orbitview.errors import OrbitviewError
-
-        raise OrbitviewError(
-            "a Parquet manifest needs pyarrow, which is not installed",
-            hint='pip install "orbitview[parquet]"',
-        ) from None
-    return pyarrow
-
-
 def write_parquet(records: list[dict[str, Any]], path: Path) -> None:
     """The records as one Parquet table, a row each (a column per key of any record, null
     where a record has none: failures have no camera, views no error), written whole."""
+    from orbitview.dataset.extras import import_pyarrow
+
     pyarrow = import_pyarrow()
     columns = list(dict.fromkeys(key for record in records for key in record))
     rows = [{key: record.get(key) for key in columns} for record in records]

@@ -12,7 +12,6 @@ manifest by this process only, so the files are the same as a local run's, byte 
 from __future__ import annotations
 
 import logging
-import re
 import threading
 import time
 from collections import Counter, deque
@@ -20,30 +19,17 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+from orbitview.dataset.config import LOCAL_RAY
+from orbitview.dataset.extras import import_ray
 from orbitview.dataset.jobs import Job, OnView, Result, render_job, timed_out
 from orbitview.errors import OrbitviewError
 
-#: `--ray` with no address: start a local Ray for the run, ended with it.
-LOCAL = "local"
-#: What --ray takes as an address rather than as a mesh path after it.
-ADDRESS_PATTERN = re.compile(r"auto|local|ray://\S+|[\w.-]+:\d+")
 #: Times a mesh is tried again after its actor died under it.
 RETRIES = 2
 #: Meshes sent to an actor ahead: the next is queued there while one renders, so an actor
 #: never waits for the round trip to this process (small meshes render 1.4x as fast).
 IN_FLIGHT = 2
 _POLL_SECONDS = 0.1
-
-
-def import_ray() -> Any:
-    try:
-        import ray
-    except ImportError:
-        raise OrbitviewError(
-            "--ray needs Ray, which is not installed",
-            hint='pip install "orbitview[ray]"',
-        ) from None
-    return ray
 
 
 class MeshRenderer:
@@ -66,19 +52,19 @@ class _Slot:
 
 
 def connect(ray: Any, address: str) -> bool:
-    """Join the cluster at `address` (LOCAL: start one here); True if this call started
+    """Join the cluster at `address` (LOCAL_RAY: start one here); True if this call started
     Ray, so that the run ends it."""
     if ray.is_initialized():
         return False
     options: dict[str, Any] = {"logging_level": logging.WARNING}
-    if address == LOCAL:
+    if address == LOCAL_RAY:
         options["include_dashboard"] = False
     else:
         options["address"] = address
     try:
         ray.init(**options)
     except Exception as error:  # ConnectionError, a timeout, a version mismatch, ...
-        where = "start a local Ray" if address == LOCAL else f"connect to Ray at {address}"
+        where = "start a local Ray" if address == LOCAL_RAY else f"connect to Ray at {address}"
         raise OrbitviewError(
             f"cannot {where}: {' '.join(str(error).split())}",
             hint="check the address (ray status on the head node shows it)",

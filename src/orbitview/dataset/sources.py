@@ -1,0 +1,94 @@
+"""The mesh files a dataset render is given: files, folders (their mesh files), globs, URLs
+and lists of them; and the names their images get, unique among them."""
+
+from __future__ import annotations
+
+import glob
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+
+from orbitview.dataset.config import DatasetConfig
+from orbitview.errors import OrbitviewError
+
+
+def read_list(name: str) -> list[str]:
+    """The paths of a --from list: one a line, blank lines and # comments skipped; `-`
+    reads stdin."""
+    try:
+        text = sys.stdin.read() if name == "-" else Path(name).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = getattr(error, "strerror", None) or str(error)
+        raise OrbitviewError(
+            f"cannot read the list: {reason}", Path(name), "give a text file, one path a line"
+        ) from None
+    lines = (line.strip() for line in text.splitlines())
+    return [line for line in lines if line and not line.startswith("#")]
+
+
+def collect_sources(inputs: Iterable[str], recursive: bool = False) -> list[Path | str]:
+    """Files as given; every mesh file in a folder given (and in its subfolders, if
+    `recursive`), sorted; and the files a glob matches (`**` spans folders), sorted. A glob
+    that matches nothing is an error, as a missing file is."""
+    from orbitview.dataset.remote import expand, is_url
+    from orbitview.io.files import mesh_files_in, supported_formats
+
+    sources: list[Path | str] = []
+    for name in inputs:
+        if is_url(name):
+            sources.extend(expand(name, recursive, set(supported_formats())))
+            continue
+        item = Path(name)
+        if item.is_dir():
+            sources.extend(mesh_files_in(item, recursive))
+        elif not item.exists() and glob.has_magic(str(item)):
+            matches = sorted(glob.glob(str(item), recursive=True))
+            if not matches:
+                raise OrbitviewError(
+                    f"no files match {str(item)!r}",
+                    hint="check the pattern; quote it, so that orbitview expands it "
+                    "(** spans folders)",
+                )
+            sources.extend(Path(m) for m in matches if not Path(m).is_dir())
+        else:
+            sources.append(item)
+    return sources
+
+
+def unique_labels(sources: list[Path | str]) -> list[str]:
+    """Output names: the file's stem, or stem plus extension and folders where two
+    files would otherwise write the same PNGs (part.stl and part.obj, a/x.ply and b/x.ply)."""
+    from orbitview.dataset.remote import name_of
+
+    names = [name_of(s) for s in sources]
+    stems = [s.stem for s in names]
+    labels = []
+    for source, stem in zip(names, stems, strict=False):
+        if stems.count(stem) == 1:
+            labels.append(stem)
+            continue
+        parts = [*source.parent.parts[-2:], source.name]
+        labels.append("_".join(p for p in parts if p not in ("/", ".", "")).replace(".", "_"))
+    seen: dict[str, int] = {}
+    for i, label in enumerate(labels):  # still the same (the same file twice): number them
+        seen[label] = seen.get(label, 0) + 1
+        if seen[label] > 1:
+            labels[i] = f"{label}_{seen[label]}"
+    return labels
+
+
+def find_sources(config: DatasetConfig) -> list[Path | str]:
+    """Every mesh file `config` names, through its lists too; none found is an error."""
+    inputs = [str(name) for name in config.inputs]
+    for name in config.lists:
+        inputs.extend(read_list(str(name)))
+    sources = collect_sources(inputs, config.recursive)
+    if not sources:
+        from orbitview.io.files import supported_formats
+
+        names = ", ".join(inputs) or ", ".join(map(str, config.lists))
+        raise OrbitviewError(
+            f"no mesh files found in {names} (looked for the extensions "
+            f"{', '.join(supported_formats())})"
+        )
+    return sources
