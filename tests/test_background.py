@@ -72,17 +72,17 @@ def test_viewer_shows_a_big_model_reduced_while_moving_and_full_at_rest(egl_view
     viewer.advance(0.0)
     assert viewer.model is not None and viewer.renderer._gpu_reduced
     viewer.render_frame()  # at rest: full detail (and it records how long that takes)
-    assert not viewer.renderer.reduced_detail
+    assert not viewer.last_frame.reduced_detail
     viewer.frame_budget.full_seconds = 1.0  # as if full frames were slow
     viewer.driver.interacting = True
     viewer.render_frame()
-    assert viewer.renderer.reduced_detail  # moving: the reduced copy, no anti-aliasing
+    assert viewer.last_frame.reduced_detail  # moving: the reduced copy, no anti-aliasing
     viewer.driver.interacting = False
     assert viewer.advance(0.0)  # came to rest: one more frame, in full
     viewer.render_frame()
-    assert not viewer.renderer.reduced_detail
+    assert not viewer.last_frame.reduced_detail
     viewer.screenshot(viewer.screenshot_dir / "still.png")
-    assert not viewer.renderer.reduced_detail  # screenshots are always full quality
+    assert not viewer.last_frame.reduced_detail  # screenshots are always full quality
 
 
 @pytest.mark.parametrize(

@@ -124,7 +124,6 @@ def test_depth_leaves_out_the_overlays_and_keeps_the_style(solid, data_dir):
     camera = start_camera(model.bounds, "iso", "y", SIZE[0] / SIZE[1])
     plain = solid.render_depth(camera)
     solid.style = RenderStyle(show_axes=True, show_grid=True, wireframe=True)
-    solid.renderer.text_panels = []
     assert np.array_equal(solid.render_depth(camera), plain)
     assert solid.style == RenderStyle(show_axes=True, show_grid=True, wireframe=True)
 

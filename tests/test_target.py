@@ -8,6 +8,7 @@ import trimesh
 
 from imagecompare import difference_fraction
 from orbitview.camera.camera import Camera
+from orbitview.gl.frame import Frame
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import MULTISAMPLE, NONE, SUPERSAMPLE, OffscreenTarget, default_antialias
 
@@ -30,7 +31,7 @@ def scene(offscreen):
 def picture(ctx, renderer, mode: str, size=(200, 150)) -> np.ndarray:
     target = OffscreenTarget(ctx, size, antialias=mode)
     try:
-        target.draw(renderer, Camera(distance=3.0))
+        target.draw(renderer, Frame(Camera(distance=3.0)))
         return target.read()
     finally:
         target.close()
@@ -66,9 +67,9 @@ def test_fast_frames_draw_at_output_size_without_resolve(scene):
     target = OffscreenTarget(ctx, (120, 90), antialias=SUPERSAMPLE)
     try:
         assert target.render_size == (240, 180) and target.pixel_scale == 2
-        target.draw(renderer, Camera(distance=3.0), fast=True)
+        target.draw(renderer, Frame(Camera(distance=3.0)), fast=True)
         fast = target.read()
-        target.draw(renderer, Camera(distance=3.0))
+        target.draw(renderer, Frame(Camera(distance=3.0)))
         full = target.read()
         assert fast.shape == full.shape == (90, 120, 3)
         assert difference_fraction(fast, full) < 0.05

@@ -241,7 +241,7 @@ def test_input_stops_a_transition_where_it_is(egl_viewer):
 
 def test_toggle_keys(egl_viewer, capsys):
     viewer = egl_viewer()
-    style = viewer.renderer.style
+    style = viewer.style
     for key, field in (
         (glfw.KEY_W, "wireframe"),
         (glfw.KEY_S, "flat_shading"),
@@ -555,7 +555,7 @@ def test_resize_keeps_the_aspect_and_survives_zero(egl_viewer, offscreen):
     viewer.resize((1, 1), (1, 1))
     assert viewer.image().shape == (1, 1, 3)
     viewer.resize((600, 200), (300, 100))  # HiDPI: 2 framebuffer pixels per window pixel
-    assert viewer.renderer.style.ui_scale == 2.0
+    assert viewer.style.ui_scale == 2.0
     assert viewer.manipulator.width == 600 and viewer.manipulator.height == 200
     assert viewer.image().shape == (200, 600, 3)
     assert viewer.camera == camera
@@ -619,7 +619,7 @@ def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsy
     from orbitview.gl.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 
     viewer = egl_viewer()
-    style = viewer.renderer.style
+    style = viewer.style
     assert style.point_size == DEFAULT_POINT_SIZE
     press(viewer, glfw.KEY_EQUAL)
     assert style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25)

@@ -30,7 +30,7 @@ class ViewerLike(Protocol):
     """What the commands use of the viewer."""
 
     driver: CameraDriver
-    renderer: Any  # gl.renderer.Renderer
+    style: Any  # gl.frame.RenderStyle: how the next frames are drawn
     bookmarks: dict[int, Camera]
     bookmark_file: Any  # io.bookmarks.BookmarkFile
     clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None
@@ -54,7 +54,7 @@ class ViewerLike(Protocol):
 
 
 def toggle_style(viewer: ViewerLike, field_name: str) -> None:
-    style = viewer.renderer.style
+    style = viewer.style
     setattr(style, field_name, not getattr(style, field_name))
     viewer.say(f"{field_name.replace('_', ' ')} {'on' if getattr(style, field_name) else 'off'}")
 
@@ -74,7 +74,7 @@ def cycle_mode(viewer: ViewerLike) -> None:
 
 
 def scale_points(viewer: ViewerLike, factor: float) -> None:
-    style = viewer.renderer.style
+    style = viewer.style
     low, high = POINT_SIZE_RANGE
     style.point_size = min(max(style.point_size * factor, low), high)
     viewer.say(f"point size {style.point_size:.1f} pixels")

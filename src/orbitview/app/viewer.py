@@ -36,7 +36,8 @@ from orbitview.camera.inputs import InputAction
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
-from orbitview.gl.renderer import Renderer, RenderStyle
+from orbitview.gl.frame import Frame, RenderStyle
+from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
 from orbitview.gl.text import TextPanel
 from orbitview.io.bookmarks import BookmarkFile
@@ -76,7 +77,10 @@ class Viewer:
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
-        self.renderer.style = style or RenderStyle()
+        #: How frames are drawn (the keys toggle it); each frame is sent as a `Frame`.
+        self.style = style or RenderStyle()
+        #: The last frame drawn (None before the first).
+        self.last_frame: Frame | None = None
         self.framebuffer_size = _at_least_one(framebuffer_size)
         self.target = OffscreenTarget(ctx, self.framebuffer_size)
         self.window_size = _at_least_one(window_size or framebuffer_size)
@@ -174,7 +178,7 @@ class Viewer:
         """A new model: drawn from now on, framed by its start view, its up axis in use."""
         self.renderer.set_model(model)
         up = resolve_up(self.up_option, model.up)
-        self.renderer.style.up = up
+        self.style.up = up
         width, height = self.framebuffer_size
         home = start_camera(model.bounds, self.start_view, up, width / height)
         centre = glm.vec3(*model.centre)
@@ -198,7 +202,7 @@ class Viewer:
         px, py = int(x), int(height - 1 - y)
         if not (0 <= px < width and 0 <= py < height) or self.model is None:
             return None
-        depth = self.renderer.depth_at(self.camera, (width, height), (px, py))
+        depth = self.renderer.depth_at(Frame(self.camera, self.style), (width, height), (px, py))
         if depth is None or depth >= 1.0:
             return None
         near, far = self.renderer.clip_planes(self.camera)
@@ -256,7 +260,7 @@ class Viewer:
 
     def _update_ui_scale(self) -> None:
         """Framebuffer pixels per window unit (2 on HiDPI screens), for overlay sizes."""
-        self.renderer.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
+        self.style.ui_scale = self.framebuffer_size[0] / self.window_size[0]
 
     def _changed(self) -> None:
         self.dirty = True
@@ -301,10 +305,11 @@ class Viewer:
         way while the camera moves and full frames are slow (`FrameBudget`); at rest, and
         for screenshots, always in full."""
         fast = self.frame_budget.fast(self.moving, full)
-        self.renderer.reduced_detail = fast
-        self.renderer.text_panels = [] if full else self.text_panels()  # none in screenshots
+        panels = () if full else tuple(self.text_panels())  # none in screenshots
+        frame = Frame(self.camera, self.style, panels, reduced_detail=fast)
+        self.last_frame = frame
         started = time.perf_counter()
-        self.target.draw(self.renderer, self.camera, fast=fast)
+        self.target.draw(self.renderer, frame, fast=fast)
         self.ctx.finish()
         self.frame_budget.drawn(time.perf_counter() - started, fast)
         if self.frame_log.enabled:

@@ -90,17 +90,6 @@ class Renderer:
         self._gpu: list[GpuPrimitive] = []
         self._gpu_reduced: list[GpuPrimitive] = []
         self._widest_line = _widest_line(ctx)
-        # TRANSITION (issue 26): the window's viewer still sets these and passes a
-        # Camera; `as_frame` turns that into a Frame. Removed once the viewer sends Frames.
-        self.style = RenderStyle()
-        self.text_panels: list[TextPanel] = []
-        self.reduced_detail = False
-
-    def as_frame(self, frame: Frame | Camera) -> Frame:
-        """TRANSITION (issue 26): a Frame, from a Camera and the fields above."""
-        if isinstance(frame, Frame):
-            return frame
-        return Frame(frame, self.style, tuple(self.text_panels), self.reduced_detail)
 
     def _program(self, name: str, defines: tuple[str, ...] = ()) -> moderngl.Program:
         return self.ctx.program(
@@ -185,7 +174,6 @@ class Renderer:
         points and the axes gizmo keep their size in the final picture. `background=False`
         leaves it transparent where nothing is drawn, for a resolve pass that adds it.
         """
-        frame = self.as_frame(frame)
         ctx, camera, style = self.ctx, frame.camera, frame.style
         width, height = size if size is not None else framebuffer.size
         framebuffer.use()
@@ -254,7 +242,7 @@ class Renderer:
         depth = self.ctx.depth_renderbuffer((width, height))
         framebuffer = self.ctx.framebuffer(depth_attachment=depth)
         try:
-            self.render(self.as_frame(frame).model_only(), framebuffer, size)
+            self.render(frame.model_only(), framebuffer, size)
             data = framebuffer.read(viewport=(x, y, 1, 1), attachment=-1, dtype="f4")
         finally:
             framebuffer.release()

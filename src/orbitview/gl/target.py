@@ -14,12 +14,16 @@ are the same pixels.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import moderngl
 import numpy as np
 
+from orbitview.gl.frame import Frame
 from orbitview.gl.resources import shader_source
+
+if TYPE_CHECKING:  # the renderer draws into targets; a target only calls it back
+    from orbitview.gl.renderer import Renderer
 
 AUTO, MULTISAMPLE, SUPERSAMPLE, NONE = "auto", "msaa", "ssaa", "none"
 MSAA_SAMPLES = 4
@@ -121,10 +125,9 @@ class OffscreenTarget:
         self._framebuffers = (framebuffer, resolved)
         return self._framebuffers
 
-    def draw(self, renderer: Any, frame: Any, fast: bool = False) -> None:
+    def draw(self, renderer: Renderer, frame: Frame, fast: bool = False) -> None:
         """Draw `renderer`'s model as the `Frame` asks; `fast` skips anti-aliasing (frames
         while moving)."""
-        frame = renderer.as_frame(frame)  # TRANSITION (issue 26): the viewer's Camera
         self._fast = fast or self.framebuffer is self.resolved
         if self._fast:
             renderer.render(frame, self.resolved, self.size)
