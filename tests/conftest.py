@@ -38,7 +38,7 @@ def offscreen():
 @pytest.fixture()
 def fresh(offscreen):
     """The shared renderer, reset to the default style and an empty scene."""
-    from orbitview.gl.renderer import RenderStyle
+    from orbitview.gl.frame import RenderStyle
 
     offscreen.style = RenderStyle()
     offscreen.renderer.set_model(None)

@@ -20,8 +20,8 @@ from imagecompare import (
 )
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.views import standard_orientation, up_vector
+from orbitview.gl.frame import RenderStyle
 from orbitview.gl.offscreen import OffscreenRenderer
-from orbitview.gl.renderer import RenderStyle
 from orbitview.gl.target import NONE
 from orbitview.io.loader import load
 

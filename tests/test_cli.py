@@ -148,7 +148,7 @@ def test_unwritable_output_is_reported(tmp_path):
 
 def test_point_size_and_crease_ranges_match_the_renderer():
     from orbitview.cli.main import build_parser
-    from orbitview.gl.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+    from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 
     parser = build_parser()
     option = next(a for a in parser._actions if "--point-size" in a.option_strings)

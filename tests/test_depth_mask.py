@@ -11,7 +11,7 @@ from PIL import Image
 
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.views import start_camera
-from orbitview.gl.renderer import RenderStyle
+from orbitview.gl.frame import RenderStyle
 from orbitview.io.image import (
     DEPTH_PNG_MAX,
     partial_name,

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from orbitview.camera.camera import Camera
+from orbitview.gl.frame import RenderStyle
 from orbitview.gl.overlays import AXIS_LENGTH, GIZMO_PIXELS, LABEL_COLORS, LABEL_GAP
-from orbitview.gl.renderer import RenderStyle
 
 pytestmark = pytest.mark.egl
 

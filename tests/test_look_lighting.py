@@ -12,7 +12,7 @@ from pyglm import glm
 
 from orbitview.camera.camera import Camera
 from orbitview.camera.views import standard_orientation
-from orbitview.gl.renderer import RenderStyle
+from orbitview.gl.frame import RenderStyle
 
 pytestmark = pytest.mark.egl
 

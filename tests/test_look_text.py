@@ -14,7 +14,7 @@ import pytest
 from PIL import ImageFont
 
 from orbitview.camera.camera import Camera
-from orbitview.gl.renderer import RenderStyle
+from orbitview.gl.frame import RenderStyle
 from orbitview.gl.resources import FONT_NAME, font_path
 from orbitview.gl.text import CORNERS, FADE_SECONDS, MESSAGE_SECONDS, TextPanel, message_alpha
 

@@ -465,7 +465,7 @@ def test_missing_egl_names_the_packages_to_install(tmp_path):
 
 def _sphere_picture(renderer, scale: float, origin: float) -> np.ndarray:
     from orbitview.camera.camera import Camera
-    from orbitview.gl.renderer import RenderStyle
+    from orbitview.gl.frame import RenderStyle
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
     model = load((sphere.vertices * scale + origin, sphere.faces))

@@ -616,7 +616,7 @@ def test_pasting_a_non_finite_camera_is_an_error_not_a_crash(egl_viewer, capsys)
 
 
 def test_plus_and_minus_change_the_point_size_within_its_range(egl_viewer, capsys):
-    from orbitview.gl.renderer import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+    from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 
     viewer = egl_viewer()
     style = viewer.style

@@ -260,7 +260,7 @@ def headless(offscreen):
             return models[key]
 
         def render(self, path: Path | None, camera: Camera, size=SIZE, style=None) -> np.ndarray:
-            from orbitview.gl.renderer import RenderStyle
+            from orbitview.gl.frame import RenderStyle
 
             renderer.style = style if style is not None else RenderStyle()
             renderer.resize(size)
@@ -499,7 +499,7 @@ def test_double_click_sets_the_rotation_centre_without_moving_the_view(launch, h
 
 
 def test_keys_toggle_the_style_and_the_views(launch, headless):
-    from orbitview.gl.renderer import RenderStyle
+    from orbitview.gl.frame import RenderStyle
 
     app = launch([BUNNY])
     home = headless.home(BUNNY)

@@ -20,7 +20,7 @@ from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.driver import CameraDriver
 from orbitview.camera.trackball import Mode
 from orbitview.camera.views import VIEW_NAMES
-from orbitview.gl.renderer import POINT_SIZE_RANGE
+from orbitview.gl.frame import POINT_SIZE_RANGE
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 POINT_SIZE_STEP = 1.25

@@ -113,7 +113,7 @@ def parse_color(text: str) -> tuple[float, float, float]:
 
 
 def make_style(args: argparse.Namespace) -> Any:
-    from orbitview.gl.renderer import RenderStyle
+    from orbitview.gl.frame import RenderStyle
 
     style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat)
     if args.point_size is not None:

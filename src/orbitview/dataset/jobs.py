@@ -111,7 +111,7 @@ def _renderer(size: tuple[int, int]):
 
 
 def _style(job: Job) -> Any:
-    from orbitview.gl.renderer import RenderStyle
+    from orbitview.gl.frame import RenderStyle
 
     style = RenderStyle(wireframe=job.wireframe, flat_shading=job.flat)
     return style if job.background is None else style.with_background(job.background)

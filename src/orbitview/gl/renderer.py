@@ -16,11 +16,11 @@ import numpy as np
 from pyglm import glm
 
 from orbitview.camera.camera import ORTHOGRAPHIC, Camera
-from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE, Frame, RenderStyle
+from orbitview.gl.frame import Frame, RenderStyle
 from orbitview.gl.gpu import GpuPrimitive, upload
 from orbitview.gl.overlays import Overlays
 from orbitview.gl.resources import shader_source
-from orbitview.gl.text import TEXT_PIXELS, TextPanel, TextRenderer
+from orbitview.gl.text import TEXT_PIXELS, TextRenderer
 from orbitview.mesh.model import INWARD, LINES, OUTWARD, POINTS, TRIANGLES, Model
 
 WIREFRAME_COLOR = (0.05, 0.06, 0.08)
@@ -367,14 +367,4 @@ class Renderer:
         self._mesh_programs.clear()
 
 
-__all__ = [
-    "DEFAULT_POINT_SIZE",
-    "LINES",
-    "POINTS",
-    "POINT_SIZE_RANGE",
-    "TRIANGLES",
-    "Frame",
-    "RenderStyle",
-    "Renderer",
-    "TextPanel",
-]
+__all__ = ["Renderer"]
