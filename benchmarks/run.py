@@ -62,7 +62,7 @@ def compile_bytecode() -> None:
 def files_of(path: Path) -> list[Path]:
     """A file itself; a folder's mesh files (any extension orbitview knows, below it too,
     sorted). Checked without importing trimesh, which the phases section times."""
-    from orbitview.io.files import COMMON_FORMATS
+    from orbitview.io.probe import COMMON_FORMATS
 
     if not path.is_dir():
         return [path]

@@ -12,9 +12,14 @@ import pytest
 import trimesh
 from PIL import Image
 
-from orbitview.io.upaxis import file_up_axis
+from orbitview.io.probe import probe
 
 DATA = Path(__file__).parent / "data"
+
+
+def file_up_axis(path: Path) -> str:
+    """The up axis the probe finds in a file."""
+    return probe(path).up
 
 
 def screenshot(source: Path, out: Path, *options: str) -> np.ndarray:

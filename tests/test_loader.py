@@ -162,7 +162,7 @@ def test_flat_plane_loads():
 
 
 def test_common_formats_are_all_really_supported_by_trimesh():
-    from orbitview.io.files import COMMON_FORMATS, supported_formats
+    from orbitview.io.probe import COMMON_FORMATS, supported_formats
 
     assert set(supported_formats()) >= COMMON_FORMATS
 

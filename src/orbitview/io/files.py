@@ -1,8 +1,8 @@
 """Mesh files -> trimesh objects, with every failure explained in one line.
 
 `check_path` rejects paths that cannot be a mesh (missing, a folder, a pipe, unreadable,
-unknown type, empty); `read_file` runs trimesh and turns its many exception types into a
-`LoadError` that says what is wrong in words.
+unknown type, empty: the probe judges them); `read_file` runs trimesh and turns its many
+exception types into a `LoadError` that says what is wrong in words.
 """
 
 from __future__ import annotations
@@ -23,39 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from orbitview.errors import LoadError, OrbitviewError, counted, print_error
-from orbitview.io.paths import extension, first_line, read_head
-
-#: Formats trimesh reads with orbitview's dependencies installed. Checking a name against
-#: this list costs nothing; asking trimesh costs its import (half a second), so that is
-#: only done for names not on it.
-COMMON_FORMATS = frozenset(
-    {
-        "3dxml",
-        "3mf",
-        "dae",
-        "dxf",
-        "glb",
-        "gltf",
-        "obj",
-        "off",
-        "ply",
-        "stl",
-        "xaml",
-        "xyz",
-        "zae",
-        "zip",
-        "tar.gz",
-        "tar.bz2",
-        "bz2",
-    }
-)
-
-
-def supported_formats() -> list[str]:
-    """File extensions trimesh can read here (without the dot)."""
-    import trimesh
-
-    return sorted(f for f in trimesh.available_formats() if "_" not in f)  # not 'stl_ascii'
+from orbitview.io.paths import first_line
+from orbitview.io.probe import Probe, extension, probe, probed, supported_formats
 
 
 def mesh_files_in(folder: Path, recursive: bool = True) -> list[Path]:
@@ -66,49 +35,10 @@ def mesh_files_in(folder: Path, recursive: bool = True) -> list[Path]:
     return sorted(p for p in found if p.is_file() and extension(p) in formats)
 
 
-def is_supported(ext: str) -> bool:
-    return ext in COMMON_FORMATS or ext in supported_formats()
-
-
 def check_path(path: str | os.PathLike) -> Path:
-    """Fail early, with a useful line, for paths that cannot be a mesh file."""
-    p = Path(path)
-    try:
-        return _checked(p)
-    except PermissionError:  # a folder on the way that cannot be entered
-        raise LoadError(
-            "permission denied (a folder on its path cannot be entered)",
-            p,
-            "check the permissions of the folders above it",
-        ) from None
-
-
-def _checked(p: Path) -> Path:
-    if not p.exists():
-        raise LoadError("no such file", p, "check the path and the spelling")
-    if p.is_dir():
-        raise LoadError("is a directory, not a mesh file", p, "pass a file inside it")
-    if not p.is_file():  # a FIFO or a device would block or never end
-        raise LoadError(
-            "is not a regular file (a pipe, socket or device)", p, "save the data to a file first"
-        )
-    ext = extension(p)
-    if not is_supported(ext):
-        from orbitview.io.headers import rename_hint, sniff_format
-
-        what = f"unknown file type '.{ext}'" if ext else "no file extension"
-        sniffed = sniff_format(read_head(p), p.stat().st_size)
-        if sniffed is not None:
-            raise LoadError(
-                f"{what}, but its first bytes say it is {sniffed[0]}", p, rename_hint(sniffed[1])
-            )
-        raise LoadError(what, p, "supported: " + ", ".join(supported_formats()))
-    if not os.access(p, os.R_OK):
-        raise LoadError("permission denied", p, "check the file's read permissions")
-    read_head(p, 1)  # permissions as the kernel sees them, and files whose read fails
-    if p.stat().st_size == 0:
-        raise LoadError("the file is empty", p, "it may not have finished downloading")
-    return p
+    """Fail early, with a useful line, for paths that cannot be a mesh file (the probe's
+    judgment)."""
+    return probe(path).path
 
 
 def usable_paths(paths: list[Path]) -> list[Path]:
@@ -140,7 +70,7 @@ def usable_paths(paths: list[Path]) -> list[Path]:
     return usable
 
 
-def read_file(path: Path, data: bytes | None = None) -> Any:
+def read_file(source: Probe | Path, data: bytes | None = None) -> Any:
     """trimesh.load with every failure turned into a `LoadError` naming the file.
 
     `data`, when given, is read instead of the file (a repaired copy of it). Meshes are
@@ -149,7 +79,8 @@ def read_file(path: Path, data: bytes | None = None) -> Any:
     """
     import trimesh
 
-    ext = extension(path)
+    facts = probed(source)
+    path, ext = facts.path, facts.ext
     sidecars = Sidecars()
     resolver = _regular_files_resolver(path, sidecars)
     try:

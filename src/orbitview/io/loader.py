@@ -1,7 +1,9 @@
 """Mesh files and trimesh objects -> GPU-ready numpy arrays. No GL here.
 
 The pipeline, top to bottom (each step a function of this module or the one named):
-1. `load`: check the path (`files.check_path`) and its header (`headers.check_header`);
+1. `load`: the file's facts, found once (`probe.probe`, which rejects paths that cannot be
+   a mesh), and its header checked by its format's check (`check_header`: `stl.check`,
+   `gltfcheck`'s, the others in `headers`);
 2. `_from_path`: read by the fastest path the format has: `stl.read_binary`,
    `objfast.read_simple` or `plyfast.read_simple` give plain arrays (with a PLY's colours
    and a point cloud's normals), `objtextured.read_textured` a textured OBJ's one mesh,
@@ -29,18 +31,12 @@ from typing import Any
 import numpy as np
 
 from orbitview.errors import LoadError
-from orbitview.io import gltffast, objfast, objtextured, plyfast, stl
-from orbitview.io.files import (
-    SIDECAR_NOTES,
-    check_path,
-    extension,
-    first_line,
-    read_file,
-    supported_formats,
-)
-from orbitview.io.headers import MAX_UNPACKED_BYTES, TRUNCATED, check_header
+from orbitview.io import gltfcheck, gltffast, headers, objfast, objtextured, plyfast, stl
+from orbitview.io.files import SIDECAR_NOTES, read_file
+from orbitview.io.headers import MAX_UNPACKED_BYTES, TRUNCATED
+from orbitview.io.paths import first_line
+from orbitview.io.probe import Probe, extension, probe, rename_hint
 from orbitview.io.scene import Part, point_part, triangle_part, world_parts
-from orbitview.io.upaxis import file_up_axis
 from orbitview.mesh.chunks import chunks, column_bounds
 from orbitview.mesh.model import (
     DEFAULT_COLOR,
@@ -69,17 +65,17 @@ def load(
     `max_unpacked`: the most bytes a zip archive (3MF) may unpack to; None: no limit."""
     use_normal_pages()
     if isinstance(source, (str, os.PathLike)):
-        path = check_path(source)
-        notes, repaired = check_header(path, max_unpacked)
+        facts = probe(source)
+        notes, repaired = check_header(facts, max_unpacked)
         try:
-            model = _from_path(path, repaired, crease_deg, name or path.name)
+            model = _from_path(facts, repaired, crease_deg, name or facts.path.name)
         except LoadError as error:
             truncated = [note for note in notes if note.startswith(TRUNCATED)]
             if truncated:  # the header check's "looks truncated" explains it best
                 error.hint = "; ".join(truncated)
             raise
         model.warnings[:0] = notes
-        model.up = file_up_axis(path)
+        model.up = facts.up
         return model
     import trimesh
 
@@ -121,28 +117,64 @@ def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces  # faces past the vertices are dropped later, with a warning
 
 
-def _from_path(path: Path, repaired: bytes | None, crease_deg: float, name: str) -> Model:
+_CHECKS = {
+    "ply": headers.check_ply,
+    "glb": gltfcheck.check_glb,
+    "gltf": gltfcheck.check_gltf,
+    "obj": headers.check_text,
+    "off": headers.check_off,
+    "dxf": headers.check_dxf,
+}
+
+
+def check_header(
+    facts: Probe, max_unpacked: int | None = MAX_UNPACKED_BYTES
+) -> tuple[list[str], bytes | None]:
+    """(warnings, repaired bytes or None) from the check of the file's format, which
+    compares what its start promises with its size; a `LoadError` for a file truncated,
+    inconsistent or plainly another format (named when its first bytes say which).
+    `max_unpacked`: bytes a zip archive may unpack to (None: no limit but the memory)."""
+    if facts.encoding is not None:  # trimesh reads the UTF-8 copy, and judges it itself
+        return [], headers.utf8_copy(facts)
+    try:
+        if facts.ext == "stl":
+            return stl.check(facts)
+        if facts.ext in ("zip", "3mf"):
+            return headers.check_zip(facts, max_unpacked), None
+        check = _CHECKS.get(facts.ext)
+        return (check(facts) if check else []), None
+    except LoadError:
+        if facts.content is not None and facts.ext not in facts.content[1]:
+            what, extensions = facts.content
+            raise LoadError(
+                f"is really {what}, not .{facts.ext}", facts.path, rename_hint(extensions)
+            ) from None
+        raise
+
+
+def _from_path(facts: Probe, repaired: bytes | None, crease_deg: float, name: str) -> Model:
     """Read a checked file by the fastest path its format has."""
-    ext = extension(path)
-    if ext == "stl" and stl.is_binary(path, repaired):
+    ext, path = facts.ext, facts.path
+    # binary: sized as its header says, or repaired so (a UTF-16 STL's copy is trimesh's)
+    if ext == "stl" and facts.encoding is None and facts.stl.binary:
         return _from_binary_stl(path, repaired, crease_deg, name)
     if ext == "obj" and repaired is None:
-        arrays = objfast.read_simple(path)
+        arrays = objfast.read_simple(facts)
         if arrays is not None:
             look = Appearance(vertex_colors=arrays.pop())
             return _from_arrays(arrays, look, crease_deg, name, path)
         textured = objtextured.read_textured(path)
         if textured is not None:
-            return _from_textured_obj(textured, crease_deg, name, path)
+            return _from_mesh(textured, False, textured.notes, crease_deg, name, path)
     if ext == "ply" and repaired is None:
-        contents = plyfast.read_simple(path)
+        contents = plyfast.read_simple(facts)
         if contents is not None:
             return _from_ply(contents, crease_deg, name, path)
     if ext in ("glb", "gltf") and repaired is None:
-        mesh = gltffast.read_simple(path)
+        mesh = gltffast.read_simple(facts)
         if mesh is not None:
-            return _from_gltf(mesh, crease_deg, name, path)
-    return from_trimesh(read_file(path, repaired), crease_deg, name, path)
+            return _from_mesh(mesh, mesh.mirrored, [], crease_deg, name, path)
+    return from_trimesh(read_file(facts, repaired), crease_deg, name, path)
 
 
 def _from_ply(contents: plyfast.PlyContents, crease_deg: float, name: str, path: Path) -> Model:
@@ -159,30 +191,22 @@ def _from_ply(contents: plyfast.PlyContents, crease_deg: float, name: str, path:
     return _from_arrays(arrays, look, crease_deg, name, path)
 
 
-def _from_gltf(mesh: gltffast.GltfMesh, crease_deg: float, name: str, path: Path) -> Model:
-    """A model from the glTF fast path's world-space mesh, built (and its failures
-    explained) as `from_trimesh` builds trimesh's."""
-
-    def build() -> Model:
-        warnings: list[str] = []
-        part = triangle_part(mesh.vertices, mesh.faces, mesh.look, mesh.mirrored, warnings)
-        mesh.vertices = mesh.faces = None  # type: ignore[assignment]  # the part holds them
-        return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
-
-    return _explained(build, path)
-
-
-def _from_textured_obj(
-    mesh: objtextured.TexturedObj, crease_deg: float, name: str, path: Path
+def _from_mesh(
+    mesh: gltffast.GltfMesh | objtextured.TexturedObj,
+    mirrored: bool,
+    notes: list[str],
+    crease_deg: float,
+    name: str,
+    path: Path,
 ) -> Model:
-    """A model from the textured OBJ fast path's mesh, built (and its failures explained)
-    as `from_trimesh` builds trimesh's, the material files not found reported first."""
+    """A model from a fast path's one mesh (a glTF's, in world space, or a textured OBJ's),
+    built (and its failures explained) as `from_trimesh` builds trimesh's, the `notes` (the
+    material files not found) reported first."""
 
     def build() -> Model:
-        warnings: list[str] = []
-        part = triangle_part(mesh.vertices, mesh.faces, mesh.look, False, warnings)
+        warnings = list(notes)
+        part = triangle_part(mesh.vertices, mesh.faces, mesh.look, mirrored, warnings)
         mesh.vertices = mesh.faces = None  # type: ignore[assignment]  # the part holds them
-        warnings[:0] = mesh.notes
         return _centred_model([part] if part else [], warnings, crease_deg, name, path, path)
 
     return _explained(build, path)
@@ -240,11 +264,9 @@ __all__ = [
     "WHITE",
     "Model",
     "Primitive",
-    "check_path",
     "from_trimesh",
     "load",
     "read_file",
-    "supported_formats",
 ]
 
 

@@ -13,12 +13,12 @@ trimesh as usual, so the fast path never reads a file differently.
 
 from __future__ import annotations
 
-import os
 import re
 from pathlib import Path
 
 import numpy as np
 
+from orbitview.io.probe import Probe, probed
 from orbitview.io.textnumbers import (
     byte_offsets,
     newline_offsets,
@@ -40,12 +40,12 @@ _KEYWORDS = b"vf"  # and the n of vn, and the slashes of a//a, where the file ha
 _TEXT_CHUNK = 1 << 20
 
 
-def read_simple(path: Path) -> list[np.ndarray | None] | None:
+def read_simple(source: Probe | Path) -> list[np.ndarray | None] | None:
     """[vertices (n, 3) float64, faces (m, 3) int32 (int64 past 2**31 vertices), RGBA
     uint8 vertex colours or None] of a plain triangle OBJ, else None: a list, which the
     loader empties as it goes. The text is read into one buffer and edited there (a big
     file's text is bigger than its arrays: a copy of it would be the peak)."""
-    text = _read_text(Path(path))
+    text = _read_text(probed(source))
     if b"mtl" in text:
         return None
     _blank(text, _skipped_lines(text))
@@ -140,10 +140,10 @@ def _normal_lines(text: bytearray, first_face: int) -> np.ndarray:
     return chars[after] == ord("n")
 
 
-def _read_text(path: Path) -> bytearray:
+def _read_text(facts: Probe) -> bytearray:
     """The whole file in one buffer that can be edited in place."""
-    with open(path, "rb") as handle:
-        text = bytearray(os.fstat(handle.fileno()).st_size)
+    with open(facts.path, "rb") as handle:
+        text = bytearray(facts.size)
         view, filled = memoryview(text), 0
         while filled < len(text):
             count = handle.readinto(view[filled:])

@@ -18,27 +18,15 @@ from pathlib import Path
 
 import numpy as np
 
+from orbitview.errors import LoadError
+from orbitview.io.plyheader import PlyProperty
+from orbitview.io.probe import Probe, probed
 from orbitview.io.textnumbers import newline_offsets, numbers_per_line, parse_numbers
 from orbitview.mesh.vectors import index_type
 
-_TYPES = {
-    "char": "i1",
-    "int8": "i1",
-    "uchar": "u1",
-    "uint8": "u1",
-    "short": "i2",
-    "int16": "i2",
-    "ushort": "u2",
-    "uint16": "u2",
-    "int": "i4",
-    "int32": "i4",
-    "uint": "u4",
-    "uint32": "u4",
-    "float": "f4",
-    "float32": "f4",
-    "double": "f8",
-    "float64": "f8",
-}
+#: The record types this path reads (of `plyheader.PLY_TYPES`): no float16 or 64-bit
+#: integers, which trimesh reads its own way.
+_READ_TYPES = frozenset({"i1", "u1", "i2", "u2", "i4", "u4", "f4", "f8"})
 #: Vertex properties trimesh turns into colours or texture coordinates (and the diffuse_*
 #: colours, which orbitview reads for points). Of these, this path reads only 8-bit colours.
 _APPEARANCE = {
@@ -63,45 +51,12 @@ _APPEARANCE = {
     "texture_s",
     "texture_t",
 }
-_MAX_HEADER = 1 << 16
 #: What an ASCII body may hold here: numbers (nan and inf too), spaces, tabs and line
 #: ends. trimesh splits the text with Python's splitlines, which also breaks lines at a
 #: lone \r, \v, \f and others: files with those are trimesh's.
 _ASCII_BODY_BYTES = b"0123456789+-.eE \t\r\n" + b"nNaAiIfFtTyY"
-
-
-_FORMATS = {"format binary_little_endian 1.0": "binary", "format ascii 1.0": "ascii"}
-
-
-def _header(path: Path) -> tuple[list[tuple[str, int, list[list[str]]]], int, str] | None:
-    """(elements as (name, count, property lines), header length, "binary" or "ascii") of
-    a little-endian binary or an ASCII PLY, else None."""
-    with open(path, "rb") as handle:
-        head = handle.read(_MAX_HEADER)
-    end = head.find(b"end_header")
-    if not head.startswith(b"ply") or end < 0:
-        return None
-    after = head.find(b"\n", end)
-    if after < 0:
-        return None
-    lines = head[:end].decode("ascii", errors="replace").splitlines()
-    layout = next((_FORMATS[line.strip()] for line in lines if line.strip() in _FORMATS), None)
-    if layout is None:
-        return None
-    elements: list[tuple[str, int, list[list[str]]]] = []
-    for line in lines[1:]:
-        words = line.split()
-        if not words or words[0] in ("comment", "obj_info", "format"):
-            continue
-        if words[0] == "element" and len(words) == 3 and words[2].isdigit():
-            elements.append((words[1], int(words[2]), []))
-        elif words[0] == "property" and elements:
-            elements[-1][2].append(words[1:])
-        else:
-            return None
-    return elements, after + 1, layout
-
-
+#: The layouts this path reads, as the header's format line names them (version 1.0).
+_LAYOUTS = {"binary_little_endian": "binary", "ascii": "ascii"}
 #: The colour channels trimesh reads, in its order; red, green and blue must be there.
 _CHANNELS = ("red", "green", "blue", "alpha")
 #: MeshLab's and PCL's names, which trimesh leaves unread and orbitview reads for points.
@@ -134,24 +89,29 @@ class _Layout:
     face_channels: list[str]  # the same, in trimesh's order (red, green, blue, alpha)
 
 
-def read_simple(path: Path) -> PlyContents | None:
+def read_simple(source: Probe | Path) -> PlyContents | None:
     """The contents of a plain triangle or point PLY, else None (read it with trimesh)."""
-    parsed = _header(path)
-    if parsed is None:
+    try:
+        facts = probed(source)
+    except LoadError:
         return None
-    elements, offset, form = parsed
-    names = [name for name, _, _ in elements]
-    if names not in (["vertex"], ["vertex", "face"]) or elements[0][1] == 0:
+    header = facts.ply
+    if header is None or not header.plain or header.version != "1.0":
         return None
-    n_vertices = elements[0][1]
-    n_faces = elements[1][1] if len(elements) == 2 else 0
-    layout = _layout(elements[0][2], elements[1][2] if len(elements) == 2 else None)
+    form, elements = _LAYOUTS.get(header.format), header.elements
+    names = [element.name for element in elements]
+    if form is None or names not in (["vertex"], ["vertex", "face"]) or not elements[0].count:
+        return None
+    vertex, face = elements[0], elements[1] if len(elements) == 2 else None
+    n_vertices, n_faces = vertex.count, face.count if face else 0
+    layout = _layout(vertex.properties, face.properties if face else None)
     if layout is None:
         return None
+    path, offset = facts.path, header.data_start
     if form == "ascii":
         records = _read_ascii(path, offset, n_vertices, n_faces, layout)
     else:
-        records = _read_binary(path, offset, n_vertices, n_faces, layout)
+        records = _read_binary(facts, offset, n_vertices, n_faces, layout)
     if records is None:
         return None
     vertex_block, indices, face_block = records
@@ -178,16 +138,18 @@ def read_simple(path: Path) -> PlyContents | None:
     return contents
 
 
-def _layout(vertex_props: list[list[str]], face_props: list[list[str]] | None) -> _Layout | None:
+def _layout(
+    vertex_props: tuple[PlyProperty, ...], face_props: tuple[PlyProperty, ...] | None
+) -> _Layout | None:
     """The record fields of a vertex and a face, if this path reads them; else None."""
     fields = []
     for prop in vertex_props:
-        if len(prop) != 2 or prop[0] not in _TYPES:
-            return None  # a list, or an unknown type
-        colour = prop[1] in _CHANNELS + _DIFFUSE and _TYPES[prop[0]] == "u1"
-        if prop[1] in _APPEARANCE and not colour:
+        if prop.count_type is not None or prop.type not in _READ_TYPES:
+            return None  # a list, or a type read otherwise
+        colour = prop.name in _CHANNELS + _DIFFUSE and prop.type == "u1"
+        if prop.name in _APPEARANCE and not colour:
             return None  # texture coordinates, or colours trimesh would convert
-        fields.append((prop[1], "<" + _TYPES[prop[0]]))
+        fields.append((prop.name, "<" + prop.type))
     names = [name for name, _ in fields]
     if not {"x", "y", "z"} <= set(names) or len(set(names)) != len(names):
         return None
@@ -196,19 +158,19 @@ def _layout(vertex_props: list[list[str]], face_props: list[list[str]] | None) -
         return None
     if face_props is None:
         return _Layout(fields, vertex_channels, point_channels, "u1", "i4", [], [])
-    indices, *others = face_props or [[]]
+    if not face_props:
+        return None
+    indices, *others = face_props
     if (
-        len(indices) != 4
-        or indices[0] != "list"
-        or indices[3] not in ("vertex_indices", "vertex_index")
+        indices.count_type not in _READ_TYPES
+        or indices.type not in _READ_TYPES
+        or indices.type[0] == "f"
+        or indices.name not in ("vertex_indices", "vertex_index")
     ):
-        return None
-    count_type, stored_index = (_TYPES.get(t) for t in indices[1:3])
-    if count_type is None or stored_index is None or stored_index[0] == "f":
-        return None
-    if any(len(prop) != 2 or prop[0] not in ("uchar", "uint8") for prop in others):
+        return None  # not a list of whole numbers first (None is not among the types)
+    if any(prop.count_type is not None or prop.type != "u1" for prop in others):
         return None  # other face properties than 8-bit colours
-    face_fields = [prop[1] for prop in others]
+    face_fields = [prop.name for prop in others]
     face_channels = _channels(face_fields, _CHANNELS)
     if face_channels is None or len(face_channels) != len(others):
         return None
@@ -216,8 +178,8 @@ def _layout(vertex_props: list[list[str]], face_props: list[list[str]] | None) -
         fields,
         vertex_channels,
         point_channels,
-        count_type,
-        stored_index,
+        indices.count_type,
+        indices.type,
         face_fields,
         face_channels,
     )
@@ -246,7 +208,7 @@ def _rgba(block: np.ndarray, channels: list[str]) -> np.ndarray | None:
 
 
 def _read_binary(
-    path: Path, offset: int, n_vertices: int, n_faces: int, layout: _Layout
+    facts: Probe, offset: int, n_vertices: int, n_faces: int, layout: _Layout
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None] | None:
     """(vertex records, triangles or None, face records or None) of a binary body."""
     vertex_type = np.dtype(layout.vertex_fields)
@@ -255,9 +217,9 @@ def _read_binary(
         + [(name, "u1") for name in layout.face_fields]
     )
     expected = offset + n_vertices * vertex_type.itemsize + n_faces * face_type.itemsize
-    if Path(path).stat().st_size != expected:
+    if facts.size != expected:
         return None  # polygons other than triangles (or a truncated file): trimesh
-    with open(path, "rb") as handle:
+    with open(facts.path, "rb") as handle:
         handle.seek(offset)
         vertex_block = np.fromfile(handle, vertex_type, n_vertices)
         face_block = np.fromfile(handle, face_type, n_faces) if n_faces else None

@@ -1,11 +1,11 @@
 """STL files checked before trimesh reads them: binary headers must agree with the size.
 
-A binary STL is an 80-byte header, a little-endian uint32 triangle count and 50 bytes per
-triangle, so its size is known from its first 84 bytes. trimesh only reads a binary STL
-whose size matches exactly and otherwise tries ASCII, which turns a truncated download
-into an empty model. `check` tells these cases apart without reading (or allocating) the
-triangles, and repairs the two that are safe to repair: a count of 0 written by a
-streaming exporter, and stray bytes after the last triangle.
+A binary STL's size is known from its first 84 bytes (the probe reads them: `Probe.stl`).
+trimesh only reads a binary STL whose size matches exactly and otherwise tries ASCII,
+which turns a truncated download into an empty model. `check` tells these cases apart
+without reading (or allocating) the triangles, and repairs the two that are safe to
+repair: a count of 0 written by a streaming exporter, and stray bytes after the last
+triangle.
 """
 
 from __future__ import annotations
@@ -16,28 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from orbitview.errors import LoadError, counted
+from orbitview.io.probe import STL_HEADER_BYTES, STL_RECORD_BYTES, Probe, stl_size
 
-HEADER_BYTES = 84
-RECORD_BYTES = 50
-#: Bytes sniffed to tell ASCII from binary STL.
-SNIFF_BYTES = 1024
 #: Bytes at the end of an ASCII STL searched for its closing 'endsolid'.
 TAIL_BYTES = 1 << 16
-
-_TEXT_BYTES = frozenset(range(32, 127)) | {9, 10, 12, 13}
-
-
-def expected_size(count: int) -> int:
-    """Bytes of a binary STL holding `count` triangles."""
-    return HEADER_BYTES + RECORD_BYTES * count
-
-
-def _looks_like_text(head: bytes) -> bool:
-    """True if `head` is plain ASCII text (ASCII STL allows nothing else)."""
-    if not head:
-        return False
-    sample = head[:SNIFF_BYTES]
-    return sum(b in _TEXT_BYTES for b in sample) >= 0.99 * len(sample)
 
 
 def _check_ascii_end(path: Path, size: int) -> None:
@@ -53,16 +35,15 @@ def _check_ascii_end(path: Path, size: int) -> None:
         )
 
 
-def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
+def check(facts: Probe) -> tuple[list[str], bytes | None]:
     """Reject STL files that cannot be right; return (warnings, repaired bytes or None).
 
-    `head` is the start of the file (at least its first 84 bytes when it has them). The
-    repaired bytes, when given, are a whole binary STL to read instead of the file.
+    The repaired bytes, when given, are a whole binary STL to read instead of the file.
     """
-    count = struct.unpack_from("<I", head, 80)[0] if len(head) >= HEADER_BYTES else None
-    if count is not None and size == expected_size(count):
+    path, size, head, count = facts.path, facts.size, facts.head, facts.stl.count
+    if facts.stl.sized:
         return [], None  # binary, and consistent
-    if _looks_like_text(head):
+    if facts.stl.text:
         if head.lstrip()[:5].lower() == b"solid":
             _check_ascii_end(path, size)
             return [], None  # ASCII STL: trimesh parses it
@@ -74,11 +55,12 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
         )
     if count is None:
         raise LoadError(
-            f"too short for a binary STL: {size:,} bytes, less than its {HEADER_BYTES}-byte header",
+            f"too short for a binary STL: {size:,} bytes, less than its "
+            f"{STL_HEADER_BYTES}-byte header",
             path,
             "the file is truncated or not really .stl",
         )
-    need = expected_size(count)
+    need = stl_size(count)
     if need > size:
         raise LoadError(
             f"truncated binary STL: header says {counted(count, 'triangle')} "
@@ -86,7 +68,7 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
             path,
             "it may not have finished downloading",
         )
-    whole = (size - HEADER_BYTES) // RECORD_BYTES
+    whole = (size - STL_HEADER_BYTES) // STL_RECORD_BYTES
     if count == 0:
         warning = (
             f"binary STL header says 0 triangles but the file holds "
@@ -96,25 +78,12 @@ def check(path: Path, size: int, head: bytes) -> tuple[list[str], bytes | None]:
     else:
         warning = f"{size - need:,} bytes after the header's {counted(count, 'triangle')} ignored"
     with open(path, "rb") as handle:
-        data = bytearray(handle.read(expected_size(count)))
+        data = bytearray(handle.read(stl_size(count)))
     struct.pack_into("<I", data, 80, count)
     return [warning], bytes(data)
 
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
-
-
-def is_binary(path: Path, data: bytes | None = None) -> bool:
-    """True for a binary STL whose size agrees with its header (after `check`)."""
-    if data is not None:
-        return len(data) >= HEADER_BYTES and len(data) == expected_size(
-            struct.unpack_from("<I", data, 80)[0]
-        )
-    with open(path, "rb") as handle:
-        head = handle.read(HEADER_BYTES)
-    return len(head) == HEADER_BYTES and path.stat().st_size == expected_size(
-        struct.unpack_from("<I", head, 80)[0]
-    )
 
 
 def read_binary(path: Path, data: bytes | None = None, chunk: int = 1 << 18) -> np.ndarray:
@@ -125,7 +94,7 @@ def read_binary(path: Path, data: bytes | None = None, chunk: int = 1 << 18) -> 
     """
     if data is not None:
         count = struct.unpack_from("<I", data, 80)[0]
-        records = np.frombuffer(data, dtype=_RECORD, count=count, offset=HEADER_BYTES)
+        records = np.frombuffer(data, dtype=_RECORD, count=count, offset=STL_HEADER_BYTES)
         return np.ascontiguousarray(records["vertices"])
     with open(path, "rb") as handle:
         handle.seek(80)
