@@ -117,7 +117,10 @@ def probe(path: str | os.PathLike) -> Probe:
         )
     ext, size = extension(p), status.st_size
     head = read_head(p)  # permissions as the kernel sees them, and files whose read fails
-    content = _content(head, size)
+    # the triangle count of a binary STL header, whatever the file's name says it is
+    count = struct.unpack_from("<I", head, 80)[0] if len(head) >= STL_HEADER_BYTES else None
+    stl_sized = count is not None and size == stl_size(count)
+    content = _content(head, stl_sized)
     if not is_supported(ext):
         what = f"unknown file type '.{ext}'" if ext else "no file extension"
         if content is not None:
@@ -129,9 +132,7 @@ def probe(path: str | os.PathLike) -> Probe:
         raise LoadError("the file is empty", p, "it may not have finished downloading")
     stl = ply = fault = None
     if ext == "stl":
-        count = _stl_count(head)
-        sized = count is not None and size == stl_size(count)
-        stl = StlHeader(count, sized, _looks_like_text(head))
+        stl = StlHeader(count, stl_sized, _looks_like_text(head))
     elif ext == "ply":
         try:
             ply = plyheader.parse(head, size)
@@ -190,13 +191,6 @@ def stl_size(count: int) -> int:
     return STL_HEADER_BYTES + STL_RECORD_BYTES * count
 
 
-def _stl_count(head: bytes) -> int | None:
-    """The triangle count a binary STL header gives, None in fewer than its 84 bytes."""
-    if len(head) < STL_HEADER_BYTES:
-        return None
-    return struct.unpack_from("<I", head, STL_HEADER_BYTES - 4)[0]
-
-
 _TEXT_BYTES = frozenset(range(32, 127)) | {9, 10, 12, 13}
 
 
@@ -220,15 +214,13 @@ _SIGNATURES = (
 )
 
 
-def _content(head: bytes, size: int) -> tuple[str, tuple[str, ...]] | None:
-    """What the first bytes say a file is: (description, its extensions), or None."""
+def _content(head: bytes, stl_sized: bool) -> tuple[str, tuple[str, ...]] | None:
+    """What the first bytes say a file is: (description, its extensions), or None.
+    `stl_sized`: the file's size is what its first 84 bytes would give a binary STL."""
     for signature, what, extensions in _SIGNATURES:
         if head.startswith(signature):
             return what, extensions
-    count = _stl_count(head)
-    if count is not None and size == stl_size(count):
-        return "a binary STL file", ("stl",)
-    return None
+    return ("a binary STL file", ("stl",)) if stl_sized else None
 
 
 def rename_hint(extensions: tuple[str, ...]) -> str:
