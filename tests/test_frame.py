@@ -8,10 +8,9 @@ import pytest
 
 from orbitview.camera.camera import Camera
 from orbitview.camera.views import start_camera
-from orbitview.gl.frame import Frame, RenderStyle
+from orbitview.gl.frame import Frame, RenderStyle, TextPanel
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
-from orbitview.gl.text import TextPanel
 from orbitview.io.loader import load
 
 pytestmark = pytest.mark.egl

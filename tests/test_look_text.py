@@ -14,9 +14,9 @@ import pytest
 from PIL import ImageFont
 
 from orbitview.camera.camera import Camera
-from orbitview.gl.frame import RenderStyle
+from orbitview.gl.frame import RenderStyle, TextPanel
 from orbitview.gl.resources import FONT_NAME, font_path
-from orbitview.gl.text import CORNERS, FADE_SECONDS, MESSAGE_SECONDS, TextPanel, message_alpha
+from orbitview.gl.text import CORNERS, FADE_SECONDS, MESSAGE_SECONDS, message_alpha
 
 ROOT = Path(__file__).parent.parent
 SIZE = (320, 240)

@@ -12,7 +12,8 @@ import time
 
 from orbitview.app.keys import bindings_text
 from orbitview.errors import print_error
-from orbitview.gl.text import FADE_SECONDS, MESSAGE_SECONDS, TextPanel, message_alpha
+from orbitview.gl.frame import TextPanel
+from orbitview.gl.text import FADE_SECONDS, MESSAGE_SECONDS, message_alpha
 
 
 class Messages:

@@ -36,10 +36,9 @@ from orbitview.camera.inputs import InputAction
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
-from orbitview.gl.frame import Frame, RenderStyle
+from orbitview.gl.frame import Frame, RenderStyle, TextPanel
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
-from orbitview.gl.text import TextPanel
 from orbitview.io.bookmarks import BookmarkFile
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.loader import Model

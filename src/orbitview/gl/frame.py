@@ -1,5 +1,6 @@
-"""What one picture asks of the renderer, as values: how to draw (`RenderStyle`) and the
-whole request for one frame (`Frame`).
+"""What one picture asks of the renderer, as values: how to draw (`RenderStyle`), text
+over it (`TextPanel`) and the whole request for one frame (`Frame`). Plain values, cheap
+to import (no GL): the command line's options read their defaults here.
 
 The renderer keeps its uploaded model and GL objects between frames, and nothing else:
 every setting of a picture comes with the request, so two views drawn by one renderer
@@ -11,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from orbitview.camera.camera import Camera
-from orbitview.gl.text import TextPanel
 
 #: The default background: a subtle gradient, sRGB 0..1.
 BACKGROUND_TOP = (0.33, 0.36, 0.42)
@@ -19,6 +19,18 @@ BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
 DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
+TEXT_PIXELS = 14.0  # a panel's font size (its em, in pixels) at UI scale 1
+
+
+@dataclass(frozen=True)
+class TextPanel:
+    """A block of text drawn over the picture, last, when a `Frame` lists it: a message,
+    the help screen."""
+
+    lines: tuple[str, ...]
+    corner: str = "top-left"  # one of CORNERS
+    alpha: float = 1.0  # 0 draws nothing; `message_alpha` fades a message
+    size: float = TEXT_PIXELS  # font pixels at UI scale 1
 
 
 @dataclass

@@ -22,10 +22,9 @@ import numpy as np
 from orbitview.camera.camera import Camera
 from orbitview.camera.views import start_camera
 from orbitview.gl.context import create_context
-from orbitview.gl.frame import Frame, RenderStyle
+from orbitview.gl.frame import Frame, RenderStyle, TextPanel
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import AUTO, OffscreenTarget
-from orbitview.gl.text import TextPanel
 from orbitview.io.loader import Model, load
 from orbitview.mesh.closed import find_solids
 

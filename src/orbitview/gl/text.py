@@ -13,16 +13,15 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from functools import lru_cache
 
 import moderngl
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from orbitview.gl.frame import TEXT_PIXELS
 from orbitview.gl.resources import font_path, shader_source
 
-TEXT_PIXELS = 14.0  # a panel's font size (its em, in pixels) at UI scale 1
 LABEL_PIXELS = 14.0  # the axes gizmo's letters
 MARGIN_PIXELS = 12.0  # between a panel and the edges of the framebuffer
 #: How long a message stays fully visible, then how long it takes to fade out.
@@ -37,17 +36,6 @@ _SMALLEST_PIXELS = 6  # a panel shrunk to fit the framebuffer gets no smaller
 _CACHE_SIZE = 64  # textures kept (least recently drawn go first)
 
 Rect = tuple[int, int, int, int]  # x, y of the bottom-left corner, width, height: pixels
-
-
-@dataclass(frozen=True)
-class TextPanel:
-    """A block of text that `Renderer.render` draws over the picture, last, while it is
-    in `Renderer.text_panels`: a message, the help screen."""
-
-    lines: tuple[str, ...]
-    corner: str = "top-left"  # one of CORNERS
-    alpha: float = 1.0  # 0 draws nothing; `message_alpha` fades a message
-    size: float = TEXT_PIXELS  # font pixels at UI scale 1
 
 
 def message_alpha(age: float, shown: float = MESSAGE_SECONDS, fade: float = FADE_SECONDS) -> float:
