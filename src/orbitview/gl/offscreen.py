@@ -117,17 +117,19 @@ class OffscreenRenderer:
         *,
         panels: Sequence[TextPanel] = (),
         reduced_detail: bool = False,
+        fast: bool = False,
     ) -> np.ndarray:
         """One picture, shape (height, width, 3) uint8, first row at the top. `camera` may
         be a standard view's name ('front', 'iso', ...) framing the model; `style`
         defaults to `self.style`; `panels` are text drawn over the picture, last;
-        `reduced_detail` draws the level of detail the window shows while moving."""
+        `reduced_detail` draws the level of detail the window shows while moving, `fast`
+        without anti-aliasing, as the window's moving frames are."""
         camera = _as_camera(camera, self) if camera is not None else self.default_camera()
         style = self.style if style is None else style
         frame = Frame(camera, style, tuple(panels), reduced_detail)
         with self._current():
             self._look_for_solids()
-            self.target.draw(self.renderer, frame)
+            self.target.draw(self.renderer, frame, fast=fast)
             return self.target.read()
 
     def render_depth(self, camera: Camera | str | None = None) -> np.ndarray:
