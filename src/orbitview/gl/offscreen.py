@@ -104,6 +104,11 @@ class OffscreenRenderer:
             self._model_seen = (id(model), 2 if let_go else 0)
         return model
 
+    def set_reduced_model(self, reduced: Model | None) -> None:
+        """The current model's reduced level of detail, drawn by `reduced_detail` frames."""
+        with self._current():
+            self.renderer.set_reduced_model(reduced)
+
     def default_camera(self) -> Camera:
         """The camera that frames the current model: the standard first view (iso)."""
         if self.model is None:
