@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parent.parent / "src" / "orbitview"
-LAYERS = {"camera": 0, "mesh": 0, "io": 1, "gl": 2, "app": 3, "dataset": 3, "cli": 4}
+LAYERS = {"camera": 0, "mesh": 0, "io": 1, "gl": 2, "app": 3, "dataset": 3, "notebook": 3, "cli": 4}
 SHARED = {"orbitview.errors"}
 #: The calls that import the module their first argument names.
 IMPORT_CALLS = {"import_module", "__import__"}

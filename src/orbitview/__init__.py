@@ -28,7 +28,8 @@ _EXPORTS = {
     "DatasetConfig": "orbitview.dataset.config",
     "DatasetProgress": "orbitview.dataset.batch",
     "DatasetTally": "orbitview.dataset.batch",
-    "show": "orbitview.app.window",
+    "show": "orbitview.notebook.inline",  # the widget under a kernel, else the window
+    "Viewer": "orbitview.notebook.widget",  # NotebookViewer, the notebook widget
     "OrbitviewError": "orbitview.errors",
     "LoadError": "orbitview.errors",
     "ContextError": "orbitview.errors",
@@ -37,8 +38,12 @@ _EXPORTS = {
 __all__ = ["__version__", *_EXPORTS]
 
 
+#: Public names that are another name in their module.
+_RENAMED = {"Viewer": "NotebookViewer"}
+
+
 def __getattr__(name: str) -> Any:
     module = _EXPORTS.get(name)
     if module is None:
         raise AttributeError(f"module 'orbitview' has no attribute {name!r}")
-    return getattr(import_module(module), name)
+    return getattr(import_module(module), _RENAMED.get(name, name))
