@@ -182,7 +182,9 @@ class NotebookView:
     def handle_event(self, event: dict[str, Any]) -> None:
         """One jupyter_rfb event (a dict with its `type`); sets `dirty` when it changes the
         picture. Times are the page's (seconds, `timestamp`): the drags' speeds and the
-        double-click are measured in the clock the events were made by."""
+        double-click are measured in the clock the events were made by. A drag starts at
+        the press (the page reports where it was; a window's first move after it is its
+        start, the same point a moment later)."""
         kind = event.get("type") or event.get("event_type")
         now = float(event.get("timestamp", event.get("time_stamp", 0.0)))
         mods = int(modifiers_of(event.get("modifiers", ())))
@@ -195,6 +197,8 @@ class NotebookView:
             if button is not None:
                 action = InputAction.PRESS if kind == "pointer_down" else InputAction.RELEASE
                 self.driver.mouse_button(button, action, mods, now)
+                if action == InputAction.PRESS:  # the drag starts where the button went down
+                    self._cursor(event, now)
         elif kind == "pointer_move":
             self._cursor(event, now)
         elif kind == "wheel":
