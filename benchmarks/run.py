@@ -21,7 +21,9 @@ Sections, in the order they run:
   the background work is done), the first full frame, and full frames at rest;
 - many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer, of
   an open mesh and of a closed one (culled), taking turns round by round;
-- phases: import, load, EGL context, upload, first frame, PNG, in one process.
+- phases: import, load, EGL context, upload, first frame, PNG, in one process;
+- notebook (only with --only notebook): the widget in JupyterLab and headless Chromium, the
+  cell to the first picture, frames/s shown while dragging, pointer-to-frame latency.
 Timings on shared machines are noisy: compare the ratios within one run.
 
 Each section is a module of `benchmarks/sections/`; this file holds the options, the
@@ -40,6 +42,7 @@ from pathlib import Path
 from sections.first import first_pictures
 from sections.kernels import kernel_steps
 from sections.many import render_many
+from sections.notebook import notebook_frames
 from sections.phases import phases
 from sections.shared import DATA, HERE, SMALL, mesh_size
 from sections.whole import whole_runs
@@ -76,7 +79,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument(
         "--only",
-        choices=("kernels", "phases", "whole", "many", "window", "first"),
+        choices=("kernels", "phases", "whole", "many", "window", "first", "notebook"),
         action="append",
     )
     parser.add_argument(
@@ -143,6 +146,8 @@ def main() -> None:
             first_pictures(files + small + stls, args.runs, args.peer_python, tmp)
         if "window" in sections:
             window_frames(files + stls, tmp)
+        if "notebook" in sections:  # only when asked for: it needs JupyterLab and Chromium
+            notebook_frames(DATA / "scan_1m.stl", min(args.runs, 3), tmp)
         if "many" in sections:
             # An open scan (back faces drawn) and a closed CAD part (culled from view 2 on).
             for name in ("bunny.ply", "fandisk.obj"):

@@ -26,6 +26,13 @@ from typing import Any
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
+#: In the kernel of a notebook whose widget is `viewer`: True once it is at rest and the
+#: page has confirmed its last frame (the PNG at rest, after any JPEGs).
+AT_REST = (
+    "not (viewer.view.dirty or viewer.view.animating)"
+    " and viewer._rfb_lossless_draw_info is None"
+    " and viewer._frame_feedback.get('index') == viewer._rfb_frame_index"
+)
 #: Generous: JupyterLab's first start on two shared cores takes a while.
 START_SECONDS = 120.0
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import base64
 import io
 import json
+import os
 import re
 import sys
 from pathlib import Path
@@ -27,7 +28,7 @@ from orbitview.notebook.events import button_of, key_of, modifiers_of, wheel_not
 from orbitview.notebook.view import NotebookView
 
 sys.path.insert(0, str(Path(__file__).parent))
-from notebooklab import JupyterLab, missing, notebook, wait_until
+from notebooklab import AT_REST, JupyterLab, missing, notebook, wait_until
 
 ROOT = Path(__file__).parent.parent
 BUNNY = ROOT / "tests" / "data" / "bunny.ply"
@@ -318,11 +319,7 @@ def settle(lab) -> np.ndarray:
     """The page's picture once the kernel is at rest and the page has shown its last frame
     (the PNG at rest, after any JPEGs)."""
     wait_until(
-        lambda: lab.value(
-            "not (viewer.view.dirty or viewer.view.animating)"
-            " and viewer._rfb_lossless_draw_info is None"
-            " and viewer._frame_feedback.get('index') == viewer._rfb_frame_index"
-        ),
+        lambda: lab.value(AT_REST),
         60,
         "the kernel at rest and its last frame shown",
         every=0.2,
@@ -347,6 +344,8 @@ def test_the_bunny_shows_in_jupyterlab_and_turns_with_the_pointer(lab, tmp_path)
         chain.move_by_offset(10, 0).pause(0.03)
     chain.release().perform()
     turned = settle(lab)
+    if os.environ.get("ORBITVIEW_NOTEBOOK_PICTURE"):  # the README's picture (docs/notebook.png)
+        lab.driver.save_screenshot(os.environ["ORBITVIEW_NOTEBOOK_PICTURE"])
     after = Camera.from_dict(lab.value("viewer.camera.to_dict()"))
     expected = drag_orientation(before, size, (0, 0), (120, 0))
     assert same_rotation(after.orientation, expected, 1e-3), (after.orientation, expected)
