@@ -2,8 +2,8 @@
 
 The benchmarks start the window with ORBITVIEW_FRAME_LOG=FILE and read the lines
 back: `model N`, `crease-normals`, `reduced-detail N`, `solids N`, `moving|rest fast|full
-SECONDS` per frame and `present SECONDS`, each after `time.monotonic()`. Without the
-variable nothing is written.
+SECONDS` per frame and `present SECONDS`, `drawing SECONDS` between the batches of a
+slow frame, each after `time.monotonic()`. Without the variable nothing is written.
 """
 
 from __future__ import annotations

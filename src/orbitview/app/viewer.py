@@ -36,6 +36,7 @@ from orbitview.camera.inputs import InputAction
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
+from orbitview.gl.batches import Checkpoint
 from orbitview.gl.frame import Frame, RenderStyle, TextPanel
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
@@ -73,9 +74,12 @@ class Viewer:
         wake: Callable[[], None] | None = None,
         load_timeout: float = DEFAULT_LOAD_TIMEOUT,
         max_unpacked: int | None = MAX_UNPACKED_BYTES,
+        while_drawing: Checkpoint | None = None,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
+        #: Called between the batches of a slow frame; it may raise to stop the frame.
+        self.renderer.checkpoint = while_drawing
         #: How frames are drawn (the keys toggle it); each frame is sent as a `Frame`.
         self.style = style or RenderStyle()
         #: The last frame drawn (None before the first).

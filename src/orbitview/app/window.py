@@ -15,7 +15,7 @@ import os
 import signal
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +23,7 @@ import glfw
 import moderngl
 
 from orbitview.app.framelog import FrameLog
-from orbitview.app.keys import MODIFIER_KEYS
+from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.viewer import Viewer
 from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
 from orbitview.gl.context import suspend_current_context
@@ -57,6 +57,10 @@ def signals_close_the_window() -> Iterator[list[int]]:
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)
+
+
+class _Closing(Exception):
+    """Raised between the batches of a slow frame to stop it: the window is closing."""
 
 
 def _no_display_error(detail: str) -> ContextError:
@@ -93,7 +97,12 @@ def _create_window(size: tuple[int, int], title: str) -> Any:
 
 
 class Window:
-    """A GLFW window showing a `Viewer`; `run()` loops until it is closed."""
+    """A GLFW window showing a `Viewer`; `run()` loops until it is closed.
+
+    While the loop draws a frame, the events that come are kept and passed on after it
+    (a frame that takes seconds is drawn in batches, and events are taken in between):
+    only a quit, the window's close button or a signal stops the frame, at once.
+    """
 
     def __init__(
         self,
@@ -103,6 +112,8 @@ class Window:
         **viewer_options: Any,
     ) -> None:
         glfw.ERROR_REPORTING = "ignore"
+        self._received: list[int] = []  # the signals that came (see `run`)
+        self._queued: list[tuple[Callable[..., None], tuple]] | None = None  # while drawing
         # A headless render's EGL context, current on this thread, would make GLX fail.
         self._resume_headless = suspend_current_context()
         try:
@@ -129,6 +140,7 @@ class Window:
             on_quit=lambda: glfw.set_window_should_close(self.window, True),
             background=True,
             wake=glfw.post_empty_event,
+            while_drawing=self._between_batches,
             **viewer_options,
         )
 
@@ -162,21 +174,46 @@ class Window:
 
         def on_cursor(_w: Any, x: float, y: float) -> None:
             sx, sy = self._cursor_scale
-            viewer.cursor_pos(x * sx, y * sy, time.monotonic())
+            self._deliver(viewer.cursor_pos, x * sx, y * sy, time.monotonic())
 
         glfw.set_cursor_pos_callback(w, on_cursor)
         glfw.set_mouse_button_callback(
             w,
-            lambda _w, button, action, mods: viewer.mouse_button(
-                button, action, mods, time.monotonic()
+            lambda _w, button, action, mods: self._deliver(
+                viewer.mouse_button, button, action, mods, time.monotonic()
             ),
         )
-        glfw.set_scroll_callback(w, lambda _w, dx, dy: viewer.scroll(dx, dy, self._mods()))
-        glfw.set_key_callback(w, lambda _w, key, _sc, action, mods: viewer.key(key, action, mods))
-        glfw.set_framebuffer_size_callback(w, lambda _w, fw, fh: self._resized())
-        glfw.set_window_size_callback(w, lambda _w, ww, wh: self._resized())
+        glfw.set_scroll_callback(
+            w, lambda _w, dx, dy: self._deliver(viewer.scroll, dx, dy, self._mods())
+        )
+        glfw.set_key_callback(w, lambda _w, key, _sc, action, mods: self._key(key, action, mods))
+        glfw.set_framebuffer_size_callback(w, lambda _w, fw, fh: self._deliver(self._resized))
+        glfw.set_window_size_callback(w, lambda _w, ww, wh: self._deliver(self._resized))
         glfw.set_window_refresh_callback(w, lambda _w: setattr(viewer, "dirty", True))
-        glfw.set_drop_callback(w, lambda _w, paths: self._dropped(paths))
+        glfw.set_drop_callback(w, lambda _w, paths: self._deliver(self._dropped, paths))
+
+    def _deliver(self, handler: Callable[..., None], *args: Any) -> None:
+        """Pass an event on to the viewer, or keep it for after the frame being drawn."""
+        if self._queued is None:
+            handler(*args)
+        else:
+            self._queued.append((handler, args))
+
+    def _key(self, key: int, action: int, mods: int) -> None:
+        if self._queued is not None and action == glfw.PRESS and command_for(key, mods) == "quit":
+            glfw.set_window_should_close(self.window, True)  # stops the frame being drawn
+        self._deliver(self.viewer.key, key, action, mods)
+
+    def _between_batches(self, seconds: float) -> None:
+        """Between the batches of a slow frame: take in the events (kept for after it),
+        and stop it if the window is to close. Not in a frame drawn inside a callback
+        (a pick, the screenshot key): GLFW takes no events there."""
+        if self._queued is None:
+            return
+        self.viewer.log(f"drawing {seconds:.4f}")
+        glfw.poll_events()
+        if glfw.window_should_close(self.window) or self._received:
+            raise _Closing
 
     def _mods(self) -> int:
         """The modifier bits held now (GLFW's scroll callback does not pass them)."""
@@ -202,6 +239,7 @@ class Window:
         close the window first, then raise KeyboardInterrupt / SystemExit(143)."""
         last = time.monotonic()
         with signals_close_the_window() as received:
+            self._received = received
             try:
                 status = self._loop(last, received)
             finally:
@@ -229,16 +267,30 @@ class Window:
             last = now
             if glfw.window_should_close(self.window) or received:
                 break
-            if self.viewer.advance(dt) and not self._minimised():
-                started = time.perf_counter()
-                self.viewer.draw(self.ctx.screen)
-                glfw.swap_buffers(self.window)
-                if self.viewer.frame_log.enabled:
-                    self.viewer.log(f"present {time.perf_counter() - started:.4f}")
+            if self.viewer.advance(dt) and not self._minimised() and not self._present():
+                break
             if self.viewer.file_list.nothing_loaded:
                 return EXIT_BAD_INPUT
             self._update_title()
         return 0
+
+    def _present(self) -> bool:
+        """Draw a frame and show it, then pass on the events that came meanwhile; False
+        when the window closed while it was drawn."""
+        started = time.perf_counter()
+        self._queued = []
+        try:
+            self.viewer.draw(self.ctx.screen)
+        except _Closing:
+            return False
+        finally:
+            queued, self._queued = self._queued, None
+        glfw.swap_buffers(self.window)
+        if self.viewer.frame_log.enabled:
+            self.viewer.log(f"present {time.perf_counter() - started:.4f}")
+        for handler, args in queued:
+            handler(*args)
+        return True
 
     def _minimised(self) -> bool:
         width, height = glfw.get_framebuffer_size(self.window)

@@ -23,6 +23,8 @@ def _start_camera(model: Any, args: argparse.Namespace, aspect: float, path: Pat
 
 #: Files this big say that they are loading, and how long it took (seconds, on stderr).
 BIG_FILE_BYTES = 256 * 2**20
+#: A picture still drawing after this long says so (seconds, on stderr), once a run.
+SLOW_DRAW_SECONDS = 2.0
 
 
 def load_model(
@@ -62,6 +64,31 @@ def load_model(
     return model
 
 
+def draw_limit(path: Path, seconds: float | None) -> Callable[[float], None]:
+    """The renderer's checkpoint between the batches of a slow picture: it says once that
+    drawing is slow, and gives up past `seconds` (None or 0: no limit)."""
+    said: list[bool] = []
+
+    def checkpoint(taken: float) -> None:
+        if seconds and taken > seconds:
+            raise OrbitviewError(
+                f"still drawing after {seconds:g} s; gave up",
+                path,
+                "many overlapping faces draw slowly on software OpenGL; raise the limit "
+                "with --draw-timeout SECONDS, or 0 for none",
+            )
+        if taken >= SLOW_DRAW_SECONDS and not said:
+            said.append(True)
+            print(
+                f"orbitview: {path.name}: drawing slowly ({taken:.0f} s so far; "
+                "Ctrl-C stops it)...",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    return checkpoint
+
+
 def _uploaded(
     path: Path, args: argparse.Namespace, size: tuple[int, int], one_picture: bool = False
 ) -> tuple[Any, Any]:
@@ -94,6 +121,7 @@ def _uploaded(
     offscreen = made[0]
     try:
         offscreen.style = make_style(args)
+        offscreen.renderer.checkpoint = draw_limit(path, args.draw_timeout)
         offscreen.set_model(model, let_go=one_picture)
     except BaseException:
         offscreen.close()

@@ -66,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     window = parser.add_argument_group("window")
     o.add_options(window, o.NO_INERTIA, o.TRANSITION_MS, o.SCREENSHOT_DIR, o.BOOKMARKS)
     o.add_options(window, o.OLD_VIEWS)
-    o.add_options(parser, o.LOAD_TIMEOUT, o.MAX_UNPACKED, o.DEBUG)
+    o.add_options(parser, o.LOAD_TIMEOUT, o.DRAW_TIMEOUT, o.MAX_UNPACKED, o.DEBUG)
     parser.add_argument(
         "--version",
         action="version",

@@ -32,6 +32,7 @@ from orbitview.dataset.config import (
     LOCAL_RAY,
     MAX_DEFAULT_JOBS,
 )
+from orbitview.gl.batches import DEFAULT_DRAW_TIMEOUT
 from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
@@ -123,6 +124,14 @@ LOAD_TIMEOUT = option(
     metavar="SECONDS",
     help=f"give up on a file still loading after this long (default "
     f"{DEFAULT_LOAD_TIMEOUT:g}; 0 = no limit)",
+)
+DRAW_TIMEOUT = option(
+    "--draw-timeout",
+    type=non_negative_number,
+    default=DEFAULT_DRAW_TIMEOUT,
+    metavar="SECONDS",
+    help=f"give up on a picture (or a video's frame) still drawing after this long "
+    f"(default {DEFAULT_DRAW_TIMEOUT:g}; 0 = no limit)",
 )
 MAX_UNPACKED = option(
     "--max-unpacked",

@@ -16,6 +16,7 @@ import numpy as np
 from pyglm import glm
 
 from orbitview.camera.camera import ORTHOGRAPHIC, Camera
+from orbitview.gl.batches import Batches, Checkpoint
 from orbitview.gl.frame import Frame, RenderStyle
 from orbitview.gl.gpu import GpuPrimitive, upload
 from orbitview.gl.overlays import Overlays
@@ -27,6 +28,8 @@ WIREFRAME_COLOR = (0.05, 0.06, 0.08)
 _WIREFRAME_RGBA = (*WIREFRAME_COLOR, 1.0)
 #: How each kind of primitive is drawn (the wireframe overlay: its triangles, as lines).
 _GL_MODES = {TRIANGLES: moderngl.TRIANGLES, POINTS: moderngl.POINTS, LINES: moderngl.LINES}
+#: Vertices (or indices) of one primitive of each kind.
+_CORNERS = {TRIANGLES: 3, POINTS: 1, LINES: 2}
 
 
 def with_defines(source: str, defines: tuple[str, ...]) -> str:
@@ -61,6 +64,7 @@ class _Pass:
     projection: glm.mat4
     point_size: float  # framebuffer pixels
     line_width: float  # framebuffer pixels, for lines, the grid and the gizmo
+    batches: Batches  # the model's draw calls, in batches a slow frame can stop between
 
     @property
     def style(self) -> RenderStyle:
@@ -75,11 +79,14 @@ class Renderer:
     """Model + `Frame` -> pixels in a framebuffer of the caller's context.
 
     It holds the uploaded model (and a reduced copy for moving frames) and its GL
-    objects; everything about one picture comes with that picture's `Frame`.
+    objects; everything about one picture comes with that picture's `Frame`. A slow
+    frame is drawn in batches (see batches.py); its owner's `checkpoint`, if set, is
+    called between them with the seconds the frame has taken, and may raise to stop it.
     """
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self.ctx = ctx
+        self.checkpoint: Checkpoint | None = None
         self._mesh_programs: dict[tuple[bool, ...], moderngl.Program] = {}
         self.unlit_program = self._program("unlit")
         self.background_program = self._program("background")
@@ -192,7 +199,9 @@ class Renderer:
         # supersampled frame they would come out half as bright. (Not the wireframe
         # overlay: on a dense mesh, lines that thin keep the surface visible.)
         line_width = min(float(pixel_scale), self._widest_line)
-        drawing = _Pass(frame, view, projection, float(style.point_size * pixel_scale), line_width)
+        batches = Batches(ctx, width * height, self.checkpoint)
+        point_size = float(style.point_size * pixel_scale)
+        drawing = _Pass(frame, view, projection, point_size, line_width, batches)
         self.unlit_program["u_point_size"] = drawing.point_size
         use_reduced = frame.reduced_detail and self._gpu_reduced
         for gpu in self._gpu_reduced if use_reduced else self._gpu:
@@ -297,13 +306,17 @@ class Renderer:
         if gpu.texture is not None:
             gpu.texture.use(0)
             program["u_texture"] = 0
-        if wireframe:
+        if not wireframe:
+            drawing.batches.draw(gpu.vertex_array(program), moderngl.TRIANGLES, 3)
+            return
+        try:  # left as they were, should a checkpoint stop the frame
             self.ctx.polygon_offset = (1.0, 1.0)
-        gpu.vertex_array(program).render(moderngl.TRIANGLES)
-        if wireframe:
+            drawing.batches.draw(gpu.vertex_array(program), moderngl.TRIANGLES, 3)
             self.ctx.polygon_offset = (0.0, 0.0)
             self.ctx.wireframe = True
             self._draw_unlit(gpu, drawing, _WIREFRAME_RGBA, False)
+        finally:
+            self.ctx.polygon_offset = (0.0, 0.0)
             self.ctx.wireframe = False
 
     def _draw_lit_points(self, gpu: GpuPrimitive, drawing: _Pass) -> None:
@@ -317,7 +330,7 @@ class Renderer:
         program["u_albedo"] = gpu.albedo
         program["u_point_size"] = drawing.point_size
         with self._blending(gpu.translucent):
-            gpu.vertex_array(program).render(moderngl.POINTS)
+            drawing.batches.draw(gpu.vertex_array(program), moderngl.POINTS, 1)
 
     @contextlib.contextmanager
     def _blending(self, wanted: bool) -> Iterator[None]:
@@ -350,7 +363,7 @@ class Renderer:
         program["u_round_points"] = gpu.mode == POINTS
         self.ctx.line_width = 1.0 if gpu.mode == TRIANGLES else drawing.line_width
         with self._blending(gpu.translucent):
-            gpu.vertex_array(program).render(_GL_MODES[gpu.mode])
+            drawing.batches.draw(gpu.vertex_array(program), _GL_MODES[gpu.mode], _CORNERS[gpu.mode])
 
     def release(self) -> None:
         """Free every GPU object this renderer made (the context stays the caller's)."""
