@@ -32,6 +32,7 @@ from orbitview.dataset.config import (
     LOCAL_RAY,
     MAX_DEFAULT_JOBS,
 )
+from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.gl.batches import DEFAULT_DRAW_TIMEOUT
 from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
 from orbitview.io.headers import MAX_UNPACKED_BYTES
@@ -343,6 +344,14 @@ RAY = option(
     "head node's (host:port, ray://host:port, or auto for RAY_ADDRESS); without it, "
     "a local Ray started for the run. --jobs then counts Ray actors (default: one per "
     "CPU of the cluster)",
+)
+MAX_DOWNLOAD = option(
+    "--max-download",
+    type=parse_bytes,
+    default=DEFAULT_MAX_DOWNLOAD,
+    metavar="SIZE",
+    help=f"give up on a URL whose file holds more than this (default "
+    f"{DEFAULT_MAX_DOWNLOAD >> 30}G; 0 = no limit); --load-timeout covers downloads too",
 )
 TIMEOUT = option(
     "--timeout",

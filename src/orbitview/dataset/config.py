@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from orbitview.dataset.extras import import_pyarrow, import_ray
+from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.errors import OrbitviewError
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
@@ -54,8 +55,9 @@ class DatasetConfig:
     jobs: int | None = None  # worker processes (or Ray actors); None: one per core
     ray: str | None = None  # a Ray cluster's address, or "local"; None: worker processes
     timeout: float = 0.0  # per file, load and views; a worker past it is replaced
-    load_timeout: float | None = DEFAULT_LOAD_TIMEOUT  # per file, the load alone
+    load_timeout: float | None = DEFAULT_LOAD_TIMEOUT  # per file, its download and its load
     max_unpacked: int | None = MAX_UNPACKED_BYTES  # bytes a 3MF may unpack to; None: any
+    max_download: int | None = DEFAULT_MAX_DOWNLOAD  # bytes a URL's copy may hold; None: any
     parquet: Path | None = None  # also write the manifest as this Parquet table
 
     def __post_init__(self) -> None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from pyglm import glm
 from orbitview.camera.camera import Camera
 from orbitview.dataset.config import DEFAULT_ELEVATION_DEG
 from orbitview.dataset.manifest import file_sha256, matrix_rows
+from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.errors import OrbitviewError
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
@@ -54,6 +54,7 @@ class Job:
     background: tuple[float, float, float] | None = None  # None: the default gradient
     load_timeout: float | None = None  # seconds; None or 0: no limit
     max_unpacked: int | None = MAX_UNPACKED_BYTES  # bytes a 3MF may unpack to; None: any
+    max_download: int | None = DEFAULT_MAX_DOWNLOAD  # bytes a URL's copy may hold; None: any
     standard_views: tuple[str, ...] = ()  # --view names: these instead of the ring
     flat: bool = False
     wireframe: bool = False
@@ -151,15 +152,16 @@ def _view_record(
 
 
 @contextlib.contextmanager
-def _local_copy(source: Path | str) -> Iterator[Path]:
-    """The mesh as a local file: itself, or a URL's copy in a folder removed afterwards."""
-    from orbitview.dataset.remote import fetch, is_url
+def _local_copy(job: Job) -> Iterator[Path]:
+    """The mesh as a local file: itself, or a URL's copy (within the job's time and size
+    limits) in a folder removed afterwards."""
+    from orbitview.dataset.remote import downloaded, is_url
 
-    if not is_url(source):
-        yield Path(source)
+    if not is_url(job.source):
+        yield Path(job.source)
         return
-    with tempfile.TemporaryDirectory(prefix="orbitview-in-") as folder:
-        yield fetch(str(source), Path(folder))
+    with downloaded(str(job.source), job.load_timeout, job.max_download) as local:
+        yield local
 
 
 def _named(error: str, job: Job, copies: list[Path]) -> str:
@@ -244,7 +246,7 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
 
     copies: list[Path] = []  # a URL's local copy, named in errors as the URL
     try:
-        with _local_copy(job.source) as local:
+        with _local_copy(job) as local:
             copies.append(local)
             model = within(
                 lambda: load(

@@ -37,6 +37,7 @@ def make_jobs(
             config.background,
             config.load_timeout,
             config.max_unpacked,
+            max_download=config.max_download,
             standard_views=tuple(dict.fromkeys(config.standard_views)),  # in order, each once
             flat=config.flat,
             wireframe=config.wireframe,

@@ -26,17 +26,20 @@ def read_list(name: str) -> list[str]:
     return [line for line in lines if line and not line.startswith("#")]
 
 
-def collect_sources(inputs: Iterable[str], recursive: bool = False) -> list[Path | str]:
+def collect_sources(
+    inputs: Iterable[str], recursive: bool = False, timeout: float | None = None
+) -> list[Path | str]:
     """Files as given; every mesh file in a folder given (and in its subfolders, if
     `recursive`), sorted; and the files a glob matches (`**` spans folders), sorted. A glob
-    that matches nothing is an error, as a missing file is."""
+    that matches nothing is an error, as a missing file is. A URL's listing is given up
+    after `timeout` seconds (None or 0: only the stall limits)."""
     from orbitview.dataset.remote import expand, is_url
     from orbitview.io.files import mesh_files_in, supported_formats
 
     sources: list[Path | str] = []
     for name in inputs:
         if is_url(name):
-            sources.extend(expand(name, recursive, set(supported_formats())))
+            sources.extend(expand(name, recursive, set(supported_formats()), timeout))
             continue
         item = Path(name)
         if item.is_dir():
@@ -82,7 +85,8 @@ def find_sources(config: DatasetConfig) -> list[Path | str]:
     inputs = [str(name) for name in config.inputs]
     for name in config.lists:
         inputs.extend(read_list(str(name)))
-    sources = collect_sources(inputs, config.recursive)
+    limits = [seconds for seconds in (config.timeout, config.load_timeout) if seconds]
+    sources = collect_sources(inputs, config.recursive, timeout=min(limits, default=None))
     if not sources:
         from orbitview.io.files import supported_formats
 

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from orbitview.dataset.jobs import Job, OnView, Result, render_job, timed_out
+from orbitview.dataset.remote import remove_downloads
 
 #: How long the parent waits for a message before it checks the time limits (seconds).
 _POLL_SECONDS = 0.1
@@ -79,11 +80,13 @@ def _start(context: Any) -> _Worker:
 
 
 def _end(worker: _Worker) -> None:
-    """Kill a worker at once and reap it."""
+    """Kill a worker at once and reap it, and remove what it was downloading."""
     with contextlib.suppress(OSError, ValueError):
         worker.process.kill()
     worker.process.join(5)
     worker.conn.close()
+    if worker.process.pid is not None:
+        remove_downloads(worker.process.pid)
 
 
 def _death(worker: _Worker) -> str:
