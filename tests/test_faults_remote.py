@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -264,3 +265,19 @@ def test_a_worker_killed_by_timeout_leaves_no_partial_download(server, tmpdir_en
     assert result.returncode == 2, result.stderr
     assert "still rendering after 2 s; gave up (--timeout)" in result.stderr
     assert _left(tmpdir_env) == []
+
+
+def test_max_download_holds_for_every_filesystem(tmp_path):
+    from orbitview.dataset.remote import downloaded
+    from orbitview.errors import OrbitviewError
+
+    big = tmp_path / "big.stl"
+    big.write_bytes(bytes(3 << 20))
+    too_big = pytest.raises(OrbitviewError, match=r"holds more than 1,048,576 bytes")
+    with too_big, downloaded(f"file://{big}", max_bytes=1 << 20):
+        pass
+    with downloaded(f"file://{big}", max_bytes=4 << 20) as copy:
+        assert copy.read_bytes() == big.read_bytes() and copy.name == "big.stl"
+        folder = copy.parent
+    assert not folder.exists()  # removed with the block
+    assert not list(Path(tempfile.gettempdir()).glob(f"orbitview-in-{os.getpid()}-*"))
