@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from orbitview.errors import LoadError, OrbitviewError, counted, print_error
+from orbitview.io.faults import too_large
 from orbitview.io.paths import first_line
 from orbitview.io.probe import Probe, extension, probe, probed, supported_formats
 
@@ -91,9 +92,7 @@ def read_file(source: Probe | Path, data: bytes | None = None) -> Any:
             else:
                 loaded = trimesh.load(str(path), process=False, resolver=resolver)
     except MemoryError:
-        raise LoadError(
-            "too large to load into memory", path, "try a smaller or decimated copy"
-        ) from None
+        raise too_large(path) from None
     except (ImportError, ModuleNotFoundError) as exc:
         if exc.name in ("charset_normalizer", "chardet"):  # trimesh guesses an encoding
             raise _not_utf8(path, data, ext) from None

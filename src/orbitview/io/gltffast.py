@@ -16,8 +16,10 @@ texture or primitive extensions (Draco, meshopt, KTX2, WebP, specular-glossiness
 Pillow cannot decode, anything that warns, and every malformed value: the reader returns
 None for those rather than guess, and never raises.
 
-`gltfjson` reads the container, the accessors and the scene; this module reads the look
-(materials, textures, colours) and puts the mesh together.
+The file is checked first (`gltfcheck`: the container, the buffers' data, and the JSON's
+shapes in one pass, `gltfjson`), so the reader takes the tree with plain dict and list
+access; `gltfdata` reads the buffers, the accessors and the transform, this module the
+look (materials, textures, colours) and puts the mesh together.
 """
 
 from __future__ import annotations
@@ -31,43 +33,14 @@ from typing import Any
 
 import numpy as np
 
-from orbitview.io.gltfjson import (
-    Missing,
-    Refused,
-    accessor_reader,
-    as_dict,
-    as_index,
-    as_list,
-    as_numbers,
-    buffer_views,
-    check_tree,
-    is_number,
-    mirrors,
-    parse_json,
-    read_glb,
-    the_primitive,
-    transformed,
-    uri_bytes,
-    world_matrix,
-)
+from orbitview.io import gltfdata
+from orbitview.io.gltfcheck import GltfFile, check
+from orbitview.io.gltfjson import TEXTURE_KEYS, Refused
 from orbitview.io.probe import Probe, probed
 from orbitview.mesh.model import WHITE, Appearance
 
 #: trimesh's colour for a material without a baseColorFactor.
 TRIMESH_DEFAULT_COLOR = (102, 102, 102, 255)
-_TEXTURE_KEYS = (
-    "baseColorTexture",
-    "metallicRoughnessTexture",
-    "normalTexture",
-    "occlusionTexture",
-    "emissiveTexture",
-)
-_NUMBER_KEYS = ("metallicFactor", "roughnessFactor", "alphaCutoff")
-_MATERIAL_KEYS = frozenset(
-    {*_TEXTURE_KEYS, *_NUMBER_KEYS, "name", "baseColorFactor", "emissiveFactor"}
-    | {"alphaMode", "doubleSided", "extras", "extensions"}
-)
-_ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 
 
 @dataclass
@@ -80,44 +53,40 @@ class GltfMesh:
     mirrored: bool  # the transform mirrors: the winding flips
 
 
-def read_simple(source: Probe | Path) -> GltfMesh | None:
-    """The drawn primitive of a common glTF file, as trimesh would give it, else None."""
+def read_simple(source: GltfFile | Probe | Path) -> GltfMesh | None:
+    """The drawn primitive of a common glTF file, as trimesh would give it, else None.
+    `source`: the header check's `GltfFile`, or the file (checked here)."""
     try:
+        document = source if isinstance(source, GltfFile) else check(probed(source))[1]
+        if document.verdict.refused is not None:
+            return None
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            mesh = _read(probed(source))
+            mesh = _read(document)
         return None if caught else mesh  # trimesh's path would report what warned
-    except Exception:  # Refused, or anything a malformed file makes numpy or Pillow raise
+    except Exception:  # Refused, a LoadError, anything a malformed file makes numpy raise
         return None
 
 
-def _read(facts: Probe) -> GltfMesh:
-    data = facts.path.read_bytes()
-    folder = Path(os.path.abspath(facts.path)).parent.resolve()
-    if facts.ext == "glb":
-        tree, buffers = read_glb(data, folder)
-    else:
-        tree = parse_json(data)
-        buffers = [uri_bytes(as_dict(b).get("uri"), folder) for b in as_list(tree, "buffers")]
-    check_tree(tree)
-    views = buffer_views(tree, buffers)
-    read = accessor_reader(tree, views)
+def _read(document: GltfFile) -> GltfMesh:
+    tree = document.tree
+    folder = Path(os.path.abspath(document.facts.path)).parent.resolve()
+    views = gltfdata.buffer_views(document, folder)
     images = _images(tree, views, folder)
-    materials = [_material(tree, m, images) for m in as_list(tree, "materials")]
-    primitive, attributes = the_primitive(tree)
-    matrix = world_matrix(tree)
-    vertices = read(attributes.get("POSITION"))
-    if vertices.dtype != np.float32 or vertices.shape[1:] != (3,) or not len(vertices):
-        raise Refused("positions that are not float32 xyz")
-    if "indices" in primitive:
-        indices = read(primitive["indices"])
-        if indices.dtype.kind != "u" or indices.shape[1:] != (1,):
-            raise Refused("indices that are not unsigned scalars")
+    materials = [_material(tree, m, images) for m in document.verdict.materials]
+    primitive = tree["meshes"][0]["primitives"][0]
+    attributes = primitive["attributes"]
+    wanted = ["POSITION", "TEXCOORD_0", "COLOR_0"]
+    vertices, uv, colors, indices = gltfdata.arrays(
+        tree, views, [attributes.get(name) for name in wanted] + [primitive.get("indices")]
+    )
+    if indices is not None:
         faces = indices.astype(np.int64).reshape(-1, 3)
     else:
         faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
-    look = _look(primitive, attributes, materials, read, len(vertices))
-    return GltfMesh(transformed(vertices, matrix), faces, look, mirrors(matrix))
+    look = _look(primitive, materials, uv, colors, len(vertices))
+    world, mirrored = gltfdata.placed(tree, document.verdict.mesh_path, vertices)
+    return GltfMesh(world, faces, look, mirrored)
 
 
 # --- images and materials --------------------------------------------------------------
@@ -129,16 +98,15 @@ def _images(tree: dict, views: list[bytes], folder: Path) -> list[Any] | None:
     from PIL import Image
 
     images: list[Any] = []
-    for image in as_list(tree, "images"):
-        image = as_dict(image)
+    for image in tree["images"]:
         opened = None
         if image.get("mimeType", "") != "image/ktx2":
             if "bufferView" in image:
-                blob: bytes | None = views[as_index(image["bufferView"], views)]
+                blob: bytes | None = views[image["bufferView"]]
             else:
                 try:
-                    blob = uri_bytes(image.get("uri"), folder)
-                except Missing:
+                    blob = gltfdata.uri_bytes(image["uri"], folder)
+                except gltfdata.Missing:
                     blob = None  # trimesh skips it (any other failure: a warning)
             if blob is not None:
                 try:
@@ -155,55 +123,18 @@ class _Material:
     texture: Any  # the base colour image (Pillow), or None
 
 
-def _material(tree: dict, material: Any, images: list[Any] | None) -> _Material:
-    """What of a material the drawing needs, once checked to build trimesh's
-    `PBRMaterial` without an error (else trimesh fails the whole file)."""
-    flat = dict(as_dict(material))
-    if flat.get("extensions"):
-        raise Refused("material extensions")
-    if "pbrMetallicRoughness" in flat:
-        flat.update(as_dict(flat.pop("pbrMetallicRoughness")))
-    if not set(flat) <= _MATERIAL_KEYS:
-        raise Refused("material keys trimesh may not take")
-    for key in _NUMBER_KEYS:
-        if flat.get(key) is not None and not is_number(flat[key]):
-            raise Refused("a material number that is not one")
-    name, mode = flat.get("name"), flat.get("alphaMode")
-    if name is not None and not isinstance(name, str):
-        raise Refused("a material name that is not text")
-    if mode is not None and (not isinstance(mode, str) or mode.upper().strip() not in _ALPHA_MODES):
-        raise Refused("an odd alphaMode")
-    if isinstance(flat.get("doubleSided"), (list, dict)) or not isinstance(
-        flat.get("extras", {}), dict
-    ):
-        raise Refused("odd doubleSided or extras")
-    emissive = flat.get("emissiveFactor")
-    if emissive is not None and (as_numbers(emissive, (3,)) < 0).any():
-        raise Refused("an odd emissiveFactor")
-    factor = flat.get("baseColorFactor")
+def _material(tree: dict, flat: dict, images: list[Any] | None) -> _Material:
+    """What of a checked material (its pbrMetallicRoughness folded in) the drawing needs;
+    a texture whose image trimesh skips is `Refused`."""
     texture = None
-    for key in _TEXTURE_KEYS:
+    for key in TEXTURE_KEYS:
         if key in flat:
-            image = _texture_image(tree, flat[key], images)
+            image = images[tree["textures"][flat[key]["index"]]["source"]]  # type: ignore[index]
+            if image is None:
+                raise Refused("an image trimesh skips")
             texture = image if key == "baseColorTexture" else texture
-    return _Material(None if factor is None else _factor(as_numbers(factor, (3, 4))), texture)
-
-
-def _texture_image(tree: dict, info: Any, images: list[Any] | None) -> Any:
-    """The image a texture info names (trimesh's lookup), or None if there are no images."""
-    info = as_dict(info)
-    if info.get("texCoord", 0) != 0 or "index" not in info or images is None:
-        if images is None or "index" not in info:
-            raise Refused("a texture trimesh may look up its own way")
-        raise Refused("a texCoord other than 0")
-    textures = as_list(tree, "textures")
-    texture = as_dict(textures[as_index(info["index"], textures)])
-    if texture.get("extensions") or "source" not in texture:
-        raise Refused("a texture extension, or no source")
-    image = images[as_index(texture["source"], images)]
-    if image is None:
-        raise Refused("an image trimesh skips")
-    return image
+    factor = flat.get("baseColorFactor")
+    return _Material(None if factor is None else _factor(np.array(factor, np.float64)), texture)
 
 
 def _factor(values: np.ndarray) -> tuple[int, int, int, int]:
@@ -218,37 +149,34 @@ def _factor(values: np.ndarray) -> tuple[int, int, int, int]:
 
 def _vertex_colors(colors: np.ndarray) -> np.ndarray:
     """COLOR_0 as `to_rgba` turns it into (n, 4) uint8 (floats scaled and rounded, 8-bit
-    ones kept). 16-bit colours are trimesh's: the trimesh releases this project allows
-    scale them down in different ways."""
+    ones kept; the check leaves 16-bit ones to trimesh: the trimesh releases this project
+    allows scale them down in different ways)."""
     if colors.dtype.kind == "f":
         colors = colors.copy()
         colors[~np.isfinite(colors)] = 0.0
         colors = np.clip(colors * 255, 0.0, 255).round()
-    elif colors.dtype != np.uint8:
-        raise Refused("16-bit or signed colours")
     if colors.shape[1] == 3:
         colors = np.column_stack((colors, 255 * np.ones(len(colors))))
     return np.ascontiguousarray(colors.astype(np.uint8))
 
 
 def _look(
-    primitive: dict, attributes: dict, materials: list[_Material], read: Any, n: int
+    primitive: dict,
+    materials: list[_Material],
+    uv: np.ndarray | None,
+    colors: np.ndarray | None,
+    n: int,
 ) -> Appearance:
-    """The appearance orbitview's trimesh path gives the primitive (scene._read_visual)."""
+    """The appearance orbitview's trimesh path gives the primitive (scene._read_visual),
+    from its TEXCOORD_0 and COLOR_0 arrays (None where it has none)."""
     if "material" in primitive:
-        material = materials[as_index(primitive["material"], materials)]
-        uv = None
-        if "TEXCOORD_0" in attributes:
-            uv = read(attributes["TEXCOORD_0"])
-            if uv.dtype != np.float32 or uv.shape[1:] != (2,):
-                raise Refused("UVs that are not float32")
+        material = materials[primitive["material"]]
+        if uv is not None:
             uv = uv.copy()
             uv[:, 1] = 1.0 - uv[:, 1]  # trimesh moves the origin to the lower left
-        if "COLOR_0" in attributes:
-            read(attributes["COLOR_0"])  # read, and kept apart by trimesh: not drawn
         if material.texture is None or uv is None or len(uv) != n:
             color = TRIMESH_DEFAULT_COLOR if material.factor is None else material.factor
-            return Appearance(base_color=color)
+            return Appearance(base_color=color)  # COLOR_0 is kept apart by trimesh: not drawn
         texture = np.asarray(material.texture.convert("RGBA"))
         if texture.ndim != 3 or 0 in texture.shape:
             raise Refused("an empty texture")
@@ -257,10 +185,6 @@ def _look(
             uvs=np.nan_to_num(uv.astype(np.float64), nan=0.0, posinf=0.0, neginf=0.0),
             texture=np.ascontiguousarray(np.flipud(texture)),
         )
-    if "COLOR_0" in attributes:
-        colors = read(attributes["COLOR_0"])
-        if colors.ndim != 2 or colors.shape[1] not in (3, 4):
-            raise Refused("colours that are not RGB or RGBA")
-        if len(colors) == n:
-            return Appearance(vertex_colors=_vertex_colors(colors))
+    if colors is not None and len(colors) == n:
+        return Appearance(vertex_colors=_vertex_colors(colors))
     return Appearance()

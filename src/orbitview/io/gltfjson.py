@@ -1,83 +1,122 @@
-"""The glTF JSON as trimesh reads it, for the fast reader (`gltffast`): the GLB container
-and the buffers, the accessors' arrays, and the scene (one mesh of one triangle
-primitive, drawn by one node, whose world transform is multiplied as trimesh's scene graph
-multiplies it: near-identity matrices dropped, nearly rigid ones repaired). Every value is
-checked as it is read; what the fast reader does not match trimesh on is `Refused`.
+"""Whether the fast reader (`gltffast`, `gltfdata`) may read a glTF, decided from its JSON
+in one pass once the header check (`gltfcheck`) has found nothing that cannot be right:
+`verdict` checks everything that reader reads, each value's type, each index against its
+list, each count a whole number, and says why the reader must leave the file to trimesh
+(`Verdict.refused`), or gives it what it needs to read the tree with plain dict and list
+access (the mesh node's path, the materials). Sizes are Python integers: a count of
+10**100 is too big, never an overflow.
 """
 
 from __future__ import annotations
 
-import base64
-import json
-import os
+import math
 import re
-import struct
-from collections.abc import Callable
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
-from orbitview.io.gltfcheck import GLB_BIN, GLB_JSON, GLB_MAGIC
-
-_DTYPES = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
-_SHAPES = {"SCALAR": (1,), "VEC2": (2,), "VEC3": (3,), "VEC4": (4,)}
-_SHAPES.update({"MAT2": (2, 2), "MAT3": (3, 3), "MAT4": (4, 4)})
+#: An accessor's componentType -> its numpy dtype (the last digit: bytes), as trimesh's.
+DTYPES = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
+#: An accessor's type -> the shape of one of its items.
+SHAPES = {"SCALAR": (1,), "VEC2": (2,), "VEC3": (3,), "VEC4": (4,)}
+SHAPES.update({"MAT2": (2, 2), "MAT3": (3, 3), "MAT4": (4, 4)})
+#: The texture slots of a material, the base colour's first.
+TEXTURE_KEYS = (
+    "baseColorTexture",
+    "metallicRoughnessTexture",
+    "normalTexture",
+    "occlusionTexture",
+    "emissiveTexture",
+)
+_NUMBER_KEYS = ("metallicFactor", "roughnessFactor", "alphaCutoff")
+_MATERIAL_KEYS = frozenset(
+    {*TEXTURE_KEYS, *_NUMBER_KEYS, "name", "baseColorFactor", "emissiveFactor"}
+    | {"alphaMode", "doubleSided", "extras", "extensions"}
+)
+_ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 _SUFFIXED = re.compile(r"(.*)_\d+")
+_FLOAT, _UNSIGNED, _UINT8 = 5126, (5121, 5123, 5125), 5121
 
 
 class Refused(Exception):
     """The file is outside what the fast reader matches trimesh on."""
 
 
-class Missing(Refused):
-    """A file a uri names is not there (trimesh goes on without an image)."""
+@dataclass
+class Verdict:
+    """What the pass found beyond the errors: why the fast reader leaves the file to
+    trimesh (None: it reads it), and for that reader the nodes from a scene root to the
+    one mesh node, and each material with its pbrMetallicRoughness folded in."""
+
+    refused: str | None
+    mesh_path: list[int] = field(default_factory=list)
+    materials: list[dict] = field(default_factory=list)
 
 
-# --- the containers ---------------------------------------------------------------------
-def read_glb(data: bytes, folder: Path) -> tuple[dict, list[bytes]]:
-    """The JSON and the buffers of a GLB, found as trimesh's `load_glb` finds them: each
-    buffer without a uri takes the next chunk, and chunks are read to the file's end."""
-    if len(data) < 20:
-        raise Refused("too short")
-    version, length, json_length, json_type = struct.unpack_from("<4I", data, 4)
-    if data[:4] != GLB_MAGIC or version != 2 or json_type != GLB_JSON:
-        raise Refused("not a GLB 2 with its JSON first")
-    if len(data) < 20 + json_length:
-        raise Refused("JSON chunk cut short")
-    tree = parse_json(data[20 : 20 + json_length])
-    infos = list(as_list(tree, "buffers"))
-    buffers = []
-    start = offset = 20 + json_length
-    while offset - start < length:
-        if infos:
-            info = as_dict(infos.pop(0))
-            if "uri" in info:
-                buffers.append(uri_bytes(info["uri"], folder))
-                continue
-        if offset + 8 > len(data):
-            break
-        chunk_length, chunk_type = struct.unpack_from("<2I", data, offset)
-        offset += 8
-        if offset + chunk_length > len(data):
-            raise Refused("a chunk cut short")  # trimesh raises
-        if chunk_type == GLB_BIN:
-            buffers.append(data[offset : offset + chunk_length])
-        offset += chunk_length
-    return tree, buffers
+def _dict(value: Any) -> dict:
+    if not isinstance(value, dict):
+        raise Refused("an object expected")
+    return value
 
 
-def parse_json(data: bytes) -> dict:
-    tree = json.loads(data.decode("utf-8"))
-    if not isinstance(tree, dict):
-        raise Refused("JSON that is not an object")
-    return tree
+def _list(tree: dict, key: str) -> list:
+    value = tree.get(key, [])
+    if not isinstance(value, list):
+        raise Refused(f"{key} is not a list")
+    return value
 
 
-def check_tree(tree: dict) -> None:
+def _index(value: Any, items: list) -> int:
+    if type(value) is not int or not 0 <= value < len(items):  # not true or false
+        raise Refused("an index past its list, or not a whole number")
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    """A number numpy takes as a float64 (not true or false, not an integer past 1e308)."""
+    return isinstance(value, float) or (type(value) is int and abs(value) < 2**1023)
+
+
+def _numbers(value: Any, lengths: tuple[int, ...]) -> list:
+    if not isinstance(value, list) or len(value) not in lengths:
+        raise Refused("not a list of numbers of the right length")
+    if not all(_is_number(v) for v in value):
+        raise Refused("not numbers")
+    return value
+
+
+def verdict(tree: dict, ext: str) -> Verdict:
+    """Whether the fast reader may read a glTF whose JSON passed the header check, and
+    what it needs to: every value it reads checked for its type, every index for its list."""
+    try:
+        return _fast(tree, ext)
+    except Exception as refusal:  # Refused, or a shape no check foresaw: trimesh judges it
+        return Verdict(str(refusal) or type(refusal).__name__)
+
+
+def _fast(tree: dict, ext: str) -> Verdict:
+    """The checks of everything the fast reader reads, in its order; a `Refused` says why
+    it may not."""
+    _check_version(tree)
+    for buffer in tree.get("buffers") or []:
+        if ("uri" in buffer or ext == "gltf") and not isinstance(buffer.get("uri"), str):
+            raise Refused("a buffer's uri that is not text")
+    views, accessors = _list(tree, "bufferViews"), _list(tree, "accessors")
+    if "bufferViews" not in tree:
+        raise Refused("no buffer views")
+    for accessor in accessors:
+        if "sparse" in accessor or "bufferView" not in accessor:
+            raise Refused("a sparse or bufferless accessor")
+        if accessor["count"] < 1:
+            raise Refused("an empty accessor")
+    images = _images(tree, views)
+    materials = [_material(tree, material, images) for material in _list(tree, "materials")]
+    _check_primitive(tree, accessors, materials)
+    return Verdict(None, _mesh_path(tree), materials)
+
+
+def _check_version(tree: dict) -> None:
     """glTF 2 (as trimesh reads the version), with no extension it must understand."""
-    asset = as_dict(tree.get("asset", {}))
-    version = asset.get("version", "2.0")
+    version = _dict(tree.get("asset", {})).get("version", "2.0")
     if isinstance(version, bool) or not isinstance(version, (str, int, float)):
         raise Refused("odd version")
     major = int(version.split(".", 1)[0]) if isinstance(version, str) else int(float(version))
@@ -92,211 +131,155 @@ def check_tree(tree: dict) -> None:
         raise Refused("compressed meshes")
 
 
-def uri_bytes(uri: Any, folder: Path) -> bytes:
-    """A buffer's or image's bytes as trimesh's `_uri_to_bytes` gets them: base64 after
-    'base64,', else the file beside the model that orbitview's resolver would read."""
-    if not isinstance(uri, str):
-        raise Refused("a uri that is not text")
-    index = uri.find("base64,")
-    if index >= 0:
-        return base64.b64decode(uri[index + 7 :])
-    found = None
-    for candidate in (uri.strip(), uri.strip().lstrip("/"), os.path.split(uri)[-1]):
-        where = (folder / candidate.strip()).resolve()
-        if not where.is_relative_to(folder):
+def _images(tree: dict, views: list) -> list | None:
+    """The images (None without 'images': trimesh then resolves no texture at all)."""
+    if "images" not in tree:
+        return None
+    images = _list(tree, "images")
+    for image in images:
+        image = _dict(image)
+        if image.get("mimeType", "") == "image/ktx2":
             continue
-        if where.exists() and not where.is_file():
-            raise Refused("not a regular file")  # orbitview's resolver refuses it
-        if found is None and where.exists():
-            found = where
-    if found is None:
-        raise Missing("a missing file")
-    return found.read_bytes()
+        if "bufferView" in image:
+            _index(image["bufferView"], views)
+        elif not isinstance(image.get("uri"), str):
+            raise Refused("an image's uri that is not text")
+    return images
 
 
-def as_dict(value: Any) -> dict:
-    if not isinstance(value, dict):
-        raise Refused("an object expected")
-    return value
+def _material(tree: dict, material: Any, images: list | None) -> dict:
+    """A material with its pbrMetallicRoughness folded in, once checked to build trimesh's
+    `PBRMaterial` without an error (else trimesh fails the whole file)."""
+    flat = dict(_dict(material))
+    if flat.get("extensions"):
+        raise Refused("material extensions")
+    if "pbrMetallicRoughness" in flat:
+        flat.update(_dict(flat.pop("pbrMetallicRoughness")))
+    if not set(flat) <= _MATERIAL_KEYS:
+        raise Refused("material keys trimesh may not take")
+    for key in _NUMBER_KEYS:
+        if flat.get(key) is not None and not _is_number(flat[key]):
+            raise Refused("a material number that is not one")
+    name, mode = flat.get("name"), flat.get("alphaMode")
+    if name is not None and not isinstance(name, str):
+        raise Refused("a material name that is not text")
+    if mode is not None and (not isinstance(mode, str) or mode.upper().strip() not in _ALPHA_MODES):
+        raise Refused("an odd alphaMode")
+    if isinstance(flat.get("doubleSided"), (list, dict)) or not isinstance(
+        flat.get("extras", {}), dict
+    ):
+        raise Refused("odd doubleSided or extras")
+    emissive = flat.get("emissiveFactor")
+    if emissive is not None and min(_numbers(emissive, (3,))) < 0:
+        raise Refused("an odd emissiveFactor")
+    if flat.get("baseColorFactor") is not None:
+        _numbers(flat["baseColorFactor"], (3, 4))
+    for key in TEXTURE_KEYS:
+        if key in flat:
+            _check_texture(tree, flat[key], images)
+    return flat
 
 
-def as_list(tree: dict, key: str) -> list:
-    value = tree.get(key, [])
-    if not isinstance(value, list):
-        raise Refused(f"{key} is not a list")
-    return value
+def _check_texture(tree: dict, info: Any, images: list | None) -> None:
+    """A texture info that names an image by trimesh's lookup."""
+    info = _dict(info)
+    if info.get("texCoord", 0) != 0 or "index" not in info or images is None:
+        if images is None or "index" not in info:
+            raise Refused("a texture trimesh may look up its own way")
+        raise Refused("a texCoord other than 0")
+    textures = _list(tree, "textures")
+    texture = _dict(textures[_index(info["index"], textures)])
+    if texture.get("extensions") or "source" not in texture:
+        raise Refused("a texture extension, or no source")
+    _index(texture["source"], images)
 
 
-def is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+def _accessor(accessors: list, index: Any, kinds: tuple[int, ...], shapes: tuple[str, ...]) -> dict:
+    """The accessor at `index`, of one of `kinds` (componentType) and `shapes` (type)."""
+    accessor = accessors[_index(index, accessors)]
+    if accessor["componentType"] not in kinds or accessor["type"] not in shapes:
+        raise Refused("an accessor of a kind this reader does not draw")
+    return accessor
 
 
-def as_count(value: Any) -> int:
-    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-        raise Refused("a count that is not a whole number")
-    return value
-
-
-def as_index(value: Any, items: list) -> int:
-    if as_count(value) >= len(items):
-        raise Refused("an index past its list")
-    return value
-
-
-def as_numbers(value: Any, lengths: tuple[int, ...]) -> np.ndarray:
-    if not isinstance(value, list) or len(value) not in lengths:
-        raise Refused("not a list of numbers of the right length")
-    if not all(is_number(v) for v in value):
-        raise Refused("not numbers")
-    return np.array(value, dtype=np.float64)
-
-
-# --- buffer views and accessors -------------------------------------------------------
-def buffer_views(tree: dict, buffers: list[bytes]) -> list[bytes]:
-    """Each buffer view's bytes; trimesh asserts that each has its full length."""
-    if "bufferViews" not in tree:
-        raise Refused("no buffer views")
-    views = []
-    for view in as_list(tree, "bufferViews"):
-        view = as_dict(view)
-        start = as_count(view.get("byteOffset", 0))
-        length = as_count(view.get("byteLength"))
-        data = buffers[as_index(view.get("buffer"), buffers)][start : start + length]
-        if len(data) != length:
-            raise Refused("a buffer view past its buffer")
-        views.append(data)
-    if "accessors" not in tree:
-        raise Refused("buffer views but no accessors")  # trimesh raises
-    return views
-
-
-def accessor_reader(tree: dict, views: list[bytes]) -> Callable[[Any], np.ndarray]:
-    """The function that reads an accessor's array by its index, once every accessor is
-    checked to fit its view (trimesh reads them all)."""
-    accessors = as_list(tree, "accessors")
-    for accessor in accessors:
-        _accessor(tree, views, accessor, materialize=False)
-
-    def read(index: Any) -> np.ndarray:
-        return _accessor(tree, views, accessors[as_index(index, accessors)], materialize=True)
-
-    return read
-
-
-def _accessor(tree: dict, views: list[bytes], accessor: Any, materialize: bool) -> np.ndarray:
-    """An accessor's array as trimesh reads it (its bytes checked to fit the view
-    whether read or not, as trimesh reads every accessor)."""
-    accessor = as_dict(accessor)
-    if "sparse" in accessor or "bufferView" not in accessor:
-        raise Refused("a sparse or bufferless accessor")
-    count = as_count(accessor.get("count"))
-    dtype = np.dtype(_DTYPES[accessor.get("componentType")])
-    shape = _SHAPES[accessor.get("type")]
-    if count < 1:
-        raise Refused("an empty accessor")
-    view_index = as_index(accessor["bufferView"], views)
-    data = views[view_index]
-    start = as_count(accessor.get("byteOffset", 0))
-    per_row = int(np.prod(shape)) * dtype.itemsize
-    view = as_dict(tree["bufferViews"][view_index])
-    if "byteStride" in view:
-        stride = as_count(view["byteStride"])
-        length = (count - 1) * stride + per_row
-        if stride < 1 or start + length > len(data) or length < 0:
-            raise Refused("an accessor past its view")
-        if not materialize:
-            return np.empty(0)
-        rows = np.lib.stride_tricks.as_strided(
-            np.frombuffer(data, dtype=np.uint8, offset=start, count=length),
-            [count, per_row],
-            [stride, 1],
-        )
-        return np.array(rows.view(dtype).reshape((count, *shape)))
-    length = count * per_row
-    if start + length > len(data):
-        raise Refused("an accessor past its view")
-    if not materialize:
-        return np.empty(0)
-    return np.frombuffer(data, dtype=dtype, count=length // dtype.itemsize, offset=start).reshape(
-        (count, *shape)
-    )
-
-
-# --- the scene: one mesh, one primitive, one node --------------------------------------
-def the_primitive(tree: dict) -> tuple[dict, dict]:
-    """The one primitive of the one mesh, and its attributes (accessor indices, checked)."""
-    meshes = as_list(tree, "meshes")
+def _check_primitive(tree: dict, accessors: list, materials: list) -> None:
+    """The one primitive of the one mesh: triangles, float32 xyz positions, unsigned
+    indices, and what its look reads (float32 UVs, RGB or RGBA colours)."""
+    meshes = _list(tree, "meshes")
     if len(meshes) != 1:
         raise Refused("not one mesh")
-    mesh = as_dict(meshes[0])
-    name = mesh.get("name", "GLTF")
-    if not isinstance(name, str) or mesh.get("extensions"):
+    mesh = _dict(meshes[0])
+    if not isinstance(mesh.get("name", "GLTF"), str) or mesh.get("extensions"):
         raise Refused("an odd mesh")
     primitives = mesh.get("primitives")
     if not isinstance(primitives, list) or len(primitives) != 1:
         raise Refused("not one primitive")
-    primitive = as_dict(primitives[0])
+    primitive = _dict(primitives[0])
     if primitive.get("mode", 4) != 4 or isinstance(primitive.get("mode"), bool):
         raise Refused("not triangles")
     if primitive.get("extensions"):
         raise Refused("primitive extensions")
-    attributes = as_dict(primitive.get("attributes"))
+    attributes = _dict(primitive.get("attributes"))
     for index in attributes.values():
-        as_index(index, as_list(tree, "accessors"))
-    return primitive, attributes
+        _index(index, accessors)
+    count = _accessor(accessors, attributes.get("POSITION"), (_FLOAT,), ("VEC3",))["count"]
+    if "indices" in primitive:
+        corners = _accessor(accessors, primitive["indices"], _UNSIGNED, ("SCALAR",))["count"]
+    else:
+        corners = count
+    if corners % 3:
+        raise Refused("corners that are not whole triangles")
+    if "material" in primitive:
+        _index(primitive["material"], materials)
+        if "TEXCOORD_0" in attributes:
+            _accessor(accessors, attributes["TEXCOORD_0"], (_FLOAT,), ("VEC2",))
+    elif "COLOR_0" in attributes:
+        colors = _accessor(accessors, attributes["COLOR_0"], tuple(DTYPES), ("VEC3", "VEC4"))
+        if colors["count"] == count and colors["componentType"] not in (_FLOAT, _UINT8):
+            raise Refused("16-bit or signed colours")
 
 
-def world_matrix(tree: dict) -> np.ndarray:
-    """The one mesh node's world transform, as trimesh's scene graph computes it."""
-    nodes = [as_dict(node) for node in as_list(tree, "nodes")]
+def _mesh_path(tree: dict) -> list[int]:
+    """The nodes from a root of the scene to the one node that draws the mesh, each node
+    of the scene checked to build in trimesh's scene graph."""
+    nodes = [_dict(node) for node in _list(tree, "nodes")]
     names = {"world"}
     for i, node in enumerate(nodes):
         name = node.get("name", str(i))
         if not isinstance(name, str):
             raise Refused("a node name that is not text")
         names.add(name)
-    scenes = as_list(tree, "scenes")
-    scene = as_dict(scenes[as_index(tree.get("scene", 0), scenes)])
+    scenes = _list(tree, "scenes")
+    scene = _dict(scenes[_index(tree.get("scene", 0), scenes)])
     if len(scenes) > 1 and "scene" not in tree:
         raise Refused("several scenes and no default")
     roots = scene.get("nodes", [])
     if not isinstance(roots, list):
         raise Refused("odd scene nodes")
     paths: list[list[int]] = []
-    queue = [[as_index(root, nodes)] for root in roots]
-    local: dict[int, np.ndarray] = {}
+    queue = [[_index(root, nodes)] for root in roots]
+    seen: set[int] = set()
     while queue:
         path = queue.pop()
         node = nodes[path[-1]]
-        if path[-1] in local:
+        if path[-1] in seen:
             raise Refused("a node with two parents, or a cycle")
-        local[path[-1]] = _local_matrix(node)  # trimesh builds each one: a bad one fails
+        seen.add(path[-1])
+        for key, length in (("matrix", 16), ("translation", 3), ("rotation", 4), ("scale", 3)):
+            if key in node:  # trimesh builds each node's matrix: a bad one fails
+                _numbers(node[key], (length,))
         children = node.get("children", [])
         if not isinstance(children, list):
             raise Refused("odd children")
-        queue.extend([*path, as_index(child, nodes)] for child in children)
+        queue.extend([*path, _index(child, nodes)] for child in children)
         if "camera" in node:
             _check_camera(tree, node, names)
         if "mesh" in node:
-            as_index(node["mesh"], as_list(tree, "meshes"))
+            _index(node["mesh"], _list(tree, "meshes"))
             paths.append(path)
     if len(paths) != 1:
         raise Refused("not one instance")
-    matrices = [local[i] for i in paths[0]]
-    if len(matrices) == 1:
-        matrix = matrices[0]
-    else:
-        matrices = [m for m in matrices if np.abs(m - np.eye(4)).max() > 1e-8]
-        if not matrices:
-            matrix = np.eye(4)
-        elif len(matrices) == 1:
-            matrix = matrices[0]
-        else:
-            matrix = np.linalg.multi_dot(matrices)
-    matrix = _fix_rigid(matrix)
-    if not np.isfinite(matrix).all():
-        raise Refused("a non-finite transform")
-    return matrix
+    return paths[0]
 
 
 def _check_camera(tree: dict, node: dict, names: set[str]) -> None:
@@ -304,8 +287,8 @@ def _check_camera(tree: dict, node: dict, names: set[str]) -> None:
     its camera builds without a warning or a name that would move a node."""
     if "mesh" in node or node.get("children"):
         raise Refused("a camera node with a mesh or children")
-    cameras = as_list(tree, "cameras")
-    camera = as_dict(cameras[as_index(node["camera"], cameras)])
+    cameras = _list(tree, "cameras")
+    camera = _dict(cameras[_index(node["camera"], cameras)])
     if "perspective" not in camera:
         return
     name = camera.get("name")
@@ -314,72 +297,10 @@ def _check_camera(tree: dict, node: dict, names: set[str]) -> None:
     suffixed = _SUFFIXED.fullmatch(name or "")
     if suffixed and suffixed.group(1) in names:
         raise Refused("a camera name that may be a node's")
-    lens = as_dict(camera["perspective"])
-    for key, high in (("znear", 1e30), ("aspectRatio", 100.0), ("yfov", np.pi)):
+    lens = _dict(camera["perspective"])
+    for key, high in (("znear", 1e30), ("aspectRatio", 100.0), ("yfov", math.pi)):
         value = lens.get(key, 1.0)
-        if not is_number(value) or not 0 < value < high:
+        if not _is_number(value) or not 0 < value < high:
             raise Refused("an odd camera")
-    if lens.get("aspectRatio", 1.0) * lens.get("yfov", 1.0) >= np.pi:
+    if lens.get("aspectRatio", 1.0) * lens.get("yfov", 1.0) >= math.pi:
         raise Refused("an odd camera")
-
-
-def _local_matrix(node: dict) -> np.ndarray:
-    """matrix * T * R * S, multiplied in trimesh's order."""
-    matrix = np.eye(4)
-    if "matrix" in node:
-        matrix = as_numbers(node["matrix"], (16,)).reshape((4, 4)).T
-    if "translation" in node:
-        translation = np.eye(4)
-        translation[:3, 3] = as_numbers(node["translation"], (3,))
-        matrix = np.dot(matrix, translation)
-    if "rotation" in node:
-        matrix = np.dot(
-            matrix, _quaternion_matrix(as_numbers(node["rotation"], (4,))[[3, 0, 1, 2]])
-        )
-    if "scale" in node:
-        matrix = np.dot(matrix, np.diag(np.concatenate((as_numbers(node["scale"], (3,)), [1.0]))))
-    return matrix
-
-
-def _quaternion_matrix(quaternion: np.ndarray) -> np.ndarray:
-    """trimesh.transformations.quaternion_matrix of one (w, x, y, z) quaternion."""
-    q = np.array(quaternion, dtype=np.float64).reshape((-1, 4))
-    n = np.dot(q * q, np.ones(4))
-    if n[0] < np.finfo(float).eps * 4.0:
-        return np.eye(4)
-    q *= np.sqrt(2.0 / n[:, None])
-    q = (q[:, None, :] * q[:, :, None])[0]
-    return np.array(
-        [
-            [1.0 - q[2, 2] - q[3, 3], q[1, 2] - q[3, 0], q[1, 3] + q[2, 0], 0.0],
-            [q[1, 2] + q[3, 0], 1.0 - q[1, 1] - q[3, 3], q[2, 3] - q[1, 0], 0.0],
-            [q[1, 3] - q[2, 0], q[2, 3] + q[1, 0], 1.0 - q[1, 1] - q[2, 2], 0.0],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
-
-
-def _fix_rigid(matrix: np.ndarray, max_deviance: float = 1e-5) -> np.ndarray:
-    """trimesh.transformations.fix_rigid, which the scene graph applies to each lookup."""
-    check = np.abs(np.dot(matrix[:3, :3], matrix[:3, :3].T) - np.eye(3)).max()
-    if check > 1e-13 and check < max_deviance:
-        u, _, v = np.linalg.svd(matrix[:3, :3])
-        repaired = np.eye(4)
-        repaired[:3, :3] = np.dot(u, v)
-        repaired[:3, 3] = matrix[:3, 3]
-        if not np.allclose(repaired, matrix, atol=max_deviance):
-            raise Refused("trimesh's repair asserts")
-        return repaired
-    return matrix
-
-
-def transformed(vertices: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    """float64 world positions, as orbitview's scene.py transforms trimesh's vertices."""
-    points = vertices.astype(np.float64)
-    if np.allclose(matrix, np.eye(4)):
-        return points
-    return points @ matrix[:3, :3].T + matrix[:3, 3]
-
-
-def mirrors(matrix: np.ndarray) -> bool:
-    return bool(np.linalg.det(matrix[:3, :3]) < 0)

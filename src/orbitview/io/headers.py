@@ -10,11 +10,16 @@ instead of a memory error or a hang.
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 import zipfile
+import zlib
 from collections.abc import Callable
 from pathlib import Path
+from typing import BinaryIO
+
+import numpy as np
 
 from orbitview.errors import LoadError, counted
 from orbitview.io.paths import first_line
@@ -100,6 +105,65 @@ def _after_tokens(head: bytes, tokens: int) -> int:
         if seen >= tokens:
             break
     return offset
+
+
+#: An XML entity declaration, as UTF-8 (or any ASCII-based encoding) and UTF-16 write it.
+_ENTITY_DECLARATIONS = (b"<!ENTITY", "<!ENTITY".encode("utf-16-le"), "<!ENTITY".encode("utf-16-be"))
+
+
+def check_xml(facts: Probe) -> list[str]:
+    """COLLADA is XML, which pycollada parses with entity expansion on and no size limit
+    (lxml's `huge_tree`): a 1.6 KB file of nested entities ("billion laughs") expands to
+    gigabytes, and an external one reads another file. COLLADA has no use for entities, so
+    a file that declares one is refused before it is parsed, as trimesh's own XML readers
+    (3MF) never expand them."""
+    with open(facts.path, "rb") as handle:
+        _refuse_entities(handle, facts.path)
+    return []
+
+
+def _refuse_entities(stream: BinaryIO, path: Path, name: str = "") -> None:
+    """A `LoadError` if the XML read from `stream` declares an entity (`<!ENTITY`), looked
+    for a chunk at a time, each overlapping the last by a declaration's length."""
+    tail = b""
+    while chunk := stream.read(CHUNK_BYTES):
+        text, tail = tail + chunk, chunk[-16:]
+        if any(declaration in text for declaration in _ENTITY_DECLARATIONS):
+            raise LoadError(
+                f"{name or 'the XML'} declares entities (<!ENTITY ...>), which orbitview "
+                "does not expand",
+                path,
+                "a few nested entities expand a small file to gigabytes, and COLLADA needs "
+                "none: remove the DOCTYPE's declarations, or re-export the file",
+            )
+
+
+#: The most corners one OBJ face may have: trimesh triangulates a polygon as a fan in
+#: Python lists, and a face of millions of corners takes gigabytes (or crashes the GPU
+#: driver) for one polygon. A corner is a number and a space: at least 2 bytes.
+MAX_FACE_CORNERS = 100_000
+_LONG_FACE = rb"[ \t]*f[ \t]([^\n]{%d,})" % (2 * MAX_FACE_CORNERS - 1)
+#: Such a line after a newline (a literal first byte: the engine jumps from line to line),
+#: and as the first line.
+_LONG_FACES, _LONG_FIRST_FACE = re.compile(b"\n" + _LONG_FACE), re.compile(_LONG_FACE)
+
+
+def check_faces(facts: Probe, data: bytes | None = None) -> None:
+    """A `LoadError` for an OBJ with a face of more than `MAX_FACE_CORNERS` corners (in
+    `data` where given, else the file), before trimesh triangulates it."""
+    text = facts.path.read_bytes() if data is None else data
+    first = _LONG_FIRST_FACE.match(text)
+    for found in itertools.chain([first] if first else [], _LONG_FACES.finditer(text)):
+        chars = np.frombuffer(found.group(1), np.uint8)
+        blank = (chars == ord(" ")) | (chars == ord("\t")) | (chars == ord("\r"))
+        corners = int(np.count_nonzero(blank[:-1] & ~blank[1:])) + int(not blank[0])
+        if corners > MAX_FACE_CORNERS:
+            raise LoadError(
+                f"a face has {corners:,} corners, more than the {MAX_FACE_CORNERS:,} "
+                "orbitview triangulates",
+                facts.path,
+                "split it into smaller faces, or triangulate the model where it was made",
+            )
 
 
 def check_dxf(facts: Probe) -> list[str]:
@@ -245,4 +309,12 @@ def check_zip(facts: Probe, max_unpacked: int | None = MAX_UNPACKED_BYTES) -> li
             "a zip bomb? if the archive is genuine, raise the limit with --max-unpacked SIZE, "
             "e.g. 8G",
         )
+    try:  # the COLLADA files inside are read as .dae files are
+        with zipfile.ZipFile(path) as archive:
+            for member in members:
+                if member.filename.lower().endswith(".dae"):
+                    with archive.open(member) as stream:
+                        _refuse_entities(stream, path, member.filename)
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, RuntimeError, ValueError):
+        pass  # a corrupt or encrypted member: trimesh's reading says so
     return []

@@ -1,9 +1,11 @@
 """Mesh files and trimesh objects -> GPU-ready numpy arrays. No GL here.
 
 The pipeline, top to bottom (each step a function of this module or the one named):
-1. `load`: the file's facts, found once (`probe.probe`, which rejects paths that cannot be
-   a mesh), and its header checked by its format's check (`check_header`: `stl.check`,
-   `gltfcheck`'s, the others in `headers`);
+1. `load_file`: the file's facts, found once (`probe.probe`, which rejects paths that cannot
+   be a mesh), and its header checked by its format's check (`check_header`: `stl.check`,
+   `gltfcheck.check`, the others in `headers`); what the check made of the file (a repaired
+   copy, a glTF's checked JSON) goes to the reader; the file's stamp brackets the read
+   (a file that changes meanwhile is an error, not part of a model), `faults` tells why;
 2. `_from_path`: read by the fastest path the format has: `stl.read_binary`,
    `objfast.read_simple` or `plyfast.read_simple` give plain arrays (with a PLY's colours
    and a point cloud's normals), `objtextured.read_textured` a textured OBJ's one mesh,
@@ -24,6 +26,7 @@ in place, without a second copy.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -32,11 +35,13 @@ import numpy as np
 
 from orbitview.errors import LoadError
 from orbitview.io import gltfcheck, gltffast, headers, objfast, objtextured, plyfast, stl
+from orbitview.io.faults import failure, said_line, too_large
 from orbitview.io.files import SIDECAR_NOTES, read_file
-from orbitview.io.headers import MAX_UNPACKED_BYTES, TRUNCATED
-from orbitview.io.paths import first_line
-from orbitview.io.probe import Probe, extension, probe, rename_hint
-from orbitview.io.scene import Part, point_part, triangle_part, world_parts
+from orbitview.io.gltfcheck import GltfFile
+from orbitview.io.headers import MAX_UNPACKED_BYTES
+from orbitview.io.paths import file_sha256, first_line
+from orbitview.io.probe import Probe, extension, probe, rename_hint, stamp
+from orbitview.io.scene import Part, geometry, point_part, triangle_part, world_parts
 from orbitview.mesh.chunks import chunks, column_bounds
 from orbitview.mesh.model import (
     DEFAULT_COLOR,
@@ -60,68 +65,58 @@ def load(
     name: str | None = None,
     max_unpacked: int | None = MAX_UNPACKED_BYTES,
 ) -> Model:
-    """A `Model` from a path, a trimesh object, or a (vertices, faces) pair.
+    """A `Model` from a path (`load_file`), a trimesh object, or a (vertices, faces) pair.
 
     `max_unpacked`: the most bytes a zip archive (3MF) may unpack to; None: no limit."""
-    use_normal_pages()
     if isinstance(source, (str, os.PathLike)):
-        facts = probe(source)
-        notes, repaired = check_header(facts, max_unpacked)
-        try:
-            model = _from_path(facts, repaired, crease_deg, name or facts.path.name)
-        except LoadError as error:
-            truncated = [note for note in notes if note.startswith(TRUNCATED)]
-            if truncated:  # the header check's "looks truncated" explains it best
-                error.hint = "; ".join(truncated)
-            raise
-        model.warnings[:0] = notes
-        model.up = facts.up
-        return model
-    import trimesh
-
-    if isinstance(source, tuple) and len(source) == 2:
-        vertices, faces = _checked_arrays(*source)
-        source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
-    if not isinstance(source, trimesh.parent.Geometry):  # Trimesh, Scene, PointCloud, Path
-        raise LoadError(
-            f"cannot draw an object of type {type(source).__name__}",
-            hint="pass a file path, a trimesh object or a (vertices, faces) pair",
-        )
+        return load_file(source, crease_deg, name, max_unpacked)[0]
+    use_normal_pages()
+    source = geometry(source)
     return from_trimesh(source, crease_deg, name or type(source).__name__)
 
 
-def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
-    """A (vertices, faces) pair as arrays, or a `LoadError` saying what is wrong with it."""
-
-    def bad(what: str) -> LoadError:
-        return LoadError(
-            f"bad (vertices, faces) pair: {what}",
-            hint="vertices: (N, 3) numbers; faces: (M, 3) or (M, 4) indices from 0 to N-1",
-        )
-
+def load_file(
+    path: str | os.PathLike,
+    crease_deg: float = DEFAULT_CREASE_DEG,
+    name: str | None = None,
+    max_unpacked: int | None = MAX_UNPACKED_BYTES,
+    hashed: bool = False,
+) -> tuple[Model, str | None]:
+    """(the file's `Model`, the SHA-256 of the bytes it was drawn from if `hashed`): the
+    file's stat is the same after the read (and the hash) as before its first byte was
+    read, or the load is a `LoadError`: never a model of part of a file, nor a hash of
+    other bytes than those drawn. How a failure or a warning is told: `faults`."""
+    use_normal_pages()
+    facts = probe(path)
+    notes: list[str] = []
+    model = digest = error = None
+    with warnings.catch_warnings(record=True) as said:
+        warnings.simplefilter("always")  # each one counted, none raised or printed
+        warnings.simplefilter("ignore", DeprecationWarning)  # for developers, not users
+        try:
+            notes, prepared = check_header(facts, max_unpacked)
+            model = _from_path(facts, prepared, crease_deg, name or facts.path.name)
+            digest = file_sha256(facts.path) if hashed else None
+        except Exception as exc:  # judged once the stamp says whether the file changed
+            error = exc
     try:
-        vertices = np.asarray(vertices, dtype=np.float64)
-        faces = np.asarray(faces)
-    except (TypeError, ValueError) as exc:
-        raise bad(first_line(exc)) from None
-    if vertices.ndim != 2 or vertices.shape[1] != 3:
-        raise bad(f"vertices have shape {vertices.shape}, not (N, 3)")
-    if np.issubdtype(faces.dtype, np.floating) and np.array_equal(faces, np.round(faces)):
-        faces = faces.astype(np.int64)  # whole numbers read as floats (np.loadtxt)
-    if (
-        faces.ndim != 2
-        or faces.shape[1] not in (3, 4)
-        or not np.issubdtype(faces.dtype, np.integer)
-    ):
-        raise bad(f"faces are {faces.dtype} of shape {faces.shape}, not (M, 3) whole numbers")
-    return vertices, faces  # faces past the vertices are dropped later, with a warning
+        now = stamp(os.stat(facts.path))
+    except OSError:  # removed meanwhile
+        now = ()
+    if now != facts.stamp or error is not None:
+        raise failure(facts, now, error, notes, said)
+    assert model is not None
+    model.warnings[:0] = notes
+    if said:
+        model.warnings.append(said_line(said))
+    model.up = facts.up
+    return model, digest
 
 
 _CHECKS = {
     "ply": headers.check_ply,
-    "glb": gltfcheck.check_glb,
-    "gltf": gltfcheck.check_gltf,
     "obj": headers.check_text,
+    "dae": headers.check_xml,
     "off": headers.check_off,
     "dxf": headers.check_dxf,
 }
@@ -129,17 +124,21 @@ _CHECKS = {
 
 def check_header(
     facts: Probe, max_unpacked: int | None = MAX_UNPACKED_BYTES
-) -> tuple[list[str], bytes | None]:
-    """(warnings, repaired bytes or None) from the check of the file's format, which
-    compares what its start promises with its size; a `LoadError` for a file truncated,
-    inconsistent or plainly another format (named when its first bytes say which).
-    `max_unpacked`: bytes a zip archive may unpack to (None: no limit but the memory)."""
+) -> tuple[list[str], bytes | GltfFile | None]:
+    """(warnings, what the check made of the file for its reader: repaired bytes to read
+    instead, or a glTF's checked JSON; else None) from the check of the file's format,
+    which compares what its start promises with its size; a `LoadError` for a file
+    truncated, inconsistent or plainly another format (named when its first bytes say
+    which). `max_unpacked`: bytes a zip archive may unpack to (None: no limit but the
+    memory)."""
     if facts.encoding is not None:  # trimesh reads the UTF-8 copy, and judges it itself
         return [], headers.utf8_copy(facts)
     try:
         if facts.ext == "stl":
             return stl.check(facts)
-        if facts.ext in ("zip", "3mf"):
+        if facts.ext in ("glb", "gltf"):
+            return gltfcheck.check(facts)
+        if facts.ext in ("zip", "3mf", "zae"):
             return headers.check_zip(facts, max_unpacked), None
         check = _CHECKS.get(facts.ext)
         return (check(facts) if check else []), None
@@ -152,9 +151,11 @@ def check_header(
         raise
 
 
-def _from_path(facts: Probe, repaired: bytes | None, crease_deg: float, name: str) -> Model:
-    """Read a checked file by the fastest path its format has."""
+def _from_path(facts: Probe, prepared: Any, crease_deg: float, name: str) -> Model:
+    """Read a checked file by the fastest path its format has (`prepared`: what its check
+    made of it, see `check_header`)."""
     ext, path = facts.ext, facts.path
+    repaired = prepared if isinstance(prepared, bytes) else None
     # binary: sized as its header says, or repaired so (a UTF-16 STL's copy is trimesh's)
     if ext == "stl" and facts.encoding is None and facts.stl.binary:
         return _from_binary_stl(path, repaired, crease_deg, name)
@@ -170,10 +171,12 @@ def _from_path(facts: Probe, repaired: bytes | None, crease_deg: float, name: st
         contents = plyfast.read_simple(facts)
         if contents is not None:
             return _from_ply(contents, crease_deg, name, path)
-    if ext in ("glb", "gltf") and repaired is None:
-        mesh = gltffast.read_simple(facts)
+    if isinstance(prepared, GltfFile):
+        mesh = gltffast.read_simple(prepared)
         if mesh is not None:
             return _from_mesh(mesh, mesh.mirrored, [], crease_deg, name, path)
+    if ext == "obj":  # trimesh triangulates each polygon in Python lists
+        headers.check_faces(facts, repaired)
     return from_trimesh(read_file(facts, repaired), crease_deg, name, path)
 
 
@@ -230,30 +233,25 @@ def _from_binary_stl(path: Path, data: bytes | None, crease_deg: float, name: st
     """The fast path for the most common big file: numpy reads the triangles directly,
     without importing trimesh (half a second) or building its mesh object, and they are
     centred and welded in place: no second copy of a big mesh."""
-    try:
-        vertices = stl.read_binary(path, data).reshape(-1, 3)
-        lo, hi = column_bounds(vertices)
-        if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
-            faces = np.arange(len(vertices)).reshape(-1, 3)
-            arrays = [vertices, faces]
-            del vertices, faces
-            return _from_arrays(arrays, Appearance(), crease_deg, name, path)
-        _check_drawable(lo.astype(np.float64), hi.astype(np.float64), path, path)
-        framed = framing([vertices], lo.astype(np.float64), hi.astype(np.float64))
-        lo, hi = framed.lo.astype(np.float32), framed.hi.astype(np.float32)
-        # A float32 offset makes the float32 subtraction exact-rounded, as float64 would be.
-        offset = (lo.astype(np.float64) / 2.0 + hi.astype(np.float64) / 2.0).astype(np.float32)
-        vertices -= offset
-        for axis in np.flatnonzero(offset == 0):
-            vertices[:, axis] += np.float32(0.0)  # -0.0 -> +0.0, so equal positions weld
-        primitive = surface(vertices, None, Appearance(), crease_deg)
-        bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
-        warnings = [framed.warning] if framed.warning else []
-        return Model([primitive], bounds, offset.astype(np.float64), name, warnings)
-    except MemoryError:
-        raise LoadError(
-            "too large to load into memory", path, "try a smaller or decimated copy"
-        ) from None
+    vertices = stl.read_binary(path, data).reshape(-1, 3)
+    lo, hi = column_bounds(vertices)
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):  # rare: drop bad faces
+        faces = np.arange(len(vertices)).reshape(-1, 3)
+        arrays = [vertices, faces]
+        del vertices, faces
+        return _from_arrays(arrays, Appearance(), crease_deg, name, path)
+    _check_drawable(lo.astype(np.float64), hi.astype(np.float64), path, path)
+    framed = framing([vertices], lo.astype(np.float64), hi.astype(np.float64))
+    lo, hi = framed.lo.astype(np.float32), framed.hi.astype(np.float32)
+    # A float32 offset makes the float32 subtraction exact-rounded, as float64 would be.
+    offset = (lo.astype(np.float64) / 2.0 + hi.astype(np.float64) / 2.0).astype(np.float32)
+    vertices -= offset
+    for axis in np.flatnonzero(offset == 0):
+        vertices[:, axis] += np.float32(0.0)  # -0.0 -> +0.0, so equal positions weld
+    primitive = surface(vertices, None, Appearance(), crease_deg)
+    bounds = np.array([lo - offset, hi - offset], dtype=np.float64)
+    notes = [framed.warning] if framed.warning else []
+    return Model([primitive], bounds, offset.astype(np.float64), name, notes)
 
 
 __all__ = [
@@ -266,6 +264,7 @@ __all__ = [
     "Primitive",
     "from_trimesh",
     "load",
+    "load_file",
     "read_file",
 ]
 
@@ -299,9 +298,7 @@ def _explained(build: Callable[[], Model], where: Any) -> Model:
             error.path = str(where)
         raise
     except MemoryError:
-        raise LoadError(
-            "too large to convert in memory", where, "try a smaller or decimated copy"
-        ) from None
+        raise too_large(where) from None
     except Exception as exc:
         detail = first_line(exc) or type(exc).__name__
         raise LoadError(

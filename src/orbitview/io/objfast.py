@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orbitview.errors import LoadError
 from orbitview.io.probe import Probe, probed
 from orbitview.io.textnumbers import (
     byte_offsets,
@@ -151,7 +152,8 @@ def _read_text(facts: Probe) -> bytearray:
                 break
             filled += count
         view.release()
-    del text[filled:]  # the file shrank while read
+    if filled < len(text):  # the file shrank while read: no part of it is drawn
+        raise LoadError("cut short while it was read", facts.path, "try again once it is complete")
     return text
 
 

@@ -223,6 +223,9 @@ def _read_binary(
         handle.seek(offset)
         vertex_block = np.fromfile(handle, vertex_type, n_vertices)
         face_block = np.fromfile(handle, face_type, n_faces) if n_faces else None
+    faces_read = n_faces if face_block is None else len(face_block)
+    if len(vertex_block) < n_vertices or faces_read < n_faces:  # the file shrank while read
+        raise LoadError("cut short while it was read", facts.path, "try again once it is complete")
     if face_block is None:
         return vertex_block, None, None
     if len(face_block) != n_faces or not (face_block["n"] == 3).all():

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import codecs
 import errno
+import operator
 import os
 import re
 import stat
@@ -56,6 +57,9 @@ STL_HEADER_BYTES = 84
 STL_RECORD_BYTES = 50
 #: Bytes sniffed to tell ASCII from binary STL.
 STL_SNIFF_BYTES = 1024
+#: What of a file's stat changes when it is written, truncated or replaced (its read time
+#: does not): a file read while it changes is found by comparing the stamp before and after.
+stamp = operator.attrgetter("st_size", "st_mtime_ns", "st_ctime_ns", "st_ino", "st_dev")
 
 
 @dataclass(frozen=True)
@@ -92,6 +96,7 @@ class Probe:
     stl: StlHeader | None = None
     ply: plyheader.PlyHeader | None = None
     header_fault: str | None = None
+    stamp: tuple[int, ...] = ()  # `stamp` of its stat, taken before its first byte was read
 
 
 def probe(path: str | os.PathLike) -> Probe:
@@ -121,7 +126,7 @@ def probe(path: str | os.PathLike) -> Probe:
     count = struct.unpack_from("<I", head, 80)[0] if len(head) >= STL_HEADER_BYTES else None
     stl_sized = count is not None and size == stl_size(count)
     content = _content(head, stl_sized)
-    if not is_supported(ext):
+    if ext not in COMMON_FORMATS and ext not in supported_formats():
         what = f"unknown file type '.{ext}'" if ext else "no file extension"
         if content is not None:
             raise LoadError(
@@ -139,7 +144,8 @@ def probe(path: str | os.PathLike) -> Probe:
         except plyheader.PlyHeaderError as error:
             fault = str(error)
     encoding = None if stl is not None and stl.sized else _encoding(ext, head)
-    return Probe(p, ext, size, head, content, encoding, _up_axis(ext, head), stl, ply, fault)
+    up = _up_axis(ext, head)
+    return Probe(p, ext, size, head, content, encoding, up, stl, ply, fault, stamp(status))
 
 
 def probed(source: Probe | str | os.PathLike) -> Probe:
@@ -180,10 +186,6 @@ def supported_formats() -> list[str]:
     import trimesh
 
     return sorted(f for f in trimesh.available_formats() if "_" not in f)  # not 'stl_ascii'
-
-
-def is_supported(ext: str) -> bool:
-    return ext in COMMON_FORMATS or ext in supported_formats()
 
 
 def stl_size(count: int) -> int:

@@ -2,7 +2,8 @@
 
 A `Part` holds float64 world-space arrays (scene-graph transform applied, faces with bad
 indices or non-finite vertices dropped and reported) and its colours, UVs and texture.
-The loader centres the parts and turns them into `Primitive`s.
+The loader centres the parts and turns them into `Primitive`s. `geometry` is the trimesh
+object of what a caller hands `load` instead of a path (a (vertices, faces) pair checked).
 """
 
 from __future__ import annotations
@@ -308,3 +309,47 @@ def _read_visual(geom: Any, n_vertices: int, n_faces: int) -> Appearance:
         else:
             out.base_color = _rgba(getattr(material, "main_color", DEFAULT_COLOR), DEFAULT_COLOR)
     return out
+
+
+# --- objects handed to `load` -----------------------------------------------------------
+def geometry(source: Any) -> Any:
+    """The trimesh object `load` draws for a `source` that is not a path: a trimesh object
+    itself, or the mesh of a (vertices, faces) pair; a `LoadError` for anything else."""
+    import trimesh
+
+    if isinstance(source, tuple) and len(source) == 2:
+        vertices, faces = _checked_arrays(*source)
+        source = trimesh.Trimesh(vertices, faces, process=False, validate=False)
+    if not isinstance(source, trimesh.parent.Geometry):  # Trimesh, Scene, PointCloud, Path
+        raise LoadError(
+            f"cannot draw an object of type {type(source).__name__}",
+            hint="pass a file path, a trimesh object or a (vertices, faces) pair",
+        )
+    return source
+
+
+def _checked_arrays(vertices: Any, faces: Any) -> tuple[np.ndarray, np.ndarray]:
+    """A (vertices, faces) pair as arrays, or a `LoadError` saying what is wrong with it."""
+
+    def bad(what: str) -> LoadError:
+        return LoadError(
+            f"bad (vertices, faces) pair: {what}",
+            hint="vertices: (N, 3) numbers; faces: (M, 3) or (M, 4) indices from 0 to N-1",
+        )
+
+    try:
+        vertices = np.asarray(vertices, dtype=np.float64)
+        faces = np.asarray(faces)
+    except (TypeError, ValueError) as exc:
+        raise bad(first_line(exc)) from None
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        raise bad(f"vertices have shape {vertices.shape}, not (N, 3)")
+    if np.issubdtype(faces.dtype, np.floating) and np.array_equal(faces, np.round(faces)):
+        faces = faces.astype(np.int64)  # whole numbers read as floats (np.loadtxt)
+    if (
+        faces.ndim != 2
+        or faces.shape[1] not in (3, 4)
+        or not np.issubdtype(faces.dtype, np.integer)
+    ):
+        raise bad(f"faces are {faces.dtype} of shape {faces.shape}, not (M, 3) whole numbers")
+    return vertices, faces  # faces past the vertices are dropped later, with a warning

@@ -79,6 +79,8 @@ def check(facts: Probe) -> tuple[list[str], bytes | None]:
         warning = f"{size - need:,} bytes after the header's {counted(count, 'triangle')} ignored"
     with open(path, "rb") as handle:
         data = bytearray(handle.read(stl_size(count)))
+    if len(data) < stl_size(count):
+        raise LoadError("cut short while it was read", path, "try again once it is complete")
     struct.pack_into("<I", data, 80, count)
     return [warning], bytes(data)
 
@@ -103,6 +105,11 @@ def read_binary(path: Path, data: bytes | None = None, chunk: int = 1 << 18) -> 
         for start in range(0, count, chunk):
             records = np.fromfile(handle, dtype=_RECORD, count=min(chunk, count - start))
             triangles[start : start + len(records)] = records["vertices"]
-            if len(records) < min(chunk, count - start):
-                return triangles[: start + len(records)]  # the file shrank while reading
+            if len(records) < min(chunk, count - start):  # the file shrank while read
+                raise LoadError(
+                    f"cut short while it was read: {counted(start + len(records), 'triangle')} "
+                    f"of {count:,} were there",
+                    path,
+                    "wait until whatever writes it has finished, then try again",
+                )
     return triangles
