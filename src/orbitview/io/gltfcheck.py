@@ -162,7 +162,8 @@ def _checked(
                     "it may not have finished downloading",
                 )
     warnings = []
-    for image in tree.get("images") or []:
+    images = tree.get("images") or []
+    for image in images if isinstance(images, list) else []:
         uri = image.get("uri") if isinstance(image, dict) else None
         if (
             isinstance(uri, str)
@@ -261,7 +262,7 @@ def _check_accessors(tree: dict, views: list[dict], path: Path, corrupt: str) ->
             raise LoadError(f"{what} has no valid byteOffset", path, corrupt)
         row = math.prod(SHAPES[shape]) * int(DTYPES[kind][-1])
         view, stride = views[index], views[index].get("byteStride")
-        if stride is not None and not (_whole(stride) and 4 <= stride <= 252):
+        if "byteStride" in view and not (_whole(stride) and 4 <= stride <= 252):
             raise LoadError(
                 f"glTF bufferView {index} (read by {what}) has a byteStride of "
                 f"{str(stride)[:40]}: it must be a whole number of bytes from 4 to 252",
