@@ -425,6 +425,7 @@ BAD_GLBS = {
     "a negative stride": (_stride(-12), "has a byteStride of -12"),
     "a stride that is not a number": (_stride("twelve"), "has a byteStride of twelve"),
     "a stride of 2": (_stride(2), "has a byteStride of 2"),
+    "a stride of null": (_stride(None), "has a byteStride of None"),
     "rows past the view": (
         lambda tree: tree["bufferViews"][1].update(byteStride=252),
         "glTF accessor 1 reaches past the end of bufferView 1: 2,399 VEC3 rows of 12 bytes, "
