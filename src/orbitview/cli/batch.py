@@ -11,16 +11,31 @@ from orbitview.cli.render_options import build_parser, dataset_config
 from orbitview.dataset.batch import DatasetProgress, DatasetTally
 from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, counted, format_error
 
+#: Seconds of listing before its count is shown.
+LISTING_DELAY = 0.5
+
 
 class ProgressBar(DatasetProgress):
     """The views as a tqdm bar on stderr, with the rate and the time left."""
 
     def __init__(self) -> None:
         self.bar: Any = None
+        self.listing: Any = None  # the count of files found, while the inputs are listed
+
+    def listed(self, files: int) -> None:
+        if self.listing is None:  # shown only if listing takes a while (a huge folder)
+            from orbitview.io.progress import progress_bar
+
+            self.listing = progress_bar(
+                None, None, "orbitview render: listing", "file", LISTING_DELAY
+            )
+        self.listing.update(files - self.listing.n)
 
     def start(self, views: int) -> None:
         from orbitview.io.progress import progress_bar
 
+        if self.listing is not None:
+            self.listing.close()
         self.bar = progress_bar(None, views, "orbitview render", "view")
 
     def advance(self, views: int) -> None:

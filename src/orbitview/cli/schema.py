@@ -31,6 +31,7 @@ from orbitview.dataset.config import (
     DEFAULT_VIEWS,
     LOCAL_RAY,
     MAX_DEFAULT_JOBS,
+    MAX_VIEWS,
 )
 from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.gl.batches import DEFAULT_DRAW_TIMEOUT
@@ -280,7 +281,8 @@ VIEWS = option(
     type=int,
     default=None,  # None: not given (--view takes its place); then DatasetConfig's
     metavar="N",
-    help=f"views per mesh, evenly around its up axis (default {DEFAULT_VIEWS})",
+    help=f"views per mesh, evenly around its up axis (default {DEFAULT_VIEWS}, at most "
+    f"{MAX_VIEWS:,}: a hundredth of a degree apart)",
 )
 STANDARD_VIEWS = VIEW.but(
     dest="standard_views",

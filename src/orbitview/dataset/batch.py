@@ -29,6 +29,10 @@ class DatasetProgress:
     """What a dataset render reports as it goes (the command line draws a bar of views and
     prints each failure); this base class reports nothing. Called on the calling thread."""
 
+    def listed(self, files: int) -> None:
+        """`files` mesh files are found so far: the inputs are being listed (before
+        `start`; a folder of 100,000 files takes seconds)."""
+
     def start(self, views: int) -> None:
         """The run renders `views` views in all."""
 

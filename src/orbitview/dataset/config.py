@@ -19,6 +19,9 @@ from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
 DEFAULT_VIEWS = 8
+#: The most views of a ring: a hundredth of a degree apart, where even an 8192-pixel
+#: image moves by under a pixel from one to the next (more draw the same pictures again).
+MAX_VIEWS = 36_000
 #: The ring's height above the model's equator, in degrees.
 DEFAULT_ELEVATION_DEG = 25.0
 #: Each view's image size in pixels, (width, height), unless asked otherwise.
@@ -81,7 +84,12 @@ class DatasetConfig:
             import_pyarrow()
         if self.ray is not None:
             import_ray()
-        if self.views < 1 or (self.jobs is not None and self.jobs < 1):
-            raise OrbitviewError("--views and --jobs must be at least 1")
+        if not 1 <= self.views <= MAX_VIEWS:
+            raise OrbitviewError(
+                f"--views must be 1 to {MAX_VIEWS:,} (views a hundredth of a degree apart; "
+                f"more draw the same pictures again), got {self.views:,}"
+            )
+        if self.jobs is not None and self.jobs < 1:
+            raise OrbitviewError("--jobs must be at least 1")
         if not self.inputs and not self.lists:
             raise OrbitviewError("give mesh files or folders to render, or --from LIST")

@@ -20,7 +20,7 @@ from pyglm import glm
 
 from orbitview.camera.camera import Camera
 from orbitview.dataset.config import DEFAULT_ELEVATION_DEG
-from orbitview.dataset.manifest import file_sha256, matrix_rows
+from orbitview.dataset.manifest import ManifestError, file_sha256, matrix_rows
 from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.errors import OrbitviewError
 from orbitview.io.headers import MAX_UNPACKED_BYTES
@@ -32,14 +32,17 @@ def ring_orientations(
 ) -> list[glm.quat]:
     """`count` views evenly around the up axis, looking down at `elevation_deg`: the
     turntable's yaw and pitch, with the model's up axis turned to +y first."""
+    return list(_ring(count, elevation_deg, up))
+
+
+def _ring(count: int, elevation_deg: float, up: str) -> Iterator[glm.quat]:
+    """`ring_orientations`, one at a time: a ring of many views costs no memory."""
     from orbitview.camera.trackball import turntable_quat
     from orbitview.camera.views import up_rotation
 
-    pitch = math.radians(elevation_deg)
-    return [
-        glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * up_rotation(up))
-        for k in range(count)
-    ]
+    pitch, turn = math.radians(elevation_deg), up_rotation(up)
+    for k in range(count):
+        yield glm.normalize(turntable_quat(-2.0 * math.pi * k / count, pitch) * turn)
 
 
 @dataclass
@@ -81,14 +84,17 @@ class Job:
             if form
         }
 
-    def outputs(self, suffix: str) -> list[Path]:
-        """Every file of a view: it is there when all of them are."""
-        return [self.image(suffix), *self.extras(suffix).values()]
+    def output_names(self, suffix: str) -> list[str]:
+        """The names in `out_dir` of every file of a view, its image first: the view is
+        there when all of them are (strings: a rerun checks 100,000 meshes' views)."""
+        kinds = (("depth", self.depth), ("mask", self.mask))
+        extras = [f"{self.label}_{suffix}_{kind}.{form}" for kind, form in kinds if form]
+        return [f"{self.label}_{suffix}.png", *extras]
 
     @property
     def view_count(self) -> int:
         """The PNGs this job writes: what the progress bar counts."""
-        return len(self.suffixes()) - len(self.skip) - len(self.record_only)
+        return (len(self.standard_views) or self.views) - len(self.skip) - len(self.record_only)
 
 
 @dataclass
@@ -118,17 +124,18 @@ def _style(job: Job) -> Any:
     return style if job.background is None else style.with_background(job.background)
 
 
-def _cameras(job: Job, bounds: Any, up: str) -> list[tuple[str, Camera]]:
-    """(name suffix, camera) of each PNG: the --view names, else the ring of --views."""
+def _cameras(job: Job, bounds: Any, up: str) -> Iterator[tuple[str, Camera]]:
+    """(name suffix, camera) of each PNG: the --view names, else the ring of --views; one
+    at a time, so that the first view is drawn at once however many there are."""
     from orbitview.camera.views import start_camera
 
     aspect = job.size[0] / job.size[1]
     if job.standard_views:
-        return [(name, start_camera(bounds, name, up, aspect)) for name in job.standard_views]
-    return [
-        (f"{k:03d}", Camera(orientation=orientation).fit(bounds, aspect=aspect))
-        for k, orientation in enumerate(ring_orientations(job.views, job.elevation, up))
-    ]
+        for name in job.standard_views:
+            yield name, start_camera(bounds, name, up, aspect)
+        return
+    for k, orientation in enumerate(_ring(job.views, job.elevation, up)):
+        yield f"{k:03d}", Camera(orientation=orientation).fit(bounds, aspect=aspect)
 
 
 def _view_record(
@@ -289,6 +296,8 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
             if on_view is not None:
                 on_view(record, rendered)
         return Result(job.source, written)
+    except ManifestError:  # the run's record, not this mesh, failed: the run stops
+        raise
     except OrbitviewError as error:
         return Result(job.source, [], _named(str(error), job, copies))
     except Exception as error:  # one bad mesh must not stop the batch

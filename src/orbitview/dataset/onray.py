@@ -11,7 +11,9 @@ manifest by this process only, so the files are the same as a local run's, byte 
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import signal
 import threading
 import time
 from collections import Counter, deque
@@ -30,6 +32,10 @@ RETRIES = 2
 #: never waits for the round trip to this process (small meshes render 1.4x as fast).
 IN_FLIGHT = 2
 _POLL_SECONDS = 0.1
+#: How often the cluster is asked whether it still has a live node (seconds).
+WATCH_SECONDS = 2.0
+#: The signals this process handles itself, not Ray.
+HELD_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
 
 class MeshRenderer:
@@ -61,6 +67,7 @@ def connect(ray: Any, address: str) -> bool:
         options["include_dashboard"] = False
     else:
         options["address"] = address
+    ours = {number: signal.getsignal(number) for number in HELD_SIGNALS}
     try:
         ray.init(**options)
     except Exception as error:  # ConnectionError, a timeout, a version mismatch, ...
@@ -69,7 +76,72 @@ def connect(ray: Any, address: str) -> bool:
             f"cannot {where}: {' '.join(str(error).split())}",
             hint="check the address (ray status on the head node shows it)",
         ) from None
+    finally:
+        # Ray puts in its own SIGTERM handling (a stack dump, another exit status):
+        # this process's handlers are put back over it
+        if threading.current_thread() is threading.main_thread():
+            for number, handler in ours.items():
+                if handler is not None:
+                    signal.signal(number, handler)
     return True
+
+
+@contextlib.contextmanager
+def signals_held() -> Iterator[None]:
+    """SIGTERM and Ctrl-C that arrive during a Ray call are handled just after it: a
+    handler that raises (the command line's, to end the run cleanly) would raise inside
+    Ray's core, which makes of it a SystemExit(1) of its own."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    ours = {number: signal.getsignal(number) for number in HELD_SIGNALS}
+    for number in ours:
+        signal.signal(number, lambda number, _frame: caught.append(number))
+    try:
+        yield
+    finally:
+        for number, handler in ours.items():
+            signal.signal(number, handler if handler is not None else signal.SIG_DFL)
+        for number in caught[:1]:
+            signal.raise_signal(number)  # to this process's own handler, now
+
+
+class ClusterWatch:
+    """Whether the cluster still has a node to render on, asked every WATCH_SECONDS. A
+    node lost (its raylet killed, its machine gone) is marked dead by Ray within about
+    half a minute, and its actors with it; their replacements would then wait for a node
+    for ever, and the run with them."""
+
+    def __init__(self, ray: Any) -> None:
+        self.ray = ray
+        self.asked = time.monotonic()
+        self.had_nodes = self.live_nodes() > 0  # a cluster still scaling up is not lost
+
+    def check(self) -> None:
+        """Raise `OrbitviewError` if every node that could render is gone."""
+        if time.monotonic() - self.asked < WATCH_SECONDS:
+            return
+        self.asked = time.monotonic()
+        if self.live_nodes():
+            self.had_nodes = True
+        elif self.had_nodes:
+            raise OrbitviewError(
+                "the Ray cluster has no live node left to render on (a raylet or a "
+                "machine was lost)",
+                hint="the manifest keeps every view rendered; run the command again to "
+                "resume once the cluster is back",
+            )
+
+    def live_nodes(self) -> int:
+        try:
+            nodes = self.ray.nodes()
+        except Exception as error:  # the cluster's head (its GCS) is gone
+            raise OrbitviewError(
+                f"lost the Ray cluster: {first_words(error)}",
+                hint="the manifest keeps every view rendered; run the command again to resume",
+            ) from None
+        return sum(bool(n.get("Alive") and n.get("Resources", {}).get("CPU")) for n in nodes)
 
 
 def run_on_ray(
@@ -88,8 +160,10 @@ def run_on_ray(
     count = actors or int(ray.cluster_resources().get("CPU", 1))
     slots = [_Slot(remote.remote()) for _ in range(max(1, min(count, len(jobs))))]
     pending, deaths = deque(jobs), Counter[int]()
+    watch = ClusterWatch(ray)
     try:
         while True:
+            watch.check()
             for slot in slots:
                 while len(slot.calls) < IN_FLIGHT and pending and not stop.is_set():
                     if not slot.calls:
@@ -99,7 +173,8 @@ def run_on_ray(
             heads = [slot.calls[0][1] for slot in slots if slot.calls]
             if not heads:
                 break
-            ready, _ = ray.wait(heads, num_returns=1, timeout=_POLL_SECONDS)
+            with signals_held():
+                ready, _ = ray.wait(heads, num_returns=1, timeout=_POLL_SECONDS)
             for slot in slots:
                 if slot.calls:
                     for job, result in _answers(ray, slot, slot.calls[0][1] in ready, timeout,
@@ -131,7 +206,8 @@ def _answers(
     job, ref = slot.calls[0]
     if ready:
         try:
-            result, views = ray.get(ref)
+            with signals_held():
+                result, views = ray.get(ref)
         except ray.exceptions.RayActorError as error:  # its process or node died
             lost = [job for job, _ in slot.calls]
             _drop(ray, slot)

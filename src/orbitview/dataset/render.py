@@ -8,6 +8,8 @@ as it comes back (see manifest.py).
 
 from __future__ import annotations
 
+import contextlib
+import os
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -15,10 +17,12 @@ from pathlib import Path
 from orbitview.dataset.batch import DatasetProgress, DatasetTally, run_jobs
 from orbitview.dataset.config import DatasetConfig
 from orbitview.dataset.jobs import Job
-from orbitview.dataset.manifest import MANIFEST_NAME, Manifest
+from orbitview.dataset.lock import folder_locked
+from orbitview.dataset.manifest import MANIFEST_NAME, Manifest, check_writable, write_parquet
 from orbitview.dataset.remote import OutputFolder, is_url
 from orbitview.dataset.sources import find_sources, unique_labels
 from orbitview.errors import OrbitviewError
+from orbitview.io.image import is_complete
 
 
 def make_jobs(
@@ -50,32 +54,51 @@ def make_jobs(
     ]
 
 
+#: Whether a file of a view is there and whole: (its name in the output folder, the
+#: view's size in pixels).
+There = Callable[[str, tuple[int, int]], bool]
+
+
+def kept_files(folder: Path) -> There:
+    """Whether a file is in `folder` and a whole image of the view's size (or .npy array):
+    one listing of the folder, then only the files there are opened."""
+    try:
+        names = set(os.listdir(folder))
+    except FileNotFoundError:
+        names = set()
+    return lambda name, size: name in names and is_complete(folder / name, size)
+
+
 def plan_resume(
-    jobs: list[Job],
-    manifest: Manifest,
-    force: bool,
-    there: Callable[[Path], bool] = Path.is_file,
-) -> tuple[list[Job], int]:
-    """Mark in each job the views already there: a final-named PNG is complete (it is
-    renamed into place whole), and one the manifest records too is left alone (one it
-    does not is recorded, not drawn). With `force`, nothing is there. Returns the jobs
-    with anything left to do, and how many views are already there."""
-    if force:
-        return jobs, 0
+    jobs: list[Job], manifest: Manifest, force: bool, there: There | None = None
+) -> tuple[list[Job], int, set[tuple[str, str]]]:
+    """Mark in each job the views already there (`there`, by default `kept_files` of the
+    jobs' folder): an image renamed into place is whole, but one that is not (an empty
+    file, another's bytes, another size) is drawn again. A view the manifest records too
+    is left alone; one it does not is recorded, not drawn. With `force`, nothing is there.
+    Returns the jobs with anything left to do, how many views are already there, and the
+    views the manifest records that are drawn again (their lines are to be dropped)."""
     recorded = manifest.recorded_views()
-    todo, found = [], 0
+    if there is None:
+        there = kept_files(jobs[0].out_dir) if jobs else lambda _name, _size: False
+    todo, found, redo = [], 0, set()
     for job in jobs:
         skip, record_only = set(), set()
-        for suffix in job.suffixes():
-            path = job.image(suffix)
-            if not all(there(output) for output in job.outputs(suffix)):
-                continue
-            key = (str(job.source), path.relative_to(job.out_dir).as_posix())
-            (skip if key in recorded else record_only).add(suffix)
+        suffixes = job.suffixes()
+        for suffix in suffixes:
+            names = job.output_names(suffix)
+            key = (str(job.source), names[0])
+            if force or not all(there(name, job.size) for name in names):
+                if key in recorded:
+                    redo.add(key)
+            else:
+                (skip if key in recorded else record_only).add(suffix)
         found += len(skip) + len(record_only)
-        if len(skip) < len(job.suffixes()):  # all there and recorded: not even loaded
-            todo.append(replace(job, skip=frozenset(skip), record_only=frozenset(record_only)))
-    return todo, found
+        if skip or record_only:
+            job = replace(job, skip=frozenset(skip), record_only=frozenset(record_only))
+        if len(skip) < len(suffixes):  # all there and recorded: not even loaded
+            todo.append(job)
+    return todo, found, redo
 
 
 def _output_folder(out: str | Path) -> tuple[Path, OutputFolder | None]:
@@ -97,14 +120,24 @@ def _output_folder(out: str | Path) -> tuple[Path, OutputFolder | None]:
     return folder, None
 
 
-def _write_table(manifest: Manifest, path: Path) -> None:
-    from orbitview.dataset.manifest import write_parquet
-
+def _parquet(path: Path, write: Callable[[], None]) -> None:
+    """Write (or check) the Parquet manifest, a failure said in one line."""
     try:
-        write_parquet(manifest.records(), path)
+        write()
     except OSError as exc:
         raise OrbitviewError(
-            f"cannot write the Parquet manifest: {exc.strerror or exc}", path
+            f"cannot write the Parquet manifest: {exc.strerror or exc}",
+            path,
+            "give a path in a folder this user can write to",
+        ) from None
+
+
+def _open_manifest(folder: Path) -> Manifest:
+    try:
+        return Manifest(folder)
+    except OSError as exc:
+        raise OrbitviewError(
+            f"cannot read the manifest: {exc.strerror or exc}", folder / MANIFEST_NAME
         ) from None
 
 
@@ -113,30 +146,38 @@ def render_dataset(config: DatasetConfig, progress: DatasetProgress | None = Non
     output folder, telling `progress` (if given) of each view and failed file as it comes
     back. A file that fails is counted and recorded in the manifest, and the others are
     rendered (with `config.strict`, the run stops there); an input or output that cannot
-    be used at all raises `OrbitviewError` before anything is rendered."""
+    be used at all raises `OrbitviewError` before anything is rendered. One run at a time
+    writes a local output folder (a second is refused, see lock.py)."""
     config.check()
-    sources = find_sources(config)
+    if config.parquet is not None:  # said now, not after the batch
+        table = Path(config.parquet)
+        _parquet(table, lambda: check_writable(table))
+    progress = progress or DatasetProgress()
+    sources = find_sources(config, progress.listed)
     folder, output = _output_folder(config.out)
-    try:
-        manifest = Manifest(folder)
-    except OSError as exc:
-        raise OrbitviewError(
-            f"cannot read the manifest: {exc.strerror or exc}", folder / MANIFEST_NAME
-        ) from None
-    exists = Path.is_file
+    with contextlib.ExitStack() as stack:
+        if output is None:
+            stack.enter_context(folder_locked(folder))
+        return _render(config, sources, folder, output, progress)
+
+
+def _render(
+    config: DatasetConfig,
+    sources: list[Path | str],
+    folder: Path,
+    output: OutputFolder | None,
+    progress: DatasetProgress,
+) -> DatasetTally:
+    """`render_dataset` once its inputs are found and its folder is its own."""
+    manifest = _open_manifest(folder)
+    exists = kept_files(folder)
     if output is not None:
         names = output.names()
-        exists = lambda path: path.relative_to(folder).as_posix() in names  # noqa: E731
+        exists = lambda name, _size: name in names  # noqa: E731
     out_url = None if output is None else output.url
-    jobs, there = plan_resume(
+    jobs, there, redo = plan_resume(
         make_jobs(config, sources, folder, out_url), manifest, config.force, exists
     )
-    redo = [
-        (str(job.source), job.image(suffix).relative_to(job.out_dir).as_posix())
-        for job in jobs
-        for suffix in job.suffixes()
-        if suffix not in job.skip and suffix not in job.record_only
-    ]
     try:
         manifest.open(redo, retried=[str(job.source) for job in jobs])
     except OSError as exc:
@@ -162,7 +203,8 @@ def render_dataset(config: DatasetConfig, progress: DatasetProgress | None = Non
             output.put(MANIFEST_NAME)
             output.close()
     if config.parquet is not None:
-        _write_table(manifest, Path(config.parquet))
+        table = Path(config.parquet)
+        _parquet(table, lambda: write_parquet(manifest.records(), table))
     tally.already_there = there
     tally.out = out_url or str(folder)
     return tally

@@ -72,13 +72,13 @@ def load_views(path: Path) -> list[Camera]:
 
 
 def write_views(path: Path, views: Sequence[Camera | None]) -> None:
-    """Write a views file atomically: a reader never sees half of it."""
-    path = Path(path)
+    """Write a views file atomically: a reader never sees half of it, and a full disk
+    leaves the old file as it was and no partial one beside it."""
+    from orbitview.io.image import written_whole
+
     text = json.dumps([None if v is None else v.to_dict() for v in views], indent=2)
-    temporary = path.with_name(path.name + ".tmp")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary.write_text(text + "\n", encoding="utf-8")
-    os.replace(temporary, path)
+    with written_whole(Path(path)) as file:
+        file.write((text + "\n").encode("utf-8"))
 
 
 class BookmarkFile:

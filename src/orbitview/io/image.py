@@ -1,17 +1,26 @@
 """Writing rendered pixels (and depth and masks, for datasets) to files: whole or not
-at all."""
+at all, and never through a link someone else put in the folder (`written_whole`)."""
 
 from __future__ import annotations
 
 import contextlib
 import os
+import secrets
+import stat
 from collections.abc import Iterator
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
 #: How the hidden file beside an output is named while it is written (see `partial_name`).
 PARTIAL_PATTERN = ".{stem}.partial{suffix}"
+#: How `written_whole` opens its partial files: a new file or nothing (O_EXCL), never a
+#: link (O_NOFOLLOW), and not inherited by programs this process starts.
+_EXCLUSIVE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
+#: The first bytes of every PNG file, and of its last chunk (IEND, empty, with its CRC).
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 #: Formats by extension that PIL knows without loading every one of its plugins (asking
 #: PIL for its whole list costs about 40 ms, a few per cent of a 1M-triangle screenshot).
 _COMMON_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".bmp": "BMP"}
@@ -45,7 +54,7 @@ def save_png(image: np.ndarray, path: str | Path) -> Path:
     if kind is None:  # every plugin: after preinit(), older Pillow lists only the common ones
         Image.init()
         kind = Image.registered_extensions().get(suffix, "PNG")
-    with _written_in_place(path) as partial:
+    with written_whole(path) as partial:
         Image.fromarray(image).save(
             partial, format=kind, **({"quality": 92} if kind in ("JPEG", "WEBP") else {})
         )
@@ -85,7 +94,7 @@ def save_depth_png(depth: np.ndarray, path: str | Path) -> float:
     info = PngImagePlugin.PngInfo()
     info.add_text(DEPTH_SCALE_KEY, repr(scale))
     image = Image.fromarray(np.ascontiguousarray(steps, dtype="<u2"))  # mode "I;16"
-    with _written_in_place(Path(path)) as partial:
+    with written_whole(Path(path)) as partial:
         image.save(partial, format="PNG", pnginfo=info)
     return scale
 
@@ -99,27 +108,85 @@ def save_mask_png(mask: np.ndarray, path: str | Path) -> None:
     if mask.ndim != 2:
         raise ValueError(f"a mask must be (height, width), got shape {mask.shape}")
     image = Image.fromarray(np.where(mask, 255, 0).astype(np.uint8))
-    with _written_in_place(Path(path)) as partial:
+    with written_whole(Path(path)) as partial:
         image.save(partial, format="PNG")
 
 
 def save_npy(array: np.ndarray, path: str | Path) -> None:
     """`np.save` an array (exact values: a float depth image, say), without pickles.
     Written beside the file, then renamed into place."""
-    with _written_in_place(Path(path)) as partial, open(partial, "wb") as file:
+    with written_whole(Path(path)) as file:
         np.save(file, np.asarray(array), allow_pickle=False)  # a handle: no ".npy" added
 
 
 @contextlib.contextmanager
-def _written_in_place(path: Path) -> Iterator[Path]:
-    """The partial file to write `path`'s content to (its folder made if needed), renamed
-    into place when the block ends: a full disk or an interrupt leaves the old file as
-    it was and no half-written one."""
+def written_whole(path: Path) -> Iterator[BinaryIO]:
+    """A new file to write `path`'s content to (its folder made if needed), renamed over
+    `path` when the block ends: a full disk or an interrupt leaves the old file as it was
+    and no partial one. The partial file is hidden beside `path` under a name no other
+    process uses, and made new: a link planted under its name is never followed (in a
+    folder others can write to, it could point at any file), and the rename replaces a
+    link at `path` rather than writing through it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    partial = partial_name(path)
+    file, partial = new_partial(path)
     try:
-        yield partial
+        with file:
+            yield file
         os.replace(partial, path)
     except BaseException:
-        partial.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            partial.unlink()
         raise
+
+
+def new_partial(path: Path) -> tuple[BinaryIO, Path]:
+    """A new hidden file beside `path`, opened for writing: its name holds this process's
+    id and a random part (two runs, or two workers, never share one), and it is created
+    exclusively (what is already under a name is left alone, another name tried)."""
+    for _ in range(100):
+        stem = f"{path.stem}.{os.getpid()}-{secrets.token_hex(4)}"
+        partial = path.with_name(PARTIAL_PATTERN.format(stem=stem, suffix=path.suffix))
+        try:
+            descriptor = os.open(partial, _EXCLUSIVE, 0o666)  # the umask applies, as to open()
+        except FileExistsError:
+            continue
+        return os.fdopen(descriptor, "wb"), partial
+    raise FileExistsError(f"no free partial file name beside {path}")
+
+
+def is_complete(path: Path, size: tuple[int, int]) -> bool:
+    """Whether `path` is a whole image (or .npy array) of `size` (width, height), as this
+    module writes them: a regular file, not a link, whose header says that size and that
+    ends where it should (a 0-byte file, a cut-short one or another file's bytes under the
+    name are not). Reads its first and last bytes only."""
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError:
+        return False
+    with os.fdopen(descriptor, "rb") as file:
+        facts = os.fstat(descriptor)
+        if not stat.S_ISREG(facts.st_mode):
+            return False
+        if path.suffix.lower() == ".npy":
+            return _is_whole_npy(file, facts.st_size, (size[1], size[0]))
+        head = file.read(24)
+        if head[:8] != PNG_SIGNATURE or head[12:16] != b"IHDR":
+            return False
+        width, height = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+        file.seek(max(0, facts.st_size - len(_PNG_END)))
+        return (width, height) == tuple(size) and file.read() == _PNG_END
+
+
+def _is_whole_npy(file: BinaryIO, length: int, shape: tuple[int, int]) -> bool:
+    """An .npy file holding a (height, width) array, all its bytes there."""
+    from numpy.lib import format as npy
+
+    readers = {(1, 0): npy.read_array_header_1_0, (2, 0): npy.read_array_header_2_0}
+    try:
+        reader = readers.get(npy.read_magic(file))
+        if reader is None:  # a version np.save does not write for these arrays
+            return False
+        found, _, dtype = reader(file)  # shape, order, dtype
+    except (ValueError, OSError, SyntaxError):
+        return False
+    return tuple(found) == shape and length == file.tell() + dtype.itemsize * shape[0] * shape[1]
