@@ -108,6 +108,23 @@ def test_links_under_the_screenshots_partial_and_final_names_are_not_followed(tm
     assert sorted(p.name for p in shots.iterdir()) == [".shot.partial.png", "shot.png"]
 
 
+def test_links_under_a_videos_old_partial_and_final_names_are_not_followed(tmp_path):
+    victim, other = tmp_path / "victim", tmp_path / "other"
+    victim.write_bytes(b"precious\n")
+    other.write_bytes(b"precious too\n")
+    videos = tmp_path / "videos"
+    videos.mkdir()
+    (videos / ".spin.partial.gif").symlink_to(victim)  # the name a partial video once had
+    (videos / "spin.gif").symlink_to(other)
+    args = ("--turntable", "--frames", "2", "--size", "40x30", "--output", videos / "spin.gif")
+    result = orbitview(SMALL, *args)
+    assert result.returncode == 0, result.stderr
+    assert victim.read_bytes() == b"precious\n" and other.read_bytes() == b"precious too\n"
+    assert not (videos / "spin.gif").is_symlink()
+    assert (videos / "spin.gif").read_bytes()[:6] == b"GIF89a"
+    assert sorted(p.name for p in videos.iterdir()) == [".spin.partial.gif", "spin.gif"]
+
+
 def test_partial_files_are_new_files_named_for_this_process(tmp_path):
     from orbitview.io.image import written_whole
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from orbitview.errors import OrbitviewError, counted, warn
-from orbitview.io.image import partial_name, save_png
+from orbitview.io.image import new_partial, save_png
 
 DEFAULT_FRAMES = 120
 DEFAULT_FPS = 30
@@ -77,10 +77,16 @@ def write_frames(frames: Iterable[np.ndarray], output: Path, fps: float, total: 
     first = Path(str(output) % 0) if kind == "png" else output
     first.parent.mkdir(parents=True, exist_ok=True)
     progress = progress_bar(frames, total, f"orbitview: {output.name}", "frame")
-    tmp = partial_name(output)
-    try:
-        if kind == "png":
+    if kind == "png":
+        try:
             return _write_pngs(progress, output, total)
+        finally:
+            progress.close()
+    # A new hidden file of a name no other process uses, made exclusively (a link planted
+    # beside the output is never written through); the encoder writes into it by name.
+    handle, tmp = new_partial(output)
+    handle.close()
+    try:
         if kind == "mp4":
             _write_mp4(progress, tmp, fps)
         else:
