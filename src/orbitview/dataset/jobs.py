@@ -20,7 +20,7 @@ from pyglm import glm
 
 from orbitview.camera.camera import Camera
 from orbitview.dataset.config import DEFAULT_ELEVATION_DEG
-from orbitview.dataset.manifest import ManifestError, file_sha256, matrix_rows
+from orbitview.dataset.manifest import ManifestError, matrix_rows
 from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.errors import OrbitviewError
 from orbitview.io.headers import MAX_UNPACKED_BYTES
@@ -248,21 +248,23 @@ def render_job(job: Job, on_view: OnView | None = None) -> Result:
     as an exception."""
     from orbitview.camera.views import resolve_up
     from orbitview.io.image import save_png
-    from orbitview.io.loader import load
+    from orbitview.io.loader import load_file
     from orbitview.io.timelimit import within
 
     copies: list[Path] = []  # a URL's local copy, named in errors as the URL
     try:
         with _local_copy(job) as local:
             copies.append(local)
-            model = within(
-                lambda: load(
-                    local, 0.0 if job.flat else job.crease_deg, max_unpacked=job.max_unpacked
+            model, digest = within(  # the hash is of the bytes drawn
+                lambda: load_file(
+                    local,
+                    0.0 if job.flat else job.crease_deg,
+                    max_unpacked=job.max_unpacked,
+                    hashed=True,
                 ),
                 job.load_timeout,
                 job.source,
             )
-            digest = file_sha256(local)
         offscreen = _renderer(job.size)
         offscreen.style = _style(job)
         offscreen.set_model(model)

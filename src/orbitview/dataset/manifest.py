@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import errno
-import hashlib
 import json
 import os
 import stat
@@ -21,15 +20,6 @@ from typing import Any
 from orbitview.errors import OrbitviewError
 
 MANIFEST_NAME = "manifest.jsonl"
-
-
-def file_sha256(path: Path) -> str:
-    """The hex SHA-256 of the file's bytes, read a megabyte at a time."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as file:
-        for chunk in iter(lambda: file.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def matrix_rows(matrix: Any) -> list[list[float]]:
