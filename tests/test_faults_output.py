@@ -521,3 +521,14 @@ def test_a_lost_raylet_fails_the_ray_run_with_one_line_in_bounded_time(tmp_path)
     )
     assert "Traceback" not in stderr
     assert 0 < len(manifest_lines(out)) < 600  # whole lines, for the rerun
+
+
+@pytest.mark.parametrize("elevation", ["1e308", "200"])
+def test_an_elevation_out_of_range_is_one_line_about_the_option(tmp_path, elevation):
+    """Once a camera error blamed on every mesh (1e308), or accepted silently (200)."""
+    mesh = small(tmp_path / "in")
+    result = orbitview("render", mesh, "--out", tmp_path / "out", "--elevation", elevation)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    (line,) = result.stderr.strip().splitlines()
+    assert "--elevation" in line and "small.stl" not in line
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").glob("*.png"))
