@@ -195,6 +195,26 @@ class Camera:
             return None
         return glm.vec3(world) / world.w
 
+    def project(
+        self,
+        point: Any,
+        size: tuple[int, int],
+        near: float | None = None,
+        far: float | None = None,
+    ) -> tuple[float, float] | None:
+        """The pixel (x, y from the top-left, as the cursor's) where the world `point` is
+        drawn in a `size` view: `unproject`'s inverse, for snapping to what is on screen.
+        None for a point on the eye's plane."""
+        width, height = size
+        projection = self.projection_matrix(width / height, near, far)
+        clip = projection * self.view_matrix() * glm.vec4(glm.vec3(*point), 1.0)
+        if clip.w == 0:
+            return None
+        return (
+            (clip.x / clip.w + 1.0) / 2.0 * width,
+            (1.0 - clip.y / clip.w) / 2.0 * height,
+        )
+
     # --- framing --------------------------------------------------------------------
     def fit(
         self,

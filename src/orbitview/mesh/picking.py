@@ -1,0 +1,126 @@
+"""Pick and measure on the model's own arrays: the math under the cursor, without GL.
+
+The window gives a point it read from the full-detail depth buffer (centred frame); these
+functions find the face it lies on, that face's normal, the vertex it snaps to, and add the
+model's `offset` back so what is shown and copied is in the file's own coordinates.
+Measurements (a distance with its dx, dy, dz; an angle at a middle point) are plain math.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from orbitview.mesh.model import TRIANGLES, Model
+
+#: A pick snaps to the nearest corner of the picked face when that corner is drawn within
+#: this many pixels (logical pixels: the window multiplies by its HiDPI scale).
+SNAP_PIXELS = 6.0
+
+
+@dataclass(frozen=True)
+class Pick:
+    """A picked surface point, in the file's coordinates (float64)."""
+
+    point: np.ndarray  # (3,) in the file's coordinates
+    face: int  # the face's index among all triangles of the model, in primitive order
+    normal: np.ndarray  # (3,) unit, the face's geometric normal
+    vertex: int | None = None  # the vertex snapped to (index in its primitive), else None
+
+    def text(self) -> str:
+        """One line to show and to copy."""
+        x, y, z = self.point
+        nx, ny, nz = self.normal
+        snapped = "" if self.vertex is None else f" (vertex {self.vertex})"
+        return (
+            f"x={x:.6g} y={y:.6g} z={z:.6g}{snapped}  face {self.face}"
+            f"  normal ({nx:.3f}, {ny:.3f}, {nz:.3f})"
+        )
+
+
+def _face_on(positions: np.ndarray, faces: np.ndarray, point: np.ndarray, tol: float):
+    """(face, distance to its plane) of the face under `point`, or None: faces whose box
+    (grown by `tol`) holds the point, then the one whose plane is nearest with the
+    point's projection inside it (barycentric coordinates >= -1e-6 relative)."""
+    tri = positions[faces].astype(np.float64)  # (m, 3, 3)
+    near = np.all((tri.min(axis=1) - tol <= point) & (point <= tri.max(axis=1) + tol), axis=1)
+    candidates = np.flatnonzero(near)
+    if len(candidates) == 0:
+        return None
+    a, b, c = tri[candidates, 0], tri[candidates, 1], tri[candidates, 2]
+    e1, e2, p = b - a, c - a, point - a
+    n = np.cross(e1, e2)
+    area2 = np.einsum("ij,ij->i", n, n)
+    ok = area2 > 0
+    plane = np.abs(np.einsum("ij,ij->i", n, p)) / np.sqrt(np.where(ok, area2, 1.0))
+    # Barycentric coordinates of the projection (u on e1, v on e2).
+    d11, d12, d22 = (np.einsum("ij,ij->i", x, y) for x, y in ((e1, e1), (e1, e2), (e2, e2)))
+    dp1, dp2 = np.einsum("ij,ij->i", p, e1), np.einsum("ij,ij->i", p, e2)
+    det = np.where(ok, d11 * d22 - d12 * d12, 1.0)
+    u, v = (d22 * dp1 - d12 * dp2) / det, (d11 * dp2 - d12 * dp1) / det
+    inside = ok & (u >= -1e-6) & (v >= -1e-6) & (u + v <= 1 + 1e-6)
+    if not inside.any():
+        return None
+    best = np.flatnonzero(inside)[np.argmin(plane[inside])]
+    return int(candidates[best]), float(plane[best])
+
+
+def pick_face(
+    model: Model,
+    point: np.ndarray,
+    tol: float,
+    to_pixels: Callable[[np.ndarray], tuple[float, float]] | None = None,
+    snap_pixels: float = SNAP_PIXELS,
+) -> Pick | None:
+    """The face of `model` under the centred-frame `point` (within `tol` of its plane), its
+    normal, and the point in the file's coordinates; None if no face is there.
+
+    With `to_pixels` (centred point -> cursor pixels), the point snaps to the face's corner
+    drawn nearest the cursor's pixel when within `snap_pixels` of it.
+    """
+    point = np.asarray(point, dtype=np.float64)
+    best, first = None, 0
+    for prim in model.primitives:
+        if prim.mode != TRIANGLES:
+            continue
+        faces = prim.indices if prim.indices is not None else np.arange(len(prim.positions))
+        faces = faces.reshape(-1, 3)
+        found = _face_on(prim.positions, faces, point, tol)
+        if found is not None and (best is None or found[1] < best[1]):
+            best = (first + found[0], found[1], prim.positions, faces[found[0]])
+        first += len(faces)
+    if best is None:
+        return None
+    face, _, positions, corners = best
+    tri = positions[corners].astype(np.float64)
+    normal = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+    normal /= np.linalg.norm(normal)
+    vertex = None
+    if to_pixels is not None:
+        cursor = np.array(to_pixels(point))
+        gaps = [float(np.linalg.norm(np.array(to_pixels(c)) - cursor)) for c in tri]
+        nearest = int(np.argmin(gaps))
+        if gaps[nearest] <= snap_pixels:
+            vertex, point = int(corners[nearest]), tri[nearest]
+    offset = np.asarray(model.offset, dtype=np.float64)
+    return Pick(point + offset, face, normal, vertex)
+
+
+def distance(a: np.ndarray, b: np.ndarray) -> tuple[float, np.ndarray]:
+    """The distance from `a` to `b` and its components (dx, dy, dz) = b - a, in float64."""
+    delta = np.asarray(b, dtype=np.float64) - np.asarray(a, dtype=np.float64)
+    return float(np.linalg.norm(delta)), delta
+
+
+def angle(a: np.ndarray, vertex: np.ndarray, c: np.ndarray) -> float:
+    """The angle a-vertex-c in degrees (0 to 180); nan where an arm has no length."""
+    u = np.asarray(a, dtype=np.float64) - np.asarray(vertex, dtype=np.float64)
+    v = np.asarray(c, dtype=np.float64) - np.asarray(vertex, dtype=np.float64)
+    nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+    if nu == 0 or nv == 0:
+        return math.nan
+    # atan2 of |u x v| and u . v stays exact near 0 and 180 degrees, unlike acos.
+    return math.degrees(math.atan2(np.linalg.norm(np.cross(u, v)), float(np.dot(u, v))))

@@ -1,0 +1,123 @@
+"""Pick and measure math (mesh.picking, Camera.project) on a known cube and sphere."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+from pyglm import glm
+
+from orbitview.camera.camera import ORTHOGRAPHIC, Camera
+from orbitview.io.loader import from_trimesh
+from orbitview.mesh.picking import angle, distance, pick_face
+
+#: A pick lies within this of the true surface point (relative to the part's size): what a
+#: 24-bit depth buffer's error gives, and what these tests add to the exact point.
+PICK_TOL = 1e-4
+
+
+def cube(offset=(0.0, 0.0, 0.0)):
+    mesh = trimesh.creation.box(extents=(2.0, 2.0, 2.0))
+    mesh.apply_translation(offset)
+    return from_trimesh(mesh)
+
+
+def test_a_pick_on_the_cube_gives_the_surface_point_face_and_normal():
+    model = cube()
+    true = np.array([0.3, -0.2, 1.0])  # on the +z face
+    seen = true + np.array([0.0, 0.0, 0.5 * PICK_TOL])  # the depth buffer's error
+    pick = pick_face(model, seen, tol=PICK_TOL)
+    assert pick is not None
+    assert np.linalg.norm(pick.point - true) < PICK_TOL
+    np.testing.assert_allclose(pick.normal, (0.0, 0.0, 1.0), atol=1e-6)
+    prim = model.primitives[0]
+    corners = prim.positions[prim.indices.reshape(-1, 3)[pick.face]]
+    assert np.allclose(corners[:, 2], 1.0)
+    assert pick.vertex is None
+
+
+def test_a_pick_on_the_sphere_is_on_its_surface_with_an_outward_normal():
+    model = from_trimesh(trimesh.creation.icosphere(subdivisions=4, radius=1.0))
+    direction = np.array([0.3, 0.5, 0.81])
+    direction /= np.linalg.norm(direction)
+    # The drawn surface is the facets: hit the facet along the direction, not the sphere.
+    prim = model.primitives[0]
+    tri = prim.positions[prim.indices.reshape(-1, 3)].astype(np.float64)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    # A ray from inside a convex solid leaves it through the nearest of its planes ahead.
+    ahead = n @ direction > 0
+    true = direction * np.min(np.einsum("ij,ij->i", n, tri[:, 0])[ahead] / (n @ direction)[ahead])
+    pick = pick_face(model, true * (1 + 0.5 * PICK_TOL), tol=PICK_TOL)
+    assert pick is not None
+    assert np.linalg.norm(pick.point - true) < PICK_TOL
+    assert abs(np.linalg.norm(pick.point) - 1.0) < 0.01  # the facets are within 1% of r
+    assert np.dot(pick.normal, direction) > 0.99
+
+
+def test_a_mesh_far_from_the_origin_gives_its_own_coordinates():
+    far = np.array([1e6, -2e6, 1e6])
+    model = cube(far)
+    np.testing.assert_allclose(model.offset, far)
+    true = far + np.array([1.0, 0.25, -0.5])  # on the +x face, in the file's coordinates
+    pick = pick_face(model, true - model.offset, tol=PICK_TOL)
+    assert pick is not None
+    assert np.linalg.norm(pick.point - true) < PICK_TOL
+    np.testing.assert_allclose(pick.normal, (1.0, 0.0, 0.0), atol=1e-6)
+
+
+def test_nothing_is_picked_off_the_surface():
+    assert pick_face(cube(), np.array([0.0, 0.0, 0.0]), tol=PICK_TOL) is None
+    assert pick_face(cube(), np.array([5.0, 0.0, 0.0]), tol=PICK_TOL) is None
+
+
+def test_project_is_unprojects_inverse():
+    camera = Camera(target=glm.vec3(0.1, 0.2, 0.0), distance=5.0)
+    size, planes = (400, 300), (0.5, 20.0)
+    x, y = camera.project((0.3, -0.4, 0.5), size, *planes)
+    clip = camera.projection_matrix(4 / 3, *planes) * camera.view_matrix()
+    depth = (
+        (clip * glm.vec4(0.3, -0.4, 0.5, 1)).z / (clip * glm.vec4(0.3, -0.4, 0.5, 1)).w + 1
+    ) / 2
+    back = camera.unproject(x, y, depth, size, *planes)
+    assert glm.length(back - glm.vec3(0.3, -0.4, 0.5)) < 1e-4
+
+
+@pytest.mark.parametrize(("gap", "snaps"), [(3.0, True), (5.9, True), (6.5, False), (40.0, False)])
+def test_a_pick_snaps_to_the_corner_drawn_within_six_pixels(gap, snaps):
+    model = cube()
+    # orthographic: a pixel is the same size at the face as at the target
+    camera = Camera(distance=8.0, projection=ORTHOGRAPHIC)  # looks down -z at the +z face
+    size = (400, 300)
+
+    def to_pixels(p):
+        return camera.project(p, size)
+
+    corner = np.array([1.0, 1.0, 1.0])
+    # a surface point `gap` pixels left of the corner's pixel, on the +z face
+    per_pixel = camera.units_per_pixel(size[1])
+    seen = corner - np.array([gap * per_pixel, 0.0, 0.0])
+    pick = pick_face(model, seen, tol=PICK_TOL, to_pixels=to_pixels)
+    assert pick is not None
+    assert (pick.vertex is not None) == snaps
+    if snaps:
+        np.testing.assert_array_equal(pick.point, corner)
+
+
+def test_the_distance_between_two_cube_corners_is_the_edge():
+    edge = 2.0
+    d, delta = distance((-1.0, -1.0, -1.0), (1.0, -1.0, -1.0))
+    assert math.isclose(d, edge, rel_tol=1e-4)
+    np.testing.assert_allclose(delta, (2.0, 0.0, 0.0))
+    far = np.array([1e6, 1e6, 1e6])  # in the file's coordinates, far from the origin
+    d, _ = distance(far + np.array([-1, -1, -1]), far + np.array([-1, 1, -1]))
+    assert math.isclose(d, edge, rel_tol=1e-4)
+
+
+def test_a_cube_corners_edges_meet_at_ninety_degrees():
+    assert abs(angle((1, -1, -1), (-1, -1, -1), (-1, 1, -1)) - 90.0) < 0.1
+    assert (
+        abs(angle((1, 1, 1), (-1, -1, -1), (1, -1, -1)) - 54.73561) < 0.1
+    )  # a space diagonal and an edge
+    assert math.isnan(angle((0, 0, 0), (0, 0, 0), (1, 0, 0)))
