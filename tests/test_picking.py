@@ -121,3 +121,65 @@ def test_a_cube_corners_edges_meet_at_ninety_degrees():
         abs(angle((1, 1, 1), (-1, -1, -1), (1, -1, -1)) - 54.73561) < 0.1
     )  # a space diagonal and an edge
     assert math.isnan(angle((0, 0, 0), (0, 0, 0), (1, 0, 0)))
+
+
+# --- the viewer's pick mode, on an EGL context: the real full-detail depth buffer --------
+def far_cube_file(tmp_path, offset=(1e6, -2e6, 1e6)):
+    path = tmp_path / "far-cube.stl"
+    mesh = trimesh.creation.box(extents=(2.0, 2.0, 2.0))
+    mesh.apply_translation(offset)
+    mesh.export(path)
+    return path, np.array(offset)
+
+
+@pytest.mark.egl
+def test_pick_mode_shows_and_copies_the_files_coordinates(egl_viewer, tmp_path):
+    import glfw
+
+    path, offset = far_cube_file(tmp_path)
+    copied = []
+    viewer = egl_viewer([path], clipboard=(lambda: None, copied.append))
+    assert not viewer.pick_mode.on
+    viewer.key(glfw.KEY_D, glfw.PRESS, 0)
+    assert viewer.pick_mode.on
+    viewer.cursor_pos(200.0, 150.0, 1.0)  # the middle: the face the front view sees
+    pick = viewer.pick_mode.current(viewer)
+    assert pick is not None
+    axis = int(np.argmax(np.abs(pick.normal)))
+    np.testing.assert_allclose(np.abs(pick.normal[axis]), 1.0, atol=1e-6)
+    local = pick.point - offset  # the file's coordinates, less the cube's centre
+    # on the face, to the depth buffer's precision (2e-3 of the size); inside it
+    assert abs(local[axis] - np.sign(pick.normal[axis])) < 2e-3
+    assert np.all(np.abs(local) < 1.0 + 2e-3)
+    assert any(line.startswith("pick: x=") for p in viewer.text_panels() for line in p.lines)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, 2.0)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, 2.05)
+    assert copied == [pick.text()]
+    assert f"x={pick.point[0]:.6g}" in copied[0]
+
+
+@pytest.mark.egl
+def test_a_pick_near_a_drawn_corner_snaps_to_it(egl_viewer, tmp_path):
+    path, offset = far_cube_file(tmp_path)
+    viewer = egl_viewer([path])
+    viewer.run_command("pick")
+    camera, size = viewer.camera, viewer.framebuffer_size
+    planes = viewer.renderer.clip_planes(camera)
+    # The front view of a z-up STL looks along +y at the -y face, x right, z up: its
+    # top-right corner, in the centred frame.
+    corner = np.array([1.0, -1.0, 1.0])
+    x, y = camera.project(corner, size, *planes)
+    viewer.cursor_pos(x - 3.0, y + 3.0, 1.0)  # inside the face, ~4 pixels from the corner
+    pick = viewer.pick_mode.current(viewer)
+    assert pick is not None and pick.vertex is not None
+    np.testing.assert_allclose(pick.point, offset + corner, atol=1e-6)
+
+
+@pytest.mark.egl
+def test_pick_mode_off_looks_nothing_up(egl_viewer, monkeypatch):
+    viewer = egl_viewer()
+    calls = []
+    monkeypatch.setattr(viewer, "pick", lambda x, y: calls.append((x, y)))
+    viewer.cursor_pos(200.0, 150.0, 1.0)
+    viewer.image()
+    assert calls == [] and viewer.text_panels() == []

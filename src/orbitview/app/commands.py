@@ -35,6 +35,7 @@ class ViewerLike(Protocol):
     bookmark_file: Any  # io.bookmarks.BookmarkFile
     clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None
     on_quit: Callable[[], None]
+    pick_mode: Any  # app.inspect.PickMode
 
     @property
     def camera(self) -> Camera: ...
@@ -183,6 +184,7 @@ COMMANDS: dict[str, Command] = {
     "next": lambda v: v.step_file(+1),
     "previous": lambda v: v.step_file(-1),
     "help": lambda v: v.toggle_help(),
+    "pick": lambda v: v.say(f"pick mode {'on' if v.pick_mode.toggle() else 'off'}"),
     "quit": lambda v: v.on_quit(),
     **{f"view {name}": (lambda v, n=name: v.driver.view(n)) for name in VIEW_NAMES},
     **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},

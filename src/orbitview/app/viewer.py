@@ -24,6 +24,7 @@ from orbitview.app.commands import COMMANDS
 from orbitview.app.filelist import FileList
 from orbitview.app.framebudget import FrameBudget
 from orbitview.app.framelog import FrameLog
+from orbitview.app.inspect import PickMode
 from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
@@ -32,7 +33,7 @@ from orbitview.camera.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.camera.camera import Camera
 from orbitview.camera.driver import CameraDriver
 from orbitview.camera.history import CameraHistory
-from orbitview.camera.inputs import InputAction
+from orbitview.camera.inputs import InputAction, MouseButton
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
@@ -118,6 +119,7 @@ class Viewer:
         self.bookmark_file = BookmarkFile(views_file)
         self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
         self.commands = COMMANDS
+        self.pick_mode = PickMode()
 
     # --- the parts, as the key table, the window and the tests read them -------------
     @property
@@ -241,10 +243,15 @@ class Viewer:
             self.dirty = True
 
     def mouse_button(self, button: int, action: int, mods: int, now: float) -> None:
+        if self.pick_mode.on and button == MouseButton.LEFT and action == InputAction.PRESS:
+            self.pick_mode.copy(self)
         self.driver.mouse_button(button, action, mods, now)
 
     def cursor_pos(self, x: float, y: float, now: float) -> None:
         self.driver.cursor_pos(x, y, now)
+        if self.pick_mode.on:
+            self.pick_mode.moved(x, y)
+            self.dirty = True
 
     def scroll(self, dx: float, dy: float, mods: int | None = None) -> None:
         """Scroll callback; `mods` are the held modifiers if the window knows them."""
@@ -280,7 +287,8 @@ class Viewer:
 
     def text_panels(self, now: float | None = None) -> list[TextPanel]:
         """What is drawn over the picture in the window: the help table, the message."""
-        return self.messages.panels(now)
+        picked = self.pick_mode.panels(self) if self.pick_mode.on else []
+        return picked + self.messages.panels(now)
 
     # --- time and drawing --------------------------------------------------------------
     @property

@@ -51,6 +51,7 @@ class Key(IntEnum):
     DIGIT_7 = ord("7")
     DIGIT_9 = ord("9")
     C = ord("C")
+    D = ord("D")
     F = ord("F")
     G = ord("G")
     H = ord("H")
