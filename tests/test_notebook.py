@@ -93,7 +93,7 @@ class FakeOffscreen:
     def __init__(self, size=(640, 400)):
         self.size, self.model, self.reduced, self.calls = size, None, None, []
 
-    def set_model(self, model):
+    def set_model(self, model, look_for_solids=True):
         self.model = model
         return model
 

@@ -3,7 +3,8 @@ the time from running a cell to the first picture in the page, frames per second
 during a scripted drag, and the time from a pointer move to the next frame.
 
 Every time is the page's own (`performance.now()`): a MutationObserver finds the widget's
-<img>, its `load` events are the frames shown, its `pointermove` events the moves.
+<img>, its `load` events are the frames shown, its `pointermove` events with a button
+held the moves (a hover changes no picture).
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ const watch = (img, fresh) => {
     __ov.loads.push(t);
     if (fresh && __ov.first === null) __ov.first = t - __ov.t0;
   });
-  img.addEventListener('pointermove', () => __ov.moves.push(performance.now()));
+  img.addEventListener('pointermove', (e) => {
+    if (e.buttons) __ov.moves.push(performance.now());
+  });
 };
 document.querySelectorAll('img.renderview-view').forEach((img) => watch(img, false));
 if (!window.__ovObserver) {

@@ -90,10 +90,14 @@ class OffscreenRenderer:
         with self._current():
             self.target.resize(size)
 
-    def set_model(self, model: Model | Any, let_go: bool = False) -> Model:
+    def set_model(
+        self, model: Model | Any, let_go: bool = False, look_for_solids: bool = True
+    ) -> Model:
         """Upload a `Model` (or anything `load` takes); returns the Model. `let_go`
         empties its arrays as they are uploaded, for one picture of a big mesh (its
-        solids are never looked for: that needs the arrays)."""
+        solids are never looked for: that needs the arrays). `look_for_solids=False`:
+        the caller looks for them itself (the notebook's session, in the background,
+        so that the second frame is not held up by the check)."""
         if not isinstance(model, Model):
             model = load(model)
         for primitive in model.primitives:
@@ -101,7 +105,7 @@ class OffscreenRenderer:
         with self._current():
             self.renderer.set_model(model, let_go)
             # views drawn of it so far; past the second, solids are not looked for
-            self._model_seen = (id(model), 2 if let_go else 0)
+            self._model_seen = (id(model), 2 if let_go or not look_for_solids else 0)
         return model
 
     def set_reduced_model(self, reduced: Model | None) -> None:

@@ -124,7 +124,7 @@ class NotebookView:
         return model
 
     def _show(self, model: Model) -> None:
-        self.offscreen.set_model(model)
+        self.offscreen.set_model(model, look_for_solids=False)  # the session looks, aside
         up = resolve_up(self.up_option, model.up)
         self.style.up = up
         home = start_camera(model.bounds, self.start_view, up, self.size[0] / self.size[1])
