@@ -183,3 +183,76 @@ def test_pick_mode_off_looks_nothing_up(egl_viewer, monkeypatch):
     viewer.cursor_pos(200.0, 150.0, 1.0)
     viewer.image()
     assert calls == [] and viewer.text_panels() == []
+
+
+def click(viewer, x, y, t):
+    import glfw
+
+    viewer.cursor_pos(x, y, t)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, t)
+    viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, t + 0.05)
+
+
+def click_near_corner(viewer, corner, t):
+    """A click 2 pixels inside the front face from `corner` (centred frame): it snaps."""
+    camera, size = viewer.camera, viewer.framebuffer_size
+    x, y = camera.project(corner, size, *viewer.renderer.clip_planes(camera))
+    click(viewer, x - 2.0 * np.sign(corner[0]), y + 2.0 * np.sign(corner[2]), t)
+
+
+@pytest.mark.egl
+def test_measured_cube_edge_and_corner_angle(egl_viewer, tmp_path):
+    path, offset = far_cube_file(tmp_path)
+    viewer = egl_viewer([path])
+    viewer.run_command("measure")
+    # the front (-y) face's top edge, then down its left edge: one ruler, 3 points
+    for t, corner in enumerate(((1, -1, 1), (-1, -1, 1), (-1, -1, -1))):
+        click_near_corner(viewer, np.array(corner, dtype=float), 10.0 * (t + 1))
+        if t == 1:
+            (first, _), (second, _) = viewer.measure.rulers[-1]
+            np.testing.assert_allclose(first, offset + np.array([1, -1, 1]), atol=1e-6)
+            length, delta = distance(first, second)
+            assert math.isclose(length, 2.0, rel_tol=1e-4)
+            np.testing.assert_allclose(delta, (-2.0, 0.0, 0.0), atol=1e-6)
+            assert viewer.measure.drawn()[0].label.startswith("2 units")
+    points = [p for p, _ in viewer.measure.rulers[-1]]
+    assert abs(angle(*points) - 90.0) < 0.1
+    assert viewer.measure.drawn()[0].label == "90.00 deg"
+    # the rulers stay while the camera turns; Shift+U clears them
+    viewer.run_command("view iso")
+    assert len(viewer.measure.drawn()) == 1
+    viewer.run_command("clear rulers")
+    assert viewer.measure.drawn() == ()
+
+
+def label_pixels(image):
+    """Pixels of the rulers' label colour (gl.rulers.LABEL_COLOR), not the model's grey."""
+    from orbitview.gl.rulers import LABEL_COLOR
+
+    diff = np.abs(image.astype(int) - np.array(LABEL_COLOR)).max(axis=2)
+    return diff < 40
+
+
+@pytest.mark.egl
+def test_a_rulers_label_is_drawn_over_the_model_and_inside_the_picture(egl_viewer, tmp_path):
+    path, _ = far_cube_file(tmp_path)
+    viewer = egl_viewer([path])
+    without = viewer.image()
+    assert not label_pixels(without).any()
+    viewer.run_command("measure")
+    # a ruler across the middle of the face the camera sees: its label over the model
+    click(viewer, 150.0, 150.0, 10.0)
+    click(viewer, 250.0, 150.0, 20.0)
+    image = viewer.image()
+    near = label_pixels(image)[130:170, 150:250]  # rows, columns around the midpoint
+    assert near.sum() > 20  # the label's text shows: the model does not cover it
+    # a ruler whose midpoint is past the picture's right edge keeps its label inside
+    viewer.run_command("clear rulers")
+    click(viewer, 2.0, 150.0, 30.0)  # background: no point, nothing added
+    assert viewer.measure.drawn() == ()
+    start = np.array([0.5, -1.0, 0.0])
+    far_right = np.array([60.0, -1.0, 0.0])
+    viewer.measure.rulers = [[(start, start), (far_right, far_right)]]
+    edge = label_pixels(viewer.image())
+    # (unclamped, a label centred that far right would be wholly off the picture)
+    assert edge[:, -60:].sum() > 20

@@ -36,6 +36,7 @@ class ViewerLike(Protocol):
     clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None
     on_quit: Callable[[], None]
     pick_mode: Any  # app.inspect.PickMode
+    measure: Any  # app.inspect.MeasureMode
 
     @property
     def camera(self) -> Camera: ...
@@ -185,6 +186,8 @@ COMMANDS: dict[str, Command] = {
     "previous": lambda v: v.step_file(-1),
     "help": lambda v: v.toggle_help(),
     "pick": lambda v: v.say(f"pick mode {'on' if v.pick_mode.toggle() else 'off'}"),
+    "measure": lambda v: v.say(f"measure mode {'on' if v.measure.toggle() else 'off'}"),
+    "clear rulers": lambda v: (v.measure.clear(), v.say("rulers cleared")),
     "quit": lambda v: v.on_quit(),
     **{f"view {name}": (lambda v, n=name: v.driver.view(n)) for name in VIEW_NAMES},
     **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},

@@ -1,9 +1,15 @@
-"""Pick mode (D): the file's coordinates, face and normal of the point under the cursor.
+"""Pick mode (D) and measure mode (U): what is under the cursor, and rulers between picks.
+
+Pick mode shows the file's coordinates, face and normal of the point under the cursor.
 
 Off by default, and then it costs nothing: the viewer asks it for panels only while it is
 on. While on, the cursor's point is looked up once per drawn frame after the cursor moved
 (the depth of the full-detail model, `Viewer.pick`, then `mesh.picking.pick_face`), shown
-at the top left, and a left click copies that line to the clipboard.
+at the top left, and a left click copies that line to the clipboard. In measure mode each
+click picks a point: two make a distance (with dx, dy, dz), a third turns it into the
+angle at the second point, a fourth starts a new ruler; Shift+U clears them all. Rulers
+stay (in the centred frame the renderer draws) while the camera turns, and are drawn in
+screenshots.
 """
 
 from __future__ import annotations
@@ -12,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from orbitview.gl.frame import TextPanel
-from orbitview.mesh.picking import SNAP_PIXELS, Pick, pick_face
+from orbitview.gl.frame import Ruler, TextPanel
+from orbitview.mesh.picking import SNAP_PIXELS, Pick, angle, distance, pick_face
 
 
 def pick_at(viewer: Any, x: float, y: float) -> Pick | None:
@@ -70,3 +76,53 @@ class PickMode:
         if pick is not None and viewer.clipboard is not None:
             viewer.clipboard[1](pick.text())
             viewer.say(f"copied: {pick.text()}", echo=False)
+
+
+def ruler_label(points: list[np.ndarray], units: str = "units") -> str:
+    """A distance with its components, or the angle at the middle point."""
+    if len(points) == 3:
+        return f"{angle(*points):.2f} deg"
+    length, (dx, dy, dz) = distance(*points)
+    return f"{length:.6g} {units}  (dx {dx:.4g}, dy {dy:.4g}, dz {dz:.4g})"
+
+
+class MeasureMode:
+    """Whether measure mode is on, the rulers kept, and the one being clicked."""
+
+    def __init__(self, units: str = "units") -> None:
+        self.on = False
+        self.units = units
+        #: Each ruler's picks: (file coordinates, centred frame) per point, 1 to 3 points.
+        self.rulers: list[list[tuple[np.ndarray, np.ndarray]]] = []
+
+    def toggle(self) -> bool:
+        self.on = not self.on
+        return self.on
+
+    def clear(self) -> None:
+        self.rulers = []
+
+    def click(self, viewer: Any, x: float, y: float) -> None:
+        """A point picked at (x, y) joins the last ruler, or starts one after 3 points."""
+        pick = pick_at(viewer, x, y)
+        if pick is None:
+            viewer.say("measure: no surface there", echo=False)
+            return
+        centred = pick.point - np.asarray(viewer.model.offset, dtype=np.float64)
+        if not self.rulers or len(self.rulers[-1]) == 3:
+            self.rulers.append([])
+        self.rulers[-1].append((pick.point, centred))
+        if len(self.rulers[-1]) >= 2:
+            viewer.say(f"measure: {ruler_label([p for p, _ in self.rulers[-1]], self.units)}")
+
+    def drawn(self) -> tuple[Ruler, ...]:
+        """The rulers of two or three points as the renderer draws them (in file units
+        from the file's coordinates, placed in the centred frame)."""
+        return tuple(
+            Ruler(
+                tuple(tuple(float(v) for v in c) for _, c in ruler),
+                ruler_label([p for p, _ in ruler], self.units),
+            )
+            for ruler in self.rulers
+            if len(ruler) >= 2
+        )

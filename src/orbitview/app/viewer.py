@@ -24,7 +24,7 @@ from orbitview.app.commands import COMMANDS
 from orbitview.app.filelist import FileList
 from orbitview.app.framebudget import FrameBudget
 from orbitview.app.framelog import FrameLog
-from orbitview.app.inspect import PickMode
+from orbitview.app.inspect import MeasureMode, PickMode
 from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
@@ -119,7 +119,7 @@ class Viewer:
         self.bookmark_file = BookmarkFile(views_file)
         self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
         self.commands = COMMANDS
-        self.pick_mode = PickMode()
+        self.pick_mode, self.measure = PickMode(), MeasureMode()
 
     # --- the parts, as the key table, the window and the tests read them -------------
     @property
@@ -243,8 +243,11 @@ class Viewer:
             self.dirty = True
 
     def mouse_button(self, button: int, action: int, mods: int, now: float) -> None:
-        if self.pick_mode.on and button == MouseButton.LEFT and action == InputAction.PRESS:
-            self.pick_mode.copy(self)
+        if button == MouseButton.LEFT and action == InputAction.PRESS:
+            if self.pick_mode.on:
+                self.pick_mode.copy(self)
+            if self.measure.on:
+                self.measure.click(self, *self.driver.cursor)
         self.driver.mouse_button(button, action, mods, now)
 
     def cursor_pos(self, x: float, y: float, now: float) -> None:
@@ -317,7 +320,8 @@ class Viewer:
         for screenshots, always in full."""
         fast = self.frame_budget.fast(self.moving, full)
         panels = () if full else tuple(self.text_panels())  # none in screenshots
-        frame = Frame(self.camera, self.style, panels, reduced_detail=fast)
+        rulers = self.measure.drawn() if self.measure.rulers else ()
+        frame = Frame(self.camera, self.style, panels, reduced_detail=fast, rulers=rulers)
         self.last_frame = frame
         started = time.perf_counter()
         self.target.draw(self.renderer, frame, fast=fast)

@@ -179,6 +179,11 @@ class CameraDriver:
         if action == InputAction.RELEASE and drag_action is not None:
             self._finish_move(rotated=drag_action is Action.ROTATE)
 
+    @property
+    def cursor(self) -> tuple[float, float]:
+        """Where the cursor was last (framebuffer pixels, top-left origin)."""
+        return self._cursor
+
     def cursor_pos(self, x: float, y: float, now: float) -> None:
         self._cursor = (x, y)
         self.manipulator.cursor_pos(x, y, now)

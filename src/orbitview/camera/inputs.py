@@ -64,6 +64,7 @@ class Key(IntEnum):
     R = ord("R")
     S = ord("S")
     T = ord("T")
+    U = ord("U")
     V = ord("V")
     W = ord("W")
     X = ord("X")

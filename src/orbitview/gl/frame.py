@@ -60,6 +60,16 @@ class RenderStyle:
 
 
 @dataclass(frozen=True)
+class Ruler:
+    """A measurement drawn over the model, last before the text: a line through `points`
+    (the centred frame: two for a distance, three for an angle at the middle one), a mark
+    at each, and `label`, kept inside the picture."""
+
+    points: tuple[tuple[float, float, float], ...]
+    label: str
+
+
+@dataclass(frozen=True)
 class Frame:
     """One picture's request: the camera, the style, the text drawn over it last (in
     order: messages, the help screen), and whether to draw the reduced level of detail
@@ -69,6 +79,7 @@ class Frame:
     style: RenderStyle = field(default_factory=RenderStyle)
     panels: tuple[TextPanel, ...] = ()
     reduced_detail: bool = False
+    rulers: tuple[Ruler, ...] = ()
 
     def model_only(self) -> Frame:
         """The same view of the model alone, at full detail (see `RenderStyle.model_only`)."""

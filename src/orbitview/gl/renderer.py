@@ -21,6 +21,7 @@ from orbitview.gl.frame import Frame, RenderStyle
 from orbitview.gl.gpu import GpuPrimitive, upload
 from orbitview.gl.overlays import Overlays
 from orbitview.gl.resources import shader_source
+from orbitview.gl.rulers import draw_rulers
 from orbitview.gl.text import TEXT_PIXELS, TextRenderer
 from orbitview.mesh.model import INWARD, LINES, OUTWARD, POINTS, TRIANGLES, Model
 
@@ -215,6 +216,9 @@ class Renderer:
             self.overlays.draw_axes(
                 camera.orientation, (width, height), style.ui_scale * pixel_scale
             )
+        if frame.rulers:  # after the model and overlays, before the text
+            args = (frame.rulers, view, projection, (width, height), style.ui_scale * pixel_scale)
+            draw_rulers(ctx, self.unlit_program, self.text, *args)
         for panel in frame.panels:
             self.draw_text_panel(
                 panel.lines,

@@ -181,9 +181,11 @@ class TextRenderer:
         scale: float = 1.0,
         alpha: float = 1.0,
         size: float = LABEL_PIXELS,
+        inside: bool = False,
     ) -> Rect | None:
-        """`text` in `color`, outlined, centred on the pixel `centre` (bottom-left origin);
-        its rectangle, or None when nothing is drawn."""
+        """`text` in `color`, outlined, centred on the pixel `centre` (bottom-left origin),
+        with `inside` moved into the picture where it would cross its edge; its rectangle,
+        or None when nothing is drawn."""
         if not alpha > 0.0:
             return None
         pixels = max(_SMALLEST_PIXELS, round(size * scale))
@@ -193,6 +195,9 @@ class TextRenderer:
             return None
         w, h = texture.size
         corner = (round(centre[0] - w / 2.0), round(centre[1] - h / 2.0))
+        if inside:
+            width, height = framebuffer_size
+            corner = (min(max(corner[0], 0), width - w), min(max(corner[1], 0), height - h))
         return self._draw(texture, corner, alpha, framebuffer_size)
 
     def _panel(self, lines: tuple[str, ...], pixels: int) -> moderngl.Texture:
