@@ -155,7 +155,7 @@ def test_pick_mode_shows_and_copies_the_files_coordinates(egl_viewer, tmp_path):
     viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, 2.0)
     viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, 2.05)
     assert copied == [pick.text()]
-    assert f"x={pick.point[0]:.6g}" in copied[0]
+    assert f"x={pick.point[0]:.10g}" in copied[0]
 
 
 @pytest.mark.egl

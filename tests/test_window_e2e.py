@@ -810,3 +810,50 @@ def test_stepping_to_a_bad_file_shows_its_error_in_the_window(launch, tmp_path):
 
     wait_for(lambda: changed() > 0.02, TIMEOUT, "the error in the window")  # a text panel
     assert "bad.obj" in app.stderr()
+
+
+def test_pick_copies_the_files_coordinates_and_measure_draws_a_ruler(launch, headless, tmp_path):
+    """D, a click: the point under the cursor on the X clipboard, in the file's coordinates
+    (a cube 1e6 from the origin); U, two clicks by its corners: the edge, snapped, drawn."""
+    if missing_tools("xclip"):
+        pytest.skip("needs xclip")
+    import trimesh
+
+    offset = np.array([1e6, -2e6, 1e6])
+    path = tmp_path / "far-cube.stl"
+    trimesh.creation.box(extents=(2.0, 2.0, 2.0)).apply_translation(offset).export(path)
+    app = launch([path])
+    env = app.env
+
+    def clipboard() -> str:
+        result = subprocess.run(
+            ["xclip", "-o", "-selection", "clipboard"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+            check=False,
+        )
+        return result.stdout if result.stdout.startswith("x=") else ""
+
+    app.key("d")
+    app.xdo("mousemove", "--window", app.window, SIZE[0] // 2, SIZE[1] // 2, "click", 1)
+    text = wait_for(clipboard, TIMEOUT, "the picked point on the clipboard", 0.2)
+    point = np.array([float(re.search(rf"{a}=(\S+)", text)[1]) for a in "xyz"])
+    # the front view of a z-up STL sees its -y face: y is the face's, x and z inside it
+    assert abs(point[1] - (offset[1] - 1.0)) < 2e-3
+    assert np.all(np.abs((point - offset)[[0, 2]]) < 1.0)
+    normal = re.search(r"normal \((\S+), (\S+), (\S+)\)", text).groups()
+    np.testing.assert_allclose([float(v) for v in normal], (0.0, -1.0, 0.0), atol=1e-3)
+    app.key("d", "u")
+    camera = headless.home(path, up=headless.model(path).up)
+    for corner in ((1.0, -1.0, 1.0), (-1.0, -1.0, 1.0)):  # the top edge, clicked just inside
+        x, y = camera.project(corner, SIZE)
+        inside = (round(x - 2 * corner[0]), round(y + 2 * corner[2]))
+        app.xdo("mousemove", "--window", app.window, *inside, "click", 1)
+    wait_for(lambda: "measure: 2 units" in app.stdout(), TIMEOUT, "the measured edge")
+    shot = app.screenshot(SIZE)  # the ruler is in screenshots
+    from orbitview.gl.rulers import RULER_COLOR
+
+    ruler = np.abs(shot.astype(int) - np.array(RULER_COLOR[:3])).max(axis=2) < 40
+    assert ruler.sum() > 100

@@ -31,12 +31,13 @@ class Pick:
     vertex: int | None = None  # the vertex snapped to (index in its primitive), else None
 
     def text(self) -> str:
-        """One line to show and to copy."""
+        """One line to show and to copy: 10 significant digits, so a part 1e6 from the
+        origin still shows its hundredths of a unit."""
         x, y, z = self.point
         nx, ny, nz = self.normal
         snapped = "" if self.vertex is None else f" (vertex {self.vertex})"
         return (
-            f"x={x:.6g} y={y:.6g} z={z:.6g}{snapped}  face {self.face}"
+            f"x={x:.10g} y={y:.10g} z={z:.10g}{snapped}  face {self.face}"
             f"  normal ({nx:.3f}, {ny:.3f}, {nz:.3f})"
         )
 
