@@ -214,15 +214,15 @@ def test_measured_cube_edge_and_corner_angle(egl_viewer, tmp_path):
             length, delta = distance(first, second)
             assert math.isclose(length, 2.0, rel_tol=1e-4)
             np.testing.assert_allclose(delta, (-2.0, 0.0, 0.0), atol=1e-6)
-            assert viewer.measure.drawn()[0].label.startswith("2 units")
+            assert viewer.measure.drawn(viewer.model)[0].label.startswith("2 units")
     points = [p for p, _ in viewer.measure.rulers[-1]]
     assert abs(angle(*points) - 90.0) < 0.1
-    assert viewer.measure.drawn()[0].label == "90.00 deg"
+    assert viewer.measure.drawn(viewer.model)[0].label == "90.00 deg"
     # the rulers stay while the camera turns; Shift+U clears them
     viewer.run_command("view iso")
-    assert len(viewer.measure.drawn()) == 1
+    assert len(viewer.measure.drawn(viewer.model)) == 1
     viewer.run_command("clear rulers")
-    assert viewer.measure.drawn() == ()
+    assert viewer.measure.drawn(viewer.model) == ()
 
 
 def label_pixels(image):
@@ -249,10 +249,42 @@ def test_a_rulers_label_is_drawn_over_the_model_and_inside_the_picture(egl_viewe
     # a ruler whose midpoint is past the picture's right edge keeps its label inside
     viewer.run_command("clear rulers")
     click(viewer, 2.0, 150.0, 30.0)  # background: no point, nothing added
-    assert viewer.measure.drawn() == ()
+    assert viewer.measure.drawn(viewer.model) == ()
     start = np.array([0.5, -1.0, 0.0])
     far_right = np.array([60.0, -1.0, 0.0])
     viewer.measure.rulers = [[(start, start), (far_right, far_right)]]
     edge = label_pixels(viewer.image())
     # (unclamped, a label centred that far right would be wholly off the picture)
     assert edge[:, -60:].sum() > 20
+
+
+# --- units: the file's, else --units, else "units" ---------------------------------------
+def test_the_unit_a_file_states():
+    from pathlib import Path
+
+    from orbitview.io.loader import load
+
+    data = Path(__file__).parent / "data"
+    assert load(data / "pyramids.3mf").units == "mm"  # its `unit="millimeter"`
+    assert load(data / "Duck.glb").units == "m"  # glTF: metres
+    assert load(data / "teapot.stl").units is None  # STL: unitless
+
+
+def test_units_name_the_measurements():
+    from orbitview.app.inspect import MeasureMode, ruler_label
+
+    points = [np.zeros(3), np.array([3.0, 4.0, 0.0])]
+    assert ruler_label(points, "mm") == "5 mm  (dx 3, dy 4, dz 0)"
+    stl, gltf = cube(), cube()
+    gltf.units = "m"
+    assert MeasureMode().unit_name(stl) == "units"
+    assert MeasureMode().unit_name(gltf) == "m"
+    assert MeasureMode("in").unit_name(gltf) == "in"  # --units over the file's
+
+
+def test_the_units_option_reaches_the_viewer():
+    from orbitview.cli.main import build_parser, viewer_options
+
+    args = build_parser().parse_args(["part.stl", "--units", "mm"])
+    assert viewer_options(args)["units"] == "mm"
+    assert viewer_options(build_parser().parse_args(["part.stl"]))["units"] is None

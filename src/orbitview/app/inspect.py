@@ -89,8 +89,9 @@ def ruler_label(points: list[np.ndarray], units: str = "units") -> str:
 class MeasureMode:
     """Whether measure mode is on, the rulers kept, and the one being clicked."""
 
-    def __init__(self, units: str = "units") -> None:
+    def __init__(self, units: str | None = None) -> None:
         self.on = False
+        #: `--units`: what the user says the numbers are, over what the file says.
         self.units = units
         #: Each ruler's picks: (file coordinates, centred frame) per point, 1 to 3 points.
         self.rulers: list[list[tuple[np.ndarray, np.ndarray]]] = []
@@ -98,6 +99,10 @@ class MeasureMode:
     def toggle(self) -> bool:
         self.on = not self.on
         return self.on
+
+    def unit_name(self, model: Any) -> str:
+        """`--units`, else the unit the file states (`Model.units`), else "units"."""
+        return self.units or getattr(model, "units", None) or "units"
 
     def clear(self) -> None:
         self.rulers = []
@@ -113,15 +118,17 @@ class MeasureMode:
             self.rulers.append([])
         self.rulers[-1].append((pick.point, centred))
         if len(self.rulers[-1]) >= 2:
-            viewer.say(f"measure: {ruler_label([p for p, _ in self.rulers[-1]], self.units)}")
+            points = [p for p, _ in self.rulers[-1]]
+            viewer.say(f"measure: {ruler_label(points, self.unit_name(viewer.model))}")
 
-    def drawn(self) -> tuple[Ruler, ...]:
-        """The rulers of two or three points as the renderer draws them (in file units
-        from the file's coordinates, placed in the centred frame)."""
+    def drawn(self, model: Any) -> tuple[Ruler, ...]:
+        """The rulers of two or three points as the renderer draws them (measured in the
+        file's coordinates, placed in the centred frame), labelled in `model`'s units."""
+        units = self.unit_name(model)
         return tuple(
             Ruler(
                 tuple(tuple(float(v) for v in c) for _, c in ruler),
-                ruler_label([p for p, _ in ruler], self.units),
+                ruler_label([p for p, _ in ruler], units),
             )
             for ruler in self.rulers
             if len(ruler) >= 2

@@ -76,6 +76,7 @@ class Viewer:
         load_timeout: float = DEFAULT_LOAD_TIMEOUT,
         max_unpacked: int | None = MAX_UNPACKED_BYTES,
         while_drawing: Checkpoint | None = None,
+        units: str | None = None,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
@@ -119,7 +120,7 @@ class Viewer:
         self.bookmark_file = BookmarkFile(views_file)
         self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
         self.commands = COMMANDS
-        self.pick_mode, self.measure = PickMode(), MeasureMode()
+        self.pick_mode, self.measure = PickMode(), MeasureMode(units)
 
     # --- the parts, as the key table, the window and the tests read them -------------
     @property
@@ -320,7 +321,7 @@ class Viewer:
         for screenshots, always in full."""
         fast = self.frame_budget.fast(self.moving, full)
         panels = () if full else tuple(self.text_panels())  # none in screenshots
-        rulers = self.measure.drawn() if self.measure.rulers else ()
+        rulers = self.measure.drawn(self.model) if self.measure.rulers else ()
         frame = Frame(self.camera, self.style, panels, reduced_detail=fast, rulers=rulers)
         self.last_frame = frame
         started = time.perf_counter()

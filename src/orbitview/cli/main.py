@@ -65,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_options(video, o.TURNTABLE, o.TOUR, o.OUTPUT, o.FRAMES, o.FPS, o.LOOP, o.ELEVATION)
     window = parser.add_argument_group("window")
     o.add_options(window, o.NO_INERTIA, o.TRANSITION_MS, o.SCREENSHOT_DIR, o.BOOKMARKS)
-    o.add_options(window, o.OLD_VIEWS)
+    o.add_options(window, o.OLD_VIEWS, o.UNITS)
     o.add_options(parser, o.LOAD_TIMEOUT, o.DRAW_TIMEOUT, o.MAX_UNPACKED, o.DEBUG)
     parser.add_argument(
         "--version",
@@ -116,6 +116,7 @@ def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
         "views_file": args.bookmarks,
         "load_timeout": args.load_timeout,
         "max_unpacked": args.max_unpacked,
+        "units": args.units,
     }
 
 

@@ -200,6 +200,13 @@ LOOP = option(
 NO_INERTIA = option(
     "--no-inertia", action="store_true", help="no spinning on after a flick of the mouse"
 )
+UNITS = option(
+    "--units",
+    default=None,
+    metavar="NAME",
+    help="what the file's numbers are, for measurements (U): mm, in, ... (default: the "
+    'unit the file states, glTF metres, a 3MF\'s unit, else "units")',
+)
 TRANSITION_MS = option(
     "--transition-ms",
     type=non_negative_number,

@@ -42,6 +42,7 @@ from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.paths import file_sha256, first_line
 from orbitview.io.probe import Probe, extension, probe, rename_hint, stamp
 from orbitview.io.scene import Part, geometry, point_part, triangle_part, world_parts
+from orbitview.io.units import file_units
 from orbitview.mesh.chunks import chunks, column_bounds
 from orbitview.mesh.model import (
     DEFAULT_COLOR,
@@ -109,7 +110,7 @@ def load_file(
     model.warnings[:0] = notes
     if said:
         model.warnings.append(said_line(said))
-    model.up = facts.up
+    model.up, model.units = facts.up, file_units(facts.ext, facts.path)
     return model, digest
 
 

@@ -74,6 +74,8 @@ class Model:
     #: The up axis ("y" or "z") the file says it has (its format, or its exporter), what
     #: `--up auto` uses; "y" for meshes not read from a file.
     up: str = "y"
+    #: The length unit the file states ("mm", "m": 3MF's, glTF's), None where it says none.
+    units: str | None = None
 
     @property
     def centre(self) -> np.ndarray:
