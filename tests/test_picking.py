@@ -221,8 +221,14 @@ def test_measured_cube_edge_and_corner_angle(egl_viewer, tmp_path):
     # the rulers stay while the camera turns; Shift+U clears them
     viewer.run_command("view iso")
     assert len(viewer.measure.drawn(viewer.model)) == 1
-    viewer.run_command("clear rulers")
-    assert viewer.measure.drawn(viewer.model) == ()
+    import glfw
+
+    quits = []
+    viewer.on_quit = lambda: quits.append(1)
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS, 0)  # Esc clears the rulers first
+    assert viewer.measure.drawn(viewer.model) == () and quits == []
+    viewer.key(glfw.KEY_ESCAPE, glfw.PRESS, 0)  # then quits, as before
+    assert quits == [1]
 
 
 def label_pixels(image):

@@ -94,7 +94,7 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
     KeyBinding(Key.PAGE_UP, 0, "previous", "Left / PageUp", "previous file"),
     KeyBinding(Key.D, 0, "pick", "D", "pick mode: the point under the cursor (click copies)"),
     KeyBinding(Key.U, 0, "measure", "U", "measure mode: clicks make distances, a 3rd an angle"),
-    KeyBinding(Key.U, _SHIFT, "clear rulers", "Shift+U", "clear the rulers"),
+    KeyBinding(Key.U, _SHIFT, "clear rulers", "Shift+U", "clear the rulers (Esc too, if any)"),
     KeyBinding(Key.H, 0, "help", "H", "show this table over the picture (H hides it)"),
     KeyBinding(Key.Q, 0, "quit", "Q / Esc", "quit"),
     KeyBinding(Key.ESCAPE, 0, "quit", "Q / Esc", "quit"),

@@ -33,7 +33,7 @@ from orbitview.camera.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.camera.camera import Camera
 from orbitview.camera.driver import CameraDriver
 from orbitview.camera.history import CameraHistory
-from orbitview.camera.inputs import InputAction, MouseButton
+from orbitview.camera.inputs import InputAction, Key, MouseButton
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
@@ -231,6 +231,8 @@ class Viewer:
         if action not in _HELD:
             return
         command = command_for(key, mods)
+        if key == Key.ESCAPE and self.measure.rulers:  # Esc clears the rulers, then quits
+            command = "clear rulers"
         if action == InputAction.PRESS and command not in _KEEP_TOUR and bit is None:
             self.driver.stop_tour()  # any input stops the tour
         if command is not None:
