@@ -34,6 +34,11 @@ from orbitview.notebook.view import NotebookView
 DEFAULT_SIZE = (640, 400)
 #: JPEG quality of the frames while the camera moves (100 would send PNGs).
 MOVING_QUALITY = 80
+#: Frames sent and not yet shown before the next is drawn: the round trip through the
+#: Jupyter server (~0.1 s on 2 loaded cores) is longer than drawing and encoding one
+#: (~30 ms), so a third in flight keeps the kernel busy (drag, 1M: ~16 -> ~20 frames/s);
+#: each is of the newest camera, and the pointer-to-frame latency did not grow.
+MAX_BUFFERED_FRAMES = 3
 #: Seconds between looks at the clock while only a message waits to fade.
 _MESSAGE_TICK = 0.1
 
@@ -53,6 +58,7 @@ class NotebookViewer(RemoteFrameBuffer):
         width, height = (max(1, int(v)) for v in size)
         super().__init__(css_width=f"{width}px", css_height=f"{height}px")
         self.quality = MOVING_QUALITY
+        self.max_buffered_frames = MAX_BUFFERED_FRAMES
         self._loop = _running_loop()
         self._tick_handle: asyncio.Handle | None = None
         self.offscreen = OffscreenRenderer((width, height))
