@@ -183,6 +183,31 @@ def test_pick_mode_off_looks_nothing_up(egl_viewer, monkeypatch):
     viewer.cursor_pos(200.0, 150.0, 1.0)
     viewer.image()
     assert calls == [] and viewer.text_panels() == []
+    assert viewer.last_frame.rulers == ()  # and no ruler is built or drawn
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize("projection_key", [None, "KEY_O"])
+def test_picks_on_a_sphere_lie_on_it_in_both_projections(egl_viewer, tmp_path, projection_key):
+    import glfw
+
+    centre = np.array([1e6, 5e5, -3e5])
+    path = tmp_path / "sphere.stl"
+    sphere = trimesh.creation.icosphere(subdivisions=4, radius=10.0)
+    sphere.apply_translation(centre).export(path)
+    viewer = egl_viewer([path])
+    if projection_key is not None:
+        viewer.key(getattr(glfw, projection_key), glfw.PRESS, 0)
+        viewer.key(getattr(glfw, projection_key), glfw.RELEASE, 0)
+    assert viewer.camera.projection == ("orthographic" if projection_key else "perspective")
+    viewer.run_command("pick")
+    for pixel in ((200.0, 150.0), (230.0, 120.0), (170.0, 175.0)):
+        viewer.cursor_pos(*pixel, 1.0)
+        pick = viewer.pick_mode.current(viewer)
+        assert pick is not None
+        # on the facets: within 1% of the sphere's radius (a facet's sag is ~0.3%)
+        assert abs(np.linalg.norm(pick.point - centre) - 10.0) < 0.1
+        assert np.dot(pick.normal, (pick.point - centre) / 10.0) > 0.99
 
 
 def click(viewer, x, y, t):
