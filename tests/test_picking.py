@@ -319,3 +319,24 @@ def test_the_units_option_reaches_the_viewer():
     args = build_parser().parse_args(["part.stl", "--units", "mm"])
     assert viewer_options(args)["units"] == "mm"
     assert viewer_options(build_parser().parse_args(["part.stl"]))["units"] is None
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize(("window_size", "snaps"), [((800, 600), False), ((400, 300), True)])
+def test_the_snap_radius_follows_the_hidpi_scale(offscreen, tmp_path, window_size, snaps):
+    """9 framebuffer pixels from a corner: past 6 pixels at scale 1, inside 12 at scale 2."""
+    from orbitview.app.viewer import Viewer
+
+    path, _ = far_cube_file(tmp_path)
+    viewer = Viewer(offscreen.ctx, (800, 600), window_size, transition=0.0, view="front")
+    try:
+        assert viewer.open_files([path])
+        viewer.run_command("pick")
+        camera, size = viewer.camera, viewer.framebuffer_size
+        corner = np.array([1.0, -1.0, 1.0])  # the front (-y) face's top-right corner
+        x, y = camera.project(corner, size, *viewer.renderer.clip_planes(camera))
+        viewer.cursor_pos(x - 9.0, y + 1.0, 1.0)  # framebuffer pixels, as the window sends
+        pick = viewer.pick_mode.current(viewer)
+        assert pick is not None and (pick.vertex is not None) == snaps
+    finally:
+        viewer.release()
