@@ -202,8 +202,11 @@ def test_sigterm_during_a_video_export_leaves_no_partial_file(tmp_path):
     )
     try:
         deadline = time.monotonic() + 120
-        partial = tmp_path / ".spin.partial.mp4"
-        while not (partial.exists() and partial.stat().st_size > 0):  # frames are arriving
+
+        def partial_with_frames() -> bool:  # the hidden file being written, with frames in it
+            return any(p.stat().st_size > 0 for p in tmp_path.glob(".spin.*partial.mp4"))
+
+        while not partial_with_frames():  # frames are arriving
             assert child.poll() is None, child.stderr.read()
             assert time.monotonic() < deadline, "the export never started"
             time.sleep(0.05)
