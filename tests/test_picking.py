@@ -340,3 +340,15 @@ def test_the_snap_radius_follows_the_hidpi_scale(offscreen, tmp_path, window_siz
         assert pick is not None and (pick.vertex is not None) == snaps
     finally:
         viewer.release()
+
+
+def test_a_pick_is_the_same_a_chunk_of_faces_at_a_time(monkeypatch):
+    from orbitview.mesh import picking
+
+    model = from_trimesh(trimesh.creation.icosphere(subdivisions=3, radius=1.0))
+    seen = np.array([0.3, 0.5, 0.81]) / np.linalg.norm([0.3, 0.5, 0.81]) * 0.995
+    whole = pick_face(model, seen, tol=0.01)
+    monkeypatch.setattr(picking, "_CHUNK", 7)
+    chunked = pick_face(model, seen, tol=0.01)
+    assert whole is not None and chunked is not None
+    assert chunked.face == whole.face and np.array_equal(chunked.point, whole.point)

@@ -14,12 +14,22 @@ screenshots.
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
 
 from orbitview.gl.frame import Ruler, TextPanel
-from orbitview.mesh.picking import SNAP_PIXELS, Pick, angle, distance, pick_face
+from orbitview.mesh.picking import SNAP_PIXELS, Pick, angle, distance, face_boxes, pick_face
+
+#: The last picked model (weakly) and its face boxes: made on its first pick, then reused.
+_boxes: list[Any] = [lambda: None, None]
+
+
+def _boxes_of(model: Any) -> list:
+    if _boxes[0]() is not model:
+        _boxes[:] = [weakref.ref(model), face_boxes(model)]
+    return _boxes[1]
 
 
 def pick_at(viewer: Any, x: float, y: float) -> Pick | None:
@@ -39,7 +49,8 @@ def pick_at(viewer: Any, x: float, y: float) -> Pick | None:
         return camera.project(p, size, *planes) or (np.inf, np.inf)
 
     snap = SNAP_PIXELS * viewer.style.ui_scale
-    return pick_face(viewer.model, np.array(point), tol, to_pixels, snap)
+    model = viewer.model
+    return pick_face(model, np.array(point), tol, to_pixels, snap, _boxes_of(model))
 
 
 class PickMode:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,16 +43,52 @@ class Pick:
         )
 
 
-def _face_on(positions: np.ndarray, faces: np.ndarray, point: np.ndarray, tol: float):
+#: Faces whose corners are gathered at once, making the boxes (36 MB a chunk).
+_CHUNK = 1 << 20
+
+Boxes = tuple[np.ndarray, np.ndarray]  # each face's lowest and highest corner, (m, 3)
+
+
+def _faces(prim: Any) -> np.ndarray:
+    indices = prim.indices if prim.indices is not None else np.arange(len(prim.positions))
+    return indices.reshape(-1, 3)
+
+
+def face_boxes(model: Model) -> list[Boxes | None]:
+    """Each primitive's face boxes (None for points and lines): made once per model and
+    handed to every `pick_face` on it, so a pick on a big mesh only compares boxes."""
+    out: list[Boxes | None] = []
+    for prim in model.primitives:
+        if prim.mode != TRIANGLES:
+            out.append(None)
+            continue
+        faces, parts = _faces(prim), []
+        for start in range(0, len(faces), _CHUNK):
+            corners = prim.positions[faces[start : start + _CHUNK]]
+            parts.append((corners.min(axis=1), corners.max(axis=1)))
+        empty = np.zeros((0, 3), np.float32)
+        out.append(
+            (np.concatenate([lo for lo, _ in parts]), np.concatenate([hi for _, hi in parts]))
+            if parts
+            else (empty, empty)
+        )
+    return out
+
+
+def _face_in(positions: np.ndarray, faces: np.ndarray, boxes: Boxes, point: np.ndarray, tol: float):
     """(face, distance to its plane) of the face under `point`, or None: faces whose box
     (grown by `tol`) holds the point, then the one whose plane is nearest with the
     point's projection inside it (barycentric coordinates >= -1e-6 relative)."""
-    tri = positions[faces].astype(np.float64)  # (m, 3, 3)
-    near = np.all((tri.min(axis=1) - tol <= point) & (point <= tri.max(axis=1) + tol), axis=1)
-    candidates = np.flatnonzero(near)
+    low, high = boxes
+    near = (low[:, 0] - tol <= point[0]) & (point[0] <= high[:, 0] + tol)
+    candidates = np.flatnonzero(near)  # x first: it leaves few for y and z
+    for axis in (1, 2):
+        lo, hi = low[candidates, axis], high[candidates, axis]
+        candidates = candidates[(lo - tol <= point[axis]) & (point[axis] <= hi + tol)]
     if len(candidates) == 0:
         return None
-    a, b, c = tri[candidates, 0], tri[candidates, 1], tri[candidates, 2]
+    tri = positions[faces[candidates]].astype(np.float64)
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
     e1, e2, p = b - a, c - a, point - a
     n = np.cross(e1, e2)
     area2 = np.einsum("ij,ij->i", n, n)
@@ -75,21 +112,22 @@ def pick_face(
     tol: float,
     to_pixels: Callable[[np.ndarray], tuple[float, float]] | None = None,
     snap_pixels: float = SNAP_PIXELS,
+    boxes: list[Boxes | None] | None = None,
 ) -> Pick | None:
     """The face of `model` under the centred-frame `point` (within `tol` of its plane), its
     normal, and the point in the file's coordinates; None if no face is there.
 
     With `to_pixels` (centred point -> cursor pixels), the point snaps to the face's corner
-    drawn nearest the cursor's pixel when within `snap_pixels` of it.
+    drawn nearest the cursor's pixel when within `snap_pixels` of it. `boxes`: the
+    model's `face_boxes`, made here when not given.
     """
     point = np.asarray(point, dtype=np.float64)
     best, first = None, 0
-    for prim in model.primitives:
-        if prim.mode != TRIANGLES:
+    for prim, prim_boxes in zip(model.primitives, boxes or face_boxes(model), strict=True):
+        if prim_boxes is None:
             continue
-        faces = prim.indices if prim.indices is not None else np.arange(len(prim.positions))
-        faces = faces.reshape(-1, 3)
-        found = _face_on(prim.positions, faces, point, tol)
+        faces = _faces(prim)
+        found = _face_in(prim.positions, faces, prim_boxes, point, tol)
         if found is not None and (best is None or found[1] < best[1]):
             best = (first + found[0], found[1], prim.positions, faces[found[0]])
         first += len(faces)
