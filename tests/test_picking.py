@@ -352,3 +352,18 @@ def test_a_pick_is_the_same_a_chunk_of_faces_at_a_time(monkeypatch):
     chunked = pick_face(model, seen, tol=0.01)
     assert whole is not None and chunked is not None
     assert chunked.face == whole.face and np.array_equal(chunked.point, whole.point)
+
+
+@pytest.mark.egl
+def test_the_next_file_starts_without_the_last_ones_rulers(egl_viewer, tmp_path):
+    (tmp_path / "other").mkdir()
+    first, second = far_cube_file(tmp_path)[0], far_cube_file(tmp_path / "other")[0]
+    viewer = egl_viewer([first, second])
+    viewer.run_command("measure")
+    click(viewer, 150.0, 150.0, 10.0)
+    click(viewer, 250.0, 150.0, 20.0)
+    assert len(viewer.measure.drawn(viewer.model)) == 1
+    assert viewer.step_file(+1)
+    from xvfb import wait_for
+
+    wait_for(lambda: (viewer.advance(0.0), not viewer.measure.rulers)[1], 30, "the next file")

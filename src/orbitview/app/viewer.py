@@ -189,6 +189,7 @@ class Viewer:
         home = start_camera(model.bounds, self.start_view, up, width / height)
         centre = glm.vec3(*model.centre)
         self.driver.start(home, self.framebuffer_size, model.radius, up, centre)
+        self.measure.clear()  # its rulers were on the last model
         self.dirty = True
 
     def _refined(self, _model: Model) -> None:
