@@ -244,7 +244,12 @@ def test_the_public_names_stay_where_users_found_them():
     import orbitview
 
     for name in orbitview.__all__:
-        assert getattr(orbitview, name) is not None, name
+        try:
+            value = getattr(orbitview, name)
+        except ImportError as error:  # an optional extra's name, the extra not installed
+            assert "pip install" in str(error), (name, error)
+            continue
+        assert value is not None, name
     from orbitview.camera import rotation
 
     assert rotation.slerp is orbitview.slerp

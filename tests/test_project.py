@@ -40,7 +40,10 @@ def test_every_public_name_imports_and_the_readme_lists_it():
     section = readme[readme.index("\n### From Python\n") :]
     section = section[: section.index("\n### ", 1)]
     for name in orbitview.__all__:
-        assert getattr(orbitview, name) is not None, name
+        try:
+            assert getattr(orbitview, name) is not None, name
+        except ImportError as error:  # an optional extra's name, the extra not installed
+            assert "pip install" in str(error), (name, error)
         assert re.search(rf"`(orbitview\.)?{re.escape(name)}[`(]", section), (
             f"orbitview.{name} is not in the README's From Python"
         )

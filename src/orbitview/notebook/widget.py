@@ -22,13 +22,20 @@ import io
 from typing import Any
 
 import numpy as np
-from jupyter_rfb import RemoteFrameBuffer
 from PIL import Image
 
 from orbitview.camera.camera import Camera
 from orbitview.gl.offscreen import OffscreenRenderer
 from orbitview.io.loader import Model
 from orbitview.notebook.view import NotebookView
+
+try:
+    from jupyter_rfb import RemoteFrameBuffer
+except ImportError as error:  # the optional extra: say how to get it
+    raise ImportError(
+        "orbitview.Viewer, the notebook widget, needs jupyter_rfb: "
+        "pip install 'orbitview[notebook]'"
+    ) from error
 
 #: The widget's size in CSS pixels unless `size` says otherwise.
 DEFAULT_SIZE = (640, 400)
