@@ -487,7 +487,11 @@ def test_numpy_warnings_of_a_dxf_never_reach_stderr_raw(tmp_path):
     assert "Warning" not in one_error_line(result)
     debug = orbitview(dxf, "--screenshot", tmp_path / "out.png", "--debug", timeout=TIMEOUT)
     assert "Traceback" in debug.stderr  # --debug shows the traceback, and what warned
-    assert "warned meanwhile: RuntimeWarning: overflow encountered" in debug.stderr
+    raw = [line for line in debug.stderr.splitlines() if "RuntimeWarning" in line]
+    # (the oldest numpy and trimesh CI allows fail before anything overflows: no warning)
+    assert all("warned meanwhile: RuntimeWarning" in line for line in raw), raw
+    if np.lib.NumpyVersion(np.__version__) >= "2.0.0":
+        assert "warned meanwhile: RuntimeWarning: overflow encountered" in debug.stderr
 
 
 def test_warnings_of_a_load_that_succeeds_are_one_of_its_warnings(monkeypatch):
