@@ -24,6 +24,9 @@ from pyglm import glm
 from orbitview.camera.camera import Camera
 from orbitview.camera.inputs import InputAction, Key, Modifier, MouseButton
 from orbitview.camera.manipulator import CameraManipulator
+from orbitview.gl.offscreen import OffscreenRenderer
+from orbitview.io.loader import load
+from orbitview.mesh.normals import DEFAULT_CREASE_DEG, FACETED_DEG
 from orbitview.notebook.events import button_of, key_of, modifiers_of, wheel_notches
 from orbitview.notebook.view import NotebookView
 
@@ -86,29 +89,19 @@ def test_the_wheel_turns_in_notches_up_positive(dy, notches):
     assert wheel_notches(dy) == pytest.approx(notches)
 
 
-# --- the view behind the widget, with a renderer that draws nothing ---------------------
-class FakeOffscreen:
-    """What NotebookView asks of an OffscreenRenderer, drawing flat pictures."""
+# --- the view behind the widget, drawing with EGL ----------------------------------------
+class RecordingOffscreen(OffscreenRenderer):
+    """A real headless renderer that also notes how each picture was asked for."""
 
     def __init__(self, size=(640, 400)):
-        self.size, self.model, self.reduced, self.calls = size, None, None, []
+        super().__init__(size)
+        self.calls = []
 
-    def set_model(self, model, look_for_solids=True):
-        self.model = model
-        return model
-
-    def set_reduced_model(self, reduced):
-        self.reduced = reduced
-
-    def resize(self, size):
-        self.size = size
-
-    def render(self, camera, style=None, *, panels=(), reduced_detail=False, fast=False):
+    def render(self, camera=None, style=None, *, panels=(), reduced_detail=False, fast=False):
         self.calls.append((camera, panels, reduced_detail, fast))
-        return np.zeros((self.size[1], self.size[0], 3), np.uint8)
-
-    def render_depth(self, camera):
-        return np.zeros((self.size[1], self.size[0]), np.float32)
+        return super().render(
+            camera, style, panels=panels, reduced_detail=reduced_detail, fast=fast
+        )
 
 
 def drag_orientation(camera: Camera, size, start, end) -> glm.quat:
@@ -133,9 +126,10 @@ def pointer(kind, x, y, t, button=1, modifiers=()):
 
 @pytest.fixture
 def view():
-    view = NotebookView(FakeOffscreen(), (640, 400), inertia=False, transition=0.0)
+    view = NotebookView(RecordingOffscreen(), (640, 400), inertia=False, transition=0.0)
     view.open(BUNNY)
-    return view
+    yield view
+    view.release()
 
 
 def test_a_drag_turns_the_camera_as_the_manipulator_does(view):
@@ -212,6 +206,24 @@ def test_moving_frames_are_reduced_when_full_frames_are_slow(view):
     assert view.advance()  # come to rest: one more frame, in full
     view.frame_image()
     assert view.offscreen.calls[-1][2:] == (False, False)
+
+
+def test_a_model_shown_faceted_first_is_drawn_refined_once_its_normals_are(view):
+    """A big file comes first as read, faceted; once its crease normals are done in the
+    background, the widget draws them (the same picture as the model loaded whole)."""
+    quick = load(BUNNY, FACETED_DEG)
+    quick.pending_crease_deg = DEFAULT_CREASE_DEG
+    view.session.show(quick)  # no background thread here: refined at once
+    assert quick.pending_crease_deg is None
+    refined = view.frame_image()
+    view.open(BUNNY)  # the whole load, in the same camera
+    whole = view.frame_image()
+    assert np.abs(refined.astype(int) - whole.astype(int)).max() <= 2
+    faceted = RecordingOffscreen()
+    faceted.set_model(load(BUNNY, FACETED_DEG))
+    flat = faceted.render(view.camera)
+    faceted.close()
+    assert np.abs(flat.astype(int) - whole.astype(int)).max() > 20  # the test can fail
 
 
 def test_a_double_click_on_the_background_recentres(view):

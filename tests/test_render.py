@@ -336,3 +336,31 @@ def test_letting_go_of_the_arrays_while_uploading_draws_the_same_picture(fresh, 
         np.testing.assert_array_equal(fresh.render("iso"), picture)
         np.testing.assert_array_equal(fresh.render("iso"), picture)  # no solids looked for
         assert model.triangle_count == 0 < kept.triangle_count
+
+
+def test_a_renderer_collected_during_another_ones_frame_leaves_that_frame_whole(data_dir):
+    """A renderer dropped without `close()` is freed at a collection, which can come in
+    the middle of another renderer's frame: that frame still draws in its own context."""
+    import gc
+
+    from orbitview.gl.offscreen import OffscreenRenderer
+
+    drawing = OffscreenRenderer((256, 256))
+    drawing.set_model(load(data_dir / "bunny.ply"))
+    expected = drawing.render("front")
+    lost = OffscreenRenderer((64, 64))
+    lost.render()
+    lost.itself = lost  # only a collection frees it
+    del lost
+    collections = []
+
+    def collect(_seconds: float) -> None:
+        collections.append(gc.collect())
+
+    drawing.renderer.checkpoint = collect  # between the batches of the frame
+    try:
+        picture = drawing.render("front")
+    finally:
+        drawing.close()
+    assert collections and collections[0] > 0  # it was collected mid-frame
+    np.testing.assert_array_equal(picture, expected)

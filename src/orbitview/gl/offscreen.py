@@ -54,6 +54,7 @@ class OffscreenRenderer:
         self._owns_context = ctx is None
         self._thread = threading.get_ident()
         with _GL_LOCK:
+            _free_collected()
             self.ctx = ctx if ctx is not None else create_context()
         try:
             self.renderer = Renderer(self.ctx)
@@ -65,11 +66,12 @@ class OffscreenRenderer:
         self._depth = _DepthTarget(self.ctx)
         #: How `render` draws unless a call says otherwise.
         self.style = RenderStyle()
-        self._model_seen = (0, 0)  # (id of the model last drawn, views drawn of it)
+        #: Views drawn of the current model, and whether its solids are still to look for.
+        self._views_drawn, self._solids_wanted = 0, False
         self._closed = False
         self._finalizer = weakref.finalize(
             self,
-            _release_gl,
+            _collected,
             self.target,
             self._depth,
             self.renderer,
@@ -105,8 +107,14 @@ class OffscreenRenderer:
         with self._current():
             self.renderer.set_model(model, let_go)
             # views drawn of it so far; past the second, solids are not looked for
-            self._model_seen = (id(model), 2 if let_go or not look_for_solids else 0)
+            self._views_drawn, self._solids_wanted = 0, look_for_solids and not let_go
         return model
+
+    def refresh_model(self) -> None:
+        """Upload the current model's primitives again, after their normals were refined
+        in place (`ModelSession`): the same geometry, so the camera stays."""
+        with self._current():
+            self.renderer.refresh_model()
 
     def set_reduced_model(self, reduced: Model | None) -> None:
         """The current model's reduced level of detail, drawn by `reduced_detail` frames."""
@@ -197,16 +205,15 @@ class OffscreenRenderer:
                     "an OffscreenRenderer is used by the thread that made it; make one "
                     "per thread (orbitview.render does)"
                 )
+            _free_collected()
             if self._owns_context:
                 self.ctx.__enter__()
             yield
 
     def _look_for_solids(self) -> None:
         """On the second view of a model, find its closed meshes (see closed.py)."""
-        model_id, views = self._model_seen
-        views = views + 1 if model_id == id(self.model) else 1
-        self._model_seen = (id(self.model), views)
-        if views == 2 and self.model is not None:
+        self._views_drawn += 1
+        if self._views_drawn == 2 and self._solids_wanted and self.model is not None:
             find_solids(self.model)
 
     def close(self) -> None:
@@ -214,7 +221,9 @@ class OffscreenRenderer:
         with _GL_LOCK:
             if not self._closed:
                 self._closed = True
-                self._finalizer()
+                parts = self._finalizer.detach()
+                if parts is not None:
+                    _release_gl(*parts[2])
 
     def __enter__(self) -> OffscreenRenderer:
         return self
@@ -265,8 +274,8 @@ def _release_gl(
     owns_context: bool,
     thread: int,
 ) -> None:
-    """Free a renderer's GL objects, then its context if it made it (also at collection;
-    collected on another thread, its own context is released whole)."""
+    """Free a renderer's GL objects, then its context if it made it (collected on another
+    thread, its own context is released whole)."""
     with _GL_LOCK:
         if threading.get_ident() == thread:
             if owns_context:
@@ -276,6 +285,23 @@ def _release_gl(
             renderer.release()
         if owns_context:
             ctx.release()
+
+
+#: Renderers collected without `close()`, freed at the next renderer's turn at the GL: a
+#: collection can come in the middle of another renderer's frame, which must go on in its
+#: own context (freeing them there would make theirs current under it: a crash).
+_COLLECTED: list[tuple[Any, ...]] = []
+
+
+def _collected(*parts: Any) -> None:
+    with _GL_LOCK:
+        _COLLECTED.append(parts)
+
+
+def _free_collected() -> None:
+    """Free what `_collected` put aside (under the lock, before a renderer's GL calls)."""
+    while _COLLECTED:
+        _release_gl(*_COLLECTED.pop())
 
 
 def _as_camera(camera: Any, offscreen: OffscreenRenderer) -> Camera:

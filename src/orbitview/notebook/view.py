@@ -83,6 +83,7 @@ class NotebookView:
             background=background,
             wake=wake,
             on_show=self._show,
+            on_refined=self._refined,
             on_reduced=self._reduced,
             on_report=lambda line: self.say(line, error=True, echo=False),
         )
@@ -131,6 +132,10 @@ class NotebookView:
         self.driver.start(home, self.size, model.radius, up, glm.vec3(*model.centre))
         if self._kept is not None:
             self.camera = self._kept
+        self.dirty = True
+
+    def _refined(self, _model: Model) -> None:
+        self.offscreen.refresh_model()
         self.dirty = True
 
     def _reduced(self, reduced: Model) -> None:
