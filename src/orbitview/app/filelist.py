@@ -112,6 +112,38 @@ class FileList:
         model.pending_crease_deg = self.crease_deg
         return model
 
+    def reload(self, on_reloaded: Callable[[Model], None]) -> bool:
+        """Load the shown file again (it changed on disk): `on_reloaded(model)` when it
+        loads; when it fails, its error is said and the model shown stays."""
+        if self.index < 0:
+            return False
+        source = self.files[self.index]
+        self._reported.pop(id(source), None)  # each failed version is said
+
+        def loaded(model: Model) -> None:
+            self.loading = None
+            for message in model.warnings:
+                warn(message, source)
+            on_reloaded(model)
+
+        self.loading = source
+        if self.work is not None:
+            self.work.cancel_all()
+            self.work.submit(
+                lambda: self._load(source),
+                loaded,
+                lambda error: self._failed(source, error),
+                time_limit=self.load_timeout,
+            )
+            return True
+        try:
+            model = within(lambda: self._load(source), self.load_timeout, source)
+        except Exception as error:  # never let a bad file take the window down
+            self._failed(source, error)
+            return False
+        loaded(model)
+        return True
+
     def _position(self, source: Any) -> int | None:
         """Where `source` is in the list (by identity: meshes need not compare)."""
         return next((i for i, item in enumerate(self.files) if item is source), None)

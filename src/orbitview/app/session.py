@@ -7,17 +7,22 @@ A model is shown as soon as it is read; three refinements then follow in the bac
   crease normals, which replace it in place (same bounds: the camera stays);
 - a big model gets a reduced level of detail for moving frames;
 - closed meshes are found to bound solids, so their hidden back faces can be culled.
+With `watch`, the shown file is loaded again whenever it changes on disk (`watch.py`).
 No GL here: what is drawn is the listener's business (`on_show`, `on_refined`,
 `on_reduced`), so a session serves a window, a notebook widget or a test alike.
 """
 
 from __future__ import annotations
 
+import os
+import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from orbitview.app.background import BackgroundWork
 from orbitview.app.filelist import FileList
+from orbitview.app.watch import FileWatcher
 from orbitview.errors import warn
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.loader import Model
@@ -56,9 +61,17 @@ class ModelSession:
         on_reduced: Callable[[Model], None] = _ignore,
         on_report: Callable[[str], None] = _ignore,
         log: Callable[[str], None] = _ignore,
+        watch: bool = False,
     ) -> None:
         self.crease_deg = crease_deg
         self.work = BackgroundWork(wake) if background else None
+        self.wake = wake or _ignore
+        #: `--watch`: the shown file is loaded again when it changes on disk.
+        self.watcher = FileWatcher(self._file_changed) if watch else None
+        self._changed_on_disk = threading.Event()
+        #: True while a model that replaces the same file's last version is shown (the
+        #: listener keeps the camera and the rulers).
+        self.keeps_view = False
         self.file_list = FileList(
             crease_deg,
             lambda model, _source: self.show(model),
@@ -86,23 +99,48 @@ class ModelSession:
         return self.file_list.step(direction)
 
     def collect(self) -> bool:
-        """Hand on the background work that finished (on this thread); True if any."""
+        """Hand on the background work that finished (on this thread), and start the
+        reload of a file that changed on disk; True if any."""
+        if self._changed_on_disk.is_set():
+            self._changed_on_disk.clear()
+            self.log("changed on disk")
+            self.file_list.reload(lambda model: self.show(model, same_file=True))
         return self.work is not None and self.work.collect()
 
+    def _file_changed(self) -> None:
+        """The watcher's call (on its thread): the loop reloads at its next turn."""
+        self._changed_on_disk.set()
+        self.wake()
+
     def release(self) -> None:
+        if self.watcher is not None:
+            self.watcher.close()
         if self.work is not None:
             self.work.shutdown()
 
-    def show(self, model: Model) -> None:
-        """Show `model` (`on_show`), then start its refinements."""
+    def show(self, model: Model, same_file: bool = False) -> None:
+        """Show `model` (`on_show`), then start its refinements. `same_file`: it is the
+        shown file's new version (see `keeps_view`)."""
         self.model = model
         self.summary = model.summary()
-        self.on_show(model)
+        self.keeps_view = same_file
+        try:
+            self.on_show(model)
+        finally:
+            self.keeps_view = False
+        if self.watcher is not None:
+            self.watcher.watch(self._shown_path())
         self.log(f"model {model.triangle_count}")
         if model.pending_crease_deg is None:
             self._build_reduced_detail(model)
             self._look_for_solids(model)
         self._refine_normals(model)  # else first: then the reduced detail and the solids
+
+    def _shown_path(self) -> Path | None:
+        """The file the shown model came from (None for a mesh given as an object)."""
+        files, index = self.file_list.files, self.file_list.index
+        source = files[index] if 0 <= index < len(files) else None
+        return Path(source) if isinstance(source, (str, os.PathLike)) else None
 
     def _refine_normals(self, model: Model) -> None:
         """A quick first version of a big file (its triangles as read, faceted) gets its

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -77,6 +78,7 @@ class Viewer:
         max_unpacked: int | None = MAX_UNPACKED_BYTES,
         while_drawing: Checkpoint | None = None,
         units: str | None = None,
+        watch: bool = False,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
@@ -116,6 +118,7 @@ class Viewer:
             on_reduced=self.renderer.set_reduced_model,
             on_report=lambda line: self.say(line, error=True, echo=False),
             log=self.log,
+            watch=watch,
         )
         self.bookmark_file = BookmarkFile(views_file)
         self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
@@ -181,7 +184,11 @@ class Viewer:
         return self.session.step_file(direction)
 
     def _show(self, model: Model) -> None:
-        """A new model: drawn from now on, framed by its start view, its up axis in use."""
+        """A new model: drawn from now on, framed by its start view, its up axis in use.
+        A new version of the file shown (`--watch`) keeps the camera, in the file's
+        coordinates (its centring may have moved), and the rulers."""
+        shown = self.renderer.model
+        kept = self.camera if self.session.keeps_view and shown is not None else None
         self.renderer.set_model(model)
         up = resolve_up(self.up_option, model.up)
         self.style.up = up
@@ -189,7 +196,11 @@ class Viewer:
         home = start_camera(model.bounds, self.start_view, up, width / height)
         centre = glm.vec3(*model.centre)
         self.driver.start(home, self.framebuffer_size, model.radius, up, centre)
-        self.measure.clear()  # its rulers were on the last model
+        if kept is not None:
+            moved = glm.vec3(*(shown.offset - model.offset))
+            self.driver.manipulator.camera = replace(kept, target=kept.target + moved)
+        else:
+            self.measure.clear()  # its rulers were on the last model
         self.dirty = True
 
     def _refined(self, _model: Model) -> None:

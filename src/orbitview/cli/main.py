@@ -55,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    o.add_options(parser, o.FILES, o.SCREENSHOT, o.SIZE, o.BACKGROUND, o.VIEW, o.UP)
+    o.add_options(parser, o.FILES, o.SCREENSHOT, o.WATCH, o.SIZE, o.BACKGROUND, o.VIEW, o.UP)
     o.add_options(parser, o.CREASE, o.FLAT, o.WIREFRAME, o.POINT_SIZE)
     video = parser.add_argument_group(
         "video (headless)",
@@ -117,6 +117,7 @@ def viewer_options(args: argparse.Namespace) -> dict[str, Any]:
         "load_timeout": args.load_timeout,
         "max_unpacked": args.max_unpacked,
         "units": args.units,
+        "watch": args.watch,
     }
 
 
@@ -181,11 +182,24 @@ def _run(args: argparse.Namespace) -> int:
         )
     if headless:  # the window keeps SIGTERM's default: it waits in glfw, deaf to handlers
         end_cleanly_on_sigterm()
+    if args.watch and (args.turntable or args.tour is not None):
+        raise OrbitviewError(
+            "--watch is for the window and --screenshot, not for videos",
+            hint="leave out --watch, or render the video again when the file changes",
+        )
+    if args.watch:  # said before any window opens or any file is read
+        from orbitview.app.watch import import_watchfiles
+
+        import_watchfiles()
     if args.turntable or args.tour is not None:
         from orbitview.cli.headless import run_video
 
         return run_video(paths[0], args)
     reject_video_options(args)
+    if args.screenshot is not None and args.watch:
+        from orbitview.cli.watching import run_watched_screenshot
+
+        return run_watched_screenshot(paths[0], args)
     if args.screenshot is not None:
         from orbitview.cli.headless import run_screenshot
 

@@ -159,6 +159,13 @@ SCREENSHOT = option(
     help="render headless to this image and exit (no window, no display): PNG, or "
     "JPEG, WebP, BMP or TIFF by the extension (.jpg, .webp, ...); its folder must exist",
 )
+WATCH = option(
+    "--watch",
+    action="store_true",
+    help="load the file again whenever it changes on disk (the window keeps its camera; "
+    "with --screenshot the image is rewritten on each change, until Ctrl-C); needs "
+    'the watchfiles package: pip install "orbitview[watch]"',
+)
 POINT_SIZE = option(
     "--point-size",
     type=number_between(*POINT_SIZE_RANGE, "pixels"),
