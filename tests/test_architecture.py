@@ -5,7 +5,7 @@ layer and the layers below it, there are no import circles, and glfw, moderngl a
 stay where they belong. A layer may not import by a computed name, which no reader of the
 source can follow; the package root does (its lazy public names) and is in no layer.
 
-The layers, bottom to top (README, "Architecture"):
+The layers, bottom to top (docs/architecture.md, "Architecture"):
     camera, mesh   (independent of each other)
     io             (files -> Model)
     gl             (moderngl, any context)

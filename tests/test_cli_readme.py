@@ -24,7 +24,8 @@ def readme_section(title: str) -> str:
 
 
 def saved_views_example() -> str:
-    (example,) = re.findall(r"```json\n(.*?)```", readme_section("### Saved views"), re.S)
+    page = (ROOT / "docs" / "saved-views.md").read_text()  # the README's "Saved views", moved
+    (example,) = re.findall(r"```json\n(.*?)```", page, re.S)
     return example
 
 

@@ -153,11 +153,11 @@ def test_help_prints_the_table():
     assert keys.bindings_text() in build_parser().format_help()
 
 
-def test_the_readme_has_the_table_as_the_code_prints_it():
+def test_the_docs_have_the_table_as_the_code_prints_it():
     from pathlib import Path
 
-    readme = (Path(__file__).parent.parent / "README.md").read_text()
-    assert keys.bindings_markdown() in readme  # refresh: paste keys.bindings_markdown()
+    readme = (Path(__file__).parent.parent / "docs" / "reference" / "keys.md").read_text()
+    assert keys.bindings_markdown() in readme  # refresh: python docs/gen_reference.py
 
 
 @pytest.mark.egl

@@ -1,5 +1,5 @@
 """The project's own promises: CI runs exactly the test command the README gives, and
-the README lists every public name."""
+the docs' From Python lists every public name, which `dir(orbitview)` shows."""
 
 from __future__ import annotations
 
@@ -33,17 +33,37 @@ def test_the_readme_install_and_run_command_starts_the_bundled_viewer():
     )
 
 
-def test_every_public_name_imports_and_the_readme_lists_it():
+def test_every_public_name_imports_and_the_docs_list_it():
     import orbitview
 
-    readme = (ROOT / "README.md").read_text()
-    section = readme[readme.index("\n### From Python\n") :]
-    section = section[: section.index("\n### ", 1)]
+    readme = (ROOT / "docs" / "python.md").read_text()
+    section = readme[readme.index("# From Python\n") :]
     for name in orbitview.__all__:
         try:
             assert getattr(orbitview, name) is not None, name
         except ImportError as error:  # an optional extra's name, the extra not installed
             assert "pip install" in str(error), (name, error)
         assert re.search(rf"`(orbitview\.)?{re.escape(name)}[`(]", section), (
-            f"orbitview.{name} is not in the README's From Python"
+            f"orbitview.{name} is not in docs/python.md (From Python)"
         )
+
+
+def test_dir_lists_the_public_names_before_any_is_imported():
+    """Tab completion (IPython, the REPL) reads `dir()`: the lazy names must be in it while
+    none of the heavy modules is loaded yet."""
+    import subprocess
+    import sys
+
+    script = (
+        "import sys, orbitview\n"
+        "names = dir(orbitview)\n"
+        "missing = set(orbitview.__all__) - set(names)\n"
+        "assert not missing, missing\n"
+        "assert 'import_module' not in names and 'Any' not in names, names\n"
+        "assert not {'trimesh', 'moderngl', 'glfw'} & set(sys.modules), 'imported too early'\n"
+        "print(len(names))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 0, result.stderr

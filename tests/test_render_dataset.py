@@ -342,8 +342,8 @@ def test_the_readme_renders_a_dataset_from_python(tmp_path):
     import re
     import sys
 
-    readme = (Path(__file__).parent.parent / "README.md").read_text()
-    section = readme[readme.index("\n### Rendering datasets\n") :]
+    readme = (Path(__file__).parent.parent / "docs" / "datasets.md").read_text()
+    section = readme[readme.index("# Rendering datasets\n") :]
     (example,) = re.findall(r"```python\n(.*?)```", section, re.S)
     three_meshes(tmp_path / "meshes")
     result = subprocess.run(

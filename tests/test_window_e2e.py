@@ -697,7 +697,7 @@ def test_the_readme_python_example_runs_as_written(launch, tmp_path):
         "-c",
         f"import os; os.chdir({str(tmp_path)!r}); exec(open('example.py').read())",
     ]
-    app = launch([], name="bunny.ply", command=command)
+    app = launch([], name="fandisk.obj", command=command)  # orbitview.bundled_model()
     app.key("q")
     assert app.process.wait(timeout=TIMEOUT) == 0, app.stderr()
     assert "shapes (480, 640, 3) 12 (512, 512, 3)" in app.stdout()

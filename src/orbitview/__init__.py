@@ -33,13 +33,14 @@ _EXPORTS = {
     "OrbitviewError": "orbitview.errors",
     "LoadError": "orbitview.errors",
     "ContextError": "orbitview.errors",
+    "bundled_model": "orbitview.gl.resources",  # the examples' model, in every install
 }
 
 __all__ = ["__version__", *_EXPORTS]
 
 
 #: Public names that are another name in their module.
-_RENAMED = {"Viewer": "NotebookViewer"}
+_RENAMED = {"Viewer": "NotebookViewer", "bundled_model": "default_model_path"}
 
 
 def __getattr__(name: str) -> Any:
@@ -47,3 +48,9 @@ def __getattr__(name: str) -> Any:
     if module is None:
         raise AttributeError(f"module 'orbitview' has no attribute {name!r}")
     return getattr(import_module(module), _RENAMED.get(name, name))
+
+
+def __dir__() -> list[str]:
+    """The public names, though none is imported yet, so that tab completion and `dir()`
+    find them (the module's own namespace holds only its helpers until a name is used)."""
+    return sorted({*__all__, *(name for name in globals() if name.startswith("__"))})

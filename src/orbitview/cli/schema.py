@@ -101,7 +101,8 @@ UP = option(
     "--up",
     choices=("auto", *UP_AXES),
     default="auto",
-    help="each model's up axis (default auto: z for STL and 3MF, else y)",
+    help="each model's up axis (default auto: what the file says: z for STL and 3MF, "
+    "COLLADA's own up_axis, z for OBJ and PLY from z-up exporters, else y)",
 )
 CREASE = option(
     "--crease",
