@@ -6,6 +6,7 @@ site_description: A fast, solid 3D mesh viewer for Python people
 docs_dir: docs
 exclude_docs: |
   gen_reference.py
+  make_screenshot.sh
 theme:
   name: material
   features:
