@@ -24,7 +24,9 @@ Sections, in the order they run:
 - phases: import, load, EGL context, upload, first frame, PNG, in one process;
 - notebook (only with --only notebook): the widget in JupyterLab and headless Chromium, the
   cell to the first picture, frames/s shown while dragging, pointer-to-frame latency.
-Timings on shared machines are noisy: compare the ratios within one run.
+Timings on shared machines are noisy: compare the ratios within one run. The conditions the
+figures depend on (compiled bytecode, the meshes in the page cache, the load average) are
+printed before and after the tables.
 
 Each section is a module of `benchmarks/sections/`; this file holds the options, the
 choice of meshes and the order the sections run in.
@@ -39,6 +41,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from sections.conditions import print_conditions
 from sections.first import first_pictures
 from sections.kernels import kernel_steps
 from sections.many import render_many
@@ -132,6 +135,7 @@ def main() -> None:
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"Python {platform.python_version()}"
     )
+    print_conditions(meshes, "before")
     with tempfile.TemporaryDirectory() as name:
         tmp = Path(name)
         if "whole" in sections:
@@ -163,6 +167,7 @@ def main() -> None:
         if "phases" in sections:
             for mesh in chosen:
                 phases(mesh)
+    print_conditions(meshes, "after")
 
 
 if __name__ == "__main__":
