@@ -18,6 +18,8 @@ from orbitview.cli import main, render_options
 
 DOCS = Path(__file__).resolve().parent
 REFRESH = "python docs/gen_reference.py"
+#: argparse wraps to the terminal's width (COLUMNS); the pages are the same everywhere.
+WIDTH = 88
 GENERATED = f"<!-- Generated: do not edit; `{REFRESH}` writes it again. -->"
 
 
@@ -26,10 +28,20 @@ def _cell(text: str) -> str:
     return " ".join(text.split()).replace("|", "\\|")
 
 
+def _formatter(parser: argparse.ArgumentParser) -> argparse.HelpFormatter:
+    return parser.formatter_class(prog=parser.prog, width=WIDTH)
+
+
+def _usage(parser: argparse.ArgumentParser) -> str:
+    formatter = _formatter(parser)
+    formatter.add_usage(parser.usage, parser._actions, parser._mutually_exclusive_groups)
+    return formatter.format_help().strip()
+
+
 def _options_tables(parser: argparse.ArgumentParser) -> list[str]:
     """One table per argparse group, in the order --help lists them (hidden options left
     out, as --help leaves them out)."""
-    formatter = parser._get_formatter()
+    formatter = _formatter(parser)
     lines: list[str] = []
     for group in parser._action_groups:
         shown = [a for a in group._group_actions if a.help != argparse.SUPPRESS]
@@ -48,7 +60,7 @@ def _options_tables(parser: argparse.ArgumentParser) -> list[str]:
 
 def _command(parser: argparse.ArgumentParser, title: str, epilog: str) -> list[str]:
     lines = [f"## `{title}`", ""]
-    lines += ["```text", parser.format_usage().strip(), "```", ""]
+    lines += ["```text", _usage(parser), "```", ""]
     lines.append(_cell(parser.description or ""))
     lines += _options_tables(parser)
     return [*lines, "", "```text", epilog.strip("\n"), "```"]
