@@ -21,9 +21,15 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.snippets:
       check_paths: true  # a README section that is gone fails the build
-validation:
+validation:  # every one a warning, so that --strict fails on it
+  nav:
+    omitted_files: warn
+    not_found: warn
   links:
+    not_found: warn
     anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
 nav:
   - Home: index.md
   - Installing: install.md
