@@ -102,7 +102,7 @@ UP = option(
     choices=("auto", *UP_AXES),
     default="auto",
     help="each model's up axis (default auto: what the file says: z for STL and 3MF, "
-    "COLLADA's own up_axis, z for OBJ and PLY from z-up exporters, else y)",
+    "COLLADA's own up_axis, z for OBJ, PLY and OFF from a z-up exporter, else y)",
 )
 CREASE = option(
     "--crease",
