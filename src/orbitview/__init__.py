@@ -2,7 +2,7 @@
 
 Imports are lazy so that `import orbitview` (and the CLI's start-up) stays cheap: the
 heavy modules (trimesh, moderngl) load only when a name that needs them is used. Every
-name here is listed in the README ("From Python").
+name here is listed in docs/python.md ("From Python").
 """
 
 from __future__ import annotations

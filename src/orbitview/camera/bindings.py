@@ -1,7 +1,7 @@
 """The mouse bindings, as data: which drag or wheel does what under which modifiers.
 
 Inputs are the values of `orbitview.camera.inputs` (buttons, modifier bits). The window's
-help, `--help` and the README print `BINDINGS`; the manipulator looks drags up in it.
+help, `--help` and the docs' keys page print `BINDINGS`; the manipulator looks drags up in it.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ class Binding(NamedTuple):
 
 _NONE = Modifier(0)
 
-#: The mouse bindings, as data: the window's help and the README print this table.
+#: The mouse bindings, as data: the window's help and the docs' keys page print this table.
 BINDINGS: tuple[Binding, ...] = (
     Binding("left drag", _NONE, Action.ROTATE, "rotate (trackball, arcball or turntable mode)"),
     Binding("left drag", Modifier.SHIFT, Action.PAN, "pan: the point under the cursor follows it"),
@@ -75,7 +75,7 @@ def binding_label(binding: Binding) -> str:
 
 def bindings_markdown(bindings: tuple[Binding, ...] = BINDINGS) -> str:
     """The mouse bindings alone as a markdown table (`keys.bindings_markdown` is the whole
-    table that `--help` and the README print)."""
+    table that `--help` and the docs' keys page print)."""
     rows = ["| Input | Action |", "| --- | --- |"]
     rows += [f"| {binding_label(b)} | {b.description} |" for b in bindings]
     return "\n".join(rows) + "\n"

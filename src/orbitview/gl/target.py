@@ -4,7 +4,7 @@ Two ways to smooth edges, chosen per context:
 - "msaa": 4x multisampling, resolved by a blit; cheap on GPUs;
 - "ssaa": 2x2 supersampling, resolved by a box-filter pass that also lays the model over
   the background (drawn once per output pixel, not four times: a sixth of a frame saved);
-  on software OpenGL (Mesa llvmpipe) it is faster than multisampling (the README's
+  on software OpenGL (Mesa llvmpipe) it is faster than multisampling (docs/benchmarks.md,
   benchmarks), because llvmpipe's cost is per triangle, and it smooths shading too.
 When a full frame is too slow for smooth motion, the window draws moving frames straight
 into the output-size framebuffer (`fast=True`); still frames are always anti-aliased, like
