@@ -197,15 +197,22 @@ def test_keys_run_the_window_key_table(view):
 
 
 def test_moving_frames_are_reduced_when_full_frames_are_slow(view):
+    """While moving, when full frames are slow: the reduced detail, no anti-aliasing, at
+    half the size (the page stretches it); at rest, and for snapshots, the full picture."""
     view.frame_budget.full_seconds = 1.0  # as a big mesh on software GL
     view.handle_event(pointer("pointer_down", 300, 200, 1.0))
     view.handle_event(pointer("pointer_move", 320, 200, 1.1))
-    view.frame_image()
+    moving = view.frame_image()
     assert view.offscreen.calls[-1][2:] == (True, True)
+    assert moving.shape == (200, 320, 3)
+    assert view.snapshot().shape == (400, 640, 3)  # in full, even mid-drag
     view.handle_event(pointer("pointer_up", 330, 200, 1.2))
     assert view.advance()  # come to rest: one more frame, in full
-    view.frame_image()
+    still = view.frame_image()
     assert view.offscreen.calls[-1][2:] == (False, False)
+    assert still.shape == (400, 640, 3)
+    stretched = np.asarray(Image.fromarray(moving).resize((640, 400), Image.BILINEAR))
+    assert np.abs(stretched.astype(int) - still.astype(int)).mean() < 3  # the same view
 
 
 def test_a_model_shown_faceted_first_is_drawn_refined_once_its_normals_are(view):

@@ -157,6 +157,7 @@ class NotebookView:
         px, py = int(x), int(y)
         if self.model is None or not (0 <= px < width and 0 <= py < height):
             return None
+        self._draw_at(self.size)
         depth = float(self.offscreen.render_depth(self.camera)[py, px])
         if depth == 0.0:  # nothing drawn there
             return None
@@ -248,7 +249,7 @@ class NotebookView:
         self.style.ui_scale = ratio
         self.size = (width, height)
         self.driver.resize(width, height)
-        self.offscreen.resize(self.size)
+        self._draw_at(self.size)
         self.dirty = True
 
     def _changed(self) -> None:
@@ -280,12 +281,20 @@ class NotebookView:
 
     def frame_image(self) -> np.ndarray:
         """The next frame: while moving, and when full frames are slow, the reduced level
-        of detail without anti-aliasing (`FrameBudget`); else in full."""
+        of detail without anti-aliasing, at half the size (`FrameBudget`): the page
+        stretches it to the widget, and the drawing, the read-back, the JPEG and the
+        page's decoding each cost a quarter; else in full."""
         fast = self.frame_budget.fast(self.moving)
+        style = self.style
+        if fast:
+            self._draw_at(moving_size(self.size))
+            style = replace(style, ui_scale=style.ui_scale / 2, point_size=style.point_size / 2)
+        else:
+            self._draw_at(self.size)
         started = time.perf_counter()
         image = self.offscreen.render(
             self.camera,
-            self.style,
+            style,
             panels=self.messages.panels(),
             reduced_detail=fast,
             fast=fast,
@@ -294,9 +303,21 @@ class NotebookView:
         self.dirty = False
         return image
 
+    def _draw_at(self, size: tuple[int, int]) -> None:
+        """The renderer's size for the next picture (its framebuffers follow, made anew
+        only when it changes: when a drag starts or ends)."""
+        if self.offscreen.size != size:
+            self.offscreen.resize(size)
+
     def snapshot(self) -> np.ndarray:
         """The view in full, as (height, width, 3) uint8: no message, no help."""
+        self._draw_at(self.size)
         return self.offscreen.render(self.camera, replace(self.style))
 
     def release(self) -> None:
         self.session.release()
+
+
+def moving_size(size: tuple[int, int]) -> tuple[int, int]:
+    """The size of a moving frame: half the widget's, each side (at least one pixel)."""
+    return max(1, (size[0] + 1) // 2), max(1, (size[1] + 1) // 2)
