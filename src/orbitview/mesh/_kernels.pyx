@@ -151,7 +151,7 @@ def weld(const uint32_t[:, ::1] bits, int32_t[::1] ids, int32_t[::1] first) -> i
     return count
 
 
-def vertex_corners(const int32_t[::1] pid, int64_t[::1] offsets, int32_t[::1] corners) -> None:
+def vertex_corners(const int32_t[::1] pid, int32_t[::1] offsets, int32_t[::1] corners) -> None:
     """The corners at each position id: corners[offsets[p] : offsets[p + 1]] are those
     with pid == p (`offsets` holds ids + 1 zeros on entry), first corners of faces in face
     order, then second corners, then third: the order in which numpy's path adds up a
@@ -163,14 +163,14 @@ def vertex_corners(const int32_t[::1] pid, int64_t[::1] offsets, int32_t[::1] co
             offsets[pid[c] + 1] += 1
         for p in range(n_ids):
             total += offsets[p + 1]
-            offsets[p + 1] = total
+            offsets[p + 1] = <int32_t>total
         for s in range(3):  # offsets[p] runs ahead while p's corners go in...
             for f in range(n // 3):
                 c = 3 * f + s
                 p = pid[c]
                 k = offsets[p]
                 corners[k] = <int32_t>c
-                offsets[p] = k + 1
+                offsets[p] = <int32_t>(k + 1)
         for p in range(n_ids - 1, 0, -1):  # ...and is put back to where p's corners start
             offsets[p] = offsets[p - 1]
         if n_ids:
@@ -271,7 +271,7 @@ cdef inline void _face_unit(float x, float y, float z, float *out) noexcept nogi
     out[2] = z / length
 
 
-cdef int64_t _most_corners(const int64_t *offsets, int64_t start, int64_t stop) noexcept nogil:
+cdef int64_t _most_corners(const int32_t *offsets, int64_t start, int64_t stop) noexcept nogil:
     cdef int64_t p, most = 1
     for p in range(start, stop):
         if offsets[p + 1] - offsets[p] > most:
@@ -391,7 +391,7 @@ cdef int32_t _group_vertex(
 
 def crease_vertices(
     const int32_t[::1] pid,
-    const int64_t[::1] offsets,
+    const int32_t[::1] offsets,
     const int32_t[::1] corners,
     const float[:, ::1] weighted,
     float bent_limit,
@@ -465,12 +465,12 @@ def crease_vertices(
 
 
 def group_normals(
-    const int64_t[::1] offsets,
+    const int32_t[::1] offsets,
     const int32_t[::1] corners,
     const float[:, ::1] weighted,
     const float[:, ::1] vertex_normal,
     const int32_t[::1] groups_of,
-    const int64_t[::1] first_group,
+    const int32_t[::1] first_group,
     bint every_vertex,
     int32_t[::1] corner_group,
     float[:, ::1] normals,

@@ -268,7 +268,7 @@ def _compiled_crease_normals(
     per corner (its position id, its place in the table, its group), and per vertex its
     normal, its table offset and its groups (`BYTES_PER_FACE_COMPILED`)."""
     pid = handed_over.pop()
-    offsets = np.zeros(n_ids + 1, dtype=np.int64)
+    offsets = np.zeros(n_ids + 1, dtype=np.int32)  # corners <= MAX_ELEMENTS: int32 holds
     corners = np.empty(len(pid), dtype=np.int32)
     kernels.vertex_corners(pid, offsets, corners)
     vertex = np.empty((n_ids, 3), dtype=np.float32)
@@ -286,7 +286,7 @@ def _compiled_crease_normals(
         return CreaseNormals(vertex, none, none, np.zeros((0, 3), np.float32))
     # every_corner: a used vertex without a crease is a group of its own
     sizes = np.maximum(groups_of, np.diff(offsets) > 0) if every_corner else groups_of
-    first_group = np.zeros(n_ids, dtype=np.int64)
+    first_group = np.zeros(n_ids, dtype=np.int32)
     np.cumsum(sizes[:-1], out=first_group[1:])
     normals = np.empty((int(first_group[-1] + sizes[-1]), 3), dtype=np.float32)
     group_corner = np.empty(len(normals), dtype=np.int32) if every_corner else None

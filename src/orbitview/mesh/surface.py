@@ -28,6 +28,8 @@ def surface(
     # triangle soup of STL files. With UVs or colours, seams must stay split.
     has_own_attributes = look.uvs is not None or look.vertex_colors is not None
     by_position = not has_own_attributes and look.face_colors is None
+    if faces is not None or has_own_attributes:
+        first_vertex = None  # only a soup's shared vertices use it: not kept meanwhile
     normals = crease_normals(vertices, faces, crease_deg, ids, every_corner=by_position)
     corner_vertex = faces.ravel() if faces is not None else None
     face_colors = look.face_colors
@@ -40,9 +42,8 @@ def surface(
         del ids
         welded = corner_vertex if has_own_attributes else pid
         # A soup's every vertex is a corner: each id is used, its first vertex stands for it.
-        first = first_vertex if faces is None and not has_own_attributes else None
         representative, indices, gpu_normals = _share_vertices(
-            welded, pid, normals, face_colors, first
+            welded, pid, normals, face_colors, first_vertex
         )
         del pid, welded
     del normals
