@@ -264,9 +264,11 @@ def _compiled_crease_normals(
     vertex normal (the same sum), so only the corners of real creases are `sharp`,
     unless `every_corner` asks for every corner in a group (see `crease_normals`).
     The corners' position ids come in a one-element list, emptied: they are let go
-    once the groups are found. Memory at the peak: the weighted face normals and 3 int32
-    per corner (its position id, its place in the table, its group), and per vertex its
-    normal, its table offset and its groups (`BYTES_PER_FACE_COMPILED`)."""
+    once the groups are found. Memory at the peak, per face: its weighted normal (12
+    bytes), 2 int32 per corner (its place in the table, its group: 24 bytes; the position
+    ids, 12 more, are let go before), and at most a group per corner (a normal of 12
+    bytes and a corner of 4: 48 bytes); per vertex its normal (12 bytes), its table
+    offset, first group and group count (int32 each): at most about 100 bytes a face."""
     pid = handed_over.pop()
     offsets = np.zeros(n_ids + 1, dtype=np.int32)  # corners <= MAX_ELEMENTS: int32 holds
     corners = np.empty(len(pid), dtype=np.int32)
