@@ -7,8 +7,14 @@
 // files with inconsistent winding are lit on both sides.
 // Compiled per variant (renderer.py adds the #defines): FLAT_SHADING, ORTHOGRAPHIC,
 // VERTEX_COLOR, TEXTURE, POINTS (lit round splats with per-point normals; their colours'
-// alpha blends); on software GL an untaken branch costs about as much as a taken one.
+// alpha blends), SECTION (mesh.vert clips at a plane; the back faces seen through the cut
+// are drawn as its cap: the cap colour, lit flat by the plane's normal); on software GL an
+// untaken branch costs about as much as a taken one.
 uniform vec3 u_albedo;          // the base colour, linear (converted once on the CPU)
+#if defined(SECTION) && !defined(POINTS)
+uniform vec3 u_cap_albedo;      // the cap colour, linear
+uniform vec3 u_cap_normal;      // the section plane's normal, eye space
+#endif
 
 in vec3 v_eye_pos;
 in vec3 v_normal;
@@ -77,6 +83,12 @@ void main() {
     const float shortest = 0.0;
 #endif
     n = length(n) > shortest ? normalize(n) : vec3(0.0, 0.0, 1.0);
+#if defined(SECTION) && !defined(POINTS)
+    if (!gl_FrontFacing) {  // inside a closed mesh, seen through the cut: the cap
+        albedo = u_cap_albedo;
+        n = u_cap_normal;
+    }
+#endif
 #ifdef ORTHOGRAPHIC
     const vec3 to_eye = vec3(0.0, 0.0, 1.0);
 #else

@@ -7,6 +7,9 @@ uniform mat4 u_proj;
 #ifdef POINTS
 uniform float u_point_size;  // framebuffer pixels
 #endif
+#ifdef SECTION
+uniform vec4 u_section;  // the section plane, scene-local: kept where dot(plane, p) >= 0
+#endif
 
 // Compiled once per kind of surface (renderer.py adds the #defines, see mesh.frag): what a
 // surface lacks is left out.
@@ -34,6 +37,9 @@ void main() {
     v_uv = in_uv;
 #endif
     gl_Position = u_proj * eye;
+#ifdef SECTION
+    gl_ClipDistance[0] = dot(u_section, vec4(in_position, 1.0));
+#endif
 #ifdef POINTS
     gl_PointSize = u_point_size;
 #endif

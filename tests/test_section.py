@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
+import numpy as np
 import pytest
+import trimesh
 
-from orbitview.gl.frame import Section
+from imagecompare import difference_fraction
+from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.gl.frame import SECTION_CAP_COLOR, RenderStyle, Section
 
 
 @pytest.mark.parametrize(
@@ -47,3 +52,125 @@ def test_the_clip_plane_is_in_the_centred_frame():
     a, b, c, d = Section.along("x", 1e6 + 0.5).clip_plane((1e6, 0.0, 0.0))
     assert (a, b, c) == (-1.0, -0.0, -0.0) and d == pytest.approx(0.5)
     assert a * 0.4 + d > 0 > a * 0.6 + d  # kept below the plane, cut above
+
+
+# --- rendering (real EGL) -----------------------------------------------------------------
+SIZE = (320, 240)
+FAR = np.array([1e6, -2e6, 5e5])  # the cube's centre: the cut is in the file's coordinates
+
+
+def cube(centre=FAR, open_top: bool = False) -> trimesh.Trimesh:
+    """A 2-unit cube about `centre`; `open_top` leaves out its two +y faces."""
+    mesh = trimesh.creation.box(extents=(2.0, 2.0, 2.0))
+    if open_top:
+        mesh.update_faces(mesh.face_normals[:, 1] < 0.5)
+    mesh.apply_translation(centre)
+    return mesh
+
+
+def in_polygon(corners: list[tuple[float, float]], margin: float) -> np.ndarray:
+    """(h, w) booleans: pixel centres at least `margin` pixels inside the convex polygon
+    (negative: within -margin outside it)."""
+    ys, xs = np.mgrid[0 : SIZE[1], 0 : SIZE[0]] + 0.5
+    inside = np.ones((SIZE[1], SIZE[0]), bool)
+    centre = np.mean(corners, axis=0)
+    for (x0, y0), (x1, y1) in zip(corners, corners[1:] + corners[:1], strict=True):
+        edge = np.array([x1 - x0, y1 - y0]) / math.hypot(x1 - x0, y1 - y0)
+        side = lambda x, y, e=edge, x0=x0, y0=y0: e[0] * (y - y0) - e[1] * (x - x0)  # noqa: E731
+        sign = math.copysign(1.0, side(*centre))
+        inside &= sign * side(xs, ys) >= margin
+    return inside
+
+
+def cap_coloured(image: np.ndarray) -> np.ndarray:
+    """Pixels of the cap's hue: much redder than green and blue (the model is grey, the
+    background blue-grey)."""
+    r, g, b = (image[..., i].astype(int) for i in range(3))
+    return (r > g + 40) & (r > b + 40)
+
+
+@pytest.fixture()
+def sized(fresh):
+    fresh.resize(SIZE)
+    return fresh
+
+
+@pytest.mark.parametrize("projection", [PERSPECTIVE, ORTHOGRAPHIC])
+def test_a_cut_closed_cube_shows_a_cap_where_the_plane_cuts_it(sized, projection):
+    sized.set_model(cube())
+    camera = replace(sized.default_camera(), projection=projection)  # iso: sees +x, +y, +z
+    cut = RenderStyle(section=Section.along("x", FAR[0] + 0.5))
+    plain = sized.render(camera)
+    for _ in range(2):  # the second view knows the cube is closed (and may cull)
+        image = sized.render(camera, cut)
+        # the cap: the square x = 0.5 (centred frame), all of it in view
+        near, far = sized.renderer.clip_planes(camera)
+        corners = [(0.5, -1, -1), (0.5, 1, -1), (0.5, 1, 1), (0.5, -1, 1)]
+        square = [camera.project(c, SIZE, near, far) for c in corners]
+        capped = cap_coloured(image)
+        assert capped[in_polygon(square, 1.5)].all()
+        assert not capped[~in_polygon(square, -1.5)].any()
+        colours = image[in_polygon(square, 1.5)].astype(float)
+        assert colours.std(axis=0).max() < 3.0  # lit flat: one colour
+        red, green, _ = colours.mean(axis=0) / 255.0
+        assert red / green == pytest.approx(SECTION_CAP_COLOR[0] / SECTION_CAP_COLOR[1], rel=0.3)
+    assert not cap_coloured(plain).any()
+
+
+#: Pictures that differ only where a back face's sample wins at a silhouette edge: the
+#: same as the window-equals-headless tests allow.
+SAME = 0.002
+
+
+def test_a_plane_that_cuts_nothing_leaves_a_closed_mesh_as_it_was(sized):
+    sized.set_model(cube())
+    beyond = RenderStyle(section=Section.along("x", FAR[0] + 5.0))
+    assert difference_fraction(sized.render("iso", beyond), sized.render("iso")) <= SAME
+    everything = RenderStyle(section=Section.along("x", FAR[0] - 5.0))
+    empty = sized.render("iso", everything)
+    sized.renderer.set_model(None)
+    assert difference_fraction(empty, sized.render(Camera())) == 0.0
+
+
+def test_an_open_mesh_shows_its_back_faces_in_the_cap_colour(sized):
+    sized.set_model(cube(open_top=True))
+    camera = sized.default_camera()  # iso, from above: into the open box
+    plain = sized.render(camera)
+    beyond = sized.render(camera, RenderStyle(section=Section.along("z", FAR[2] + 5.0)))
+    inside = cap_coloured(beyond)
+    assert not cap_coloured(plain).any()
+    assert inside.mean() > 0.05  # the inner walls and floor, seen over the rim
+    # the outside (the +x and +z walls) is as it was: only the inside and its edges (the
+    # anti-aliased pixels of its rim, 2 pixels wide) change
+    changed = np.abs(beyond.astype(int) - plain.astype(int)).max(axis=2) > 1
+    near_inside = inside.copy()
+    for dy in range(-2, 3):
+        for dx in range(-2, 3):
+            near_inside |= np.roll(inside, (dy, dx), axis=(0, 1))
+    assert (changed & ~near_inside).mean() <= SAME  # and a back face's sample at the silhouette
+
+
+def test_the_wireframe_and_points_are_cut_too(sized):
+    sized.renderer.set_model(None)
+    empty = sized.render(Camera())
+    gone = RenderStyle(wireframe=True, section=Section.along("x", FAR[0] - 5.0))
+    sized.set_model(cube())
+    assert difference_fraction(sized.render("iso", gone), empty) == 0.0
+    cloud = trimesh.PointCloud(np.random.default_rng(1).uniform(-1, 1, (4000, 3)) + FAR)
+    sized.set_model(cloud)
+    camera = Camera(distance=6.0)  # from the front: the plane x = 0 is the middle column
+    half = RenderStyle(section=Section.along("x", FAR[0]))
+    drawn = np.abs(sized.render(camera, half).astype(int) - empty).max(axis=2) > 12
+    columns = np.nonzero(drawn.any(axis=0))[0]
+    assert drawn.mean() > 0.02 and columns.max() < SIZE[0] // 2 + 3  # a point's radius
+    whole = np.abs(sized.render(camera).astype(int) - empty).max(axis=2) > 12
+    assert np.nonzero(whole.any(axis=0))[0].max() > SIZE[0] * 0.6
+
+
+@pytest.mark.parametrize("points", [False, True])
+@pytest.mark.parametrize("flat", [False, True])
+@pytest.mark.parametrize("colors", [False, True])
+def test_every_section_shader_compiles(fresh, points, flat, colors):
+    program = fresh.renderer.mesh_program(colors, False, flat and not points, True, points, True)
+    assert "u_section" in program
+    assert ("u_cap_albedo" in program) is not points

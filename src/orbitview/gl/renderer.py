@@ -20,8 +20,9 @@ from orbitview.gl.batches import Batches, Checkpoint
 from orbitview.gl.frame import Frame, RenderStyle
 from orbitview.gl.gpu import GpuPrimitive, upload
 from orbitview.gl.overlays import Overlays
-from orbitview.gl.resources import shader_source
+from orbitview.gl.resources import shader_source, with_defines
 from orbitview.gl.rulers import draw_rulers
+from orbitview.gl.section import SectionPass, clipping, face_inward, section_pass
 from orbitview.gl.text import TEXT_PIXELS, TextRenderer
 from orbitview.mesh.model import INWARD, LINES, OUTWARD, POINTS, TRIANGLES, Model
 
@@ -31,14 +32,6 @@ _WIREFRAME_RGBA = (*WIREFRAME_COLOR, 1.0)
 _GL_MODES = {TRIANGLES: moderngl.TRIANGLES, POINTS: moderngl.POINTS, LINES: moderngl.LINES}
 #: Vertices (or indices) of one primitive of each kind.
 _CORNERS = {TRIANGLES: 3, POINTS: 1, LINES: 2}
-
-
-def with_defines(source: str, defines: tuple[str, ...]) -> str:
-    """GLSL `source` with `#define NAME` lines after its #version line."""
-    if not defines:
-        return source
-    version, _, rest = source.partition("\n")
-    return "\n".join([version, *(f"#define {name}" for name in defines), rest])
 
 
 def _widest_line(ctx: moderngl.Context) -> float:
@@ -66,6 +59,7 @@ class _Pass:
     point_size: float  # framebuffer pixels
     line_width: float  # framebuffer pixels, for lines, the grid and the gizmo
     batches: Batches  # the model's draw calls, in batches a slow frame can stop between
+    section: SectionPass | None  # the frame's section plane, if it has one
 
     @property
     def style(self) -> RenderStyle:
@@ -90,6 +84,7 @@ class Renderer:
         self.checkpoint: Checkpoint | None = None
         self._mesh_programs: dict[tuple[bool, ...], moderngl.Program] = {}
         self.unlit_program = self._program("unlit")
+        self._unlit_section: moderngl.Program | None = None  # made for the first section
         self.background_program = self._program("background")
         self.background_vao = ctx.vertex_array(self.background_program, [])
         self.text = TextRenderer(ctx)
@@ -112,14 +107,16 @@ class Renderer:
         flat: bool = False,
         orthographic: bool = False,
         points: bool = False,
+        section: bool = False,
     ) -> moderngl.Program:
         """The lit shader for one kind of primitive (vertex colours, a texture, points
-        with normals) and one way of drawing it (flat shading, an orthographic camera),
-        compiled on first use: on software GL a branch not taken costs about as much as
-        one taken."""
-        key = (vertex_colors, texture, flat, orthographic, points)
+        with normals) and one way of drawing it (flat shading, an orthographic camera, a
+        section plane), compiled on first use: on software GL a branch not taken costs
+        about as much as one taken."""
+        key = (vertex_colors, texture, flat, orthographic, points, section)
         if key not in self._mesh_programs:
             names = ("VERTEX_COLOR", "TEXTURE", "FLAT_SHADING", "ORTHOGRAPHIC", "POINTS")
+            names += ("SECTION",)
             defines = tuple(name for name, wanted in zip(names, key, strict=False) if wanted)
             self._mesh_programs[key] = self._program("mesh", defines)
         return self._mesh_programs[key]
@@ -202,12 +199,15 @@ class Renderer:
         line_width = min(float(pixel_scale), self._widest_line)
         batches = Batches(ctx, width * height, self.checkpoint)
         point_size = float(style.point_size * pixel_scale)
-        drawing = _Pass(frame, view, projection, point_size, line_width, batches)
+        section = section_pass(style, self.model, view)
+        drawing = _Pass(frame, view, projection, point_size, line_width, batches, section)
         self.unlit_program["u_point_size"] = drawing.point_size
         use_reduced = frame.reduced_detail and self._gpu_reduced
-        for gpu in self._gpu_reduced if use_reduced else self._gpu:
-            self._set_culling(gpu, outside, style)
-            self._draw(gpu, drawing)
+        with clipping(ctx, section):  # a section shows back faces: no automatic culling
+            for gpu in self._gpu_reduced if use_reduced else self._gpu:
+                self._set_culling(gpu, outside and section is None, style)
+                face_inward(ctx, gpu, section)
+                self._draw(gpu, drawing)
         ctx.disable(moderngl.CULL_FACE)
         ctx.line_width = line_width
         if style.show_grid and self.model is not None:
@@ -301,9 +301,10 @@ class Renderer:
             return
         wireframe = drawing.style.wireframe
         flat = drawing.style.flat_shading or gpu.source.faceted
-        program = self.mesh_program(
-            gpu.vertex_colors, gpu.texture is not None, flat, drawing.orthographic
-        )
+        args = (gpu.vertex_colors, gpu.texture is not None, flat, drawing.orthographic)
+        program = self.mesh_program(*args, section=drawing.section is not None)
+        if drawing.section is not None:
+            drawing.section.set_uniforms(program)
         program["u_view"].write(drawing.view)
         program["u_proj"].write(drawing.projection)
         program["u_albedo"] = gpu.albedo
@@ -326,9 +327,11 @@ class Renderer:
     def _draw_lit_points(self, gpu: GpuPrimitive, drawing: _Pass) -> None:
         """Points with normals: round splats lit like a surface (never flat: a point has
         no facet), in their colours."""
-        program = self.mesh_program(
-            gpu.vertex_colors, orthographic=drawing.orthographic, points=True
-        )
+        section = drawing.section
+        args = (gpu.vertex_colors, False, False, drawing.orthographic, True, section is not None)
+        program = self.mesh_program(*args)
+        if section is not None:
+            section.set_uniforms(program, lit=False)
         program["u_view"].write(drawing.view)
         program["u_proj"].write(drawing.projection)
         program["u_albedo"] = gpu.albedo
@@ -360,6 +363,12 @@ class Renderer:
     ) -> None:
         """Points, lines, or (in polygon-line mode) a surface's wireframe overlay."""
         program = self.unlit_program
+        if drawing.section is not None:  # the same shader, clipped
+            if self._unlit_section is None:
+                self._unlit_section = self._program("unlit", ("SECTION",))
+            program = self._unlit_section
+            drawing.section.set_uniforms(program, lit=False)
+            program["u_point_size"] = drawing.point_size
         program["u_view"].write(drawing.view)
         program["u_proj"].write(drawing.projection)
         program["u_base_color"] = color
@@ -379,6 +388,7 @@ class Renderer:
             *self._mesh_programs.values(),
             self.unlit_program,
             self.background_program,
+            *([self._unlit_section] if self._unlit_section else []),
         ):
             obj.release()
         self._mesh_programs.clear()

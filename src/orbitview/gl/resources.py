@@ -30,6 +30,14 @@ def shader_source(filename: str) -> str:
     return (resource_dir("shaders") / filename).read_text(encoding="utf-8")
 
 
+def with_defines(source: str, defines: tuple[str, ...]) -> str:
+    """GLSL `source` with `#define NAME` lines after its #version line."""
+    if not defines:
+        return source
+    version, _, rest = source.partition("\n")
+    return "\n".join([version, *(f"#define {name}" for name in defines), rest])
+
+
 def default_model_path() -> Path:
     """The bundled model that `orbitview` opens without a file argument."""
     return resource_dir("assets") / DEFAULT_MODEL_NAME
