@@ -10,7 +10,9 @@ import pytest
 import trimesh
 
 from imagecompare import difference_fraction
+from orbitview.app.section import WHEEL_STEP
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
+from orbitview.camera.inputs import InputAction, Key, Modifier, MouseButton
 from orbitview.gl.frame import SECTION_CAP_COLOR, RenderStyle, Section
 
 
@@ -26,7 +28,10 @@ def test_a_section_along_an_axis(axis, value, point, normal):
     section = Section.along(axis, value)
     assert section.point == point and section.normal == normal
     assert section.axis == axis and section.position == value
-    assert section.describe() == f"{axis} = {value:.6g}"
+    assert section.describe() == f"{axis} = {value:.6g} ({axis} > {value:.6g} cut away)"
+    other_way = Section(point, tuple(-v for v in normal))
+    assert other_way.axis == f"-{axis}"
+    assert other_way.describe() == f"{axis} = {value:.6g} ({axis} < {value:.6g} cut away)"
 
 
 def test_a_section_normal_is_made_unit_and_moves_along_it():
@@ -174,3 +179,78 @@ def test_every_section_shader_compiles(fresh, points, flat, colors):
     program = fresh.renderer.mesh_program(colors, False, flat and not points, True, points, True)
     assert "u_section" in program
     assert ("u_cap_albedo" in program) is not points
+
+
+# --- the window's viewer (real EGL, no window): K, Shift+K, Alt+drag, Alt+wheel ------------
+CENTRE = np.array([1000.0, -2000.0, 500.0])
+
+
+def cube_file(tmp_path, centre=CENTRE):
+    path = tmp_path / "cube.ply"  # y-up, so the front view looks along -z
+    cube(centre).export(path)
+    return path
+
+
+def said(viewer) -> str:
+    return viewer.messages.current[0]
+
+
+@pytest.mark.egl
+def test_k_cuts_through_the_rotation_centre_facing_the_camera(egl_viewer, tmp_path):
+    viewer = egl_viewer([cube_file(tmp_path)])
+    plain = viewer.image()
+    viewer.key(Key.K, InputAction.PRESS, 0)
+    section = viewer.style.section
+    assert section is not None
+    np.testing.assert_allclose(section.point, CENTRE, atol=1e-9)  # the file's coordinates
+    np.testing.assert_allclose(section.normal, (0.0, 0.0, 1.0), atol=1e-6)  # toward the eye
+    assert said(viewer) == "section facing the camera: z = 500 (z > 500 cut away)"
+    cut = viewer.image()
+    height, width = cut.shape[:2]
+    assert cap_coloured(cut)[height // 2, width // 2] and not cap_coloured(plain).any()
+    viewer.key(Key.K, InputAction.PRESS, 0)
+    assert viewer.style.section is None and said(viewer) == "section off"
+    assert difference_fraction(viewer.image(), plain) == 0.0
+
+
+@pytest.mark.egl
+def test_shift_k_cycles_the_orientation_through_the_planes_point(egl_viewer, tmp_path):
+    viewer = egl_viewer([cube_file(tmp_path)])
+    viewer.key(Key.K, InputAction.PRESS, int(Modifier.SHIFT))
+    assert viewer.style.section is None and said(viewer) == "section along x (K turns it on)"
+    viewer.key(Key.K, InputAction.PRESS, 0)
+    section = viewer.style.section
+    assert section.normal == (1.0, 0.0, 0.0) and section.point == tuple(CENTRE)
+    assert said(viewer) == "section along x: x = 1000 (x > 1000 cut away)"
+    for axis in ("y", "z"):
+        viewer.key(Key.K, InputAction.PRESS, int(Modifier.SHIFT))
+        assert viewer.style.section.axis == axis  # the camera is on +z, y = 0: + for both
+    viewer.key(Key.K, InputAction.PRESS, int(Modifier.SHIFT))
+    assert said(viewer).startswith("section facing the camera")
+
+
+@pytest.mark.egl
+def test_alt_drag_and_alt_wheel_move_the_plane_not_the_camera(egl_viewer, tmp_path):
+    viewer = egl_viewer([cube_file(tmp_path)])
+    viewer.key(Key.K, InputAction.PRESS, 0)
+    start, camera = viewer.style.section, viewer.camera
+    alt = int(Modifier.ALT)
+    viewer.key(Key.LEFT_ALT, InputAction.PRESS, alt)
+    viewer.cursor_pos(200.0, 150.0, 1.0)
+    viewer.mouse_button(MouseButton.LEFT, InputAction.PRESS, alt, 1.0)
+    assert viewer.moving  # moving frames may draw the level of detail
+    viewer.cursor_pos(230.0, 100.0, 1.1)  # 50 pixels up: away from the eye
+    step = camera.units_per_pixel(viewer.framebuffer_size[1])
+    assert viewer.style.section.position == pytest.approx(start.position - 50 * step)
+    viewer.mouse_button(MouseButton.LEFT, InputAction.RELEASE, alt, 1.2)
+    assert not viewer.moving and viewer.camera == camera
+    dragged = viewer.style.section
+    viewer.scroll(0.0, 1.0)  # the modifiers the keys said: Alt is held
+    notch = WHEEL_STEP * 2.0 * viewer.model.radius
+    assert viewer.style.section.position == pytest.approx(dragged.position - notch)
+    assert said(viewer) == f"section facing the camera: {viewer.style.section.describe()}"
+    assert viewer.camera == camera
+    viewer.key(Key.LEFT_ALT, InputAction.RELEASE, 0)
+    moved = viewer.style.section
+    viewer.scroll(0.0, 1.0)  # no Alt: the wheel zooms as ever, the plane stays
+    assert viewer.camera.distance < camera.distance and viewer.style.section == moved

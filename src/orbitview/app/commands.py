@@ -37,6 +37,7 @@ class ViewerLike(Protocol):
     on_quit: Callable[[], None]
     pick_mode: Any  # app.inspect.PickMode
     measure: Any  # app.inspect.MeasureMode
+    section: Any  # app.section.SectionMode
 
     @property
     def camera(self) -> Camera: ...
@@ -188,6 +189,8 @@ COMMANDS: dict[str, Command] = {
     "pick": lambda v: v.say(f"pick mode {'on' if v.pick_mode.toggle() else 'off'}"),
     "measure": lambda v: v.say(f"measure mode {'on' if v.measure.toggle() else 'off'}"),
     "clear rulers": lambda v: (v.measure.clear(), v.say("rulers cleared")),
+    "section": lambda v: v.section.toggle(v),
+    "section orientation": lambda v: v.section.cycle(v),
     "quit": lambda v: v.on_quit(),
     **{f"view {name}": (lambda v, n=name: v.driver.view(n)) for name in VIEW_NAMES},
     **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},

@@ -95,6 +95,10 @@ KEY_BINDINGS: tuple[KeyBinding, ...] = (
     KeyBinding(Key.D, 0, "pick", "D", "pick mode: the point under the cursor (click copies)"),
     KeyBinding(Key.U, 0, "measure", "U", "measure mode: clicks make distances, a 3rd an angle"),
     KeyBinding(Key.U, _SHIFT, "clear rulers", "Shift+U", "clear the rulers (Esc too, if any)"),
+    KeyBinding(Key.K, 0, "section", "K", "section plane on / off, through the rotation centre"),
+    KeyBinding(
+        Key.K, _SHIFT, "section orientation", "Shift+K", "section plane: facing you, along X, Y, Z"
+    ),
     KeyBinding(Key.H, 0, "help", "H", "show this table over the picture (H hides it)"),
     KeyBinding(Key.Q, 0, "quit", "Q / Esc", "quit"),
     KeyBinding(Key.ESCAPE, 0, "quit", "Q / Esc", "quit"),
@@ -120,7 +124,7 @@ def bindings_rows() -> list[tuple[str, str]]:
 
 
 def mouse_rows() -> list[tuple[str, str]]:
-    """The manipulator's mouse bindings plus the window's double-click."""
+    """The manipulator's mouse bindings plus the window's double-click and section drags."""
     rows = [(binding_label(b), b.description) for b in BINDINGS]
     rows.append(
         (
@@ -128,6 +132,8 @@ def mouse_rows() -> list[tuple[str, str]]:
             "rotate about the clicked point, which stays put (background: the centre again)",
         )
     )
+    move = "move the section plane (K) along its normal: up moves it away from you"
+    rows.append(("Alt+left drag / Alt+wheel", move))
     return rows
 
 

@@ -28,6 +28,7 @@ from orbitview.app.inspect import MeasureMode, PickMode
 from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
+from orbitview.app.section import SectionMode
 from orbitview.app.session import ModelSession
 from orbitview.camera.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.camera.camera import Camera
@@ -121,6 +122,7 @@ class Viewer:
         self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
         self.commands = COMMANDS
         self.pick_mode, self.measure = PickMode(), MeasureMode(units)
+        self.section = SectionMode()  # its plane is the style's: `style.section`
 
     # --- the parts, as the key table, the window and the tests read them -------------
     @property
@@ -247,7 +249,10 @@ class Viewer:
             self.dirty = True
 
     def mouse_button(self, button: int, action: int, mods: int, now: float) -> None:
-        if button == MouseButton.LEFT and action == InputAction.PRESS:
+        pressed = action == InputAction.PRESS
+        if self.section.press(self, button, mods) if pressed else self.section.release(self):
+            return  # Alt+left drag moves the section plane, not the camera
+        if button == MouseButton.LEFT and pressed:
             if self.pick_mode.on:
                 self.pick_mode.copy(self)
             if self.measure.on:
@@ -255,6 +260,8 @@ class Viewer:
         self.driver.mouse_button(button, action, mods, now)
 
     def cursor_pos(self, x: float, y: float, now: float) -> None:
+        if self.section.moved(self, y):
+            return
         self.driver.cursor_pos(x, y, now)
         if self.pick_mode.on:
             self.pick_mode.moved(x, y)
@@ -262,7 +269,9 @@ class Viewer:
 
     def scroll(self, dx: float, dy: float, mods: int | None = None) -> None:
         """Scroll callback; `mods` are the held modifiers if the window knows them."""
-        self.driver.scroll(dx, dy, mods)
+        held = self.manipulator.modifiers if mods is None else mods
+        if not self.section.wheel(self, dy, held):
+            self.driver.scroll(dx, dy, mods)
 
     def resize(self, framebuffer_size: tuple[int, int], window_size: tuple[int, int]) -> None:
         """Window resized or minimised; a 0x0 size keeps the last good one."""
@@ -304,7 +313,7 @@ class Viewer:
 
     @property
     def moving(self) -> bool:
-        return self.driver.interacting or self.animating
+        return self.driver.interacting or self.animating or self.section.dragging
 
     def advance(self, dt: float) -> bool:
         """Move animations on by dt seconds; True when a new frame is needed."""

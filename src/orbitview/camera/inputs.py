@@ -56,6 +56,7 @@ class Key(IntEnum):
     G = ord("G")
     H = ord("H")
     I = ord("I")  # noqa: E741  (the key's name)
+    K = ord("K")
     M = ord("M")
     N = ord("N")
     O = ord("O")  # noqa: E741

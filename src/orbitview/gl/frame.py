@@ -65,8 +65,14 @@ class Section:
 
     @property
     def axis(self) -> str | None:
-        """The axis the normal lies along ("x", "y", "z"), or None for another direction."""
-        return next((name for name, v in AXES.items() if v == self.normal), None)
+        """The axis the normal lies along: "x", "y" or "z", "-x" ... the other way round;
+        None for another direction."""
+        for name, along in AXES.items():
+            if self.normal == along:
+                return name
+            if self.normal == tuple(-v for v in along):
+                return f"-{name}"
+        return None
 
     def moved(self, distance: float) -> Section:
         """The same plane moved `distance` along its normal."""
@@ -81,12 +87,15 @@ class Section:
         return (-self.normal[0], -self.normal[1], -self.normal[2], d)
 
     def describe(self) -> str:
-        """'x = 0.5', or the point and normal of a plane along no axis."""
-        if self.axis is not None:
-            return f"{self.axis} = {self.position:.6g}"
+        """'x = 0.5 (x > 0.5 cut away)', or the point and normal of a plane along no axis."""
+        axis = self.axis
+        if axis is not None:
+            name = axis[-1]
+            value = f"{self.point['xyz'.index(name)]:.6g}"
+            return f"{name} = {value} ({name} {'<' if axis[0] == '-' else '>'} {value} cut away)"
         point = ", ".join(f"{v:.6g}" for v in self.point)
         normal = ", ".join(f"{v:.3f}" for v in self.normal)
-        return f"through ({point}), normal ({normal})"
+        return f"through ({point}), normal ({normal}): the side it points to cut away"
 
 
 @dataclass(frozen=True)
