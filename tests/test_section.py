@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
+from PIL import Image
 
+from commandline import orbitview
 from imagecompare import difference_fraction
 from orbitview.app.section import WHEEL_STEP
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.inputs import InputAction, Key, Modifier, MouseButton
+from orbitview.cli.options import parse_section
 from orbitview.gl.frame import SECTION_CAP_COLOR, RenderStyle, Section
+
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.mark.parametrize(
@@ -254,3 +261,59 @@ def test_alt_drag_and_alt_wheel_move_the_plane_not_the_camera(egl_viewer, tmp_pa
     moved = viewer.style.section
     viewer.scroll(0.0, 1.0)  # no Alt: the wheel zooms as ever, the plane stays
     assert viewer.camera.distance < camera.distance and viewer.style.section == moved
+
+
+# --- the command line: --section ------------------------------------------------------
+@pytest.mark.parametrize(
+    ("text", "point", "normal"),
+    [
+        ("x=0.5", (0.5, 0.0, 0.0), (1.0, 0.0, 0.0)),
+        (" Z = -20 ", (0.0, 0.0, -20.0), (0.0, 0.0, 1.0)),
+        ("1,2,3,0,0,-2", (1.0, 2.0, 3.0), (0.0, 0.0, -1.0)),
+    ],
+)
+def test_section_option_values(text, point, normal):
+    section = parse_section(text)
+    assert section.point == point and section.normal == normal
+
+
+BAD_SECTIONS = ["w=1", "x=", "x=abc", "x=nan", "x=inf", "1,2,3", "1,2,3,0,0,0", "a,b,c,d,e,f", ""]
+
+
+@pytest.mark.parametrize("text", BAD_SECTIONS)
+def test_bad_section_values_are_refused(text):
+    with pytest.raises(argparse.ArgumentTypeError, match="a section plane is AXIS=VALUE"):
+        parse_section(text)
+
+
+@pytest.mark.parametrize("command", [["--screenshot", "x.png"], ["render", "--out", "views"]])
+@pytest.mark.parametrize("text", ["w=1", "0,0,0,0,0,0"])
+def test_a_bad_section_is_one_line_and_exit_2(tmp_path, command, text):
+    teapot = str(DATA / "teapot.stl")
+    args = [teapot, *command] if command[0] == "--screenshot" else ["render", teapot, *command[1:]]
+    result = orbitview(*args, "--section", text, cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("orbitview: error: argument --section: a section plane is")
+    assert repr(text) in lines[0] and not list(tmp_path.iterdir())
+
+
+@pytest.mark.egl
+def test_section_in_a_screenshot_and_in_orbitview_render(tmp_path):
+    """The same cut in both commands: the same picture, capped, and not the uncut one."""
+    path = cube_file(tmp_path)
+    shots = {}
+    for name, extra in [("cut", ["--section", f"x={CENTRE[0] + 0.5}"]), ("plain", [])]:
+        out = tmp_path / f"{name}.png"
+        result = orbitview(path, "--screenshot", out, "--size", "240x180", *extra)
+        assert result.returncode == 0, result.stderr
+        shots[name] = np.asarray(Image.open(out).convert("RGB"))
+    result = orbitview(
+        "render", path, "--out", tmp_path / "views", "--view", "iso", "--size", "240x180",
+        "--section", f"x={CENTRE[0] + 0.5}",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    rendered = np.asarray(Image.open(tmp_path / "views" / "cube_iso.png").convert("RGB"))
+    assert cap_coloured(shots["cut"]).mean() > 0.03 and not cap_coloured(shots["plain"]).any()
+    assert difference_fraction(rendered, shots["cut"]) <= SAME

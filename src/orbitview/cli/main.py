@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     o.add_options(parser, o.FILES, o.SCREENSHOT, o.SIZE, o.BACKGROUND, o.VIEW, o.UP)
-    o.add_options(parser, o.CREASE, o.FLAT, o.WIREFRAME, o.POINT_SIZE)
+    o.add_options(parser, o.CREASE, o.FLAT, o.WIREFRAME, o.SECTION, o.POINT_SIZE)
     video = parser.add_argument_group(
         "video (headless)",
         "--output, --frames, --fps and --loop are for --turntable and --tour only\n"

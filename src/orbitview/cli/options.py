@@ -112,10 +112,33 @@ def parse_color(text: str) -> tuple[float, float, float]:
     )
 
 
+def parse_section(text: str) -> Any:
+    """`x=0.5` (the plane x = 0.5, cutting away x > 0.5) or `PX,PY,PZ,NX,NY,NZ` (a point
+    and a normal, cutting away the side the normal points to), in the file's coordinates:
+    a `gl.frame.Section`."""
+    from orbitview.gl.frame import AXES, Section
+
+    try:
+        axis, equals, value = text.strip().lower().partition("=")
+        if equals:
+            if axis.strip() not in AXES:
+                raise ValueError(axis)
+            return Section.along(axis.strip(), finite_number(value))
+        numbers = [float(part) for part in text.split(",")]
+        if len(numbers) != 6:
+            raise ValueError(text)
+        return Section(tuple(numbers[:3]), tuple(numbers[3:]))
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(
+            "a section plane is AXIS=VALUE (x=0.5 cuts away x > 0.5) or PX,PY,PZ,NX,NY,NZ "
+            f"(a point and a non-zero normal, finite numbers), got {text!r}"
+        ) from None
+
+
 def make_style(args: argparse.Namespace) -> Any:
     from orbitview.gl.frame import RenderStyle
 
-    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat)
+    style = RenderStyle(wireframe=args.wireframe, flat_shading=args.flat, section=args.section)
     if args.point_size is not None:
         style.point_size = args.point_size
     return style.with_background(args.background) if args.background else style

@@ -69,7 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     o.add_options(parser, o.INPUTS, o.RECURSIVE, o.FROM, o.OUT, o.MANIFEST, o.FORCE, o.VIEWS)
     o.add_options(parser, o.STANDARD_VIEWS, o.IMAGE_SIZE, o.JOBS, o.UP, o.RING_ELEVATION)
-    o.add_options(parser, o.BACKGROUND, o.CREASE, o.FLAT, o.WIREFRAME, o.KEEP_GOING, o.STRICT)
+    o.add_options(parser, o.BACKGROUND, o.CREASE, o.FLAT, o.WIREFRAME, o.SECTION)
+    o.add_options(parser, o.KEEP_GOING, o.STRICT)
     o.add_options(parser, o.DEPTH, o.MASK, o.RAY, o.TIMEOUT, o.LOAD_TIMEOUT, o.MAX_UNPACKED)
     o.add_options(parser, o.MAX_DOWNLOAD)
     return parser

@@ -22,6 +22,7 @@ from orbitview.cli.options import (
     number_between,
     parse_bytes,
     parse_color,
+    parse_section,
     parse_size,
     positive_number,
 )
@@ -112,6 +113,16 @@ CREASE = option(
 )
 FLAT = option("--flat", action="store_true", help="flat shading")
 WIREFRAME = option("--wireframe", action="store_true", help="draw the wireframe over it")
+SECTION = option(
+    "--section",
+    type=parse_section,
+    default=None,
+    metavar="PLANE",
+    help="cut the model with a section plane, in the file's coordinates: AXIS=VALUE (x=0.5 "
+    "cuts away x > 0.5) or PX,PY,PZ,NX,NY,NZ (cuts away the side the normal points to); "
+    "closed meshes show a solid cap where they are cut (K in the window); a negative "
+    "first number needs --section=-1,...",
+)
 ELEVATION = option(
     "--elevation",
     type=number_between(-90, 90, "degrees"),

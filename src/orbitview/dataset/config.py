@@ -14,6 +14,7 @@ from pathlib import Path
 from orbitview.dataset.extras import import_pyarrow, import_ray
 from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.errors import OrbitviewError
+from orbitview.gl.frame import Section
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
@@ -51,6 +52,7 @@ class DatasetConfig:
     crease: float = DEFAULT_CREASE_DEG  # edges sharper than this stay sharp
     flat: bool = False
     wireframe: bool = False
+    section: Section | None = None  # a section plane (the file's coordinates); None: no cut
     depth: str | None = None  # "png" (16-bit) or "npy": a depth image beside each view
     mask: str | None = None  # "png" or "npy": a mask beside each view
     force: bool = False  # render every view again, even those already in `out`

@@ -61,6 +61,7 @@ class Job:
     standard_views: tuple[str, ...] = ()  # --view names: these instead of the ring
     flat: bool = False
     wireframe: bool = False
+    section: Any = None  # a gl.frame.Section, or None
     crease_deg: float = DEFAULT_CREASE_DEG
     depth: str | None = None  # "png" (16-bit) or "npy": a depth image beside each view
     mask: str | None = None  # "png" (8-bit) or "npy": a mask beside each view
@@ -120,7 +121,7 @@ def _renderer(size: tuple[int, int]):
 def _style(job: Job) -> Any:
     from orbitview.gl.frame import RenderStyle
 
-    style = RenderStyle(wireframe=job.wireframe, flat_shading=job.flat)
+    style = RenderStyle(wireframe=job.wireframe, flat_shading=job.flat, section=job.section)
     return style if job.background is None else style.with_background(job.background)
 
 

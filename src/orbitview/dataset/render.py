@@ -45,6 +45,7 @@ def make_jobs(
             standard_views=tuple(dict.fromkeys(config.standard_views)),  # in order, each once
             flat=config.flat,
             wireframe=config.wireframe,
+            section=config.section,
             crease_deg=config.crease,
             depth=config.depth,
             mask=config.mask,
