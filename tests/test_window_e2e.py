@@ -515,6 +515,72 @@ def test_keys_toggle_the_style_and_the_views(launch, headless):
     assert difference_fraction(app.screenshot(SIZE), headless.render(BUNNY, home)) <= SAME
 
 
+def section_cube(tmp_path: Path, centre=(1000.0, -2000.0, 500.0)) -> Path:
+    """A 2-unit cube far from the origin, y-up (PLY): the section's coordinates are its."""
+    import trimesh
+
+    path = tmp_path / "cube.ply"
+    trimesh.creation.box(extents=(2.0, 2.0, 2.0)).apply_translation(centre).export(path)
+    return path
+
+
+def test_k_cuts_the_model_as_a_headless_section_screenshot_does(launch, headless, tmp_path):
+    """K, then Shift+K (along x) through the rotation centre: the window's picture is the
+    headless one of `--section x=1000`, the command line's and the library's."""
+    from orbitview.gl.frame import RenderStyle, Section
+
+    cube = section_cube(tmp_path)
+    app = launch([cube])
+    home = headless.home(cube)
+    app.key("k")
+    facing = RenderStyle(section=Section((1000.0, -2000.0, 500.0), (0.0, 0.0, 1.0)))
+    shot = app.screenshot(SIZE)
+    assert difference_fraction(shot, headless.render(cube, home, style=facing)) <= SAME
+    assert difference_fraction(shot, headless.render(cube, home)) > 10 * SAME  # the cap
+    app.key("shift+k", "9")  # along x, then the iso view: the cap in sight
+    shot = app.screenshot(SIZE)
+    along_x = RenderStyle(section=Section.along("x", 1000.0))
+    iso = replace(home, orientation=standard_orientation("iso"))
+    assert difference_fraction(shot, headless.render(cube, iso, style=along_x)) <= SAME
+    out = tmp_path / "headless.png"
+    result = subprocess.run(
+        [sys.executable, "-m", "orbitview", str(cube), "--screenshot", str(out), "--size",
+         f"{SIZE[0]}x{SIZE[1]}", "--view", "front", "--section", "x=1000"],
+        capture_output=True, text=True, timeout=TIMEOUT, check=False,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    app.key("1")  # the front view again: the command line's --view front
+    expected = np.asarray(Image.open(out).convert("RGB"))
+    assert difference_fraction(app.screenshot(SIZE), expected) <= SAME
+    app.key("k")
+    assert difference_fraction(app.screenshot(SIZE), headless.render(cube, home)) <= SAME
+
+
+def test_alt_drag_and_alt_wheel_move_the_section_plane(launch, headless, tmp_path):
+    from orbitview.app.section import WHEEL_STEP
+    from orbitview.gl.frame import RenderStyle, Section
+
+    cube = section_cube(tmp_path)
+    app = launch([cube], "--section", "z=500.5")  # the window starts with the cut
+    home = headless.home(cube)
+
+    def cut(section: Section) -> np.ndarray:
+        return headless.render(cube, home, style=RenderStyle(section=section))
+
+    start = Section.along("z", 500.5)
+    assert difference_fraction(app.screenshot(SIZE), cut(start)) <= SAME
+    app.xdo("keydown", "alt")
+    app.drag(1, drag_path((400, 300), (400, 260), steps=8))  # 40 pixels up: deeper
+    app.xdo("keyup", "alt")
+    dragged = start.moved(-40 * home.units_per_pixel(SIZE[1]))
+    assert difference_fraction(app.screenshot(SIZE), cut(dragged)) <= SAME
+    assert difference_fraction(cut(dragged), cut(start)) > 10 * SAME
+    app.xdo("keydown", "alt", "click", "--repeat", 3, 4, "keyup", "alt")  # 3 notches: deeper
+    wheeled = dragged.moved(-3 * WHEEL_STEP * 2.0 * headless.model(cube).radius)
+    assert difference_fraction(app.screenshot(SIZE), cut(wheeled)) <= SAME
+    assert difference_fraction(cut(wheeled), cut(dragged)) > 10 * SAME
+
+
 def _until_still(app: App, what: str) -> np.ndarray:
     """Grab the window (no input: that would stop a tour) until it stops changing."""
     state = {"last": app.window_image()}
