@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from orbitview.camera.inputs import Modifier, MouseButton
-from orbitview.gl.frame import AXES, Section
+from orbitview.mesh.section import AXES, Section
 
 #: What Shift+K cycles through: facing the camera, then along each axis.
 ORIENTATIONS = ("camera", "x", "y", "z")

@@ -116,7 +116,7 @@ def parse_section(text: str) -> Any:
     """`x=0.5` (the plane x = 0.5, cutting away x > 0.5) or `PX,PY,PZ,NX,NY,NZ` (a point
     and a normal, cutting away the side the normal points to), in the file's coordinates:
     a `gl.frame.Section`."""
-    from orbitview.gl.frame import AXES, Section
+    from orbitview.mesh.section import AXES, Section
 
     try:
         axis, equals, value = text.strip().lower().partition("=")

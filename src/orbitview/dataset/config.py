@@ -14,10 +14,10 @@ from pathlib import Path
 from orbitview.dataset.extras import import_pyarrow, import_ray
 from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.errors import OrbitviewError
-from orbitview.gl.frame import Section
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
+from orbitview.mesh.section import Section
 
 DEFAULT_VIEWS = 8
 #: The most views of a ring: a hundredth of a degree apart, where even an 8192-pixel
