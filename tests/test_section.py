@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -317,3 +318,58 @@ def test_section_in_a_screenshot_and_in_orbitview_render(tmp_path):
     rendered = np.asarray(Image.open(tmp_path / "views" / "cube_iso.png").convert("RGB"))
     assert cap_coloured(shots["cut"]).mean() > 0.03 and not cap_coloured(shots["plain"]).any()
     assert difference_fraction(rendered, shots["cut"]) <= SAME
+
+
+# --- saved views: bookmarks, the clipboard, the notebook's keys ----------------------------
+def test_a_saved_view_carries_its_section_and_a_camera_alone_none():
+    from orbitview.io.bookmarks import view_from_dict, view_to_dict
+
+    camera, section = Camera(distance=7.0), Section((1.0, 2.0, 3.0), (0.0, 0.0, -1.0))
+    data = json.loads(json.dumps(view_to_dict(camera, section)))
+    assert data["section"] == {"point": [1.0, 2.0, 3.0], "normal": [0.0, 0.0, -1.0]}
+    assert view_from_dict(data) == (camera, section)
+    assert view_to_dict(camera) == camera.to_dict()  # the format without a section
+    assert view_from_dict(camera.to_dict()) == (camera, None)
+    for bad in ({"point": [1, 2], "normal": [0, 0, 1]}, {"point": [0, 0, 0]}, "x=1"):
+        with pytest.raises(ValueError, match="a section is"):
+            view_from_dict({**camera.to_dict(), "section": bad})
+    with pytest.raises(ValueError, match="non-zero normal"):
+        view_from_dict({**camera.to_dict(), "section": {"point": [0, 0, 0], "normal": [0, 0, 0]}})
+
+
+@pytest.mark.egl
+def test_bookmarks_and_the_clipboard_keep_the_section(egl_viewer, tmp_path):
+    views = tmp_path / "views.json"
+    held: list[str] = []
+    clipboard = (lambda: held[-1] if held else None, held.append)
+    viewer = egl_viewer([cube_file(tmp_path)], views_file=views, clipboard=clipboard)
+    viewer.key(Key.K, InputAction.PRESS, 0)
+    cut = viewer.style.section
+    viewer.key(Key.F1, InputAction.PRESS, int(Modifier.CONTROL))  # saved with its section
+    viewer.key(Key.C, InputAction.PRESS, int(Modifier.CONTROL))
+    assert json.loads(held[-1])["section"] == cut.to_dict()
+    viewer.key(Key.K, InputAction.PRESS, 0)
+    viewer.key(Key.F2, InputAction.PRESS, int(Modifier.CONTROL))  # saved without
+    viewer.key(Key.F1, InputAction.PRESS, 0)
+    assert viewer.style.section == cut
+    viewer.key(Key.F2, InputAction.PRESS, 0)
+    assert viewer.style.section is None
+    viewer.key(Key.V, InputAction.PRESS, int(Modifier.CONTROL))  # the copied view: cut
+    assert viewer.style.section == cut
+    saved = json.loads(views.read_text())
+    assert saved[0]["section"] == cut.to_dict() and "section" not in saved[1]
+    again = egl_viewer([cube_file(tmp_path)], views_file=views)  # after a restart
+    again.key(Key.F1, InputAction.PRESS, 0)
+    assert again.style.section == cut
+
+
+def test_the_notebook_view_runs_the_section_keys():
+    from orbitview.notebook.view import NotebookView
+    from test_notebook import FakeOffscreen
+
+    view = NotebookView(FakeOffscreen(), (640, 400), inertia=False, transition=0.0)
+    view.open(DATA / "bunny.ply")
+    view.handle_event({"type": "key_down", "key": "k", "modifiers": (), "timestamp": 0})
+    assert view.style.section is not None
+    view.handle_event({"type": "key_down", "key": "K", "modifiers": ("Shift",), "timestamp": 0})
+    assert view.style.section.axis == "x"

@@ -21,6 +21,7 @@ from orbitview.camera.driver import CameraDriver
 from orbitview.camera.trackball import Mode
 from orbitview.camera.views import VIEW_NAMES
 from orbitview.gl.frame import POINT_SIZE_RANGE
+from orbitview.io.bookmarks import view_from_dict, view_to_dict
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 POINT_SIZE_STEP = 1.25
@@ -101,8 +102,9 @@ def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
 
 
 def copy_camera(viewer: ViewerLike) -> None:
+    """The camera, and the section plane if one is shown, as JSON (the views file's)."""
     if viewer.clipboard is not None:
-        viewer.clipboard[1](json.dumps(viewer.camera.to_dict()))
+        viewer.clipboard[1](json.dumps(view_to_dict(viewer.camera, viewer.style.section)))
         viewer.say("camera copied to the clipboard")
 
 
@@ -111,7 +113,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     text = viewer.clipboard[0]() or ""
     try:
-        camera = Camera.from_dict(json.loads(text))
+        camera, section = view_from_dict(json.loads(text))
     except (ValueError, TypeError, KeyError, OverflowError, RecursionError) as error:
         viewer.say(
             f"the clipboard holds no camera: {str(error)[:120]} (copy one with Ctrl+C, or "
@@ -121,6 +123,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     if viewer.model is not None and not sees_model(viewer, camera):
         viewer.say("the pasted camera does not look at the model; F fits it back")
+    viewer.style.section = section  # the pasted view's, or none
     viewer.driver.animate_to(camera)
 
 
@@ -133,6 +136,11 @@ def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
 
 def save_bookmark(viewer: ViewerLike, slot: int) -> None:
     viewer.bookmarks[slot] = viewer.camera
+    sections, section = viewer.bookmark_file.sections, viewer.style.section
+    if section is None:
+        sections.pop(slot, None)
+    else:
+        sections[slot] = section
     kept = viewer.bookmark_file
     if kept.save(viewer.bookmarks) or kept.path is None:
         viewer.say(f"view saved as bookmark {slot}")
@@ -145,6 +153,7 @@ def recall_bookmark(viewer: ViewerLike, slot: int) -> None:
     if camera is None:
         viewer.say(f"no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
         return
+    viewer.style.section = viewer.bookmark_file.sections.get(slot)  # the view's, or none
     viewer.driver.animate_to(camera)
 
 

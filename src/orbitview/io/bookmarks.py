@@ -2,10 +2,11 @@
 
 Format: a JSON list whose entry i is bookmark slot i + 1 (F1 is the first entry, F9 the
 ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing empty slots are left
-out. The window reads it at start and rewrites it (atomically) whenever a bookmark is
-saved, and never overwrites a file it could not read; `--tour` plays its views in order,
-empty slots skipped (`load_views`). `read_views` and `write_views` are the one reader and
-writer.
+out. A view saved with a section plane has its `Section.to_dict()` under "section" too
+(`view_to_dict`, the clipboard's format as well). The window reads it at start and
+rewrites it (atomically) whenever a bookmark is saved, and never overwrites a file it
+could not read; `--tour` plays its views in order, empty slots skipped (`load_views`).
+`read_saved_views` and `write_views` are the one reader and writer.
 """
 
 from __future__ import annotations
@@ -17,12 +18,36 @@ from pathlib import Path
 
 from orbitview.camera.camera import Camera
 from orbitview.errors import OrbitviewError, print_error, warn
+from orbitview.mesh.section import Section
 
 SLOTS = range(1, 10)
 
 
+def view_to_dict(camera: Camera, section: Section | None = None) -> dict:
+    """A saved view as JSON: the camera's keys, and "section" when it has one."""
+    data = camera.to_dict()
+    if section is not None:
+        data["section"] = section.to_dict()
+    return data
+
+
+def view_from_dict(data: object) -> tuple[Camera, Section | None]:
+    """The inverse of `view_to_dict` (a camera alone has no section); errors as
+    `Camera.from_dict`'s."""
+    if isinstance(data, dict) and "section" in data:
+        data = dict(data)
+        raw = data.pop("section")
+        return Camera.from_dict(data), None if raw is None else Section.from_dict(raw)
+    return Camera.from_dict(data), None  # type: ignore[arg-type]
+
+
 def read_views(path: Path) -> list[Camera | None]:
     """The cameras of a views file, None for empty slots; `OrbitviewError` if it is bad."""
+    return [None if view is None else view[0] for view in read_saved_views(path)]
+
+
+def read_saved_views(path: Path) -> list[tuple[Camera, Section | None] | None]:
+    """The views of a views file with their sections, None for empty slots."""
     if Path(path).exists() and not Path(path).is_file():  # a pipe would block for ever
         raise OrbitviewError(
             "the views file is not a regular file (a pipe or a device?)",
@@ -50,7 +75,7 @@ def read_views(path: Path) -> list[Camera | None]:
             "save bookmarks in the window with --views FILE to make one",
         )
     try:
-        return [None if item is None else Camera.from_dict(item) for item in data]
+        return [None if item is None else view_from_dict(item) for item in data]
     except (TypeError, ValueError, AttributeError, KeyError, OverflowError, RecursionError) as exc:
         raise OrbitviewError(
             f"a view in the file is not a camera: {str(exc)[:120]}",
@@ -71,12 +96,19 @@ def load_views(path: Path) -> list[Camera]:
     return views
 
 
-def write_views(path: Path, views: Sequence[Camera | None]) -> None:
+def write_views(
+    path: Path, views: Sequence[Camera | None], sections: dict[int, Section] | None = None
+) -> None:
     """Write a views file atomically: a reader never sees half of it, and a full disk
-    leaves the old file as it was and no partial one beside it."""
+    leaves the old file as it was and no partial one beside it. `sections` are the
+    views' section planes, by position (1 for the first view)."""
     from orbitview.io.image import written_whole
 
-    text = json.dumps([None if v is None else v.to_dict() for v in views], indent=2)
+    sections = sections or {}
+    entries = [
+        None if v is None else view_to_dict(v, sections.get(i)) for i, v in enumerate(views, 1)
+    ]
+    text = json.dumps(entries, indent=2)
     with written_whole(Path(path)) as file:
         file.write((text + "\n").encode("utf-8"))
 
@@ -91,6 +123,8 @@ class BookmarkFile:
         self.reason = ""
         #: Views past the bookmark slots (a tour written by a script): kept on every save.
         self.beyond_slots: list[Camera | None] = []
+        #: The section plane saved with a view, by its place in the file (1 = F1's).
+        self.sections: dict[int, Section] = {}
 
     def load(self) -> dict[int, Camera]:
         """The saved bookmarks; a missing file is none, a broken or unreadable one is
@@ -104,12 +138,14 @@ class BookmarkFile:
         except OSError as error:  # a folder that cannot be entered: as a file not read
             return self._not_used(error.strerror or str(error))
         try:
-            views = read_views(self.path)
+            saved = read_saved_views(self.path)
         except OrbitviewError as error:
             return self._not_used(error.message)
         if not os.access(self.path, os.W_OK):  # a rename would replace it all the same
             self.writable, self.reason = False, "the views file is read-only"
             warn("read-only: bookmarks saved in the window stay in memory", self.path)
+        views = [None if view is None else view[0] for view in saved]
+        self.sections = {i: v[1] for i, v in enumerate(saved, 1) if v and v[1] is not None}
         if len(views) > len(SLOTS):
             warn(
                 f"only the first {len(SLOTS)} views are bookmarks (the other "
@@ -136,7 +172,7 @@ class BookmarkFile:
         last = len(SLOTS) if self.beyond_slots else max(bookmarks, default=0)
         views = [bookmarks.get(slot) for slot in range(1, last + 1)] + self.beyond_slots
         try:
-            write_views(self.path, views)
+            write_views(self.path, views, self.sections)
         except OSError as error:
             self.writable = False
             self.reason = f"it cannot be written: {error.strerror or error}"

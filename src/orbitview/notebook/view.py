@@ -28,6 +28,7 @@ from orbitview.app.framebudget import FrameBudget
 from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
+from orbitview.app.section import SectionMode
 from orbitview.app.session import ModelSession
 from orbitview.camera.animation import DEFAULT_DURATION
 from orbitview.camera.camera import Camera
@@ -89,6 +90,7 @@ class NotebookView:
         # The key table's view of a viewer (commands.ViewerLike):
         self.bookmark_file = BookmarkFile(None)  # bookmarks live as long as the widget
         self.bookmarks: dict[int, Camera] = {}
+        self.section = SectionMode()  # K, Shift+K: the plane is the style's
         self.clipboard = None  # the page's clipboard is not the kernel's
         self.on_quit: Callable[[], None] = lambda: None  # Q and Esc: a widget stays
         self.dirty = True
