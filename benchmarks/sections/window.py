@@ -1,5 +1,5 @@
 """The window section: frame times of the real window under Xvfb during a drag, and at
-rest."""
+rest; then the same with the section plane on (K), an Alt+left drag moving it."""
 
 from __future__ import annotations
 
@@ -27,10 +27,12 @@ def window_frames(meshes: list[Path], tmp: Path) -> None:
         time.sleep(1.0)
         for mesh in meshes:
             rows.append([mesh.name, *_drag_in_window(mesh, env, tmp)])
+            rows.append([f"{mesh.name}, section", *_drag_in_window(mesh, env, tmp, True)])
     finally:
         xvfb.terminate()
     print_table(
-        "Window at 1280x800 under Xvfb: a 3 s left drag, then rest",
+        "Window at 1280x800 under Xvfb: a 3 s left drag, then rest ('section': the plane "
+        "on, K, and an Alt+left drag moving it)",
         [
             "mesh",
             "reduced detail",
@@ -42,7 +44,7 @@ def window_frames(meshes: list[Path], tmp: Path) -> None:
     )
 
 
-def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
+def _drag_in_window(mesh: Path, env: dict, tmp: Path, section: bool = False) -> list[str]:
     log = tmp / f"{mesh.stem}.frames"
     log.unlink(missing_ok=True)
     app = subprocess.Popen(
@@ -67,7 +69,10 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
             ["xdotool", "search", "--sync", "--pid", str(app.pid)], env=env, text=True
         ).split()[0]
         # One xdotool process for the whole drag: 300 moves 10 ms apart (about 3 s).
-        xdo = ["xdotool", "mousemove", "--window", window, "300", "300", "mousedown", "1"]
+        xdo = ["xdotool", "mousemove", "--window", window, "300", "300"]
+        if section:  # the plane through the centre, then moved by Alt+drag
+            xdo += ["key", "--window", window, "k", "sleep", "1", "keydown", "alt"]
+        xdo += ["mousedown", "1"]
         for step in range(1, 301):
             xdo += [
                 "mousemove",
@@ -78,7 +83,8 @@ def _drag_in_window(mesh: Path, env: dict, tmp: Path) -> list[str]:
                 "sleep",
                 "0.01",
             ]
-        subprocess.run([*xdo, "mouseup", "1"], env=env, check=False)
+        xdo += ["mouseup", "1", *(["keyup", "alt"] if section else [])]
+        subprocess.run(xdo, env=env, check=False)
         time.sleep(3.0)
     finally:
         app.terminate()
