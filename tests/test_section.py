@@ -321,46 +321,65 @@ def test_section_in_a_screenshot_and_in_orbitview_render(tmp_path):
 
 
 # --- saved views: bookmarks, the clipboard, the notebook's keys ----------------------------
-def test_a_saved_view_carries_its_section_and_a_camera_alone_none():
-    from orbitview.io.bookmarks import view_from_dict, view_to_dict
+def test_a_saved_view_carries_its_section_and_rulers_and_a_camera_alone_none():
+    from orbitview.io.bookmarks import ViewExtras, view_from_dict, view_to_dict
 
     camera, section = Camera(distance=7.0), Section((1.0, 2.0, 3.0), (0.0, 0.0, -1.0))
-    data = json.loads(json.dumps(view_to_dict(camera, section)))
+    rulers = (((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)), ((0.0, 1.0, 0.0), (0.0, 0.0, 0.0), (1e6, 0, 0)))
+    extras = ViewExtras(section, rulers)
+    data = json.loads(json.dumps(view_to_dict(camera, extras)))
     assert data["section"] == {"point": [1.0, 2.0, 3.0], "normal": [0.0, 0.0, -1.0]}
-    assert view_from_dict(data) == (camera, section)
-    assert view_to_dict(camera) == camera.to_dict()  # the format without a section
-    assert view_from_dict(camera.to_dict()) == (camera, None)
+    assert data["rulers"][1] == [[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [1e6, 0.0, 0.0]]
+    assert view_from_dict(data) == (camera, extras)
+    assert view_to_dict(camera, ViewExtras()) == camera.to_dict()  # the format without
+    assert view_from_dict(camera.to_dict()) == (camera, ViewExtras())
     for bad in ({"point": [1, 2], "normal": [0, 0, 1]}, {"point": [0, 0, 0]}, "x=1"):
         with pytest.raises(ValueError, match="a section is"):
             view_from_dict({**camera.to_dict(), "section": bad})
     with pytest.raises(ValueError, match="non-zero normal"):
         view_from_dict({**camera.to_dict(), "section": {"point": [0, 0, 0], "normal": [0, 0, 0]}})
+    for bad in ([[[0, 0, 0]]], [[[0, 0], [1, 1]]], [[[0, 0, "1"], [0, 0, 0]]], "rulers"):
+        with pytest.raises(ValueError, match="ruler"):
+            view_from_dict({**camera.to_dict(), "rulers": bad})
 
 
 @pytest.mark.egl
-def test_bookmarks_and_the_clipboard_keep_the_section(egl_viewer, tmp_path):
+def test_bookmarks_and_the_clipboard_keep_the_section_and_the_rulers(egl_viewer, tmp_path):
+    from test_picking import click
+
     views = tmp_path / "views.json"
     held: list[str] = []
     clipboard = (lambda: held[-1] if held else None, held.append)
     viewer = egl_viewer([cube_file(tmp_path)], views_file=views, clipboard=clipboard)
+    viewer.run_command("measure")
+    click(viewer, 150.0, 150.0, 1.0)
+    click(viewer, 250.0, 150.0, 2.0)  # a ruler across the front face
+    viewer.run_command("measure")
+    ruler = viewer.measure.saved()
+    assert len(ruler) == 1 and len(ruler[0]) == 2
     viewer.key(Key.K, InputAction.PRESS, 0)
     cut = viewer.style.section
-    viewer.key(Key.F1, InputAction.PRESS, int(Modifier.CONTROL))  # saved with its section
+    viewer.key(Key.F1, InputAction.PRESS, int(Modifier.CONTROL))  # saved with both
     viewer.key(Key.C, InputAction.PRESS, int(Modifier.CONTROL))
-    assert json.loads(held[-1])["section"] == cut.to_dict()
+    copied = json.loads(held[-1])
+    assert copied["section"] == cut.to_dict() and copied["rulers"] == [list(map(list, ruler[0]))]
     viewer.key(Key.K, InputAction.PRESS, 0)
+    viewer.run_command("clear rulers")
     viewer.key(Key.F2, InputAction.PRESS, int(Modifier.CONTROL))  # saved without
     viewer.key(Key.F1, InputAction.PRESS, 0)
-    assert viewer.style.section == cut
+    assert viewer.style.section == cut and viewer.measure.saved() == ruler
+    drawn = viewer.measure.drawn(viewer.model)[0]  # in the centred frame again
+    np.testing.assert_allclose(drawn.points[0], np.array(ruler[0][0]) - CENTRE, atol=1e-9)
     viewer.key(Key.F2, InputAction.PRESS, 0)
-    assert viewer.style.section is None
-    viewer.key(Key.V, InputAction.PRESS, int(Modifier.CONTROL))  # the copied view: cut
-    assert viewer.style.section == cut
+    assert viewer.style.section is None and viewer.measure.saved() == ()
+    viewer.key(Key.V, InputAction.PRESS, int(Modifier.CONTROL))  # the copied view
+    assert viewer.style.section == cut and viewer.measure.saved() == ruler
     saved = json.loads(views.read_text())
     assert saved[0]["section"] == cut.to_dict() and "section" not in saved[1]
+    assert "rulers" in saved[0] and "rulers" not in saved[1]
     again = egl_viewer([cube_file(tmp_path)], views_file=views)  # after a restart
     again.key(Key.F1, InputAction.PRESS, 0)
-    assert again.style.section == cut
+    assert again.style.section == cut and again.measure.saved() == ruler
 
 
 def test_the_notebook_view_runs_the_section_keys():

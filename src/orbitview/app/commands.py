@@ -21,7 +21,7 @@ from orbitview.camera.driver import CameraDriver
 from orbitview.camera.trackball import Mode
 from orbitview.camera.views import VIEW_NAMES
 from orbitview.gl.frame import POINT_SIZE_RANGE
-from orbitview.io.bookmarks import view_from_dict, view_to_dict
+from orbitview.io.bookmarks import ViewExtras, view_from_dict, view_to_dict
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 POINT_SIZE_STEP = 1.25
@@ -101,10 +101,24 @@ def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
         viewer.driver.animate_to(camera, record=False)
 
 
+def view_extras(viewer: ViewerLike) -> ViewExtras:
+    """What a saved view keeps besides the camera: the section plane and the rulers."""
+    measure = getattr(viewer, "measure", None)  # the notebook's view has no rulers
+    return ViewExtras(viewer.style.section, measure.saved() if measure else ())
+
+
+def show_extras(viewer: ViewerLike, extras: ViewExtras) -> None:
+    """A saved view's section and rulers shown (none where it has none)."""
+    viewer.style.section = extras.section
+    measure = getattr(viewer, "measure", None)
+    if measure is not None and viewer.model is not None:
+        measure.restore(extras.rulers, viewer.model.offset)
+
+
 def copy_camera(viewer: ViewerLike) -> None:
-    """The camera, and the section plane if one is shown, as JSON (the views file's)."""
+    """The camera, with the section plane and rulers shown, as JSON (the views file's)."""
     if viewer.clipboard is not None:
-        viewer.clipboard[1](json.dumps(view_to_dict(viewer.camera, viewer.style.section)))
+        viewer.clipboard[1](json.dumps(view_to_dict(viewer.camera, view_extras(viewer))))
         viewer.say("camera copied to the clipboard")
 
 
@@ -113,7 +127,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     text = viewer.clipboard[0]() or ""
     try:
-        camera, section = view_from_dict(json.loads(text))
+        camera, extras = view_from_dict(json.loads(text))
     except (ValueError, TypeError, KeyError, OverflowError, RecursionError) as error:
         viewer.say(
             f"the clipboard holds no camera: {str(error)[:120]} (copy one with Ctrl+C, or "
@@ -123,7 +137,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     if viewer.model is not None and not sees_model(viewer, camera):
         viewer.say("the pasted camera does not look at the model; F fits it back")
-    viewer.style.section = section  # the pasted view's, or none
+    show_extras(viewer, extras)
     viewer.driver.animate_to(camera)
 
 
@@ -136,11 +150,11 @@ def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
 
 def save_bookmark(viewer: ViewerLike, slot: int) -> None:
     viewer.bookmarks[slot] = viewer.camera
-    sections, section = viewer.bookmark_file.sections, viewer.style.section
-    if section is None:
-        sections.pop(slot, None)
+    extras = view_extras(viewer)
+    if extras:
+        viewer.bookmark_file.extras[slot] = extras
     else:
-        sections[slot] = section
+        viewer.bookmark_file.extras.pop(slot, None)
     kept = viewer.bookmark_file
     if kept.save(viewer.bookmarks) or kept.path is None:
         viewer.say(f"view saved as bookmark {slot}")
@@ -153,7 +167,7 @@ def recall_bookmark(viewer: ViewerLike, slot: int) -> None:
     if camera is None:
         viewer.say(f"no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
         return
-    viewer.style.section = viewer.bookmark_file.sections.get(slot)  # the view's, or none
+    show_extras(viewer, viewer.bookmark_file.extras.get(slot, ViewExtras()))
     viewer.driver.animate_to(camera)
 
 

@@ -118,6 +118,22 @@ class MeasureMode:
     def clear(self) -> None:
         self.rulers = []
 
+    def saved(self) -> tuple[tuple[tuple[float, float, float], ...], ...]:
+        """The rulers of two or three points, in the file's coordinates (saved views)."""
+        return tuple(
+            tuple((float(p[0]), float(p[1]), float(p[2])) for p, _ in ruler)
+            for ruler in self.rulers
+            if len(ruler) >= 2
+        )
+
+    def restore(self, rulers: tuple, offset: Any) -> None:
+        """The rulers of a saved view (`saved`), on a model centred at `offset`."""
+        centre = np.asarray(offset, dtype=np.float64)
+        self.rulers = [
+            [(np.array(p, dtype=np.float64), np.array(p, dtype=np.float64) - centre) for p in r]
+            for r in rulers
+        ]
+
     def click(self, viewer: Any, x: float, y: float) -> None:
         """A point picked at (x, y) joins the last ruler, or starts one after 3 points."""
         pick = pick_at(viewer, x, y)

@@ -2,18 +2,22 @@
 
 Format: a JSON list whose entry i is bookmark slot i + 1 (F1 is the first entry, F9 the
 ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing empty slots are left
-out. A view saved with a section plane has its `Section.to_dict()` under "section" too
-(`view_to_dict`, the clipboard's format as well). The window reads it at start and
-rewrites it (atomically) whenever a bookmark is saved, and never overwrites a file it
-could not read; `--tour` plays its views in order, empty slots skipped (`load_views`).
-`read_saved_views` and `write_views` are the one reader and writer.
+out. A view saved with a section plane or rulers holds them too (`ViewExtras`, in the
+file's coordinates): "section" as `Section.to_dict()`, "rulers" as a list of rulers, each
+2 or 3 points [x, y, z]; the clipboard's JSON is one such entry (`view_to_dict`). The
+window reads it at start and rewrites it (atomically) whenever a bookmark is saved, and
+never overwrites a file it could not read; `--tour` plays its views in order, empty slots
+skipped (`load_views`). `read_saved_views` and `write_views` are the one reader and
+writer.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from orbitview.camera.camera import Camera
@@ -23,22 +27,59 @@ from orbitview.mesh.section import Section
 SLOTS = range(1, 10)
 
 
-def view_to_dict(camera: Camera, section: Section | None = None) -> dict:
-    """A saved view as JSON: the camera's keys, and "section" when it has one."""
+Point = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ViewExtras:
+    """What a saved view holds besides its camera, in the file's coordinates: the section
+    plane and the rulers' points (2 for a distance, 3 for an angle)."""
+
+    section: Section | None = None
+    rulers: tuple[tuple[Point, ...], ...] = ()
+
+    def __bool__(self) -> bool:
+        return self.section is not None or bool(self.rulers)
+
+
+def view_to_dict(camera: Camera, extras: ViewExtras | None = None) -> dict:
+    """A saved view as JSON: the camera's keys, and "section" and "rulers" if it has them."""
     data = camera.to_dict()
-    if section is not None:
-        data["section"] = section.to_dict()
+    if extras is not None and extras.section is not None:
+        data["section"] = extras.section.to_dict()
+    if extras is not None and extras.rulers:
+        data["rulers"] = [[list(point) for point in ruler] for ruler in extras.rulers]
     return data
 
 
-def view_from_dict(data: object) -> tuple[Camera, Section | None]:
-    """The inverse of `view_to_dict` (a camera alone has no section); errors as
-    `Camera.from_dict`'s."""
-    if isinstance(data, dict) and "section" in data:
-        data = dict(data)
-        raw = data.pop("section")
-        return Camera.from_dict(data), None if raw is None else Section.from_dict(raw)
-    return Camera.from_dict(data), None  # type: ignore[arg-type]
+def view_from_dict(data: object) -> tuple[Camera, ViewExtras]:
+    """The inverse of `view_to_dict` (a camera alone has no extras); errors as
+    `Camera.from_dict`'s, ValueErrors that name what is wrong."""
+    if not isinstance(data, dict) or not ({"section", "rulers"} & set(data)):
+        return Camera.from_dict(data), ViewExtras()  # type: ignore[arg-type]
+    data = dict(data)
+    section, rulers = data.pop("section", None), data.pop("rulers", None) or []
+    camera = Camera.from_dict(data)
+    return camera, ViewExtras(
+        None if section is None else Section.from_dict(section), _rulers(rulers)
+    )
+
+
+def _rulers(data: object) -> tuple[tuple[Point, ...], ...]:
+    def point(value: object) -> Point:
+        if not isinstance(value, list) or len(value) != 3:
+            raise ValueError(f"a ruler's point is [x, y, z], got {str(value)[:80]}")
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+            raise ValueError(f"a ruler's point is 3 numbers, got {str(value)[:80]}")
+        if not all(math.isfinite(v) for v in value):
+            raise ValueError(f"a ruler's point must be finite, got {str(value)[:80]}")
+        return (float(value[0]), float(value[1]), float(value[2]))
+
+    if not isinstance(data, list) or not all(
+        isinstance(r, list) and 2 <= len(r) <= 3 for r in data
+    ):
+        raise ValueError(f"rulers are a list of 2 or 3 points each, got {str(data)[:80]}")
+    return tuple(tuple(point(p) for p in ruler) for ruler in data)
 
 
 def read_views(path: Path) -> list[Camera | None]:
@@ -46,8 +87,8 @@ def read_views(path: Path) -> list[Camera | None]:
     return [None if view is None else view[0] for view in read_saved_views(path)]
 
 
-def read_saved_views(path: Path) -> list[tuple[Camera, Section | None] | None]:
-    """The views of a views file with their sections, None for empty slots."""
+def read_saved_views(path: Path) -> list[tuple[Camera, ViewExtras] | None]:
+    """The views of a views file with their extras, None for empty slots."""
     if Path(path).exists() and not Path(path).is_file():  # a pipe would block for ever
         raise OrbitviewError(
             "the views file is not a regular file (a pipe or a device?)",
@@ -97,16 +138,16 @@ def load_views(path: Path) -> list[Camera]:
 
 
 def write_views(
-    path: Path, views: Sequence[Camera | None], sections: dict[int, Section] | None = None
+    path: Path, views: Sequence[Camera | None], extras: dict[int, ViewExtras] | None = None
 ) -> None:
     """Write a views file atomically: a reader never sees half of it, and a full disk
-    leaves the old file as it was and no partial one beside it. `sections` are the
-    views' section planes, by position (1 for the first view)."""
+    leaves the old file as it was and no partial one beside it. `extras` are the views'
+    sections and rulers, by position (1 for the first view)."""
     from orbitview.io.image import written_whole
 
-    sections = sections or {}
+    extras = extras or {}
     entries = [
-        None if v is None else view_to_dict(v, sections.get(i)) for i, v in enumerate(views, 1)
+        None if v is None else view_to_dict(v, extras.get(i)) for i, v in enumerate(views, 1)
     ]
     text = json.dumps(entries, indent=2)
     with written_whole(Path(path)) as file:
@@ -123,8 +164,8 @@ class BookmarkFile:
         self.reason = ""
         #: Views past the bookmark slots (a tour written by a script): kept on every save.
         self.beyond_slots: list[Camera | None] = []
-        #: The section plane saved with a view, by its place in the file (1 = F1's).
-        self.sections: dict[int, Section] = {}
+        #: The section and rulers saved with a view, by its place in the file (1 = F1's).
+        self.extras: dict[int, ViewExtras] = {}
 
     def load(self) -> dict[int, Camera]:
         """The saved bookmarks; a missing file is none, a broken or unreadable one is
@@ -145,7 +186,7 @@ class BookmarkFile:
             self.writable, self.reason = False, "the views file is read-only"
             warn("read-only: bookmarks saved in the window stay in memory", self.path)
         views = [None if view is None else view[0] for view in saved]
-        self.sections = {i: v[1] for i, v in enumerate(saved, 1) if v and v[1] is not None}
+        self.extras = {i: view[1] for i, view in enumerate(saved, 1) if view and view[1]}
         if len(views) > len(SLOTS):
             warn(
                 f"only the first {len(SLOTS)} views are bookmarks (the other "
@@ -172,7 +213,7 @@ class BookmarkFile:
         last = len(SLOTS) if self.beyond_slots else max(bookmarks, default=0)
         views = [bookmarks.get(slot) for slot in range(1, last + 1)] + self.beyond_slots
         try:
-            write_views(self.path, views, self.sections)
+            write_views(self.path, views, self.extras)
         except OSError as error:
             self.writable = False
             self.reason = f"it cannot be written: {error.strerror or error}"
