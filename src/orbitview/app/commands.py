@@ -21,6 +21,7 @@ from orbitview.camera.driver import CameraDriver
 from orbitview.camera.trackball import Mode
 from orbitview.camera.views import VIEW_NAMES
 from orbitview.gl.frame import POINT_SIZE_RANGE
+from orbitview.io.bookmarks import ViewExtras, view_from_dict, view_to_dict
 
 MODES = (Mode.TRACKBALL, Mode.ARCBALL, Mode.TURNTABLE)
 POINT_SIZE_STEP = 1.25
@@ -37,6 +38,7 @@ class ViewerLike(Protocol):
     on_quit: Callable[[], None]
     pick_mode: Any  # app.inspect.PickMode
     measure: Any  # app.inspect.MeasureMode
+    section: Any  # app.section.SectionMode
 
     @property
     def camera(self) -> Camera: ...
@@ -99,9 +101,24 @@ def history_step(viewer: ViewerLike, camera: Camera | None) -> None:
         viewer.driver.animate_to(camera, record=False)
 
 
+def view_extras(viewer: ViewerLike) -> ViewExtras:
+    """What a saved view keeps besides the camera: the section plane and the rulers."""
+    measure = getattr(viewer, "measure", None)  # the notebook's view has no rulers
+    return ViewExtras(viewer.style.section, measure.saved() if measure else ())
+
+
+def show_extras(viewer: ViewerLike, extras: ViewExtras) -> None:
+    """A saved view's section and rulers shown (none where it has none)."""
+    viewer.style.section = extras.section
+    measure = getattr(viewer, "measure", None)
+    if measure is not None and viewer.model is not None:
+        measure.restore(extras.rulers, viewer.model.offset)
+
+
 def copy_camera(viewer: ViewerLike) -> None:
+    """The camera, with the section plane and rulers shown, as JSON (the views file's)."""
     if viewer.clipboard is not None:
-        viewer.clipboard[1](json.dumps(viewer.camera.to_dict()))
+        viewer.clipboard[1](json.dumps(view_to_dict(viewer.camera, view_extras(viewer))))
         viewer.say("camera copied to the clipboard")
 
 
@@ -110,7 +127,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     text = viewer.clipboard[0]() or ""
     try:
-        camera = Camera.from_dict(json.loads(text))
+        camera, extras = view_from_dict(json.loads(text))
     except (ValueError, TypeError, KeyError, OverflowError, RecursionError) as error:
         viewer.say(
             f"the clipboard holds no camera: {str(error)[:120]} (copy one with Ctrl+C, or "
@@ -120,6 +137,7 @@ def paste_camera(viewer: ViewerLike) -> None:
         return
     if viewer.model is not None and not sees_model(viewer, camera):
         viewer.say("the pasted camera does not look at the model; F fits it back")
+    show_extras(viewer, extras)
     viewer.driver.animate_to(camera)
 
 
@@ -132,6 +150,11 @@ def sees_model(viewer: ViewerLike, camera: Camera) -> bool:
 
 def save_bookmark(viewer: ViewerLike, slot: int) -> None:
     viewer.bookmarks[slot] = viewer.camera
+    extras = view_extras(viewer)
+    if extras:
+        viewer.bookmark_file.extras[slot] = extras
+    else:
+        viewer.bookmark_file.extras.pop(slot, None)
     kept = viewer.bookmark_file
     if kept.save(viewer.bookmarks) or kept.path is None:
         viewer.say(f"view saved as bookmark {slot}")
@@ -144,6 +167,7 @@ def recall_bookmark(viewer: ViewerLike, slot: int) -> None:
     if camera is None:
         viewer.say(f"no bookmark {slot} yet (Ctrl+F{slot} saves the view as one)")
         return
+    show_extras(viewer, viewer.bookmark_file.extras.get(slot, ViewExtras()))
     viewer.driver.animate_to(camera)
 
 
@@ -188,6 +212,8 @@ COMMANDS: dict[str, Command] = {
     "pick": lambda v: v.say(f"pick mode {'on' if v.pick_mode.toggle() else 'off'}"),
     "measure": lambda v: v.say(f"measure mode {'on' if v.measure.toggle() else 'off'}"),
     "clear rulers": lambda v: (v.measure.clear(), v.say("rulers cleared")),
+    "section": lambda v: v.section.toggle(v),
+    "section orientation": lambda v: v.section.cycle(v),
     "quit": lambda v: v.on_quit(),
     **{f"view {name}": (lambda v, n=name: v.driver.view(n)) for name in VIEW_NAMES},
     **{f"save {n}": (lambda v, n=n: save_bookmark(v, n)) for n in range(1, 10)},

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from orbitview.camera.camera import Camera
+from orbitview.mesh.section import Section
 
 #: The default background: a subtle gradient, sRGB 0..1.
 BACKGROUND_TOP = (0.33, 0.36, 0.42)
@@ -20,6 +21,8 @@ DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
 TEXT_PIXELS = 14.0  # a panel's font size (its em, in pixels) at UI scale 1
+#: Where a section plane cuts the model: its cap (and an open mesh's back faces), sRGB.
+SECTION_CAP_COLOR = (0.86, 0.33, 0.18)
 
 
 @dataclass(frozen=True)
@@ -47,6 +50,7 @@ class RenderStyle:
     show_grid: bool = False
     up: str = "y"  # the model's up axis: where the grid lies
     ui_scale: float = 1.0  # framebuffer pixels per window pixel (HiDPI)
+    section: Section | None = None  # a section plane cuts the model; None: no cut
 
     def with_background(self, color: tuple[float, float, float]) -> RenderStyle:
         """A solid background of one sRGB colour."""
@@ -55,7 +59,7 @@ class RenderStyle:
     def model_only(self) -> RenderStyle:
         """This style without what is drawn over the model (axes, grid, wireframe): for
         depth, masks and picking, which must see the surface alone. Back-face culling
-        stays: it changes what the picture shows."""
+        and the section stay: they change what the picture shows."""
         return replace(self, show_axes=False, show_grid=False, wireframe=False)
 
 

@@ -2,27 +2,93 @@
 
 Format: a JSON list whose entry i is bookmark slot i + 1 (F1 is the first entry, F9 the
 ninth) as `Camera.to_dict()`, or `null` for an empty slot; trailing empty slots are left
-out. The window reads it at start and rewrites it (atomically) whenever a bookmark is
-saved, and never overwrites a file it could not read; `--tour` plays its views in order,
-empty slots skipped (`load_views`). `read_views` and `write_views` are the one reader and
+out. A view saved with a section plane or rulers holds them too (`ViewExtras`, in the
+file's coordinates): "section" as `Section.to_dict()`, "rulers" as a list of rulers, each
+2 or 3 points [x, y, z]; the clipboard's JSON is one such entry (`view_to_dict`). The
+window reads it at start and rewrites it (atomically) whenever a bookmark is saved, and
+never overwrites a file it could not read; `--tour` plays its views in order, empty slots
+skipped (`load_views`). `read_saved_views` and `write_views` are the one reader and
 writer.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from orbitview.camera.camera import Camera
 from orbitview.errors import OrbitviewError, print_error, warn
+from orbitview.mesh.section import Section
 
 SLOTS = range(1, 10)
 
 
+Point = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ViewExtras:
+    """What a saved view holds besides its camera, in the file's coordinates: the section
+    plane and the rulers' points (2 for a distance, 3 for an angle)."""
+
+    section: Section | None = None
+    rulers: tuple[tuple[Point, ...], ...] = ()
+
+    def __bool__(self) -> bool:
+        return self.section is not None or bool(self.rulers)
+
+
+def view_to_dict(camera: Camera, extras: ViewExtras | None = None) -> dict:
+    """A saved view as JSON: the camera's keys, and "section" and "rulers" if it has them."""
+    data = camera.to_dict()
+    if extras is not None and extras.section is not None:
+        data["section"] = extras.section.to_dict()
+    if extras is not None and extras.rulers:
+        data["rulers"] = [[list(point) for point in ruler] for ruler in extras.rulers]
+    return data
+
+
+def view_from_dict(data: object) -> tuple[Camera, ViewExtras]:
+    """The inverse of `view_to_dict` (a camera alone has no extras); errors as
+    `Camera.from_dict`'s, ValueErrors that name what is wrong."""
+    if not isinstance(data, dict) or not ({"section", "rulers"} & set(data)):
+        return Camera.from_dict(data), ViewExtras()  # type: ignore[arg-type]
+    data = dict(data)
+    section, rulers = data.pop("section", None), data.pop("rulers", None) or []
+    camera = Camera.from_dict(data)
+    return camera, ViewExtras(
+        None if section is None else Section.from_dict(section), _rulers(rulers)
+    )
+
+
+def _rulers(data: object) -> tuple[tuple[Point, ...], ...]:
+    def point(value: object) -> Point:
+        if not isinstance(value, list) or len(value) != 3:
+            raise ValueError(f"a ruler's point is [x, y, z], got {str(value)[:80]}")
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+            raise ValueError(f"a ruler's point is 3 numbers, got {str(value)[:80]}")
+        if not all(math.isfinite(v) for v in value):
+            raise ValueError(f"a ruler's point must be finite, got {str(value)[:80]}")
+        return (float(value[0]), float(value[1]), float(value[2]))
+
+    if not isinstance(data, list) or not all(
+        isinstance(r, list) and 2 <= len(r) <= 3 for r in data
+    ):
+        raise ValueError(f"rulers are a list of 2 or 3 points each, got {str(data)[:80]}")
+    return tuple(tuple(point(p) for p in ruler) for ruler in data)
+
+
 def read_views(path: Path) -> list[Camera | None]:
     """The cameras of a views file, None for empty slots; `OrbitviewError` if it is bad."""
+    return [None if view is None else view[0] for view in read_saved_views(path)]
+
+
+def read_saved_views(path: Path) -> list[tuple[Camera, ViewExtras] | None]:
+    """The views of a views file with their extras, None for empty slots."""
     if Path(path).exists() and not Path(path).is_file():  # a pipe would block for ever
         raise OrbitviewError(
             "the views file is not a regular file (a pipe or a device?)",
@@ -50,7 +116,7 @@ def read_views(path: Path) -> list[Camera | None]:
             "save bookmarks in the window with --views FILE to make one",
         )
     try:
-        return [None if item is None else Camera.from_dict(item) for item in data]
+        return [None if item is None else view_from_dict(item) for item in data]
     except (TypeError, ValueError, AttributeError, KeyError, OverflowError, RecursionError) as exc:
         raise OrbitviewError(
             f"a view in the file is not a camera: {str(exc)[:120]}",
@@ -71,12 +137,19 @@ def load_views(path: Path) -> list[Camera]:
     return views
 
 
-def write_views(path: Path, views: Sequence[Camera | None]) -> None:
+def write_views(
+    path: Path, views: Sequence[Camera | None], extras: dict[int, ViewExtras] | None = None
+) -> None:
     """Write a views file atomically: a reader never sees half of it, and a full disk
-    leaves the old file as it was and no partial one beside it."""
+    leaves the old file as it was and no partial one beside it. `extras` are the views'
+    sections and rulers, by position (1 for the first view)."""
     from orbitview.io.image import written_whole
 
-    text = json.dumps([None if v is None else v.to_dict() for v in views], indent=2)
+    extras = extras or {}
+    entries = [
+        None if v is None else view_to_dict(v, extras.get(i)) for i, v in enumerate(views, 1)
+    ]
+    text = json.dumps(entries, indent=2)
     with written_whole(Path(path)) as file:
         file.write((text + "\n").encode("utf-8"))
 
@@ -91,6 +164,8 @@ class BookmarkFile:
         self.reason = ""
         #: Views past the bookmark slots (a tour written by a script): kept on every save.
         self.beyond_slots: list[Camera | None] = []
+        #: The section and rulers saved with a view, by its place in the file (1 = F1's).
+        self.extras: dict[int, ViewExtras] = {}
 
     def load(self) -> dict[int, Camera]:
         """The saved bookmarks; a missing file is none, a broken or unreadable one is
@@ -104,12 +179,14 @@ class BookmarkFile:
         except OSError as error:  # a folder that cannot be entered: as a file not read
             return self._not_used(error.strerror or str(error))
         try:
-            views = read_views(self.path)
+            saved = read_saved_views(self.path)
         except OrbitviewError as error:
             return self._not_used(error.message)
         if not os.access(self.path, os.W_OK):  # a rename would replace it all the same
             self.writable, self.reason = False, "the views file is read-only"
             warn("read-only: bookmarks saved in the window stay in memory", self.path)
+        views = [None if view is None else view[0] for view in saved]
+        self.extras = {i: view[1] for i, view in enumerate(saved, 1) if view and view[1]}
         if len(views) > len(SLOTS):
             warn(
                 f"only the first {len(SLOTS)} views are bookmarks (the other "
@@ -136,7 +213,7 @@ class BookmarkFile:
         last = len(SLOTS) if self.beyond_slots else max(bookmarks, default=0)
         views = [bookmarks.get(slot) for slot in range(1, last + 1)] + self.beyond_slots
         try:
-            write_views(self.path, views)
+            write_views(self.path, views, self.extras)
         except OSError as error:
             self.writable = False
             self.reason = f"it cannot be written: {error.strerror or error}"
