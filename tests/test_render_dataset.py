@@ -203,6 +203,19 @@ def test_from_a_missing_list_or_no_inputs_at_all_is_one_line_and_exit_2(tmp_path
     assert empty.returncode == 2 and "no mesh files found" in empty.stderr
 
 
+def test_a_path_that_does_not_exist_is_an_error_before_any_work(tmp_path):
+    """As a glob that matches nothing: no bar, no output folder, no "1 file skipped"."""
+    shutil.copy(DATA / "teapot.stl", tmp_path / "teapot.stl")
+    for inputs, stdin in ((["missing_dir"], None), (["teapot.stl", "--from", "-"], "gone.ply\n")):
+        result = orbitview("render", *inputs, "--out", "t", cwd=tmp_path, stdin=stdin)
+        assert result.returncode == 2, result.stderr
+        name = inputs[0] if stdin is None else "gone.ply"
+        assert result.stderr == (
+            f"orbitview: error: {name}: no such file or folder (check the path and the spelling)\n"
+        )
+        assert not (tmp_path / "t").exists()
+
+
 def names(out: Path) -> list[str]:
     return sorted(p.name for p in out.glob("*.png"))
 

@@ -36,7 +36,8 @@ def collect_sources(
 ) -> list[Path | str]:
     """Files as given; every mesh file in a folder given (and in its subfolders, if
     `recursive`), sorted; and the files a glob matches (`**` spans folders, each real
-    folder once), sorted. A glob that matches nothing is an error, as a missing file is.
+    folder once), sorted. A glob that matches nothing is an error, as a path that does not
+    exist is: said before anything is rendered or any folder made.
     `listed` is told how many files are found so far, as the inputs are listed; a URL's
     listing is given up after `timeout` seconds (None or 0: only the stall limits)."""
     from orbitview.dataset.remote import expand, is_url
@@ -61,6 +62,8 @@ def collect_sources(
                     "(** spans folders)",
                 )
             sources.extend(Path(m) for m in matches if not Path(m).is_dir())
+        elif not item.exists():
+            raise OrbitviewError("no such file or folder", item, "check the path and the spelling")
         else:
             sources.append(item)
     if listed is not None:
