@@ -65,6 +65,24 @@ def test_bad_files_are_reported_and_skipped_when_stepping(tmp_path, capsys):
     assert "bad.stl" in capsys.readouterr().err  # printed, and told the listener
 
 
+def test_a_bad_file_is_said_each_time_it_is_skipped_in_either_direction(tmp_path, capsys):
+    """Reported once on stderr, then named again each time a step passes over it."""
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"\x00" * 10)
+    said: list[tuple[str, str]] = []
+    session = ModelSession(
+        on_report=lambda line: said.append(("report", line)),
+        on_skip=lambda line: said.append(("skip", line)),
+    )
+    assert session.open_files([DATA / "box.obj", bad, DATA / "teapot.stl"])
+    for direction, shown in ((+1, "teapot.stl"), (-1, "box.obj"), (+1, "teapot.stl")):
+        assert session.step_file(direction)
+        assert session.model.name == shown
+    assert [kind for kind, _ in said] == ["report", "skip", "skip"]
+    assert all(line.startswith(f"{bad}: ") for _, line in said)
+    assert capsys.readouterr().err.count("bad.stl") == 1
+
+
 def test_a_quick_first_version_is_refined_in_the_background_in_place():
     seen = Seen()
     session = ModelSession(background=True, **seen.options())

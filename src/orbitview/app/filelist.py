@@ -2,7 +2,8 @@
 
 A file that fails is reported (one line on stderr, once while its error stays the same)
 and skipped: the next one in the same direction is tried, and the model on screen stays
-until another loads. It stays in the list, so once fixed (or fully downloaded) it loads
+until another loads. Each later skip of it is said too (`on_skip`), in either direction:
+never a silent jump past a file. It stays in the list, so once fixed (or fully downloaded) it loads
 when stepped to again.
 """
 
@@ -52,11 +53,14 @@ class FileList:
         load_timeout: float = DEFAULT_LOAD_TIMEOUT,
         max_unpacked: int | None = MAX_UNPACKED_BYTES,
         on_report: Callable[[str], None] | None = None,
+        on_skip: Callable[[str], None] | None = None,
     ) -> None:
         self.crease_deg = crease_deg
         self.max_unpacked = max_unpacked
         #: Told each failure's line after it is printed (the window shows it too).
         self.on_report = on_report
+        #: Told the line of a failure reported before, each time it is skipped again.
+        self.on_skip = on_skip
         #: Seconds a file may take to load before it is reported and skipped (0: no limit).
         self.load_timeout = load_timeout
         self.preview_bytes = preview_bytes
@@ -165,6 +169,8 @@ class FileList:
             self._reported[id(source)] = str(error)
             if self.on_report is not None:
                 self.on_report(line)
+        elif self.on_skip is not None:
+            self.on_skip(str(error))
         return self._position(source)
 
     def _next_after_failure(

@@ -39,8 +39,8 @@ class ModelSession:
 
     `on_show(model)` follows each newly shown model, `on_refined(model)` its refined
     normals (same model, new primitives), `on_reduced(reduced)` its reduced level of
-    detail; `on_report(line)` each file that failed (already printed); `log(line)` the
-    frame log's lines.
+    detail; `on_report(line)` each file that failed (already printed); `on_skip(line)` a
+    file that failed before, skipped again (not printed); `log(line)` the frame log's lines.
     """
 
     def __init__(
@@ -55,6 +55,7 @@ class ModelSession:
         on_refined: Callable[[Model], None] = _ignore,
         on_reduced: Callable[[Model], None] = _ignore,
         on_report: Callable[[str], None] = _ignore,
+        on_skip: Callable[[str], None] = _ignore,
         log: Callable[[str], None] = _ignore,
     ) -> None:
         self.crease_deg = crease_deg
@@ -66,6 +67,7 @@ class ModelSession:
             load_timeout=load_timeout,
             max_unpacked=max_unpacked,
             on_report=on_report,
+            on_skip=on_skip,
         )
         self.model: Model | None = None
         self.summary = ""

@@ -115,6 +115,7 @@ class Viewer:
             on_refined=self._refined,
             on_reduced=self.renderer.set_reduced_model,
             on_report=lambda line: self.say(line, error=True, echo=False),
+            on_skip=lambda line: self.say(f"{line}; skipped"),
             log=self.log,
         )
         self.bookmark_file = BookmarkFile(views_file)
