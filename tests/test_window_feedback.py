@@ -39,3 +39,12 @@ def test_a_bad_file_is_said_each_time_a_step_passes_over_it(launch, tmp_path):
     assert f"orbitview: {tmp_path / 'bad.obj'}: contains binary data" in app.stdout()
     assert app.stdout().rstrip().endswith("; skipped")
     assert app.stderr().count("bad.obj") == 1  # the error itself is printed once
+
+
+def test_the_window_says_in_one_line_how_to_see_the_keys_and_h_prints_them(launch):
+    app = launch([DATA / "box.obj"])
+    hint = "orbitview: press H in the window for the keys and the mouse"
+    assert app.stdout().startswith(hint) and len(app.stdout().splitlines()) == 1
+    app.key("h")
+    wait_for(lambda: "orbitview controls:" in app.stdout(), TIMEOUT, "the table on H")
+    assert len(app.stdout().splitlines()) > 30

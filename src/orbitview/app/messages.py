@@ -10,10 +10,17 @@ from __future__ import annotations
 
 import time
 
-from orbitview.app.keys import bindings_text
+from orbitview.app.keys import KEY_BINDINGS, bindings_text
 from orbitview.errors import print_error
 from orbitview.gl.frame import TextPanel
 from orbitview.gl.text import FADE_SECONDS, MESSAGE_SECONDS, message_alpha
+
+
+def help_hint() -> str:
+    """The one line a window prints as it opens: the key table itself (40 lines) is for
+    H and `--help`, not for every start."""
+    key = next(b.label for b in KEY_BINDINGS if b.command == "help")
+    return f"press {key} in the window for the keys and the mouse (orbitview --help lists them)"
 
 
 class Messages:

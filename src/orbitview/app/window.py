@@ -24,6 +24,7 @@ import moderngl
 
 from orbitview.app.framelog import FrameLog
 from orbitview.app.keys import MODIFIER_KEYS, command_for
+from orbitview.app.messages import help_hint
 from orbitview.app.viewer import Viewer
 from orbitview.errors import EXIT_BAD_INPUT, ContextError, OrbitviewError
 from orbitview.gl.context import suspend_current_context
@@ -237,6 +238,7 @@ class Window:
         """Draw on demand until the window is closed; returns the exit status: 0, or 2
         when every file failed to load (each was reported on stderr). Ctrl-C and SIGTERM
         close the window first, then raise KeyboardInterrupt / SystemExit(143)."""
+        print(f"orbitview: {help_hint()}", flush=True)
         last = time.monotonic()
         with signals_close_the_window() as received:
             self._received = received
