@@ -509,3 +509,90 @@ def test_warnings_of_a_load_that_succeeds_are_one_of_its_warnings(monkeypatch):
     assert model.warnings == [
         "while it was read: overflow encountered in multiply (and 2 more warnings)"
     ]
+
+
+# --- glTF files whose geometry is not what trimesh reads: Draco, garbage vertices ----------------
+def tiny_gltf(path: Path, positions: list, indices: list, **change) -> Path:
+    """A .gltf of one triangle primitive, its buffer a data: URI; `change` is merged into
+    the POSITION accessor (None drops a key), `primitive` into the primitive."""
+    import base64
+
+    vertices = np.array(positions, np.float32).tobytes()
+    blob = vertices + np.array(indices, np.uint16).tobytes()
+    accessor = {"bufferView": 0, "componentType": 5126, "count": len(positions), "type": "VEC3"}
+    accessor |= {"min": [0, 0, 0], "max": [1, 1, 0]}
+    primitive = {"attributes": {"POSITION": 0}, "indices": 1} | change.pop("primitive", {})
+    accessor = {k: v for k, v in (accessor | change.pop("accessor", {})).items() if v is not None}
+    tree = {
+        "asset": {"version": "2.0"},
+        "buffers": [
+            {
+                "byteLength": len(blob),
+                "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode(),
+            }
+        ],
+        "bufferViews": [
+            {"buffer": 0, "byteLength": len(vertices)},
+            {"buffer": 0, "byteOffset": len(vertices), "byteLength": 2 * len(indices)},
+        ],
+        "accessors": [
+            accessor,
+            {"bufferView": 1, "componentType": 5123, "count": len(indices), "type": "SCALAR"},
+        ],
+        "meshes": [{"primitives": [primitive]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+        **change,
+    }
+    path.write_text(json.dumps(tree))
+    return path
+
+
+TRIANGLE = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+
+
+def test_a_draco_compressed_gltf_names_the_extension_and_what_to_do(tmp_path):
+    draco = {"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}
+    path = tiny_gltf(
+        tmp_path / "draco.gltf",
+        TRIANGLE,
+        [0, 1, 2],
+        accessor={"bufferView": None},  # the geometry is in the compressed view only
+        primitive={"extensions": draco},
+        extensionsUsed=["KHR_draco_mesh_compression"],
+        extensionsRequired=["KHR_draco_mesh_compression"],
+    )
+    with pytest.raises(LoadError, match=r"compressed with Draco \(KHR_draco_mesh_compression\)"):
+        load(path)
+    result = orbitview(path, "--screenshot", tmp_path / "out.png")
+    assert result.returncode == 2
+    assert result.stderr == (
+        f"orbitview: error: {path}: its meshes are compressed with Draco "
+        "(KHR_draco_mesh_compression), which orbitview does not decode (decompress it first: "
+        "import it into Blender and export it again as glTF with Compression off)\n"
+    )
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_a_gltf_vertex_outside_its_declared_bounds_is_left_out_and_said(tmp_path):
+    """One good triangle beside one whose vertex is at 2e9: framing all of it shrank the
+    good one to nothing, a blank picture and no word."""
+    path = tiny_gltf(tmp_path / "garbage.gltf", [*TRIANGLE, [2e9, 2e9, 2e9]], [0, 1, 2, 1, 3, 2])
+    model = load(path)
+    assert model.triangle_count == 1
+    assert np.ptp(model.bounds, axis=0).max() == pytest.approx(1.0)
+    assert model.warnings == [
+        "1 vertex outside the bounds its POSITION accessor declares (min [0, 0, 0], max "
+        "[1, 1, 0]; up to 2e+09): 1 face using them left out, the rest framed"
+    ]
+    result = orbitview(path, "--screenshot", tmp_path / "out.png", "--size", "64x64")
+    assert result.returncode == 0 and "1 face using them left out" in result.stderr
+    from PIL import Image
+
+    picture = np.asarray(Image.open(tmp_path / "out.png").convert("L")).astype(int)
+    assert (np.abs(picture - np.median(picture, axis=1, keepdims=True)) > 30).mean() > 0.1
+    inside = tiny_gltf(
+        tmp_path / "rounded.gltf", [[0, 0, 0], [1.000001, 0, 0], [0, 1, 0]], [0, 1, 2]
+    )
+    assert load(inside).warnings == []  # float rounding of the declared bounds is no fault

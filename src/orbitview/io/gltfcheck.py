@@ -124,6 +124,7 @@ def _checked(
     corrupt = f"the file is corrupt or not really .{facts.ext}"
     tree = _parse(text, path, corrupt)
     _check_tree(tree, path, corrupt)
+    _check_compression(tree, path)
     for i, buffer in enumerate(tree.get("buffers") or []):
         length, uri = buffer["byteLength"], buffer.get("uri")
         if uri is None:
@@ -172,6 +173,33 @@ def _checked(
         ):
             warnings.append(f"texture image '{uri}' not found; drawn without it")
     return warnings, GltfFile(facts, tree, json_end, verdict(tree, facts.ext))
+
+
+#: Geometry compression trimesh does not decode: the accessors it reads are empty.
+DRACO = "KHR_draco_mesh_compression"
+
+
+def _check_compression(tree: dict, path: Path) -> None:
+    """A Draco-compressed mesh without uncompressed data beside it is a `LoadError` that
+    names the extension: read as it is, its geometry would be all zeros (one point)."""
+    named = [tree.get("extensionsRequired"), tree.get("extensionsUsed")]
+    if not any(isinstance(names, list) and DRACO in names for names in named):
+        return
+    accessors = tree.get("accessors") if isinstance(tree.get("accessors"), list) else []
+    for mesh in tree.get("meshes") or []:
+        for primitive in (mesh.get("primitives") or []) if isinstance(mesh, dict) else []:
+            if not isinstance(primitive, dict) or DRACO not in (primitive.get("extensions") or {}):
+                continue
+            position = (primitive.get("attributes") or {}).get("POSITION")
+            accessor = accessors[position] if _whole(position) and position < len(accessors) else {}
+            if not isinstance(accessor, dict) or "bufferView" not in accessor:
+                raise LoadError(
+                    f"its meshes are compressed with Draco ({DRACO}), which orbitview does "
+                    "not decode",
+                    path,
+                    "decompress it first: import it into Blender and export it again as glTF "
+                    "with Compression off",
+                )
 
 
 def _whole(value: Any) -> bool:

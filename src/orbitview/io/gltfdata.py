@@ -110,6 +110,26 @@ def arrays(tree: dict, views: list[bytes], indices: list[Any]) -> list[np.ndarra
     return found
 
 
+def outside_declared(accessor: dict, positions: np.ndarray) -> np.ndarray | None:
+    """Which rows of a POSITION accessor lie outside the min/max it declares (by more than
+    float rounding): garbage a broken writer left (2e9 from a bad buffer view), which would
+    otherwise be framed and shrink the real triangles to nothing. None without a usable
+    min/max, or when every row is inside."""
+    bounds = [accessor.get("min"), accessor.get("max")]
+    if not all(isinstance(b, list) and len(b) == 3 for b in bounds):
+        return None
+    try:
+        lo, hi = (np.array(b, dtype=np.float64) for b in bounds)
+    except (TypeError, ValueError):
+        return None
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()) or (lo > hi).any():
+        return None
+    slack = 0.01 * float((hi - lo).max()) + 1e-5 * float(np.abs([lo, hi]).max())
+    with np.errstate(invalid="ignore"):
+        inside = ((positions >= lo - slack) & (positions <= hi + slack)).all(axis=1)
+    return None if inside.all() else ~inside
+
+
 # --- the one mesh node's world transform --------------------------------------------------
 def placed(tree: dict, mesh_path: list[int], vertices: np.ndarray) -> tuple[np.ndarray, bool]:
     """(float64 world positions, whether the transform mirrors) of the mesh drawn by the

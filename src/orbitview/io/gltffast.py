@@ -27,12 +27,13 @@ from __future__ import annotations
 import io
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from orbitview.errors import counted
 from orbitview.io import gltfdata
 from orbitview.io.gltfcheck import GltfFile, check
 from orbitview.io.gltfjson import TEXTURE_KEYS, Refused
@@ -51,6 +52,7 @@ class GltfMesh:
     faces: np.ndarray  # (m, 3) int64
     look: Appearance
     mirrored: bool  # the transform mirrors: the winding flips
+    notes: list[str] = field(default_factory=list)  # what was left out, for the warnings
 
 
 def read_simple(source: GltfFile | Probe | Path) -> GltfMesh | None:
@@ -85,8 +87,32 @@ def _read(document: GltfFile) -> GltfMesh:
     else:
         faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
     look = _look(primitive, materials, uv, colors, len(vertices))
+    faces, notes = _inside_declared(tree["accessors"][attributes["POSITION"]], vertices, faces)
     world, mirrored = gltfdata.placed(tree, document.verdict.mesh_path, vertices)
-    return GltfMesh(world, faces, look, mirrored)
+    return GltfMesh(world, faces, look, mirrored, notes)
+
+
+def _inside_declared(
+    accessor: dict, vertices: np.ndarray, faces: np.ndarray
+) -> tuple[np.ndarray, list[str]]:
+    """The faces without a vertex outside the accessor's declared min/max, and a note of
+    what was left out (the rest is framed and drawn)."""
+    outside = gltfdata.outside_declared(accessor, vertices)
+    if outside is None:
+        return faces, []
+    in_range = ((faces >= 0) & (faces < len(vertices))).all(axis=1)
+    bad = np.zeros(len(faces), dtype=bool)
+    bad[in_range] = outside[faces[in_range]].any(axis=1)
+    with np.errstate(invalid="ignore"):
+        farthest = float(np.nanmax(np.abs(vertices[outside].astype(np.float64)), initial=0.0))
+    many = int(outside.sum())
+    vertices_out = "1 vertex" if many == 1 else f"{many:,} vertices"
+    note = (
+        f"{vertices_out} outside the bounds its POSITION accessor declares (min "
+        f"{accessor['min']}, max {accessor['max']}; up to {farthest:.3g}): "
+        f"{counted(int(bad.sum()), 'face')} using them left out, the rest framed"
+    )
+    return faces[~bad], [note]
 
 
 # --- images and materials --------------------------------------------------------------

@@ -175,7 +175,7 @@ def _from_path(facts: Probe, prepared: Any, crease_deg: float, name: str) -> Mod
     if isinstance(prepared, GltfFile):
         mesh = gltffast.read_simple(prepared)
         if mesh is not None:
-            return _from_mesh(mesh, mesh.mirrored, [], crease_deg, name, path)
+            return _from_mesh(mesh, mesh.mirrored, mesh.notes, crease_deg, name, path)
     if ext == "obj":  # trimesh triangulates each polygon in Python lists
         headers.check_faces(facts, repaired)
     return from_trimesh(read_file(facts, repaired), crease_deg, name, path)
