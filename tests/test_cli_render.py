@@ -251,3 +251,20 @@ def test_flat_wireframe_and_crease_reach_the_workers_and_change_the_pngs(tmp_pat
         image = render(name, *options)[mesh]
         changed = (np.abs(image - default[mesh]).max(axis=2) > 4).mean()
         assert changed > 0.01, f"{options} changed {changed:.2%} of the pixels of {mesh}"
+
+
+def test_the_bars_clock_starts_at_the_first_view_not_at_the_start_up():
+    """Ray (or the workers) may take many seconds to start: the first estimate of the
+    time left comes from the views, not from that wait."""
+    from orbitview.cli.batch import ProgressBar
+
+    progress = ProgressBar()
+    progress.start(10)
+    progress.bar.start_t -= 100.0  # as if the start-up had taken 100 s
+    progress.bar.last_print_t -= 100.0
+    progress.advance(1)
+    assert progress.bar.n == 1 and progress.bar.format_dict["elapsed"] < 50.0
+    assert "?" in str(progress.bar)  # no rate, no time left yet: one view is no rate
+    progress.advance(2)
+    assert progress.bar.n == 3
+    progress.close()

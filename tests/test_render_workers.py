@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -190,3 +191,37 @@ def test_a_worker_that_died_between_meshes_is_replaced_before_the_next(tmp_path)
         assert [kind for kind, *_ in messages] == ["view", "done"]
     finally:
         _end(worker)
+
+
+@pytest.mark.egl
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_says_how_many_views_were_written_and_the_same_command_resumes(tmp_path, jobs):
+    meshes = tmp_path / "m"
+    meshes.mkdir()
+    shutil.copy(DATA / "teapot.stl", meshes / "teapot.stl")
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "orbitview", "render", str(meshes), "--views", "60",
+               "--size", "256x256", "--jobs", jobs, "--out", str(out)]  # fmt: skip
+    run = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: len(view_lines(out)) >= 2, "two views written", run)
+        run.send_signal(signal.SIGINT)
+        _, stderr = run.communicate(timeout=WAIT)
+    finally:
+        run.kill()
+    assert run.returncode == 130, stderr
+    last = stderr.strip().splitlines()[-1]
+    said = re.fullmatch(
+        rf"orbitview: interrupted: (\d+) views? of 60 written into {re.escape(str(out))}; "
+        r"run the same command again to render the rest \(the views written are kept\)",
+        last,
+    )
+    assert said, last
+    written = int(said[1])
+    assert 2 <= written <= len(final_pngs(out)) < 60
+    again = subprocess.run(command, capture_output=True, text=True, timeout=WAIT)
+    assert again.returncode == 0, again.stderr
+    summary = again.stderr.strip().splitlines()[-1]
+    counts = re.fullmatch(r"orbitview: rendered (\d+) views? of 1 mesh into .*; (\d+) views? "
+                          "already there", summary)  # fmt: skip
+    assert counts and int(counts[1]) + int(counts[2]) == 60 and int(counts[2]) >= written, summary

@@ -8,8 +8,11 @@ import sys
 from typing import Any
 
 from orbitview.cli.render_options import build_parser, dataset_config
-from orbitview.dataset.batch import DatasetProgress, DatasetTally
+from orbitview.dataset.batch import DatasetProgress, DatasetTally, Interrupted
 from orbitview.errors import EXIT_BAD_INPUT, EXIT_OK, counted, format_error
+
+#: The exit status after Ctrl-C, as a shell reports a program SIGINT ended.
+EXIT_INTERRUPTED = 130
 
 #: Seconds of listing before its count is shown.
 LISTING_DELAY = 0.5
@@ -39,7 +42,14 @@ class ProgressBar(DatasetProgress):
         self.bar = progress_bar(None, views, "orbitview render", "view")
 
     def advance(self, views: int) -> None:
-        self.bar.update(views)
+        if self.bar.initial or self.bar.n:
+            self.bar.update(views)
+            return
+        # The first views: the clock starts now, not when the workers (or Ray) were
+        # started, so the first estimate of the time left is not the start-up's.
+        self.bar.initial = self.bar.n = self.bar.last_print_n = views
+        self.bar.unpause()
+        self.bar.refresh()
 
     def failed(self, error: str) -> None:
         from tqdm import tqdm
@@ -70,11 +80,24 @@ def summary(tally: DatasetTally) -> str:
     return text
 
 
+def interrupted(stop: Interrupted, out: object) -> str:
+    """The line after Ctrl-C: what was written, and how to go on."""
+    return (
+        f"orbitview: interrupted: {counted(stop.written, 'view')} of {stop.views:,} written "
+        f"into {out}; run the same command again to render the rest (the views written "
+        "are kept)"
+    )
+
+
 def main(argv: list[str]) -> int:
     """Entry point of `orbitview render`: 0 if every file was rendered, else 2."""
     from orbitview.dataset.render import render_dataset
 
     config = dataset_config(build_parser().parse_args(argv))
-    tally = render_dataset(config, ProgressBar())
+    try:
+        tally = render_dataset(config, ProgressBar())
+    except Interrupted as stop:
+        print(interrupted(stop, config.out), file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(summary(tally), file=sys.stderr)
     return EXIT_OK if tally.ok else EXIT_BAD_INPUT

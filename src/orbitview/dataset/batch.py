@@ -46,6 +46,15 @@ class DatasetProgress:
         """The run is over, or stopped by an error or Ctrl-C."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during a run: how many views it wrote (each whole: a rerun renders only
+    the others)."""
+
+    def __init__(self, written: int, views: int) -> None:
+        super().__init__(written, views)
+        self.written, self.views = written, views
+
+
 @dataclass
 class DatasetTally:
     """What a dataset render did: the command's summary line and exit status."""
@@ -127,14 +136,17 @@ def run_jobs(
     from orbitview.dataset.workers import run_in_workers
 
     progress = progress or DatasetProgress()
-    progress.start(sum(job.view_count for job in jobs))
+    views = sum(job.view_count for job in jobs)
+    progress.start(views)
     tally = DatasetTally(files=len(jobs))
     stop = threading.Event()
     published = [time.monotonic()]
+    written = [0]  # views whose record came back, for the line after a Ctrl-C
 
     def on_view(record: dict[str, Any], rendered: bool) -> None:
         if manifest is not None:
             manifest.write(record)
+        written[0] += rendered
         if publish is not None and time.monotonic() - published[0] > PUBLISH_SECONDS:
             publish()
             published[0] = time.monotonic()
@@ -156,6 +168,8 @@ def run_jobs(
                 tally.stopped = True
                 stop.set()
         return tally
+    except KeyboardInterrupt:
+        raise Interrupted(written[0], views) from None
     finally:
         progress.close()
         # the hidden files a worker stopped mid-write leaves (see io/image.partial_name)
