@@ -17,6 +17,7 @@ import pytest
 from PIL import Image
 from pyglm import glm
 
+from orbitview.app.keys import bindings_text
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.trackball import Mode
@@ -705,3 +706,37 @@ def test_a_message_is_drawn_over_the_window_picture_but_not_into_screenshots(egl
     since = viewer.messages.current[1]
     assert viewer.text_panels(now=since + 2.25)[0].alpha == pytest.approx(0.5)  # fading
     assert viewer.text_panels(now=since + 3.0) == []  # gone
+
+
+def window_picture(viewer) -> np.ndarray:
+    """The frame as the window shows it (messages and help included), as ints."""
+    viewer.render_frame()
+    return viewer.target.read().astype(int)
+
+
+def differs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(a - b).max(axis=2) > 40
+
+
+def test_a_message_hides_nothing_just_turned_on(egl_viewer):
+    """X: the "axes on" message leaves the gizmo (bottom left) and its labels alone; in a
+    small window, a message said while the help is shown leaves every row of it alone."""
+    viewer = egl_viewer()
+    press(viewer, glfw.KEY_X)
+    assert "axes on" in viewer.messages.current[0]
+    said = window_picture(viewer)
+    viewer.messages.current = None
+    gizmo = window_picture(viewer)
+    square = (slice(SIZE[1] - 110, SIZE[1]), slice(0, 110))  # the gizmo's corner
+    assert differs(said, gizmo)[square].sum() == 0
+    assert differs(said, gizmo).sum() > 50  # the message is shown: elsewhere
+
+    small = egl_viewer(size=(240, 180))
+    press(small, glfw.KEY_H)
+    press(small, glfw.KEY_G)
+    assert "grid on" in small.messages.current[0]
+    (table,) = small.text_panels()  # one panel: the message its first line, over no row
+    assert table.lines[:2] == (small.messages.current[0], "") and table.corner == "centre"
+    assert table.lines[2:] == tuple(bindings_text().splitlines())
+    press(small, glfw.KEY_H)
+    assert [p.lines for p in small.text_panels()] == [(small.messages.current[0],)]

@@ -46,17 +46,25 @@ class Messages:
         if self.help_shown:
             print(f"orbitview controls:\n{bindings_text()}", flush=True)
 
-    def panels(self, now: float | None = None) -> list[TextPanel]:
-        """What is drawn over the picture: the help table, the message while it shows."""
-        panels = []
-        if self.help_shown:
-            panels.append(TextPanel(tuple(bindings_text().splitlines()), corner="centre"))
+    def panels(self, now: float | None = None, axes: bool = False) -> list[TextPanel]:
+        """What is drawn over the picture: the help table, the message while it shows. The
+        message hides nothing that was just turned on: it sits at the bottom left, or the
+        bottom right while the axes gizmo (`axes`) is in the bottom-left corner; while the
+        help is shown, it is the table's first line (in a small window the table fills
+        the height: a message anywhere would cover its rows)."""
+        message = None
         if self.current is not None:
             text, since = self.current
             alpha = message_alpha((time.monotonic() if now is None else now) - since)
-            if alpha > 0.0:
-                panels.append(TextPanel((text,), corner="bottom-left", alpha=alpha))
-        return panels
+            message = (text, alpha) if alpha > 0.0 else None
+        if self.help_shown:
+            table = tuple(bindings_text().splitlines())
+            above = (message[0], "") if message else ()
+            return [TextPanel(above + table, corner="centre")]
+        if message is None:
+            return []
+        corner = "bottom-right" if axes else "bottom-left"
+        return [TextPanel((message[0],), corner=corner, alpha=message[1])]
 
     def fading(self, now: float | None = None) -> bool:
         """True while the message fades out (frames are drawn then)."""

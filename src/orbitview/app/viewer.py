@@ -296,7 +296,7 @@ class Viewer:
     def text_panels(self, now: float | None = None) -> list[TextPanel]:
         """What is drawn over the picture in the window: the help table, the message."""
         picked = self.pick_mode.panels(self) if self.pick_mode.on else []
-        return picked + self.messages.panels(now)
+        return picked + self.messages.panels(now, axes=self.style.show_axes)
 
     # --- time and drawing --------------------------------------------------------------
     @property

@@ -282,7 +282,7 @@ class NotebookView:
         image = self.offscreen.render(
             self.camera,
             self.style,
-            panels=self.messages.panels(),
+            panels=self.messages.panels(axes=self.style.show_axes),
             reduced_detail=fast,
             fast=fast,
         )
