@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -740,3 +741,26 @@ def test_a_message_hides_nothing_just_turned_on(egl_viewer):
     assert table.lines[2:] == tuple(bindings_text().splitlines())
     press(small, glfw.KEY_H)
     assert [p.lines for p in small.text_panels()] == [(small.messages.current[0],)]
+
+
+def double_click(viewer, pixel, t):
+    for when in (t, t + 0.1):
+        viewer.cursor_pos(*pixel, when)
+        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, when)
+        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, when + 0.02)
+
+
+def test_double_click_says_the_new_rotation_centre_in_the_files_coordinates(egl_viewer, capsys):
+    viewer = egl_viewer()
+    pixel = (250.0, 170.0)
+    point = np.asarray(viewer.pick(*pixel), dtype=np.float64) + viewer.model.offset
+    assert np.abs(viewer.model.offset).max() > 0  # the bunny's file frame is not the centred one
+    capsys.readouterr()
+    double_click(viewer, pixel, 10.0)
+    said = viewer.messages.current[0]
+    found = re.fullmatch(r"rotation centre: x=(\S+) y=(\S+) z=(\S+)", said)
+    assert found, said
+    assert np.array([float(v) for v in found.groups()]) == pytest.approx(point, abs=1e-6)
+    assert capsys.readouterr().out == f"orbitview: {said}\n"
+    double_click(viewer, (2.0, 2.0), 20.0)  # the background: the model's centre again
+    assert viewer.messages.current[0] == "rotation centre: the model's centre"

@@ -104,6 +104,7 @@ class Viewer:
             transition=transition,
             pick=self.pick,
             on_change=self._changed,
+            on_pivot=self._pivot_set,
         )
         self.session = ModelSession(
             crease_deg,
@@ -282,6 +283,14 @@ class Viewer:
 
     def _changed(self) -> None:
         self.dirty = True
+
+    def _pivot_set(self, point: glm.vec3 | None) -> None:
+        """A double-click set the rotation centre: say where, in the file's coordinates."""
+        if point is None or self.model is None:
+            self.say("rotation centre: the model's centre")
+            return
+        x, y, z = np.asarray(point, dtype=np.float64) + np.asarray(self.model.offset)
+        self.say(f"rotation centre: x={x:.10g} y={y:.10g} z={z:.10g}")
 
     # --- what the user is told -------------------------------------------------------
     def say(self, text: str, error: bool = False, echo: bool = True) -> None:

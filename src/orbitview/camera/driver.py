@@ -52,6 +52,7 @@ class CameraDriver:
         transition: float = DEFAULT_DURATION,
         pick: Callable[[float, float], glm.vec3 | None] = _nothing_picked,
         on_change: Callable[[], None] | None = None,
+        on_pivot: Callable[[glm.vec3 | None], None] | None = None,
     ) -> None:
         self.manipulator = CameraManipulator(Camera(), *size, inertia_enabled=inertia)
         self.history = CameraHistory(self.manipulator.camera)
@@ -69,6 +70,8 @@ class CameraDriver:
         self.interacting = False
         self.pick = pick
         self._on_change = on_change or (lambda: None)
+        #: Told the new rotation centre after a double-click (None: the model's centre).
+        self.on_pivot = on_pivot or (lambda _point: None)
         self._last_click: tuple[float, float, float] | None = None
         self._cursor = (0.0, 0.0)
 
@@ -132,8 +135,10 @@ class CameraDriver:
             self.manipulator.pivot = None
             if self.centre is not None:
                 self.animate_to(replace(self.camera, target=self.centre))
+            self.on_pivot(None)
             return
         self.manipulator.pivot = point
+        self.on_pivot(point)
 
     def play_tour(self, cameras: Sequence[Camera]) -> None:
         """Loop through `cameras` (two or more) until any input stops it."""
