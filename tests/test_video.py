@@ -640,3 +640,28 @@ def test_a_turntable_at_an_elevation_frames_the_box_in_every_frame():
         for corner in np.array(np.meshgrid(*zip(lo, hi, strict=False))).reshape(3, -1).T:
             p = clip * camera.view_matrix() * glm.vec4(*corner, 1.0)
             assert abs(p.x / p.w) <= 1.0 and abs(p.y / p.w) <= 1.0
+
+
+def box_mean(image: np.ndarray, k: int = 4) -> np.ndarray:
+    """Each k x k block's mean colour (sliding): what the eye averages dithering into."""
+    sums = np.cumsum(np.cumsum(np.pad(image.astype(float), ((1, 0), (1, 0), (0, 0))), 0), 1)
+    return (sums[k:, k:] - sums[:-k, k:] - sums[k:, :-k] + sums[:-k, :-k]) / (k * k)
+
+
+@pytest.mark.egl
+def test_a_gif_turntable_of_a_shaded_model_does_not_band(tmp_path):
+    """The duck's yellow ramps in 255 colours: banded, its averages were 2 units off (and
+    up to 57 in places); dithered where the palette does not hold them, under 1.4."""
+    spin = [str(DATA / "Duck.glb"), "--turntable", "--frames", "3", "--size", "320x240"]
+    gif = tmp_path / "duck.gif"
+    assert orbitview(*spin, "--output", gif).returncode == 0
+    assert orbitview(*spin, "--output", tmp_path / "f_%d.png").returncode == 0
+    with Image.open(gif) as image:
+        for index in range(3):
+            image.seek(index)
+            frame = np.asarray(image.convert("RGB")).astype(int)
+            png = np.asarray(Image.open(tmp_path / f"f_{index}.png").convert("RGB")).astype(int)
+            duck = ((png[..., 0] - png[..., 2]) > 40)[:-3, :-3]  # the yellow and orange
+            off = np.abs(box_mean(frame) - box_mean(png)).max(axis=2)
+            assert off[duck].mean() < 1.4 and off[duck].max() < 30, index
+            assert off[~duck].mean() < 0.1, index  # the background: exact, not dithered

@@ -199,15 +199,28 @@ def _gif_header(width: int, height: int) -> bytes:
     return screen + b"!\xff\x0bNETSCAPE2.0" + struct.pack("<BBHB", 3, 1, 0, 0)
 
 
+#: A pixel whose nearest palette colour is this close (0-255, per channel) keeps it
+#: undithered: the flat background stays clean, and the same from frame to frame.
+GIF_EXACT = 2
+
+
 def _quantized(frame: np.ndarray) -> Any:
     """The frame in 255 colours of its own (one palette per frame follows the shading
-    better than one for the whole video), its palette padded to 256 for `GIF_KEEP`."""
+    better than one for the whole video), its palette padded to 256 for `GIF_KEEP`. The
+    palette is a median cut refined by a k-means pass; pixels it does not hold closely
+    (a shaded surface's smooth ramps) are dithered, which would otherwise show as bands."""
     from PIL import Image
 
-    image = Image.fromarray(frame).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-    palette = image.getpalette()[: 3 * GIF_KEEP]
-    image.putpalette(palette + [0] * (768 - len(palette)))
-    return image
+    image = Image.fromarray(frame)
+    nearest = image.quantize(colors=255, method=Image.Quantize.MEDIANCUT, kmeans=1)
+    dithered = np.asarray(image.quantize(palette=nearest, dither=Image.Dither.FLOYDSTEINBERG))
+    palette = nearest.getpalette()[: 3 * GIF_KEEP]
+    colors = np.array(palette + [0] * (3 * GIF_KEEP - len(palette)), dtype=np.int16)
+    indices = np.asarray(nearest)
+    error = np.abs(colors.reshape(-1, 3)[indices] - frame).max(axis=-1)
+    result = Image.fromarray(np.where(error <= GIF_EXACT, indices, dithered).astype(np.uint8), "P")
+    result.putpalette(palette + [0] * (768 - len(palette)))
+    return result
 
 
 def _gif_frame(image: Any, pixels: np.ndarray, shown: np.ndarray | None, delay: int) -> bytes:
