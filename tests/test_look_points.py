@@ -7,8 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
+from commandline import orbitview
 from orbitview.camera.camera import Camera
+from orbitview.gl.frame import DEFAULT_POINT_SIZE, SPARSE_POINT_SIZE, point_size_for
 from orbitview.io.files import read_file
 from orbitview.io.loader import load
 from orbitview.io.scene import world_parts
@@ -173,3 +176,33 @@ def test_a_loaded_ply_point_cloud_with_normals_is_lit(fresh, tmp_path):
     model = load(write_ply(tmp_path / "n.ply", points, points))
     lit, dark = lit_and_dark_sides(render(fresh, model))
     assert luminance(lit) > luminance(dark) + 40
+
+
+@pytest.mark.parametrize(
+    ("points", "picture", "size"),
+    [
+        (0, (1280, 720), DEFAULT_POINT_SIZE),  # a mesh
+        (70_051, (320, 240), DEFAULT_POINT_SIZE),  # pond.0.ply: dense
+        (5_000, (1280, 720), DEFAULT_POINT_SIZE),
+        (2_000, (1280, 720), pytest.approx(3.58, abs=0.01)),
+        (100, (640, 480), pytest.approx(9.24, abs=0.01)),
+        (100, (1280, 720), SPARSE_POINT_SIZE),  # never blobs
+    ],
+)
+def test_a_sparse_clouds_default_point_size_follows_its_density(points, picture, size):
+    assert point_size_for(points, picture) == size
+
+
+def test_a_tiny_cloud_is_drawn_visible_by_default(tmp_path):
+    """100 points at 3 px were specks in a 640x480 picture."""
+    cloud = tmp_path / "tiny.xyz"
+    np.savetxt(cloud, np.random.default_rng(1).normal(size=(100, 3)))
+
+    def lit(*options: str) -> int:
+        out = tmp_path / f"tiny{len(options)}.png"
+        result = orbitview(cloud, "--screenshot", out, "--size", "640x480", *options)
+        assert result.returncode == 0, result.stderr
+        picture = np.asarray(Image.open(out).convert("L")).astype(int)
+        return int((picture > 150).sum())  # the light grey points on the dark gradient
+
+    assert lit() > 5 * lit("--point-size", "3")

@@ -764,3 +764,18 @@ def test_double_click_says_the_new_rotation_centre_in_the_files_coordinates(egl_
     assert capsys.readouterr().out == f"orbitview: {said}\n"
     double_click(viewer, (2.0, 2.0), 20.0)  # the background: the model's centre again
     assert viewer.messages.current[0] == "rotation centre: the model's centre"
+
+
+def test_each_clouds_point_size_follows_its_density_until_plus_or_minus(egl_viewer, tmp_path):
+    from orbitview.gl.frame import DEFAULT_POINT_SIZE, point_size_for
+
+    cloud = tmp_path / "tiny.xyz"
+    np.savetxt(cloud, np.random.default_rng(1).normal(size=(100, 3)))
+    viewer = egl_viewer([cloud, BUNNY])
+    assert viewer.style.point_size == pytest.approx(point_size_for(100, SIZE))
+    assert viewer.style.point_size > 5.0
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.model.name == "bunny.ply" and viewer.style.point_size == DEFAULT_POINT_SIZE
+    press(viewer, glfw.KEY_EQUAL)  # chosen: it stays, cloud or not
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25)

@@ -31,6 +31,7 @@ class ViewerLike(Protocol):
 
     driver: CameraDriver
     style: Any  # gl.frame.RenderStyle: how the next frames are drawn
+    auto_point_size: bool  # whether the next model's clouds get their own point size
     bookmarks: dict[int, Camera]
     bookmark_file: Any  # io.bookmarks.BookmarkFile
     clipboard: tuple[Callable[[], str | None], Callable[[str], None]] | None
@@ -79,6 +80,7 @@ def scale_points(viewer: ViewerLike, factor: float) -> None:
     style = viewer.style
     low, high = POINT_SIZE_RANGE
     style.point_size = min(max(style.point_size * factor, low), high)
+    viewer.auto_point_size = False  # chosen: the next file keeps it
     viewer.say(f"point size {style.point_size:.1f} pixels")
 
 

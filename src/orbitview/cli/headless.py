@@ -121,6 +121,11 @@ def _uploaded(
     offscreen = made[0]
     try:
         offscreen.style = make_style(args)
+        if args.point_size is None:  # a sparse cloud's points are not specks
+            from orbitview.gl.frame import point_size_for
+            from orbitview.mesh.model import POINTS
+
+            offscreen.style.point_size = point_size_for(model.count(POINTS), size)
         offscreen.renderer.checkpoint = draw_limit(path, args.draw_timeout)
         offscreen.set_model(model, let_go=one_picture)
     except BaseException:

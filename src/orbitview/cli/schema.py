@@ -35,7 +35,7 @@ from orbitview.dataset.config import (
 )
 from orbitview.dataset.remote import DEFAULT_MAX_DOWNLOAD
 from orbitview.gl.batches import DEFAULT_DRAW_TIMEOUT
-from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE
+from orbitview.gl.frame import DEFAULT_POINT_SIZE, POINT_SIZE_RANGE, SPARSE_POINT_SIZE
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
 from orbitview.io.video import DEFAULT_FPS, DEFAULT_FRAMES
@@ -164,8 +164,8 @@ POINT_SIZE = option(
     type=number_between(*POINT_SIZE_RANGE, "pixels"),
     default=None,
     metavar="PIXELS",
-    help=f"size of the points of point clouds (default {DEFAULT_POINT_SIZE:g}; + and - "
-    "change it in the window)",
+    help=f"size of the points of point clouds (default {DEFAULT_POINT_SIZE:g}; larger, up to "
+    f"{SPARSE_POINT_SIZE:g}, for a sparse cloud; + and - change it in the window)",
 )
 TURNTABLE = option(
     "--turntable",

@@ -20,6 +20,19 @@ DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
 TEXT_PIXELS = 14.0  # a panel's font size (its em, in pixels) at UI scale 1
+#: The largest point size a sparse cloud gets by default (--point-size goes beyond).
+SPARSE_POINT_SIZE = 10.0
+
+
+def point_size_for(points: int, picture: tuple[int, int]) -> float:
+    """The default point size of a cloud of `points` framed in a `picture` of (w, h)
+    output pixels: DEFAULT_POINT_SIZE for a dense cloud, larger for a sparse one (100
+    points at 3 px are specks), a third of the points' spacing, were they spread over a
+    quarter of the picture, and at most SPARSE_POINT_SIZE."""
+    if points <= 0:
+        return DEFAULT_POINT_SIZE
+    spacing = (0.25 * picture[0] * picture[1] / points) ** 0.5
+    return min(max(spacing / 3.0, DEFAULT_POINT_SIZE), SPARSE_POINT_SIZE)
 
 
 @dataclass(frozen=True)

@@ -66,6 +66,7 @@ class NotebookView:
         self.size = (max(1, int(size[0])), max(1, int(size[1])))
         self.pixel_ratio = 1.0
         self.style = style or RenderStyle()
+        self.auto_point_size = False  # a widget keeps the style it was given
         self.start_view, self.up_option = view, up
         self.crease_deg = crease_deg
         self.screenshot_dir = screenshot_dir or Path.cwd()
