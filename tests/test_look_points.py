@@ -193,6 +193,7 @@ def test_a_sparse_clouds_default_point_size_follows_its_density(points, picture,
     assert point_size_for(points, picture) == size
 
 
+@pytest.mark.egl
 def test_a_tiny_cloud_is_drawn_visible_by_default(tmp_path):
     """100 points at 3 px were specks in a 640x480 picture."""
     cloud = tmp_path / "tiny.xyz"
