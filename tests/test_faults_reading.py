@@ -575,6 +575,7 @@ def test_a_draco_compressed_gltf_names_the_extension_and_what_to_do(tmp_path):
     assert not (tmp_path / "out.png").exists()
 
 
+@pytest.mark.egl
 def test_a_gltf_vertex_outside_its_declared_bounds_is_left_out_and_said(tmp_path):
     """One good triangle beside one whose vertex is at 2e9: framing all of it shrank the
     good one to nothing, a blank picture and no word."""
