@@ -76,3 +76,39 @@ def test_the_lights_turn_with_the_camera(fresh):
     right = face_shades(fresh, standard_orientation("right"), {"+x": (0.5, 0.0, 0.0)})
     assert front["+z"] == pytest.approx(top["+y"], abs=1.5) == pytest.approx(right["+x"], abs=1.5)
     assert 100 < front["+z"] < 240
+
+
+def test_a_dark_model_gets_a_lighter_background_and_keeps_its_colours(tmp_path):
+    """blue_cube.dae (diffuse 0, 0.05, 0.38) was navy on the dark gradient: hard to see."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    from commandline import orbitview
+    from orbitview.gl.frame import DARK_MODEL
+    from orbitview.io.loader import load
+
+    data = Path(__file__).parent / "data"
+    assert (
+        load(data / "blue_cube.dae").lightness() < DARK_MODEL < load(data / "bunny.ply").lightness()
+    )
+
+    def picture(*options: str) -> np.ndarray:
+        out = tmp_path / f"cube{len(options)}.png"
+        result = orbitview(
+            data / "blue_cube.dae", "--screenshot", out, "--size", "160x120", *options
+        )
+        assert result.returncode == 0, result.stderr
+        return np.asarray(Image.open(out).convert("RGB")).astype(int)
+
+    def luma(rgb: np.ndarray) -> np.ndarray:
+        return rgb @ np.array([0.2126, 0.7152, 0.0722])
+
+    shown = picture()
+    cube = shown[..., 2] > shown[..., 0] + 40  # the blue faces
+    assert cube[40:80, 60:100].all()
+    assert luma(shown[~cube]).mean() - luma(shown[cube]).mean() > 80  # contrast (was 40)
+    chosen = picture("--background", "0.1,0.1,0.1")  # a background asked for is kept
+    assert np.abs(chosen[0, 0] - 26).max() <= 1
+    inside = (slice(40, 80), slice(60, 100))  # the faces, edges left out
+    assert np.abs(chosen[inside] - shown[inside]).max() <= 2  # the cube's colours, the same

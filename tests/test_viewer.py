@@ -779,3 +779,15 @@ def test_each_clouds_point_size_follows_its_density_until_plus_or_minus(egl_view
     press(viewer, glfw.KEY_EQUAL)  # chosen: it stays, cloud or not
     press(viewer, glfw.KEY_RIGHT)
     assert viewer.style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25)
+
+
+def test_a_dark_model_gets_the_lighter_gradient_and_the_next_the_default(egl_viewer):
+    from orbitview.gl.frame import BACKGROUND_TOP, LIGHT_BACKGROUND_TOP, RenderStyle
+
+    viewer = egl_viewer([DATA / "blue_cube.dae", BUNNY])
+    assert viewer.style.background_top == LIGHT_BACKGROUND_TOP
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.style.background_top == BACKGROUND_TOP
+    white = RenderStyle().with_background((1.0, 1.0, 1.0))
+    chosen = egl_viewer([DATA / "blue_cube.dae"], style=white)
+    assert chosen.style.background_top == (1.0, 1.0, 1.0)  # chosen: kept

@@ -38,14 +38,19 @@ from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
 from orbitview.gl.batches import Checkpoint
-from orbitview.gl.frame import DEFAULT_POINT_SIZE, Frame, RenderStyle, TextPanel, point_size_for
+from orbitview.gl.frame import (
+    DEFAULT_POINT_SIZE,
+    Frame,
+    RenderStyle,
+    TextPanel,
+    fit_style,
+)
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
 from orbitview.io.bookmarks import BookmarkFile
 from orbitview.io.headers import MAX_UNPACKED_BYTES
 from orbitview.io.loader import Model
 from orbitview.io.timelimit import DEFAULT_LOAD_TIMEOUT
-from orbitview.mesh.model import POINTS
 from orbitview.mesh.normals import DEFAULT_CREASE_DEG
 
 #: Keys that leave a playing tour alone (T itself toggles it); every other input stops it.
@@ -85,8 +90,10 @@ class Viewer:
         self.renderer.checkpoint = while_drawing
         #: How frames are drawn (the keys toggle it); each frame is sent as a `Frame`.
         self.style = style or RenderStyle()
-        #: The point size follows each cloud's density until it is chosen (+ and -).
+        #: Left to each model (`fit_style`) until chosen: the point size (+ and -), and
+        #: the default gradient (lighter behind dark models).
         self.auto_point_size = self.style.point_size == DEFAULT_POINT_SIZE
+        self.auto_background = self.style.default_background()
         #: The last frame drawn (None before the first).
         self.last_frame: Frame | None = None
         self.framebuffer_size = _at_least_one(framebuffer_size)
@@ -188,8 +195,7 @@ class Viewer:
     def _show(self, model: Model) -> None:
         """A new model: drawn from now on, framed by its start view, its up axis in use."""
         self.renderer.set_model(model)
-        if self.auto_point_size:  # a sparse cloud's points are not specks
-            self.style.point_size = point_size_for(model.count(POINTS), self.window_size)
+        fit_style(self.style, model, self.window_size, self.auto_point_size, self.auto_background)
         up = resolve_up(self.up_option, model.up)
         self.style.up = up
         width, height = self.framebuffer_size

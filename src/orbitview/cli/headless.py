@@ -121,11 +121,9 @@ def _uploaded(
     offscreen = made[0]
     try:
         offscreen.style = make_style(args)
-        if args.point_size is None:  # a sparse cloud's points are not specks
-            from orbitview.gl.frame import point_size_for
-            from orbitview.mesh.model import POINTS
+        from orbitview.gl.frame import fit_style
 
-            offscreen.style.point_size = point_size_for(model.count(POINTS), size)
+        fit_style(offscreen.style, model, size, args.point_size is None, args.background is None)
         offscreen.renderer.checkpoint = draw_limit(path, args.draw_timeout)
         offscreen.set_model(model, let_go=one_picture)
     except BaseException:

@@ -10,18 +10,46 @@ every setting of a picture comes with the request, so two views drawn by one ren
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from orbitview.camera.camera import Camera
 
 #: The default background: a subtle gradient, sRGB 0..1.
 BACKGROUND_TOP = (0.33, 0.36, 0.42)
 BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
+#: The gradient behind a dark model (its colours' luma under DARK_MODEL): lighter, so
+#: that a navy part is not lost in the dark default.
+LIGHT_BACKGROUND_TOP = (0.74, 0.77, 0.82)
+LIGHT_BACKGROUND_BOTTOM = (0.52, 0.55, 0.60)
+DARK_MODEL = 0.12
 DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
 TEXT_PIXELS = 14.0  # a panel's font size (its em, in pixels) at UI scale 1
 #: The largest point size a sparse cloud gets by default (--point-size goes beyond).
 SPARSE_POINT_SIZE = 10.0
+
+
+def background_for(lightness: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(top, bottom) of the default gradient behind a model of this `Model.lightness`: the
+    usual dark one, or a lighter one behind a dark model (its own colours unchanged)."""
+    if lightness < DARK_MODEL:
+        return LIGHT_BACKGROUND_TOP, LIGHT_BACKGROUND_BOTTOM
+    return BACKGROUND_TOP, BACKGROUND_BOTTOM
+
+
+def fit_style(
+    style: RenderStyle, model: Any, picture: tuple[int, int], points: bool, background: bool
+) -> None:
+    """What is left to the model (a `mesh.model.Model`) in `style`, for a `picture` of
+    (w, h) output pixels: with `points`, the point size a cloud's density asks for; with
+    `background`, the default gradient, lighter behind a dark model."""
+    from orbitview.mesh.model import POINTS  # numpy: not for the command line's start
+
+    if points:
+        style.point_size = point_size_for(model.count(POINTS), picture)
+    if background:
+        style.background_top, style.background_bottom = background_for(model.lightness())
 
 
 def point_size_for(points: int, picture: tuple[int, int]) -> float:
@@ -60,6 +88,10 @@ class RenderStyle:
     show_grid: bool = False
     up: str = "y"  # the model's up axis: where the grid lies
     ui_scale: float = 1.0  # framebuffer pixels per window pixel (HiDPI)
+
+    def default_background(self) -> bool:
+        """Whether the background is the default gradient (none was chosen)."""
+        return (self.background_top, self.background_bottom) == (BACKGROUND_TOP, BACKGROUND_BOTTOM)
 
     def with_background(self, color: tuple[float, float, float]) -> RenderStyle:
         """A solid background of one sRGB colour."""

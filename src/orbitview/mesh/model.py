@@ -100,6 +100,21 @@ class Model:
                 if array is not None:
                     setattr(primitive, name, array[:0].copy())
 
+    def lightness(self) -> float:
+        """The luma (Rec. 709 weights on sRGB, 0 black to 1 white) of the model's colours,
+        each primitive's weighted by its element count: a dark model (a navy cube) gets a
+        background it can be seen on. A sample of a big model's vertex colours is read."""
+        weights, lumas = [], []
+        for p in self.primitives:
+            rgb = np.asarray(p.base_color[:3], dtype=np.float64) / 255.0
+            if p.colors is not None and len(p.colors):
+                rgb = p.colors[:: max(1, len(p.colors) // 4096), :3].mean(axis=0) / 255.0
+            elif p.texture is not None and p.texture.size:
+                rgb = rgb * p.texture[::8, ::8, :3].reshape(-1, 3).mean(axis=0) / 255.0
+            weights.append(max(p.element_count, 1))
+            lumas.append(float(rgb @ (0.2126, 0.7152, 0.0722)))
+        return float(np.average(lumas, weights=weights)) if lumas else 1.0
+
     @property
     def triangle_count(self) -> int:
         return self.count(TRIANGLES)
