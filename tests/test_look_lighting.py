@@ -112,3 +112,25 @@ def test_a_dark_model_gets_a_lighter_background_and_keeps_its_colours(tmp_path):
     assert np.abs(chosen[0, 0] - 26).max() <= 1
     inside = (slice(40, 80), slice(60, 100))  # the faces, edges left out
     assert np.abs(chosen[inside] - shown[inside]).max() <= 2  # the cube's colours, the same
+
+
+def test_a_dense_wireframe_on_a_white_background_keeps_its_surface(tmp_path):
+    """The bunny's wireframe on white came out near black (mean 82 of 255 over the
+    model, the plain surface's 161): the lines are blended there, and still show."""
+    from pathlib import Path
+
+    from PIL import Image
+
+    from commandline import orbitview
+
+    def model_grey(*options: str) -> float:
+        out = tmp_path / f"bunny{len(options)}.png"
+        bunny = Path(__file__).parent / "data" / "bunny.ply"
+        result = orbitview(bunny, "--screenshot", out, "--size", "400x300", *options)
+        assert result.returncode == 0, result.stderr
+        grey = np.asarray(Image.open(out).convert("L")).astype(int)
+        return float(grey[grey < 250].mean())
+
+    plain = model_grey("--background", "white")
+    lines = model_grey("--background", "white", "--wireframe")
+    assert 105 < lines < plain - 20  # the surface's shading shows, and so do the lines

@@ -22,6 +22,9 @@ BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
 LIGHT_BACKGROUND_TOP = (0.74, 0.77, 0.82)
 LIGHT_BACKGROUND_BOTTOM = (0.52, 0.55, 0.60)
 DARK_MODEL = 0.12
+#: The wireframe's opacity on a light background, where opaque dark lines over a dense
+#: mesh turned the whole surface near black: blended, its shading shows through.
+WIREFRAME_ALPHA_ON_LIGHT = 0.5
 DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
@@ -92,6 +95,12 @@ class RenderStyle:
     def default_background(self) -> bool:
         """Whether the background is the default gradient (none was chosen)."""
         return (self.background_top, self.background_bottom) == (BACKGROUND_TOP, BACKGROUND_BOTTOM)
+
+    def light_background(self) -> bool:
+        """Whether the background's mean luma is over one half (white, light grey)."""
+        pairs = zip(self.background_top, self.background_bottom, strict=True)
+        mean = [(top + bottom) / 2.0 for top, bottom in pairs]
+        return 0.2126 * mean[0] + 0.7152 * mean[1] + 0.0722 * mean[2] > 0.5
 
     def with_background(self, color: tuple[float, float, float]) -> RenderStyle:
         """A solid background of one sRGB colour."""

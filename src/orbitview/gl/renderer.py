@@ -17,7 +17,7 @@ from pyglm import glm
 
 from orbitview.camera.camera import ORTHOGRAPHIC, Camera
 from orbitview.gl.batches import Batches, Checkpoint
-from orbitview.gl.frame import Frame, RenderStyle
+from orbitview.gl.frame import WIREFRAME_ALPHA_ON_LIGHT, Frame, RenderStyle
 from orbitview.gl.gpu import GpuPrimitive, upload
 from orbitview.gl.overlays import Overlays
 from orbitview.gl.resources import shader_source
@@ -318,7 +318,9 @@ class Renderer:
             drawing.batches.draw(gpu.vertex_array(program), moderngl.TRIANGLES, 3)
             self.ctx.polygon_offset = (0.0, 0.0)
             self.ctx.wireframe = True
-            self._draw_unlit(gpu, drawing, _WIREFRAME_RGBA, False)
+            light = drawing.style.light_background()  # opaque lines would hide the surface
+            color = (*WIREFRAME_COLOR, WIREFRAME_ALPHA_ON_LIGHT) if light else _WIREFRAME_RGBA
+            self._draw_unlit(gpu, drawing, color, False, blend=light)
         finally:
             self.ctx.polygon_offset = (0.0, 0.0)
             self.ctx.wireframe = False
@@ -357,8 +359,10 @@ class Renderer:
         drawing: _Pass,
         color: tuple[float, ...],
         vertex_colors: bool,
+        blend: bool = False,
     ) -> None:
-        """Points, lines, or (in polygon-line mode) a surface's wireframe overlay."""
+        """Points, lines, or (in polygon-line mode) a surface's wireframe overlay (`blend`:
+        a translucent `color`)."""
         program = self.unlit_program
         program["u_view"].write(drawing.view)
         program["u_proj"].write(drawing.projection)
@@ -366,7 +370,7 @@ class Renderer:
         program["u_use_vertex_color"] = vertex_colors
         program["u_round_points"] = gpu.mode == POINTS
         self.ctx.line_width = 1.0 if gpu.mode == TRIANGLES else drawing.line_width
-        with self._blending(gpu.translucent):
+        with self._blending(gpu.translucent or blend):
             drawing.batches.draw(gpu.vertex_array(program), _GL_MODES[gpu.mode], _CORNERS[gpu.mode])
 
     def release(self) -> None:
