@@ -597,3 +597,20 @@ def test_a_gltf_vertex_outside_its_declared_bounds_is_left_out_and_said(tmp_path
         tmp_path / "rounded.gltf", [[0, 0, 0], [1.000001, 0, 0], [0, 1, 0]], [0, 1, 2]
     )
     assert load(inside).warnings == []  # float rounding of the declared bounds is no fault
+
+
+@pytest.mark.egl
+def test_a_picture_that_shows_nothing_says_so(tmp_path):
+    """Without declared bounds to tell it apart, the 2e9 vertex is framed: the triangles
+    are specks, the picture the background alone; it is written, and a warning says so."""
+    path = tiny_gltf(
+        tmp_path / "blank.gltf",
+        [*TRIANGLE, [2e9, 2e9, 2e9]],
+        [0, 1, 2, 1, 3, 2],
+        accessor={"min": None, "max": None},
+    )
+    result = orbitview(path, "--screenshot", tmp_path / "out.png", "--size", "64x48")
+    assert result.returncode == 0 and (tmp_path / "out.png").exists()
+    assert f"orbitview: warning: {path}: the picture shows nothing of the model" in result.stderr
+    seen = orbitview(DATA / "teapot.stl", "--screenshot", tmp_path / "t.png", "--size", "64x48")
+    assert seen.returncode == 0 and "shows nothing" not in seen.stderr

@@ -169,6 +169,12 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     give_back_free_memory()  # what the load freed, before llvmpipe asks for its own
     with offscreen:
         image = offscreen.render(camera)
+    if (image == image[:, :1]).all():  # each row one colour: the background alone
+        warn(
+            "the picture shows nothing of the model (its faces smaller than a pixel beside "
+            "a vertex far from the rest, a corrupt file? or out of the view)",
+            path,
+        )
     try:
         save_png(image, args.screenshot)  # in the format the extension names
     except OSError as exc:
