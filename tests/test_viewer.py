@@ -791,3 +791,19 @@ def test_a_dark_model_gets_the_lighter_gradient_and_the_next_the_default(egl_vie
     white = RenderStyle().with_background((1.0, 1.0, 1.0))
     chosen = egl_viewer([DATA / "blue_cube.dae"], style=white)
     assert chosen.style.background_top == (1.0, 1.0, 1.0)  # chosen: kept
+
+
+def test_the_new_rotation_centre_is_marked_while_its_message_shows(egl_viewer):
+    viewer = egl_viewer()
+    pixel = (250, 170)
+
+    def marked(image: np.ndarray) -> int:  # the rulers' yellow, around the clicked pixel
+        box = image[pixel[1] - 8 : pixel[1] + 8, pixel[0] - 8 : pixel[0] + 8].astype(int)
+        return int(((box[..., 0] > 200) & (box[..., 1] > 150) & (box[..., 2] < 120)).sum())
+
+    assert marked(window_picture(viewer)) == 0
+    double_click(viewer, pixel, 10.0)
+    assert marked(window_picture(viewer)) >= 25
+    assert marked(viewer.image()) == 0  # not in screenshots
+    assert viewer.messages.expire(now=viewer.messages.current[1] + 10.0)
+    assert marked(window_picture(viewer)) == 0  # gone with its message

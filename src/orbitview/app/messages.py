@@ -12,7 +12,7 @@ import time
 
 from orbitview.app.keys import KEY_BINDINGS, bindings_text
 from orbitview.errors import print_error
-from orbitview.gl.frame import TextPanel
+from orbitview.gl.frame import Ruler, TextPanel
 from orbitview.gl.text import FADE_SECONDS, MESSAGE_SECONDS, message_alpha
 
 
@@ -30,6 +30,8 @@ class Messages:
         #: The line last said to the user, and when: shown until it has faded.
         self.current: tuple[str, float] | None = None
         self.help_shown = False
+        #: A point (the centred frame) the message is about, marked while it shows.
+        self.mark: tuple[float, float, float] | None = None
 
     def say(self, text: str, error: bool = False, echo: bool = True) -> None:
         """One line for the user: on the terminal (stderr for an error; `echo` False when
@@ -39,6 +41,7 @@ class Messages:
         elif echo:
             print(f"orbitview: {text}", flush=True)
         self.current = (("error: " if error else "") + text, time.monotonic())
+        self.mark = None
 
     def toggle_help(self) -> None:
         """H: the key table over the picture (and on the terminal), H again hides it."""
@@ -65,6 +68,13 @@ class Messages:
             return []
         corner = "bottom-right" if axes else "bottom-left"
         return [TextPanel((message[0],), corner=corner, alpha=message[1])]
+
+    def marks(self) -> tuple[Ruler, ...]:
+        """The message's point as a mark over the model (a new rotation centre), until
+        the message has gone."""
+        if self.mark is None or self.current is None:
+            return ()
+        return (Ruler((self.mark,), ""),)
 
     def fading(self, now: float | None = None) -> bool:
         """True while the message fades out (frames are drawn then)."""

@@ -302,6 +302,7 @@ class Viewer:
             return
         x, y, z = np.asarray(point, dtype=np.float64) + np.asarray(self.model.offset)
         self.say(f"rotation centre: x={x:.10g} y={y:.10g} z={z:.10g}")
+        self.messages.mark = (float(point.x), float(point.y), float(point.z))
 
     # --- what the user is told -------------------------------------------------------
     def say(self, text: str, error: bool = False, echo: bool = True) -> None:
@@ -346,6 +347,7 @@ class Viewer:
         fast = self.frame_budget.fast(self.moving, full)
         panels = () if full else tuple(self.text_panels())  # none in screenshots
         rulers = self.measure.drawn(self.model) if self.measure.rulers else ()
+        rulers += () if full else self.messages.marks()  # the new rotation centre's mark
         frame = Frame(self.camera, self.style, panels, reduced_detail=fast, rulers=rulers)
         self.last_frame = frame
         started = time.perf_counter()
