@@ -3,8 +3,8 @@
 A file that fails is reported (one line on stderr, once while its error stays the same)
 and skipped: the next one in the same direction is tried, and the model on screen stays
 until another loads. Each later skip of it is said too (`on_skip`), in either direction:
-never a silent jump past a file. It stays in the list, so once fixed (or fully downloaded) it loads
-when stepped to again.
+never a silent jump past a file. It stays in the list, so once fixed (or fully
+downloaded) it loads when stepped to again.
 """
 
 from __future__ import annotations

@@ -38,13 +38,7 @@ from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
 from orbitview.gl.batches import Checkpoint
-from orbitview.gl.frame import (
-    DEFAULT_POINT_SIZE,
-    Frame,
-    RenderStyle,
-    TextPanel,
-    fit_style,
-)
+from orbitview.gl.frame import DEFAULT_POINT_SIZE, Frame, RenderStyle, TextPanel, fit_style
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
 from orbitview.io.bookmarks import BookmarkFile

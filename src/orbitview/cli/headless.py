@@ -98,6 +98,8 @@ def _uploaded(
     The renderer (GL's import, the EGL context, the shaders) and the image writers are
     made ready on this thread while the file loads on its own: a few hundred milliseconds
     off every screenshot. A failed load is still the error reported first."""
+    from orbitview.gl.frame import fit_style
+
     made: list[Any] = []
 
     def make_renderer() -> None:
@@ -121,8 +123,6 @@ def _uploaded(
     offscreen = made[0]
     try:
         offscreen.style = make_style(args)
-        from orbitview.gl.frame import fit_style
-
         fit_style(offscreen.style, model, size, args.point_size is None, args.background is None)
         offscreen.renderer.checkpoint = draw_limit(path, args.draw_timeout)
         offscreen.set_model(model, let_go=one_picture)
