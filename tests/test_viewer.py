@@ -807,3 +807,16 @@ def test_the_new_rotation_centre_is_marked_while_its_message_shows(egl_viewer):
     assert marked(viewer.image()) == 0  # not in screenshots
     assert viewer.messages.expire(now=viewer.messages.current[1] + 10.0)
     assert marked(window_picture(viewer)) == 0  # gone with its message
+
+
+def test_stepping_past_a_bad_file_says_skipped_in_the_window_each_time(egl_viewer, tmp_path):
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"\x00" * 10)
+    viewer = egl_viewer([BUNNY, bad, DATA / "box.obj"])
+    press(viewer, glfw.KEY_RIGHT)  # first: the error itself, and that it was skipped
+    assert viewer.messages.current[0].startswith(f"error: {bad}: ")
+    assert viewer.messages.current[0].endswith("; skipped")
+    press(viewer, glfw.KEY_LEFT)  # again, the other way: still said
+    assert viewer.model.name == "bunny.ply"
+    assert viewer.messages.current[0].startswith(f"{bad}: ")
+    assert viewer.messages.current[0].endswith("; skipped")

@@ -119,7 +119,7 @@ class Viewer:
             on_show=self._show,
             on_refined=self._refined,
             on_reduced=self.renderer.set_reduced_model,
-            on_report=lambda line: self.say(line, error=True, echo=False),
+            on_report=lambda line: self.say(f"{line}; skipped", error=True, echo=False),
             on_skip=lambda line: self.say(f"{line}; skipped"),
             log=self.log,
         )

@@ -85,7 +85,7 @@ class NotebookView:
             wake=wake,
             on_show=self._show,
             on_reduced=self._reduced,
-            on_report=lambda line: self.say(line, error=True, echo=False),
+            on_report=lambda line: self.say(f"{line}; skipped", error=True, echo=False),
             on_skip=lambda line: self.say(f"{line}; skipped"),
         )
         # The key table's view of a viewer (commands.ViewerLike):
