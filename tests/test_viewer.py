@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -17,6 +18,7 @@ import pytest
 from PIL import Image
 from pyglm import glm
 
+from orbitview.app.keys import bindings_text
 from orbitview.camera.camera import ORTHOGRAPHIC, PERSPECTIVE, Camera
 from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.trackball import Mode
@@ -705,3 +707,116 @@ def test_a_message_is_drawn_over_the_window_picture_but_not_into_screenshots(egl
     since = viewer.messages.current[1]
     assert viewer.text_panels(now=since + 2.25)[0].alpha == pytest.approx(0.5)  # fading
     assert viewer.text_panels(now=since + 3.0) == []  # gone
+
+
+def window_picture(viewer) -> np.ndarray:
+    """The frame as the window shows it (messages and help included), as ints."""
+    viewer.render_frame()
+    return viewer.target.read().astype(int)
+
+
+def differs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.abs(a - b).max(axis=2) > 40
+
+
+def test_a_message_hides_nothing_just_turned_on(egl_viewer):
+    """X: the "axes on" message leaves the gizmo (bottom left) and its labels alone; in a
+    small window, a message said while the help is shown leaves every row of it alone."""
+    viewer = egl_viewer()
+    press(viewer, glfw.KEY_X)
+    assert "axes on" in viewer.messages.current[0]
+    said = window_picture(viewer)
+    viewer.messages.current = None
+    gizmo = window_picture(viewer)
+    square = (slice(SIZE[1] - 110, SIZE[1]), slice(0, 110))  # the gizmo's corner
+    assert differs(said, gizmo)[square].sum() == 0
+    assert differs(said, gizmo).sum() > 50  # the message is shown: elsewhere
+
+    small = egl_viewer(size=(240, 180))
+    press(small, glfw.KEY_H)
+    press(small, glfw.KEY_G)
+    assert "grid on" in small.messages.current[0]
+    (table,) = small.text_panels()  # one panel: the message its first line, over no row
+    assert table.lines[:2] == (small.messages.current[0], "") and table.corner == "centre"
+    assert table.lines[2:] == tuple(bindings_text().splitlines())
+    press(small, glfw.KEY_H)
+    assert [p.lines for p in small.text_panels()] == [(small.messages.current[0],)]
+
+
+def double_click(viewer, pixel, t):
+    for when in (t, t + 0.1):
+        viewer.cursor_pos(*pixel, when)
+        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0, when)
+        viewer.mouse_button(glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0, when + 0.02)
+
+
+def test_double_click_says_the_new_rotation_centre_in_the_files_coordinates(egl_viewer, capsys):
+    viewer = egl_viewer()
+    pixel = (250.0, 170.0)
+    point = np.asarray(viewer.pick(*pixel), dtype=np.float64) + viewer.model.offset
+    assert np.abs(viewer.model.offset).max() > 0  # the bunny's file frame is not the centred one
+    capsys.readouterr()
+    double_click(viewer, pixel, 10.0)
+    said = viewer.messages.current[0]
+    found = re.fullmatch(r"rotation centre: x=(\S+) y=(\S+) z=(\S+)", said)
+    assert found, said
+    assert np.array([float(v) for v in found.groups()]) == pytest.approx(point, abs=1e-6)
+    assert capsys.readouterr().out == f"orbitview: {said}\n"
+    double_click(viewer, (2.0, 2.0), 20.0)  # the background: the model's centre again
+    assert viewer.messages.current[0] == "rotation centre: the model's centre"
+
+
+def test_each_clouds_point_size_follows_its_density_until_plus_or_minus(egl_viewer, tmp_path):
+    from orbitview.gl.frame import DEFAULT_POINT_SIZE, point_size_for
+
+    cloud = tmp_path / "tiny.xyz"
+    np.savetxt(cloud, np.random.default_rng(1).normal(size=(100, 3)))
+    viewer = egl_viewer([cloud, BUNNY])
+    assert viewer.style.point_size == pytest.approx(point_size_for(100, SIZE))
+    assert viewer.style.point_size > 5.0
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.model.name == "bunny.ply" and viewer.style.point_size == DEFAULT_POINT_SIZE
+    press(viewer, glfw.KEY_EQUAL)  # chosen: it stays, cloud or not
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.style.point_size == pytest.approx(DEFAULT_POINT_SIZE * 1.25)
+
+
+def test_a_dark_model_gets_the_lighter_gradient_and_the_next_the_default(egl_viewer):
+    from orbitview.gl.frame import BACKGROUND_TOP, LIGHT_BACKGROUND_TOP, RenderStyle
+
+    viewer = egl_viewer([DATA / "blue_cube.dae", BUNNY])
+    assert viewer.style.background_top == LIGHT_BACKGROUND_TOP
+    press(viewer, glfw.KEY_RIGHT)
+    assert viewer.style.background_top == BACKGROUND_TOP
+    white = RenderStyle().with_background((1.0, 1.0, 1.0))
+    chosen = egl_viewer([DATA / "blue_cube.dae"], style=white)
+    assert chosen.style.background_top == (1.0, 1.0, 1.0)  # chosen: kept
+
+
+def test_the_new_rotation_centre_is_marked_while_its_message_shows(egl_viewer):
+    viewer = egl_viewer()
+    pixel = (250, 170)
+
+    def marked(image: np.ndarray) -> int:  # the rulers' yellow, around the clicked pixel
+        box = image[pixel[1] - 8 : pixel[1] + 8, pixel[0] - 8 : pixel[0] + 8].astype(int)
+        return int(((box[..., 0] > 200) & (box[..., 1] > 150) & (box[..., 2] < 120)).sum())
+
+    assert marked(window_picture(viewer)) == 0
+    double_click(viewer, pixel, 10.0)
+    assert marked(window_picture(viewer)) >= 25
+    assert marked(viewer.image()) == 0  # not in screenshots
+    assert viewer.messages.expire(now=viewer.messages.current[1] + 10.0)
+    assert marked(window_picture(viewer)) == 0  # gone with its message
+
+
+def test_stepping_past_a_bad_file_says_skipped_in_the_window_each_time(egl_viewer, tmp_path):
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"\x00" * 10)
+    viewer = egl_viewer([BUNNY, bad, DATA / "box.obj"])
+    press(viewer, glfw.KEY_RIGHT)  # first: the error itself, and that it was skipped
+    assert viewer.messages.current[0].startswith(f"error: {bad}: ")
+    assert viewer.messages.current[0].endswith("; skipped")
+    press(viewer, glfw.KEY_LEFT)  # again, the other way: still said
+    assert viewer.model.name == "bunny.ply"
+    assert viewer.messages.current[0].startswith(f"{bad}: ")
+    assert viewer.messages.current[0].endswith("; skipped")

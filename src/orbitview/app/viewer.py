@@ -40,7 +40,7 @@ from orbitview.camera.manipulator import CameraManipulator
 from orbitview.camera.tour import LoopedTour
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
 from orbitview.gl.batches import Checkpoint
-from orbitview.gl.frame import Frame, RenderStyle, TextPanel
+from orbitview.gl.frame import DEFAULT_POINT_SIZE, Frame, RenderStyle, TextPanel, fit_style
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import OffscreenTarget
 from orbitview.io.bookmarks import BookmarkFile
@@ -87,6 +87,10 @@ class Viewer:
         self.renderer.checkpoint = while_drawing
         #: How frames are drawn (the keys toggle it); each frame is sent as a `Frame`.
         self.style = style or RenderStyle()
+        #: Left to each model (`fit_style`) until chosen: the point size (+ and -), and
+        #: the default gradient (lighter behind dark models).
+        self.auto_point_size = self.style.point_size == DEFAULT_POINT_SIZE
+        self.auto_background = self.style.default_background()
         #: The last frame drawn (None before the first).
         self.last_frame: Frame | None = None
         self.framebuffer_size = _at_least_one(framebuffer_size)
@@ -107,6 +111,7 @@ class Viewer:
             transition=transition,
             pick=self.pick,
             on_change=self._changed,
+            on_pivot=self._pivot_set,
         )
         self.session = ModelSession(
             crease_deg,
@@ -117,7 +122,8 @@ class Viewer:
             on_show=self._show,
             on_refined=self._refined,
             on_reduced=self.renderer.set_reduced_model,
-            on_report=lambda line: self.say(line, error=True, echo=False),
+            on_report=lambda line: self.say(f"{line}; skipped", error=True, echo=False),
+            on_skip=lambda line: self.say(f"{line}; skipped"),
             log=self.log,
             watch=watch,
         )
@@ -192,6 +198,7 @@ class Viewer:
         shown = self.renderer.model
         kept = self.camera if self.session.keeps_view and shown is not None else None
         self.renderer.set_model(model)
+        fit_style(self.style, model, self.window_size, self.auto_point_size, self.auto_background)
         up = resolve_up(self.up_option, model.up)
         self.style.up = up
         width, height = self.framebuffer_size
@@ -302,6 +309,15 @@ class Viewer:
     def _changed(self) -> None:
         self.dirty = True
 
+    def _pivot_set(self, point: glm.vec3 | None) -> None:
+        """A double-click set the rotation centre: say where, in the file's coordinates."""
+        if point is None or self.model is None:
+            self.say("rotation centre: the model's centre")
+            return
+        x, y, z = np.asarray(point, dtype=np.float64) + np.asarray(self.model.offset)
+        self.say(f"rotation centre: x={x:.10g} y={y:.10g} z={z:.10g}")
+        self.messages.mark = (float(point.x), float(point.y), float(point.z))
+
     # --- what the user is told -------------------------------------------------------
     def say(self, text: str, error: bool = False, echo: bool = True) -> None:
         """One line for the user, on the terminal and over the picture (`Messages.say`)."""
@@ -315,7 +331,7 @@ class Viewer:
     def text_panels(self, now: float | None = None) -> list[TextPanel]:
         """What is drawn over the picture in the window: the help table, the message."""
         picked = self.pick_mode.panels(self) if self.pick_mode.on else []
-        return picked + self.messages.panels(now)
+        return picked + self.messages.panels(now, axes=self.style.show_axes)
 
     # --- time and drawing --------------------------------------------------------------
     @property
@@ -345,6 +361,7 @@ class Viewer:
         fast = self.frame_budget.fast(self.moving, full)
         panels = () if full else tuple(self.text_panels())  # none in screenshots
         rulers = self.measure.drawn(self.model) if self.measure.rulers else ()
+        rulers += () if full else self.messages.marks()  # the new rotation centre's mark
         frame = Frame(self.camera, self.style, panels, reduced_detail=fast, rulers=rulers)
         self.last_frame = frame
         started = time.perf_counter()

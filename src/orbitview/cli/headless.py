@@ -98,6 +98,8 @@ def _uploaded(
     The renderer (GL's import, the EGL context, the shaders) and the image writers are
     made ready on this thread while the file loads on its own: a few hundred milliseconds
     off every screenshot. A failed load is still the error reported first."""
+    from orbitview.gl.frame import fit_style
+
     made: list[Any] = []
 
     def make_renderer() -> None:
@@ -121,6 +123,7 @@ def _uploaded(
     offscreen = made[0]
     try:
         offscreen.style = make_style(args)
+        fit_style(offscreen.style, model, size, args.point_size is None, args.background is None)
         offscreen.renderer.checkpoint = draw_limit(path, args.draw_timeout)
         offscreen.set_model(model, let_go=one_picture)
     except BaseException:
@@ -166,6 +169,12 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     give_back_free_memory()  # what the load freed, before llvmpipe asks for its own
     with offscreen:
         image = offscreen.render(camera)
+    if (image == image[:, :1]).all():  # each row one colour: the background alone
+        warn(
+            "the picture shows nothing of the model (its faces smaller than a pixel beside "
+            "a vertex far from the rest, a corrupt file? or out of the view)",
+            path,
+        )
     try:
         save_png(image, args.screenshot)  # in the format the extension names
     except OSError as exc:

@@ -10,6 +10,7 @@ every setting of a picture comes with the request, so two views drawn by one ren
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from orbitview.camera.camera import Camera
 from orbitview.mesh.section import Section
@@ -17,12 +18,55 @@ from orbitview.mesh.section import Section
 #: The default background: a subtle gradient, sRGB 0..1.
 BACKGROUND_TOP = (0.33, 0.36, 0.42)
 BACKGROUND_BOTTOM = (0.12, 0.13, 0.16)
+#: The gradient behind a dark model (its colours' luma under DARK_MODEL): lighter, so
+#: that a navy part is not lost in the dark default.
+LIGHT_BACKGROUND_TOP = (0.74, 0.77, 0.82)
+LIGHT_BACKGROUND_BOTTOM = (0.52, 0.55, 0.60)
+DARK_MODEL = 0.12
+#: The wireframe's opacity on a light background, where opaque dark lines over a dense
+#: mesh turned the whole surface near black: blended, its shading shows through.
+WIREFRAME_ALPHA_ON_LIGHT = 0.5
 DEFAULT_POINT_SIZE = 3.0
 #: The sizes points may have, in output pixels (the window's + and - keys, --point-size).
 POINT_SIZE_RANGE = (1.0, 40.0)
 TEXT_PIXELS = 14.0  # a panel's font size (its em, in pixels) at UI scale 1
 #: Where a section plane cuts the model: its cap (and an open mesh's back faces), sRGB.
 SECTION_CAP_COLOR = (0.86, 0.33, 0.18)
+#: The largest point size a sparse cloud gets by default (--point-size goes beyond).
+SPARSE_POINT_SIZE = 10.0
+
+
+def background_for(lightness: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(top, bottom) of the default gradient behind a model of this `Model.lightness`: the
+    usual dark one, or a lighter one behind a dark model (its own colours unchanged)."""
+    if lightness < DARK_MODEL:
+        return LIGHT_BACKGROUND_TOP, LIGHT_BACKGROUND_BOTTOM
+    return BACKGROUND_TOP, BACKGROUND_BOTTOM
+
+
+def fit_style(
+    style: RenderStyle, model: Any, picture: tuple[int, int], points: bool, background: bool
+) -> None:
+    """What is left to the model (a `mesh.model.Model`) in `style`, for a `picture` of
+    (w, h) output pixels: with `points`, the point size a cloud's density asks for; with
+    `background`, the default gradient, lighter behind a dark model."""
+    from orbitview.mesh.model import POINTS  # numpy: not for the command line's start
+
+    if points:
+        style.point_size = point_size_for(model.count(POINTS), picture)
+    if background:
+        style.background_top, style.background_bottom = background_for(model.lightness())
+
+
+def point_size_for(points: int, picture: tuple[int, int]) -> float:
+    """The default point size of a cloud of `points` framed in a `picture` of (w, h)
+    output pixels: DEFAULT_POINT_SIZE for a dense cloud, larger for a sparse one (100
+    points at 3 px are specks), a third of the points' spacing, were they spread over a
+    quarter of the picture, and at most SPARSE_POINT_SIZE."""
+    if points <= 0:
+        return DEFAULT_POINT_SIZE
+    spacing = (0.25 * picture[0] * picture[1] / points) ** 0.5
+    return min(max(spacing / 3.0, DEFAULT_POINT_SIZE), SPARSE_POINT_SIZE)
 
 
 @dataclass(frozen=True)
@@ -51,6 +95,16 @@ class RenderStyle:
     up: str = "y"  # the model's up axis: where the grid lies
     ui_scale: float = 1.0  # framebuffer pixels per window pixel (HiDPI)
     section: Section | None = None  # a section plane cuts the model; None: no cut
+
+    def default_background(self) -> bool:
+        """Whether the background is the default gradient (none was chosen)."""
+        return (self.background_top, self.background_bottom) == (BACKGROUND_TOP, BACKGROUND_BOTTOM)
+
+    def light_background(self) -> bool:
+        """Whether the background's mean luma is over one half (white, light grey)."""
+        pairs = zip(self.background_top, self.background_bottom, strict=True)
+        mean = [(top + bottom) / 2.0 for top, bottom in pairs]
+        return 0.2126 * mean[0] + 0.7152 * mean[1] + 0.0722 * mean[2] > 0.5
 
     def with_background(self, color: tuple[float, float, float]) -> RenderStyle:
         """A solid background of one sRGB colour."""

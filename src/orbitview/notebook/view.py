@@ -67,6 +67,7 @@ class NotebookView:
         self.size = (max(1, int(size[0])), max(1, int(size[1])))
         self.pixel_ratio = 1.0
         self.style = style or RenderStyle()
+        self.auto_point_size = False  # a widget keeps the style it was given
         self.start_view, self.up_option = view, up
         self.crease_deg = crease_deg
         self.screenshot_dir = screenshot_dir or Path.cwd()
@@ -86,7 +87,8 @@ class NotebookView:
             on_show=self._show,
             on_refined=self._refined,
             on_reduced=self._reduced,
-            on_report=lambda line: self.say(line, error=True, echo=False),
+            on_report=lambda line: self.say(f"{line}; skipped", error=True, echo=False),
+            on_skip=lambda line: self.say(f"{line}; skipped"),
         )
         # The key table's view of a viewer (commands.ViewerLike):
         self.bookmark_file = BookmarkFile(None)  # bookmarks live as long as the widget
@@ -297,7 +299,7 @@ class NotebookView:
         image = self.offscreen.render(
             self.camera,
             style,
-            panels=self.messages.panels(),
+            panels=self.messages.panels(axes=self.style.show_axes),
             reduced_detail=fast,
             fast=fast,
         )
