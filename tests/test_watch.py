@@ -179,3 +179,27 @@ def test_watch_is_refused_for_videos_and_said_when_watchfiles_is_missing(tmp_pat
     assert result.returncode == 2
     assert 'pip install "orbitview[watch]"' in result.stderr
     assert result.stderr.count("\n") == 1
+
+
+def test_a_failed_reload_is_told_with_the_model_kept_and_a_good_one_keeps_the_view(tmp_path):
+    """The session's side, without a window: a change on disk reloads at the loop's next
+    turn; a bad version is reported as kept (not "skipped"), a good one replaces the model
+    with `keeps_view` set while it is shown."""
+    from orbitview.app.session import ModelSession
+
+    path = tmp_path / "part.obj"
+    box_obj(path, (1.0, 1.0, 1.0))
+    reports, kept = [], []
+    session = ModelSession(on_report=reports.append)
+    session.on_show = lambda model: kept.append(session.keeps_view)
+    assert session.open_files([path])
+    path.write_bytes(b"\0\0\0 not an obj")
+    session._file_changed()  # what the watcher's thread calls
+    session.collect()
+    assert len(reports) == 1 and reports[0].endswith("; the model shown stays")
+    assert kept == [False] and session.model.triangle_count == 12
+    box_obj(path, (2.0, 1.0, 1.0))
+    session._file_changed()
+    session.collect()
+    assert kept == [False, True]
+    assert not session.keeps_view  # only while the new version is shown

@@ -23,6 +23,8 @@ from orbitview.mesh.normals import FACETED_DEG
 #: Files bigger than this are shown first as read, faceted (no weld, no smoothing groups),
 #: then refined with crease normals in the background (they take most of a big load).
 PREVIEW_BYTES = 32 << 20
+#: What a failed reload (`--watch`) is told with: the version before stays on screen.
+KEPT = "the model shown stays"
 
 
 def file_size(source: Any) -> int:
@@ -136,14 +138,14 @@ class FileList:
             self.work.submit(
                 lambda: self._load(source),
                 loaded,
-                lambda error: self._failed(source, error),
+                lambda error: self._failed(source, error, KEPT),
                 time_limit=self.load_timeout,
             )
             return True
         try:
             model = within(lambda: self._load(source), self.load_timeout, source)
         except Exception as error:  # never let a bad file take the window down
-            self._failed(source, error)
+            self._failed(source, error, KEPT)
             return False
         loaded(model)
         return True
@@ -191,8 +193,9 @@ class FileList:
         self.index = index if position is None else position
         self.on_loaded(model, source)
 
-    def _failed(self, source: Any, error: BaseException) -> int | None:
-        """Report the failure (once while it stays the same); where `source` is now."""
+    def _failed(self, source: Any, error: BaseException, outcome: str = "skipped") -> int | None:
+        """Report the failure (once while it stays the same), told with its `outcome`
+        ("FILE: what is wrong; skipped"); where `source` is now."""
         self.loading = None
         if isinstance(error, JobTimedOut):
             error = timed_out(source, error.seconds)
@@ -200,9 +203,9 @@ class FileList:
             line = report(source, error)
             self._reported[id(source)] = str(error)
             if self.on_report is not None:
-                self.on_report(line)
+                self.on_report(f"{line}; {outcome}")
         elif self.on_skip is not None:
-            self.on_skip(str(error))
+            self.on_skip(f"{error}; {outcome}")
         return self._position(source)
 
     def _next_after_failure(

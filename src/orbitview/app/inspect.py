@@ -160,3 +160,29 @@ class MeasureMode:
             for ruler in self.rulers
             if len(ruler) >= 2
         )
+
+
+def point_at(renderer: Any, frame: Any, size: tuple[int, int], x: float, y: float) -> Any:
+    """The world point (a glm.vec3) a `gl.renderer.Renderer` draws at framebuffer pixel
+    (x, y), top-left origin, seen as `frame` sees it; None off the model: the depth of
+    the full-detail model at that pixel, unprojected."""
+    width, height = size
+    px, py = int(x), int(height - 1 - y)
+    if not (0 <= px < width and 0 <= py < height) or renderer.model is None:
+        return None
+    depth = renderer.depth_at(frame, (width, height), (px, py))
+    if depth is None or depth >= 1.0:
+        return None
+    near, far = renderer.clip_planes(frame.camera)
+    return frame.camera.unproject(px + 0.5, int(y) + 0.5, depth, (width, height), near, far)
+
+
+def say_pivot(viewer: Any, point: Any) -> None:
+    """A double-click set the rotation centre (`point`, a glm.vec3 in the centred frame,
+    or None: the model's centre): say where, in the file's coordinates, and mark it."""
+    if point is None or viewer.model is None:
+        viewer.say("rotation centre: the model's centre")
+        return
+    x, y, z = np.asarray(point, dtype=np.float64) + np.asarray(viewer.model.offset)
+    viewer.say(f"rotation centre: x={x:.10g} y={y:.10g} z={z:.10g}")
+    viewer.messages.mark = (float(point.x), float(point.y), float(point.z))

@@ -25,7 +25,7 @@ from orbitview.app.commands import COMMANDS
 from orbitview.app.filelist import FileList
 from orbitview.app.framebudget import FrameBudget
 from orbitview.app.framelog import FrameLog
-from orbitview.app.inspect import MeasureMode, PickMode
+from orbitview.app.inspect import MeasureMode, PickMode, point_at, say_pivot
 from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
@@ -111,7 +111,7 @@ class Viewer:
             transition=transition,
             pick=self.pick,
             on_change=self._changed,
-            on_pivot=self._pivot_set,
+            on_pivot=lambda point: say_pivot(self, point),
         )
         self.session = ModelSession(
             crease_deg,
@@ -122,8 +122,8 @@ class Viewer:
             on_show=self._show,
             on_refined=self._refined,
             on_reduced=self.renderer.set_reduced_model,
-            on_report=lambda line: self.say(f"{line}; skipped", error=True, echo=False),
-            on_skip=lambda line: self.say(f"{line}; skipped"),
+            on_report=lambda line: self.say(line, error=True, echo=False),
+            on_skip=self.say,
             log=self.log,
             watch=watch,
         )
@@ -225,15 +225,8 @@ class Viewer:
 
     def pick(self, x: float, y: float) -> glm.vec3 | None:
         """The world point drawn at framebuffer pixel (x, y), top-left origin, or None."""
-        width, height = self.framebuffer_size
-        px, py = int(x), int(height - 1 - y)
-        if not (0 <= px < width and 0 <= py < height) or self.model is None:
-            return None
-        depth = self.renderer.depth_at(Frame(self.camera, self.style), (width, height), (px, py))
-        if depth is None or depth >= 1.0:
-            return None
-        near, far = self.renderer.clip_planes(self.camera)
-        return self.camera.unproject(px + 0.5, int(y) + 0.5, depth, (width, height), near, far)
+        frame = Frame(self.camera, self.style)
+        return point_at(self.renderer, frame, self.framebuffer_size, x, y)
 
     def screenshot(self, path: Path | None = None) -> Path | None:
         """Write the current view as a PNG (by default named by the time)."""
@@ -308,15 +301,6 @@ class Viewer:
 
     def _changed(self) -> None:
         self.dirty = True
-
-    def _pivot_set(self, point: glm.vec3 | None) -> None:
-        """A double-click set the rotation centre: say where, in the file's coordinates."""
-        if point is None or self.model is None:
-            self.say("rotation centre: the model's centre")
-            return
-        x, y, z = np.asarray(point, dtype=np.float64) + np.asarray(self.model.offset)
-        self.say(f"rotation centre: x={x:.10g} y={y:.10g} z={z:.10g}")
-        self.messages.mark = (float(point.x), float(point.y), float(point.z))
 
     # --- what the user is told -------------------------------------------------------
     def say(self, text: str, error: bool = False, echo: bool = True) -> None:

@@ -248,11 +248,10 @@ class Renderer:
     def depth_at(self, frame: Frame, size: tuple[int, int], pixel: tuple[int, int]) -> float | None:
         """The depth-buffer value (0..1, 1 = nothing) at `pixel` (bottom-left origin) of
         the model alone seen as `frame` sees it."""
-        width, height = size
-        x, y = pixel
+        (width, height), (x, y) = size, pixel
         if not (0 <= x < width and 0 <= y < height):
             return None
-        depth = self.ctx.depth_renderbuffer((width, height))
+        depth = self.ctx.depth_renderbuffer(size)
         framebuffer = self.ctx.framebuffer(depth_attachment=depth)
         try:
             self.render(frame.model_only(), framebuffer, size)

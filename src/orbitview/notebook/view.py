@@ -87,8 +87,8 @@ class NotebookView:
             on_show=self._show,
             on_refined=self._refined,
             on_reduced=self._reduced,
-            on_report=lambda line: self.say(f"{line}; skipped", error=True, echo=False),
-            on_skip=lambda line: self.say(f"{line}; skipped"),
+            on_report=lambda line: self.say(line, error=True, echo=False),
+            on_skip=self.say,
         )
         # The key table's view of a viewer (commands.ViewerLike):
         self.bookmark_file = BookmarkFile(None)  # bookmarks live as long as the widget
