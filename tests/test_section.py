@@ -384,9 +384,9 @@ def test_bookmarks_and_the_clipboard_keep_the_section_and_the_rulers(egl_viewer,
 
 def test_the_notebook_view_runs_the_section_keys():
     from orbitview.notebook.view import NotebookView
-    from test_notebook import FakeOffscreen
+    from test_notebook import RecordingOffscreen
 
-    view = NotebookView(FakeOffscreen(), (640, 400), inertia=False, transition=0.0)
+    view = NotebookView(RecordingOffscreen(), (640, 400), inertia=False, transition=0.0)
     view.open(DATA / "bunny.ply")
     view.handle_event({"type": "key_down", "key": "k", "modifiers": (), "timestamp": 0})
     assert view.style.section is not None
