@@ -97,11 +97,9 @@ class RecordingOffscreen(OffscreenRenderer):
         super().__init__(size)
         self.calls = []
 
-    def render(self, camera=None, style=None, *, panels=(), reduced_detail=False, fast=False):
-        self.calls.append((camera, panels, reduced_detail, fast))
-        return super().render(
-            camera, style, panels=panels, reduced_detail=reduced_detail, fast=fast
-        )
+    def render(self, camera=None, style=None, *, reduced_detail=False, fast=False, **more):
+        self.calls.append((camera, more.get("panels", ()), reduced_detail, fast))
+        return super().render(camera, style, reduced_detail=reduced_detail, fast=fast, **more)
 
 
 def drag_orientation(camera: Camera, size, start, end) -> glm.quat:
@@ -411,3 +409,32 @@ def test_the_example_notebook_runs_and_its_html_shows_the_picture(tmp_path):
     assert pictures, "no picture of the widget in the HTML"
     first = np.asarray(Image.open(io.BytesIO(base64.b64decode(pictures[0]))).convert("RGB"))
     assert first.shape[:2] == (400, 640) and model_fraction(first) > 0.05
+
+
+def test_pick_and_measure_work_in_the_notebook_view(view):
+    """D and U as in the window: a click in pick mode says the point in the file's
+    coordinates; two clicks in measure mode make a ruler, drawn in the next frame."""
+    centre = (320, 200)  # the bunny is in the middle of the start view
+    plain = view.frame_image()
+    view.key("d", 0)
+    assert view.pick_mode.on
+    view.handle_event(pointer("pointer_move", *centre, 1.0))
+    view.frame_image()  # the pick panel: looked up under the cursor
+    view.handle_event(pointer("pointer_down", *centre, 1.1))
+    view.handle_event(pointer("pointer_up", *centre, 1.15))
+    assert view.last_pick is not None
+    point = np.array(view.last_pick.point)  # the file's coordinates
+    lo, hi = view.model.bounds + view.model.offset
+    assert np.all(point >= lo - 1e-6) and np.all(point <= hi + 1e-6)
+    assert view.messages.current[0].startswith("picked: ")
+    view.key("d", 0)
+    view.key("u", 0)
+    for t, x in ((2.0, 300), (3.0, 340)):
+        view.handle_event(pointer("pointer_move", x, 200, t))
+        view.handle_event(pointer("pointer_down", x, 200, t + 0.05))
+        view.handle_event(pointer("pointer_up", x, 200, t + 0.1))
+    assert len(view.measure.rulers) == 1 and len(view.measure.rulers[0]) == 2
+    view.messages.current = None  # the ruler alone differs from the plain picture
+    view.frame_budget.full_seconds = 0.0
+    ruled = view.frame_image()
+    assert np.abs(ruled.astype(int) - plain.astype(int)).max(axis=2).__gt__(60).sum() > 50

@@ -25,6 +25,7 @@ from pyglm import glm
 
 from orbitview.app.commands import COMMANDS
 from orbitview.app.framebudget import FrameBudget
+from orbitview.app.inspect import MeasureMode, PickMode
 from orbitview.app.keys import MODIFIER_KEYS, command_for
 from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
@@ -33,7 +34,7 @@ from orbitview.app.session import ModelSession
 from orbitview.camera.animation import DEFAULT_DURATION
 from orbitview.camera.camera import Camera
 from orbitview.camera.driver import CameraDriver
-from orbitview.camera.inputs import InputAction
+from orbitview.camera.inputs import InputAction, MouseButton
 from orbitview.camera.views import DEFAULT_VIEW, resolve_up, start_camera
 from orbitview.gl.frame import RenderStyle
 from orbitview.io.bookmarks import BookmarkFile
@@ -62,6 +63,7 @@ class NotebookView:
         background: bool = False,
         wake: Callable[[], None] | None = None,
         screenshot_dir: Path | None = None,
+        units: str | None = None,
     ) -> None:
         self.offscreen = offscreen
         self.size = (max(1, int(size[0])), max(1, int(size[1])))
@@ -94,6 +96,9 @@ class NotebookView:
         self.bookmark_file = BookmarkFile(None)  # bookmarks live as long as the widget
         self.bookmarks: dict[int, Camera] = {}
         self.section = SectionMode()  # K, Shift+K: the plane is the style's
+        self.pick_mode, self.measure = PickMode(), MeasureMode(units)  # D, U
+        #: The last point a click picked in pick mode (an `app.inspect` Pick), or None.
+        self.last_pick = None
         self.clipboard = None  # the page's clipboard is not the kernel's
         self.on_quit: Callable[[], None] = lambda: None  # Q and Esc: a widget stays
         self.dirty = True
@@ -136,6 +141,7 @@ class NotebookView:
         self.driver.start(home, self.size, model.radius, up, glm.vec3(*model.centre))
         if self._kept is not None:
             self.camera = self._kept
+        self.measure.clear()  # its rulers were on the last model
         self.dirty = True
 
     def _refined(self, _model: Model) -> None:
@@ -206,11 +212,16 @@ class NotebookView:
             self._cursor(event, now)
             if button is not None:
                 action = InputAction.PRESS if kind == "pointer_down" else InputAction.RELEASE
+                if button == MouseButton.LEFT and action == InputAction.PRESS:
+                    self._inspect_click()
                 self.driver.mouse_button(button, action, mods, now)
                 if action == InputAction.PRESS:  # the drag starts where the button went down
                     self._cursor(event, now)
         elif kind == "pointer_move":
             self._cursor(event, now)
+            if self.pick_mode.on:
+                self.pick_mode.moved(*self.driver.cursor)
+                self.dirty = True
         elif kind == "wheel":
             self._cursor(event, now)
             self.driver.scroll(0.0, wheel_notches(event.get("dy", 0.0)), mods)
@@ -221,6 +232,28 @@ class NotebookView:
         # double_click: the camera driver finds it in the presses, as in the window
         if self.driver.manipulator.take_changed():
             self.dirty = True
+
+    def _inspect_click(self) -> None:
+        """A left click in pick mode says the point (a notebook has no clipboard of the
+        kernel's: the line is shown and kept in `last_pick`); in measure mode it picks
+        a ruler's next point."""
+        if self.pick_mode.on:
+            pick = self.pick_mode.current(self)
+            self.last_pick = pick
+            if pick is not None:
+                self.say(f"picked: {pick.text()}")
+        if self.measure.on:
+            self.measure.click(self, *self.driver.cursor)
+        self.dirty = True
+
+    # The parts `app.inspect` reads of a viewer (as the window's has them):
+    @property
+    def framebuffer_size(self) -> tuple[int, int]:
+        return self.size
+
+    @property
+    def renderer(self) -> Any:
+        return self.offscreen.renderer
 
     def _cursor(self, event: dict[str, Any], now: float) -> None:
         ratio = self.pixel_ratio
@@ -288,6 +321,9 @@ class NotebookView:
         of detail without anti-aliasing, at half the size (`FrameBudget`): the page
         stretches it to the widget, and the drawing, the read-back, the JPEG and the
         page's decoding each cost a quarter; else in full."""
+        picked = self.pick_mode.panels(self) if self.pick_mode.on else []  # at full size
+        panels = picked + self.messages.panels(axes=self.style.show_axes)
+        rulers = self.measure.drawn(self.model) if self.measure.rulers else ()
         fast = self.frame_budget.fast(self.moving)
         style = self.style
         if fast:
@@ -297,11 +333,7 @@ class NotebookView:
             self._draw_at(self.size)
         started = time.perf_counter()
         image = self.offscreen.render(
-            self.camera,
-            style,
-            panels=self.messages.panels(axes=self.style.show_axes),
-            reduced_detail=fast,
-            fast=fast,
+            self.camera, style, panels=panels, reduced_detail=fast, fast=fast, rulers=rulers
         )
         self.frame_budget.drawn(time.perf_counter() - started, fast)
         self.dirty = False
