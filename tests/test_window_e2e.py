@@ -923,3 +923,37 @@ def test_pick_copies_the_files_coordinates_and_measure_draws_a_ruler(launch, hea
 
     ruler = np.abs(shot.astype(int) - np.array(RULER_COLOR[:3])).max(axis=2) < 40
     assert ruler.sum() > 100
+
+
+def test_a_click_on_a_sphere_picks_its_front_point(launch, tmp_path):
+    """D, a click on the middle of a sphere (radius 10, far from the origin): the point on
+    the clipboard is the sphere's point facing the front view, within its facets' sag,
+    and its normal points at the viewer."""
+    if missing_tools("xclip"):
+        pytest.skip("needs xclip")
+    import trimesh
+
+    centre = np.array([500.0, 250.0, -300.0])
+    path = tmp_path / "sphere.obj"  # OBJ: y up, the front view looks along -z
+    trimesh.creation.icosphere(subdivisions=5, radius=10.0).apply_translation(centre).export(path)
+    app = launch([path])
+
+    def clipboard() -> str:
+        result = subprocess.run(
+            ["xclip", "-o", "-selection", "clipboard"],
+            env=app.env,
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+            check=False,
+        )
+        return result.stdout if result.stdout.startswith("x=") else ""
+
+    app.key("d")
+    app.xdo("mousemove", "--window", app.window, SIZE[0] // 2, SIZE[1] // 2, "click", 1)
+    text = wait_for(clipboard, TIMEOUT, "the picked point on the clipboard", 0.2)
+    point = np.array([float(re.search(rf"{a}=(\S+)", text)[1]) for a in "xyz"])
+    assert abs(np.linalg.norm(point - centre) - 10.0) < 0.05  # on it: a facet sags 0.1%
+    np.testing.assert_allclose(point, centre + np.array([0.0, 0.0, 10.0]), atol=0.2)  # facing us
+    normal = [float(v) for v in re.search(r"normal \((\S+), (\S+), (\S+)\)", text).groups()]
+    assert normal[2] > 0.99
