@@ -1,8 +1,9 @@
 """The build's one step beyond pyproject.toml: the optional compiled kernels.
 
-`orbitview.mesh._kernels` (Cython, typed memoryviews, no numpy headers) is built where a
-C compiler works. Where none does (or it fails), the install goes on without it and
-orbitview uses its numpy path; `orbitview --version` says which one is in use.
+`orbitview.mesh._kernels` and `orbitview.mesh._distance` (Cython, typed memoryviews, no
+numpy headers) are built where a C compiler works. Where none does (or it fails), the
+install goes on without them and orbitview uses its numpy path; `orbitview --version`
+says which one is in use.
 """
 
 import sys
@@ -12,6 +13,7 @@ from setuptools import Extension, find_packages, setup
 from setuptools.command.build_ext import build_ext
 
 KERNELS = Extension("orbitview.mesh._kernels", ["src/orbitview/mesh/_kernels.pyx"])
+DISTANCE = Extension("orbitview.mesh._distance", ["src/orbitview/mesh/_distance.pyx"])
 
 
 class OptionalBuildExt(build_ext):
@@ -35,6 +37,8 @@ class OptionalBuildExt(build_ext):
 setup(
     # pyproject.toml maps these two onto the top-level shaders/ and assets/ folders.
     packages=[*find_packages("src"), "orbitview.shaders", "orbitview.assets"],
-    ext_modules=cythonize([KERNELS], compiler_directives={"language_level": "3"}, quiet=True),
+    ext_modules=cythonize(
+        [KERNELS, DISTANCE], compiler_directives={"language_level": "3"}, quiet=True
+    ),
     cmdclass={"build_ext": OptionalBuildExt},
 )

@@ -12,16 +12,27 @@ try:
     from orbitview.mesh import _kernels
 except ImportError:  # installed where no C compiler was found
     _kernels = None
+try:
+    from orbitview.mesh import _distance
+except ImportError:
+    _distance = None
 
 #: The largest count of vertices or corners the kernels index (they use int32 indices).
 MAX_ELEMENTS = 2**31 - 1
 
 
+def _numpy_chosen() -> bool:
+    return os.environ.get("ORBITVIEW_KERNELS", "").strip().lower() == "numpy"
+
+
 def compiled() -> ModuleType | None:
     """The compiled kernels' module, or None where numpy does the work."""
-    if os.environ.get("ORBITVIEW_KERNELS", "").strip().lower() == "numpy":
-        return None
-    return _kernels
+    return None if _numpy_chosen() else _kernels
+
+
+def compiled_distance() -> ModuleType | None:
+    """The compiled closest-point search (`_distance.pyx`), or None where numpy does it."""
+    return None if _numpy_chosen() else _distance
 
 
 def description() -> str:
