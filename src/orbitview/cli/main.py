@@ -55,7 +55,18 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=f"{EXAMPLES}\nin the window:\n{bindings_text()}\n",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    o.add_options(parser, o.FILES, o.SCREENSHOT, o.WATCH, o.SIZE, o.BACKGROUND, o.VIEW, o.UP)
+    o.add_options(
+        parser,
+        o.FILES,
+        o.SCREENSHOT,
+        o.WATCH,
+        o.DIFF,
+        o.DIFF_RANGE,
+        o.SIZE,
+        o.BACKGROUND,
+        o.VIEW,
+        o.UP,
+    )
     o.add_options(parser, o.CREASE, o.FLAT, o.WIREFRAME, o.POINT_SIZE)
     video = parser.add_argument_group(
         "video (headless)",
@@ -176,6 +187,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.view is None:
         args.view = DEFAULT_VIEW
     headless = args.screenshot is not None or args.turntable or args.tour is not None
+    if args.diff or args.diff_range is not None:
+        from orbitview.cli.diffing import check_diff
+
+        check_diff(paths, args)
+    if args.diff and args.screenshot is not None:
+        from orbitview.cli.diffing import run_diff_screenshot
+
+        return run_diff_screenshot(paths, args)
     if headless and len(paths) > 1:
         raise OrbitviewError(
             "headless output takes one file", hint="render them one by one, or use orbitview render"

@@ -167,6 +167,21 @@ WATCH = option(
     "with --screenshot the image is rewritten on each change, until Ctrl-C); needs "
     'the watchfiles package: pip install "orbitview[watch]"',
 )
+DIFF = option(
+    "--diff",
+    action="store_true",
+    help="compare two files: colour the second by its signed distance to the first's "
+    "surface (blue inside, red outside), with a colour bar; the summary (mean, RMS, max, "
+    "Hausdorff both ways) on stderr and in the window",
+)
+DIFF_RANGE = option(
+    "--diff-range",
+    type=positive_number,
+    default=None,
+    metavar="D",
+    help="the colour bar's range for --diff: -D (blue) to +D (red), in the files' units "
+    "(default: the largest distance found)",
+)
 POINT_SIZE = option(
     "--point-size",
     type=number_between(*POINT_SIZE_RANGE, "pixels"),

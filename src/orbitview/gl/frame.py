@@ -70,6 +70,15 @@ class Ruler:
 
 
 @dataclass(frozen=True)
+class ColorBar:
+    """The distance heatmap's scale, drawn at the picture's right edge: the diverging
+    colormap from -limit (bottom, blue) through 0 to +limit (top, red), labelled."""
+
+    limit: float
+    units: str = "units"
+
+
+@dataclass(frozen=True)
 class Frame:
     """One picture's request: the camera, the style, the text drawn over it last (in
     order: messages, the help screen), and whether to draw the reduced level of detail
@@ -80,6 +89,7 @@ class Frame:
     panels: tuple[TextPanel, ...] = ()
     reduced_detail: bool = False
     rulers: tuple[Ruler, ...] = ()
+    colorbar: ColorBar | None = None
 
     def model_only(self) -> Frame:
         """The same view of the model alone, at full detail (see `RenderStyle.model_only`)."""

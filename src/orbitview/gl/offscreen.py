@@ -22,7 +22,7 @@ import numpy as np
 from orbitview.camera.camera import Camera
 from orbitview.camera.views import start_camera
 from orbitview.gl.context import create_context
-from orbitview.gl.frame import Frame, RenderStyle, TextPanel
+from orbitview.gl.frame import ColorBar, Frame, RenderStyle, TextPanel
 from orbitview.gl.renderer import Renderer
 from orbitview.gl.target import AUTO, OffscreenTarget
 from orbitview.io.loader import Model, load
@@ -135,15 +135,17 @@ class OffscreenRenderer:
         panels: Sequence[TextPanel] = (),
         reduced_detail: bool = False,
         fast: bool = False,
+        colorbar: ColorBar | None = None,
     ) -> np.ndarray:
         """One picture, shape (height, width, 3) uint8, first row at the top. `camera` may
         be a standard view's name ('front', 'iso', ...) framing the model; `style`
         defaults to `self.style`; `panels` are text drawn over the picture, last;
         `reduced_detail` draws the level of detail the window shows while moving, `fast`
-        without anti-aliasing, as the window's moving frames are."""
+        without anti-aliasing, as the window's moving frames are; `colorbar` draws the
+        distance heatmap's scale."""
         camera = _as_camera(camera, self) if camera is not None else self.default_camera()
         style = self.style if style is None else style
-        frame = Frame(camera, style, tuple(panels), reduced_detail)
+        frame = Frame(camera, style, tuple(panels), reduced_detail, colorbar=colorbar)
         with self._current():
             self._look_for_solids()
             self.target.draw(self.renderer, frame, fast=fast)

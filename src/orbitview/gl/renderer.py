@@ -17,6 +17,7 @@ from pyglm import glm
 
 from orbitview.camera.camera import ORTHOGRAPHIC, Camera
 from orbitview.gl.batches import Batches, Checkpoint
+from orbitview.gl.colorbar import draw_colorbar
 from orbitview.gl.frame import Frame, RenderStyle
 from orbitview.gl.gpu import GpuPrimitive, upload
 from orbitview.gl.overlays import Overlays
@@ -219,6 +220,8 @@ class Renderer:
         if frame.rulers:  # after the model and overlays, before the text
             args = (frame.rulers, view, projection, (width, height), style.ui_scale * pixel_scale)
             draw_rulers(ctx, self.unlit_program, self.text, *args)
+        if frame.colorbar is not None:
+            draw_colorbar(self.text, frame.colorbar, (width, height), style.ui_scale * pixel_scale)
         for panel in frame.panels:
             self.draw_text_panel(
                 panel.lines,

@@ -200,6 +200,23 @@ class TextRenderer:
             corner = (min(max(corner[0], 0), width - w), min(max(corner[1], 0), height - h))
         return self._draw(texture, corner, alpha, framebuffer_size)
 
+    def draw_image(
+        self,
+        key: tuple,
+        make: Callable[[], np.ndarray],
+        corner: str,
+        framebuffer_size: tuple[int, int],
+        scale: float = 1.0,
+    ) -> Rect | None:
+        """An image of `make` ((h, w, 4) premultiplied RGBA, first row at the top, made
+        once per `key`) at `corner`, pixel for pixel (a colour bar)."""
+        texture = self._cached(("image", *key), make)
+        if texture is None:
+            return None
+        margin = round(MARGIN_PIXELS * scale)
+        x, y = place(corner, texture.size, framebuffer_size, margin)
+        return self._draw(texture, (x, y), 1.0, framebuffer_size)
+
     def _panel(self, lines: tuple[str, ...], pixels: int) -> moderngl.Texture:
         texture = self._cached(("panel", lines, pixels), lambda: panel_image(lines, pixels))
         assert texture is not None  # a panel always has its background

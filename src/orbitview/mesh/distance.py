@@ -204,3 +204,16 @@ def diverging_colors(distance: np.ndarray, limit: float) -> np.ndarray:
     out = np.full((len(t), 4), 255, np.uint8)
     out[:, :3] = np.rint(rgb)
     return out
+
+
+def color_by_distance(model: Model, distance: np.ndarray, limit: float) -> None:
+    """Give the model's surfaces per-vertex colours from `distance` (one per vertex, in
+    `triangles`' order), in place; textures are set aside, so that the colours show."""
+    start = 0
+    for primitive in model.primitives:
+        if primitive.mode != TRIANGLES:
+            continue
+        n = len(primitive.positions)
+        primitive.colors = diverging_colors(distance[start : start + n], limit)
+        primitive.texture = primitive.uvs = None
+        start += n
