@@ -22,6 +22,8 @@ Sections, in the order they run:
 - many: views per second of `OffscreenRenderer.render` vs pyrender's OffscreenRenderer, of
   an open mesh and of a closed one (culled), taking turns round by round;
 - phases: import, load, EGL context, upload, first frame, PNG, in one process;
+- distance: the --diff heatmap's closest points on 100k, 1M and 4M pairs, beside the numpy
+  fallback, trimesh.proximity and a k-d tree's nearest vertex (a lower bound);
 - notebook (only with --only notebook): the widget in JupyterLab and headless Chromium, the
   cell to the first picture, frames/s shown while dragging, pointer-to-frame latency.
 Timings on shared machines are noisy: compare the ratios within one run. The conditions the
@@ -42,6 +44,7 @@ import tempfile
 from pathlib import Path
 
 from sections.conditions import print_conditions
+from sections.distance import distance_heatmap
 from sections.first import first_pictures
 from sections.kernels import kernel_steps
 from sections.many import render_many
@@ -82,7 +85,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument(
         "--only",
-        choices=("kernels", "phases", "whole", "many", "window", "first", "notebook"),
+        choices=("kernels", "distance", "phases", "whole", "many", "window", "first", "notebook"),
         action="append",
     )
     parser.add_argument(
@@ -112,7 +115,8 @@ def main() -> None:
         help="file names for the phase table (default: one of each kind)",
     )
     args = parser.parse_args()
-    sections = set(args.only or ("kernels", "phases", "whole", "first", "many", "window"))
+    default = ("kernels", "distance", "phases", "whole", "first", "many", "window")
+    sections = set(args.only or default)
     args.files = [found for path in args.files for found in files_of(path)]
     missing = [str(path) for path in args.files if not path.is_file()]
     if missing:
@@ -167,6 +171,8 @@ def main() -> None:
         if "phases" in sections:
             for mesh in chosen:
                 phases(mesh)
+        if "distance" in sections:  # its own meshes, made in this process
+            distance_heatmap(min(args.runs, 3))
     print_conditions(meshes, "after")
 
 

@@ -116,7 +116,7 @@ def test_compiled_equals_the_numpy_oracle(monkeypatch, seed, n_faces, n_points):
 
 def test_grid_of_a_flat_mesh_is_one_cell_thick():
     h, dims = distance.grid_shape(np.zeros(3), np.array([1.0, 1.0, 0.0]), 0.01)
-    assert dims[2] == 1 and h == pytest.approx(0.02)
+    assert dims[2] == 1 and h == pytest.approx(distance.CELL_SIZE * 0.01)
 
 
 def test_diverging_colors():

@@ -91,6 +91,19 @@ cdef inline double _box_gap2(
     return gx * gx + gy * gy + gz * gz
 
 
+cdef inline double _triangle_gap2(
+    const double *p, const double *a, const double *b, const double *c
+) noexcept nogil:
+    """The squared distance from p to the triangle's bounding box: a lower bound, cheaper
+    than the closest point."""
+    cdef double g, total = 0
+    cdef int x
+    for x in range(3):
+        g = _gap(p[x], min(a[x], min(b[x], c[x])), max(a[x], max(b[x], c[x])))
+        total += g * g
+    return total
+
+
 cdef inline double _dot(const double *u, const double *v) noexcept nogil:
     return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
@@ -270,6 +283,8 @@ def closest_points(
                                         a[x] = pos[faces[f, 0], x]
                                         b[x] = pos[faces[f, 1], x]
                                         t[x] = pos[faces[f, 2], x]
+                                    if _triangle_gap2(p, a, b, t) > best2:
+                                        continue  # its box is further than the best
                                     _closest_on_triangle(p, a, b, t, q)
                                     d2 = 0
                                     off = 0

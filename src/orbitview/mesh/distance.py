@@ -27,8 +27,10 @@ from orbitview.mesh.normals import flat_normals
 
 #: Relative tolerance on squared distances under which two triangles tie (see above).
 TIE = 1e-6
-#: A grid cell's side, in the faces' typical size (`face_size`).
-CELL_SIZE = 2.0
+#: A grid cell's side, in the faces' typical size (`face_size`): bigger cells hold more
+#: faces, smaller ones make a query search more cells (8: the fastest of 1 to 16 on the
+#: benchmark's pairs).
+CELL_SIZE = 8.0
 #: The most cells a grid has (its table of offsets: 8 bytes a cell).
 MAX_CELLS = 1 << 24
 #: Query points per chunk (each chunk clears a table of one int per triangle).
