@@ -201,6 +201,12 @@ class ModelSession:
 
         self._refine(model, look, found, "back faces stay drawn")
 
+    def background(
+        self, model: Model, work: Callable[[], Any], ready: Callable[[Any], None], fallback: str
+    ) -> None:
+        """The viewer's own work on the shown model (the --diff colours), as `_refine`."""
+        self._refine(model, work, ready, fallback)
+
     def _refine(
         self, model: Model, work: Callable[[], Any], ready: Callable[[Any], None], fallback: str
     ) -> None:

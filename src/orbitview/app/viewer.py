@@ -22,6 +22,7 @@ from pyglm import glm
 
 from orbitview.app.background import BackgroundWork
 from orbitview.app.commands import COMMANDS
+from orbitview.app.diffview import DiffView
 from orbitview.app.filelist import FileList
 from orbitview.app.framebudget import FrameBudget
 from orbitview.app.framelog import FrameLog
@@ -79,6 +80,8 @@ class Viewer:
         while_drawing: Checkpoint | None = None,
         units: str | None = None,
         watch: bool = False,
+        diff_reference: Path | None = None,
+        diff_range: float | None = None,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
@@ -124,6 +127,8 @@ class Viewer:
         self.bookmarks: dict[int, Camera] = self.bookmark_file.load()
         self.commands = COMMANDS
         self.pick_mode, self.measure = PickMode(), MeasureMode(units)
+        #: `--diff`: the model shown coloured by its distance to `diff_reference`.
+        self.diff = DiffView(self, diff_reference, diff_range) if diff_reference else None
 
     # --- the parts, as the key table, the window and the tests read them -------------
     @property
@@ -202,10 +207,14 @@ class Viewer:
         else:
             self.measure.clear()  # its rulers were on the last model
         self.dirty = True
+        if self.diff is not None:
+            self.diff.start(model)
 
-    def _refined(self, _model: Model) -> None:
+    def _refined(self, model: Model) -> None:
         self.renderer.refresh_model()
         self.dirty = True
+        if self.diff is not None:
+            self.diff.start(model)  # its vertices are new
 
     def fitted(self, camera: Camera) -> Camera:
         """`camera` moved to frame the model (as it is: no model, no change)."""
@@ -336,7 +345,8 @@ class Viewer:
         fast = self.frame_budget.fast(self.moving, full)
         panels = () if full else tuple(self.text_panels())  # none in screenshots
         rulers = self.measure.drawn(self.model) if self.measure.rulers else ()
-        frame = Frame(self.camera, self.style, panels, reduced_detail=fast, rulers=rulers)
+        bar = self.diff.colorbar if self.diff is not None else None
+        frame = Frame(self.camera, self.style, panels, fast, rulers, colorbar=bar)
         self.last_frame = frame
         started = time.perf_counter()
         self.target.draw(self.renderer, frame, fast=fast)

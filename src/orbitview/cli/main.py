@@ -141,7 +141,11 @@ def run_window(paths: list[Path], args: argparse.Namespace) -> int:
             "the interactive window is not available in this build",
             hint="use --screenshot OUT.png to render headless",
         ) from None
-    return window.run(paths, args.size, **viewer_options(args))
+    options = viewer_options(args)
+    if args.diff:  # B shown, coloured by its distance to A (see app/diffview.py)
+        paths, options["diff_reference"] = paths[1:], paths[0]
+        options["diff_range"] = args.diff_range
+    return window.run(paths, args.size, **options)
 
 
 class Terminated(SystemExit):

@@ -14,7 +14,7 @@ from orbitview.gl.text import PANEL_COLOR, PANEL_OPACITY, TEXT_COLOR, TextRender
 from orbitview.mesh.distance import diverging_colors
 
 #: The strip's size, in font pixels (times the font's size).
-STRIP_WIDTH, STRIP_HEIGHT = 1.2, 14.0
+STRIP_WIDTH, STRIP_HEIGHT = 1.2, 12.0
 
 
 def scale_labels(bar: ColorBar) -> tuple[str, str, str]:
@@ -51,8 +51,8 @@ def draw_colorbar(
 ) -> None:
     """The bar at the right of the framebuffer in use, `scale` times its usual size."""
     pixels = max(6, round(TEXT_PIXELS * scale))
-    fits = min(1.0, framebuffer_size[1] / ((STRIP_HEIGHT + 4) * pixels))
-    pixels = max(6, math.floor(pixels * fits))  # a small picture gets a smaller bar
+    fits = min(1.0, 0.6 * framebuffer_size[1] / ((STRIP_HEIGHT + 3) * pixels))
+    pixels = max(6, math.floor(pixels * fits))  # at most 60% of a small picture's height
     key = ("colorbar", bar.limit, bar.units, pixels)
     text.draw_image(
         key, lambda: colorbar_image(bar, pixels), "bottom-right", framebuffer_size, scale
