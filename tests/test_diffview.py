@@ -10,6 +10,8 @@ import numpy as np
 import trimesh
 
 from orbitview.mesh import distance
+from test_window_e2e import TIMEOUT, launch  # noqa: F401 (a fixture)
+from xvfb import wait_for as wait_until
 
 
 def spheres(tmp_path):
@@ -69,3 +71,18 @@ def pytest_approx(value):
     import pytest
 
     return pytest.approx(value, rel=1e-3)
+
+
+def test_the_window_colours_b_and_draws_the_colour_bar(launch, tmp_path):  # noqa: F811
+    """The real window under Xvfb: B's window opens, then its colours and the bar come."""
+    a, b = spheres(tmp_path)
+    app = launch([a, b], "--diff", name=b.name)
+
+    def coloured() -> bool:
+        image = app.window_image().astype(int)
+        red = (image[..., 0] > 150) & (image[..., 2] < 70)
+        blue = (image[..., 2] > 150) & (image[..., 0] < 70)
+        return red.sum() > 20 and blue.sum() > 20
+
+    wait_until(coloured, TIMEOUT, "the distance colours and the colour bar")
+    assert "Hausdorff A->B 0.05, B->A 0.05 units" in app.stdout() + app.stderr()

@@ -2,9 +2,12 @@
 # cython: initializedcheck=False, nonecheck=False
 """Closest points on a triangle mesh's surface, compiled: a uniform grid of the triangles
 (each one listed in every cell its bounding box overlaps), searched from a query point's
-cell in growing shells of cells until the best distance found is no more than the
-distance to the shells not yet searched; each triangle by Ericson's closest point on a
-triangle (Real-Time Collision Detection, 5.1.5), in double precision.
+cell in growing shells of cells (skipping cells and triangles whose boxes are further
+than the best so far, which starts at the last point's closest face) until the best
+distance found is no more than the distance to the shells not yet searched; each
+triangle by Ericson's closest point on a triangle (Real-Time Collision Detection, 5.1.5),
+in double precision. A cell's triangles' corners are copied beside it, so that a query
+reads them in one run of memory.
 
 Typed memoryviews only (no numpy C headers), as in `_kernels.pyx`. The grid is built in
 two passes (count, then fill, once `distance.py` has summed the counts); the queries
@@ -13,7 +16,6 @@ on each core. `distance_numpy.py` is the fallback and the tests' oracle.
 """
 
 from libc.stdint cimport int32_t, int64_t
-from libc.stdlib cimport free, malloc
 from libc.math cimport floor, sqrt, fabs, INFINITY
 
 
@@ -54,11 +56,14 @@ def grid_fill(
     const int64_t[::1] dims,
     int64_t[::1] cursor,
     int32_t[::1] items,
+    float[:, ::1] corners,
     bint count_only,
 ) -> None:
     """Count pass (`count_only`: cursor[cell + 1] += 1 per face in that cell) or fill pass
-    (cursor: each cell's next free place in `items`, from the summed counts)."""
-    cdef int64_t f, i, j, k, cell
+    (cursor: each cell's next free place in `items`, from the summed counts): each place
+    gets the face's number and its corners' 9 coordinates, so that a query reads a cell's
+    triangles in one run of memory."""
+    cdef int64_t f, i, j, k, cell, x
     cdef int64_t first[3]
     cdef int64_t last[3]
     cdef int64_t nx = dims[0], ny = dims[1]
@@ -73,6 +78,8 @@ def grid_fill(
                             cursor[cell + 1] += 1
                         else:
                             items[cursor[cell]] = <int32_t> f
+                            for x in range(9):
+                                corners[cursor[cell], x] = pos[faces[f, x // 3], x % 3]
                             cursor[cell] += 1
 
 
@@ -208,9 +215,51 @@ cdef void _closest_on_triangle(
         q[i] = a[i] + ab[i] * v + ac[i] * w
 
 
+cdef struct Best:
+    double d2, cos  # the squared distance, |cos| of the normal against the offset
+    double q[3]
+    int32_t f  # the face, -1: none yet
+    int64_t m  # its place in the grid's items
+
+
+cdef inline void _try(
+    const double *p, const float[:, ::1] corners, const float[:, ::1] normals,
+    const int32_t[::1] items, int64_t m, double tie, Best *best,
+) noexcept nogil:
+    """The grid's item m against the best so far (a face in several cells is tried again:
+    its box is then no closer than the best)."""
+    cdef double a[3]
+    cdef double b[3]
+    cdef double t[3]
+    cdef double q[3]
+    cdef double d2 = 0, off = 0, length, cos
+    cdef int x
+    cdef int32_t f
+    for x in range(3):
+        a[x] = corners[m, x]
+        b[x] = corners[m, 3 + x]
+        t[x] = corners[m, 6 + x]
+    if _triangle_gap2(p, a, b, t) > best.d2:
+        return  # its box is further than the best
+    f = items[m]
+    _closest_on_triangle(p, a, b, t, q)
+    for x in range(3):
+        d2 += (p[x] - q[x]) * (p[x] - q[x])
+        off += (p[x] - q[x]) * normals[f, x]
+    length = sqrt(d2)
+    cos = fabs(off) / length if length > 0 else 0
+    if d2 < best.d2 * (1 - tie) or (d2 <= best.d2 * (1 + tie) and cos > best.cos):
+        if d2 < best.d2:
+            best.d2 = d2
+        best.cos = cos
+        best.f = f
+        best.m = m
+        for x in range(3):
+            best.q[x] = q[x]
+
+
 def closest_points(
-    const float[:, ::1] pos,
-    const int32_t[:, ::1] faces,
+    const float[:, ::1] corners,
     const float[:, ::1] normals,
     const double[::1] lo,
     double h,
@@ -229,33 +278,26 @@ def closest_points(
     distance, signed by that face's normal against the offset (outward positive). Faces
     whose squared distance is within a factor (1 + `tie`) of the best (an edge or a
     corner that several share) go to the one whose normal is most along the offset."""
-    cdef int64_t n_faces = faces.shape[0], nx = dims[0], ny = dims[1], nz = dims[2]
-    cdef int32_t *seen = <int32_t *> malloc(max(n_faces, 1) * sizeof(int32_t))
-    if seen == NULL:
-        raise MemoryError("no memory for the closest-point search")
+    cdef int64_t nx = dims[0], ny = dims[1], nz = dims[2]
     cdef int64_t n, f, m, r, i, j, k, c[3], cell, lo_i, hi_i, lo_j, hi_j, lo_k, hi_k, kstep
     cdef double p[3]
-    cdef double a[3]
-    cdef double b[3]
-    cdef double t[3]
-    cdef double q[3]
-    cdef double best_q[3]
-    cdef double d2, best2, best_cos, cos, length, bound, side, off
-    cdef int32_t best_f
+    cdef Best best
+    cdef double d2, bound, side, off
+    cdef int64_t previous = -1
     cdef int x
     cdef bint inner
     with nogil:
-        for f in range(n_faces):
-            seen[f] = -1
         for n in range(start, stop):
             for x in range(3):
                 p[x] = points[n, x]
             c[0] = _cell(p[0], lo[0], 1.0 / h, nx)
             c[1] = _cell(p[1], lo[1], 1.0 / h, ny)
             c[2] = _cell(p[2], lo[2], 1.0 / h, nz)
-            best2 = INFINITY
-            best_cos = -1.0
-            best_f = -1
+            best.d2 = INFINITY
+            best.cos = -1.0
+            best.f = -1
+            if previous >= 0:  # the last point's face: near it, so a tight first bound
+                _try(p, corners, normals, items, previous, tie, &best)
             r = 0
             while True:
                 lo_i = max(c[0] - r, 0)
@@ -272,36 +314,10 @@ def closest_points(
                         kstep = 2 * r if inner else 1
                         k = c[2] - r if inner else lo_k
                         while k <= hi_k:
-                            if k >= lo_k and _box_gap2(p, lo, h, i, j, k) <= best2:
+                            if k >= lo_k and _box_gap2(p, lo, h, i, j, k) <= best.d2:
                                 cell = (k * ny + j) * nx + i
                                 for m in range(offsets[cell], offsets[cell + 1]):
-                                    f = items[m]
-                                    if seen[f] == n:
-                                        continue
-                                    seen[f] = <int32_t> n
-                                    for x in range(3):
-                                        a[x] = pos[faces[f, 0], x]
-                                        b[x] = pos[faces[f, 1], x]
-                                        t[x] = pos[faces[f, 2], x]
-                                    if _triangle_gap2(p, a, b, t) > best2:
-                                        continue  # its box is further than the best
-                                    _closest_on_triangle(p, a, b, t, q)
-                                    d2 = 0
-                                    off = 0
-                                    for x in range(3):
-                                        d2 += (p[x] - q[x]) * (p[x] - q[x])
-                                        off += (p[x] - q[x]) * normals[f, x]
-                                    length = sqrt(d2)
-                                    cos = fabs(off) / length if length > 0 else 0
-                                    if d2 < best2 * (1 - tie) or (
-                                        d2 <= best2 * (1 + tie) and cos > best_cos
-                                    ):
-                                        if d2 < best2:
-                                            best2 = d2
-                                        best_cos = cos
-                                        best_f = <int32_t> f
-                                        for x in range(3):
-                                            best_q[x] = q[x]
+                                    _try(p, corners, normals, items, m, tie, &best)
                             k += kstep
                 # The distance from p to the cells not searched yet (none beyond the grid).
                 bound = INFINITY
@@ -312,18 +328,18 @@ def closest_points(
                     if c[x] + r < dims[x] - 1:
                         side = lo[x] + (c[x] + r + 1) * h - p[x]
                         bound = min(bound, side)
-                if bound == INFINITY or (best_f >= 0 and best2 <= bound * bound):
+                if bound == INFINITY or (best.f >= 0 and best.d2 <= bound * bound):
                     break
                 r += 1
-            face[n] = best_f
-            if best_f < 0:
+            face[n] = best.f
+            previous = best.m if best.f >= 0 else -1
+            if best.f < 0:
                 distance[n] = INFINITY
                 continue
             off = 0
             d2 = 0
             for x in range(3):
-                closest[n, x] = <float> best_q[x]
-                off += (p[x] - best_q[x]) * normals[best_f, x]
-                d2 += (p[x] - best_q[x]) * (p[x] - best_q[x])
+                closest[n, x] = <float> best.q[x]
+                off += (p[x] - best.q[x]) * normals[best.f, x]
+                d2 += (p[x] - best.q[x]) * (p[x] - best.q[x])
             distance[n] = -sqrt(d2) if off < 0 else sqrt(d2)
-    free(seen)

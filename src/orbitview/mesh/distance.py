@@ -7,7 +7,8 @@ point is on an edge or a corner that several triangles share, they are all equal
 close, and the one whose normal is most along the offset gives the sign (a tie: squared
 distances within a factor 1 + `TIE` of the best).
 
-The compiled search (`_distance.pyx`: a uniform grid, searched in shells) does the work
+The compiled search (`_distance.pyx`: a uniform grid, searched in shells from the last
+point's closest face, so the points go in the order of their cells) does the work
 where it is built, else `distance_numpy.py` (a k-d tree of centroids, slower); the same
 switch as the other kernels (`ORBITVIEW_KERNELS=numpy`) chooses numpy.
 """
@@ -28,13 +29,13 @@ from orbitview.mesh.normals import flat_normals
 #: Relative tolerance on squared distances under which two triangles tie (see above).
 TIE = 1e-6
 #: A grid cell's side, in the faces' typical size (`face_size`): bigger cells hold more
-#: faces, smaller ones make a query search more cells (8: the fastest of 1 to 16 on the
-#: benchmark's pairs).
+#: faces, smaller ones make a query search more cells and copy a face into more (3 to 8
+#: are about as fast on the benchmark's pairs; 1 and 16 are slower).
 CELL_SIZE = 8.0
 #: The most cells a grid has (its table of offsets: 8 bytes a cell).
 MAX_CELLS = 1 << 24
-#: Query points per chunk (each chunk clears a table of one int per triangle).
-CHUNK_POINTS = 1 << 15
+#: Query points per chunk.
+CHUNK_POINTS = 1 << 14
 
 
 @dataclass(frozen=True)
@@ -60,14 +61,14 @@ def closest_points(points: np.ndarray, positions: np.ndarray, faces: np.ndarray)
     if kernel is None or len(faces) > MAX_ELEMENTS or len(positions) > MAX_ELEMENTS:
         return Closest(*distance_numpy.closest_points(points, positions, faces, normals, TIE))
     faces = faces.astype(np.int32, copy=False)
-    lo, h, dims, offsets, items = _grid(kernel, positions, faces)
+    lo, h, dims, offsets, items, corners = _grid(kernel, positions, faces)
     order = _cell_order(points, lo, h, dims)
     ordered = points[order]
     distance = np.empty(n)
     closest = np.empty((n, 3), np.float32)
     face = np.empty(n, np.int32)
     grid = (lo, h, dims, offsets, items)
-    args = (positions, faces, normals, *grid, ordered, TIE, distance, closest, face)
+    args = (corners, normals, *grid, ordered, TIE, distance, closest, face)
     each_chunk(lambda part: kernel.closest_points(*args, part.start, part.stop), n, CHUNK_POINTS)
     back = np.empty_like(order)
     back[order] = np.arange(n)
@@ -108,18 +109,20 @@ def face_size(positions: np.ndarray, faces: np.ndarray) -> float:
 
 def _grid(kernel, positions: np.ndarray, faces: np.ndarray) -> tuple:
     """The triangles' grid: its corner, cell size, cells per axis, each cell's first place
-    in `items` (cells + 1 of them) and `items` (face numbers, cell by cell)."""
+    in `items` (cells + 1 of them), `items` (face numbers, cell by cell) and their corners
+    ((items, 9) float32, beside them)."""
     used = positions[np.unique(faces)] if len(faces) * 3 < len(positions) else positions
     lo, hi = column_bounds(used)
     h, dims = grid_shape(lo, hi, face_size(positions, faces))
     lo = lo.astype(np.float64)
     counts = np.zeros(int(dims.prod()) + 1, np.int64)
-    none = np.empty(0, np.int32)
-    kernel.grid_fill(positions, faces, lo, 1.0 / h, dims, counts, none, True)
+    none, no_corners = np.empty(0, np.int32), np.empty((0, 9), np.float32)
+    kernel.grid_fill(positions, faces, lo, 1.0 / h, dims, counts, none, no_corners, True)
     offsets = np.cumsum(counts)
     items = np.empty(int(offsets[-1]), np.int32)
-    kernel.grid_fill(positions, faces, lo, 1.0 / h, dims, offsets.copy(), items, False)
-    return lo, h, dims, offsets, items
+    corners = np.empty((len(items), 9), np.float32)
+    kernel.grid_fill(positions, faces, lo, 1.0 / h, dims, offsets.copy(), items, corners, False)
+    return lo, h, dims, offsets, items, corners
 
 
 def triangles(model: Model) -> tuple[np.ndarray, np.ndarray]:
