@@ -22,6 +22,7 @@ from pyglm import glm
 
 from orbitview.app.background import BackgroundWork
 from orbitview.app.commands import COMMANDS
+from orbitview.app.diffview import DiffView
 from orbitview.app.filelist import FileList
 from orbitview.app.framebudget import FrameBudget
 from orbitview.app.framelog import FrameLog
@@ -80,6 +81,8 @@ class Viewer:
         while_drawing: Checkpoint | None = None,
         units: str | None = None,
         watch: bool = False,
+        diff_reference: Path | None = None,
+        diff_range: float | None = None,
     ) -> None:
         self.ctx = ctx
         self.renderer = Renderer(ctx)
@@ -132,6 +135,8 @@ class Viewer:
         self.commands = COMMANDS
         self.pick_mode, self.measure = PickMode(), MeasureMode(units)
         self.section = SectionMode()  # its plane is the style's: `style.section`
+        #: `--diff`: the model shown coloured by its distance to `diff_reference`.
+        self.diff = DiffView(self, diff_reference, diff_range) if diff_reference else None
 
     # --- the parts, as the key table, the window and the tests read them -------------
     @property
@@ -211,10 +216,14 @@ class Viewer:
         else:
             self.measure.clear()  # its rulers were on the last model
         self.dirty = True
+        if self.diff is not None:
+            self.diff.start(model)
 
-    def _refined(self, _model: Model) -> None:
+    def _refined(self, model: Model) -> None:
         self.renderer.refresh_model()
         self.dirty = True
+        if self.diff is not None:
+            self.diff.start(model)  # its vertices are new
 
     def fitted(self, camera: Camera) -> Camera:
         """`camera` moved to frame the model (as it is: no model, no change)."""
@@ -346,7 +355,8 @@ class Viewer:
         panels = () if full else tuple(self.text_panels())  # none in screenshots
         rulers = self.measure.drawn(self.model) if self.measure.rulers else ()
         rulers += () if full else self.messages.marks()  # the new rotation centre's mark
-        frame = Frame(self.camera, self.style, panels, reduced_detail=fast, rulers=rulers)
+        bar = self.diff.colorbar if self.diff is not None else None
+        frame = Frame(self.camera, self.style, panels, fast, rulers, colorbar=bar)
         self.last_frame = frame
         started = time.perf_counter()
         self.target.draw(self.renderer, frame, fast=fast)
