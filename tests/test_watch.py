@@ -149,8 +149,13 @@ def test_a_watched_screenshot_is_rewritten_on_each_good_version(tmp_path):
         assert np.array_equal(np.asarray(Image.open(picture)), second)
         assert process.poll() is None  # still watching
     finally:
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=TIMEOUT)
+        process.send_signal(signal.SIGINT)  # Ctrl-C ends the watch
+        try:
+            process.wait(timeout=TIMEOUT)
+        finally:
+            if process.poll() is None:  # never left behind, watching
+                process.kill()
+                process.wait(timeout=TIMEOUT)
 
 
 def test_watch_is_refused_for_videos_and_said_when_watchfiles_is_missing(tmp_path):

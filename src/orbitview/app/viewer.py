@@ -32,6 +32,7 @@ from orbitview.app.messages import Messages
 from orbitview.app.screenshots import save_screenshot, screenshot_path
 from orbitview.app.section import SectionMode
 from orbitview.app.session import ModelSession
+from orbitview.app.title import window_title
 from orbitview.camera.animation import DEFAULT_DURATION, CameraTransition
 from orbitview.camera.camera import Camera
 from orbitview.camera.driver import CameraDriver
@@ -379,17 +380,7 @@ class Viewer:
         self.dirty = False
 
     def title(self) -> str:
-        files = self.session.file_list
-        if files.loading is not None:
-            name = getattr(files.loading, "name", None) or "model"
-            return f"loading {name}... - orbitview"
-        where = f" ({files.index + 1}/{len(files.files)})" if len(files.files) > 1 else ""
-        rotation = self.manipulator.mode.value
-        summary = self.session.summary
-        base = f"{self.session.name}{where} - {summary} - {rotation}, {self.up}-up - orbitview"
-        if self.moving:
-            return f"{base} - {self.frame_budget.last_seconds * 1000:.0f} ms/frame"
-        return base
+        return window_title(self)
 
     def image(self) -> np.ndarray:
         """The current frame as (h, w, 3) uint8 (for tests and `show`)."""

@@ -213,24 +213,17 @@ class Renderer:
         ctx.line_width = line_width
         if style.show_grid and self.model is not None:
             self.overlays.draw_grid(self.model.bounds, style.up, view, projection)
+        scale = style.ui_scale * pixel_scale  # of the gizmo, the rulers and the text
         if style.show_axes:
-            self.overlays.draw_axes(
-                camera.orientation, (width, height), style.ui_scale * pixel_scale
-            )
+            self.overlays.draw_axes(camera.orientation, (width, height), scale)
         if frame.rulers:  # after the model and overlays, before the text
-            args = (frame.rulers, view, projection, (width, height), style.ui_scale * pixel_scale)
+            args = (frame.rulers, view, projection, (width, height), scale)
             draw_rulers(ctx, self.unlit_program, self.text, *args)
         if frame.colorbar is not None:
-            draw_colorbar(self.text, frame.colorbar, (width, height), style.ui_scale * pixel_scale)
+            draw_colorbar(self.text, frame.colorbar, (width, height), scale)
         for panel in frame.panels:
-            self.draw_text_panel(
-                panel.lines,
-                panel.corner,
-                panel.alpha,
-                style.ui_scale * pixel_scale,
-                panel.size,
-                (width, height),
-            )
+            args = (panel.corner, panel.alpha, scale, panel.size, (width, height))
+            self.draw_text_panel(panel.lines, *args)
 
     def draw_text_panel(
         self,
