@@ -67,3 +67,38 @@ def test_dir_lists_the_public_names_before_any_is_imported():
         [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
     )
     assert result.returncode == 0, result.stderr
+
+
+#: Packages orbitview may use but does not depend on (extras, the test extra).
+OPTIONAL = ("scipy", "watchfiles", "ray", "pyarrow", "fsspec", "aiohttp", "imageio", "jupyter_rfb")
+
+
+def test_a_screenshot_and_the_help_need_none_of_the_optional_packages(tmp_path):
+    """The base install has none of the extras: with each of them made unimportable, a
+    screenshot is drawn and `--help` prints (an import of one at start would break a
+    plain `pip install .`, and slow every start: scipy alone is 0.3 s)."""
+    import os
+    import subprocess
+    import sys
+
+    hidden = tmp_path / "hidden"
+    hidden.mkdir()
+    for name in OPTIONAL:
+        (hidden / f"{name}.py").write_text(f"raise ImportError('{name} is not installed')\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(hidden), *sys.path])}
+    data = Path(__file__).parent / "data"
+    picture = tmp_path / "box.png"
+    for command in (
+        [str(data / "bunny.ply"), "--screenshot", str(picture), "--size", "160x120"],
+        ["--help"],
+    ):
+        result = subprocess.run(
+            [sys.executable, "-m", "orbitview", *command],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=False,
+        )
+        assert result.returncode == 0, result.stderr
+    assert picture.stat().st_size > 0

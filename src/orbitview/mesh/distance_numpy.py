@@ -1,5 +1,5 @@
-"""Closest points on a triangle mesh by numpy and scipy: the fallback where the compiled
-search (`_distance.pyx`) is not built, and the tests' oracle for it.
+"""Closest points on a triangle mesh by numpy and scipy (imported when used): the fallback
+where the compiled search (`_distance.pyx`) is not built, and the tests' oracle for it.
 
 A k-d tree of the triangles' centroids gives each point a few candidates and so an upper
 bound u on its distance; any triangle with a point within u has its centroid within
@@ -10,7 +10,8 @@ holds the closest triangle, and exact point-triangle distances pick it.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
+
+from orbitview.errors import OrbitviewError
 
 #: Points per block (the candidate pairs of one block are held at once).
 BLOCK = 1 << 14
@@ -77,7 +78,15 @@ def closest_points(
     points: np.ndarray, positions: np.ndarray, faces: np.ndarray, normals: np.ndarray, tie: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Signed distances (float64), closest points ((n, 3) float32) and faces (int32) of
-    `points` on the triangles, with the kernel's rule for ties (see `distance.py`)."""
+    `points` on the triangles, with the kernel's rule for ties (see `distance.py`).
+    scipy (not a dependency of orbitview's own) is imported here, only when it is used."""
+    try:
+        from scipy.spatial import cKDTree
+    except ImportError:
+        raise OrbitviewError(
+            "distances without the compiled kernels need scipy, which is not installed",
+            hint="pip install scipy, or install orbitview where a C compiler is found",
+        ) from None
     corners = positions[faces].astype(np.float64)  # (m, 3, 3)
     centroids = corners.mean(axis=1)
     reach = float(np.sqrt(((corners - centroids[:, None]) ** 2).sum(-1)).max())
