@@ -392,3 +392,33 @@ def test_the_notebook_view_runs_the_section_keys():
     assert view.style.section is not None
     view.handle_event({"type": "key_down", "key": "K", "modifiers": ("Shift",), "timestamp": 0})
     assert view.style.section.axis == "x"
+
+
+def test_alt_drag_and_alt_wheel_move_the_section_in_the_notebook_view():
+    """As in the window: Alt+left drag moves the plane along its normal (the camera stays),
+    Alt+wheel too; a plain drag still turns the camera."""
+    from orbitview.notebook.view import NotebookView
+    from test_notebook import RecordingOffscreen
+
+    view = NotebookView(RecordingOffscreen(), (640, 400), inertia=False, transition=0.0)
+    view.open(DATA / "bunny.ply")
+    view.handle_event({"type": "key_down", "key": "k", "modifiers": (), "timestamp": 0})
+    start, camera = view.style.section, view.camera
+
+    def pointer(kind, y, t, modifiers=("Alt",)):
+        return {"type": kind, "x": 320, "y": y, "button": 1, "modifiers": modifiers, "timestamp": t}
+
+    view.handle_event(pointer("pointer_down", 200, 1.0))
+    view.handle_event(pointer("pointer_move", 150, 1.1))
+    view.handle_event(pointer("pointer_up", 150, 1.2))
+    dragged = view.style.section
+    assert view.camera == camera  # the plane moved, not the camera
+    moved = float(np.dot(np.subtract(dragged.point, start.point), start.normal))
+    assert abs(moved) > 0 and np.allclose(dragged.normal, start.normal)
+    view.handle_event({"type": "wheel", "x": 320, "y": 200, "dy": 100, "modifiers": ("Alt",)})
+    assert view.style.section != dragged and view.camera == camera
+    view.handle_event(pointer("pointer_down", 200, 2.0, ()))
+    view.handle_event(pointer("pointer_move", 150, 2.1, ()))
+    view.handle_event(pointer("pointer_up", 150, 2.2, ()))
+    assert view.camera.orientation != camera.orientation  # a plain drag turns the view
+    view.release()

@@ -212,19 +212,31 @@ class NotebookView:
             self._cursor(event, now)
             if button is not None:
                 action = InputAction.PRESS if kind == "pointer_down" else InputAction.RELEASE
-                if button == MouseButton.LEFT and action == InputAction.PRESS:
+                pressed = action == InputAction.PRESS
+                section = self.section
+                if section.press(self, button, mods) if pressed else section.release(self):
+                    self.dirty = True  # Alt+left drag moves the section plane, not the camera
+                    return
+                if button == MouseButton.LEFT and pressed:
                     self._inspect_click()
                 self.driver.mouse_button(button, action, mods, now)
                 if action == InputAction.PRESS:  # the drag starts where the button went down
                     self._cursor(event, now)
         elif kind == "pointer_move":
+            if self.section.moved(self, float(event.get("y", 0.0)) * self.pixel_ratio):
+                self.dirty = True
+                return
             self._cursor(event, now)
             if self.pick_mode.on:
                 self.pick_mode.moved(*self.driver.cursor)
                 self.dirty = True
         elif kind == "wheel":
             self._cursor(event, now)
-            self.driver.scroll(0.0, wheel_notches(event.get("dy", 0.0)), mods)
+            notches = wheel_notches(event.get("dy", 0.0))
+            if self.section.wheel(self, notches, mods):
+                self.dirty = True  # Alt+wheel moves the section plane
+            else:
+                self.driver.scroll(0.0, notches, mods)
         elif kind == "key_down":
             self.key(event.get("key", ""), mods)
         elif kind == "key_up":
