@@ -21,7 +21,7 @@ from pyglm import glm
 
 from imagecompare import difference_fraction
 from orbitview.app.watch import SETTLE_SECONDS, changes
-from test_window_e2e import CLOSE, MESSAGE_ROWS, SIZE, TIMEOUT, headless, launch  # noqa: F401 (fixtures)
+from test_window_e2e import CLOSE, SIZE, TIMEOUT, headless, launch  # noqa: F401 (fixtures)
 from xvfb import wait_for
 
 pytest.importorskip("watchfiles", reason="watchfiles (orbitview[watch])")
@@ -114,16 +114,7 @@ def test_a_watched_window_at_rest_uses_no_cpu(launch, tmp_path):  # noqa: F811
     path = tmp_path / "part.obj"
     box_obj(path, (1.0, 1.0, 1.0))
     app = launch([path], "--watch")
-    shot = app.screenshot(SIZE)  # the app has drawn and answered an event: it is up
-    wait_for(  # and idle: its "screenshot saved" message has faded
-        lambda: np.array_equal(app.window_image()[-MESSAGE_ROWS:], shot[-MESSAGE_ROWS:]),
-        TIMEOUT,
-        "the message to fade",
-        interval=0.2,
-    )
-    before = app.cpu_seconds()
-    time.sleep(3.0)  # the measurement itself, not a wait for something
-    used = app.cpu_seconds() - before
+    used = app.idle_cpu_seconds()
     assert used <= 0.3, f"{used:.2f} CPU seconds in 3 s: no polling loop, it sleeps"
 
 

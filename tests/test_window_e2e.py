@@ -207,6 +207,32 @@ class App:
             assert image.shape == (size[1], size[0], 3)
         return image
 
+    def clipboard(self) -> str:
+        """The X clipboard's text if it is a picked point's line ("x=..."), else ""."""
+        result = subprocess.run(
+            ["xclip", "-o", "-selection", "clipboard"],
+            env=self.env,
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+            check=False,
+        )
+        return result.stdout if result.stdout.startswith("x=") else ""
+
+    def idle_cpu_seconds(self, seconds: float = 3.0) -> float:
+        """CPU seconds used over `seconds` once the app is up and idle (a screenshot
+        answered, its message faded)."""
+        shot = self.screenshot(SIZE)
+        wait_for(
+            lambda: np.array_equal(self.window_image()[-MESSAGE_ROWS:], shot[-MESSAGE_ROWS:]),
+            TIMEOUT,
+            "the message to fade",
+            interval=0.2,
+        )
+        before = self.cpu_seconds()
+        time.sleep(seconds)  # the measurement itself, not a wait for something
+        return self.cpu_seconds() - before
+
     def cpu_seconds(self) -> float:
         fields = Path(f"/proc/{self.process.pid}/stat").read_text().rsplit(")", 1)[1].split()
         return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -716,16 +742,7 @@ def test_escape_quits_too(launch):
 
 def test_an_idle_window_uses_next_to_no_cpu(launch):
     app = launch([BUNNY])
-    shot = app.screenshot(SIZE)  # the app has drawn and answered an event: it is up
-    wait_for(  # and idle: its "screenshot saved" message has faded
-        lambda: np.array_equal(app.window_image()[-MESSAGE_ROWS:], shot[-MESSAGE_ROWS:]),
-        TIMEOUT,
-        "the message to fade",
-        interval=0.2,
-    )
-    before = app.cpu_seconds()
-    time.sleep(3.0)  # the measurement itself, not a wait for something
-    used = app.cpu_seconds() - before
+    used = app.idle_cpu_seconds()
     assert used <= 0.5, f"{used:.2f} CPU seconds in 3 s of idling"
     assert app.alive()
 
@@ -889,22 +906,10 @@ def test_pick_copies_the_files_coordinates_and_measure_draws_a_ruler(launch, hea
     path = tmp_path / "far-cube.stl"
     trimesh.creation.box(extents=(2.0, 2.0, 2.0)).apply_translation(offset).export(path)
     app = launch([path])
-    env = app.env
-
-    def clipboard() -> str:
-        result = subprocess.run(
-            ["xclip", "-o", "-selection", "clipboard"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=TIMEOUT,
-            check=False,
-        )
-        return result.stdout if result.stdout.startswith("x=") else ""
 
     app.key("d")
     app.xdo("mousemove", "--window", app.window, SIZE[0] // 2, SIZE[1] // 2, "click", 1)
-    text = wait_for(clipboard, TIMEOUT, "the picked point on the clipboard", 0.2)
+    text = wait_for(app.clipboard, TIMEOUT, "the picked point on the clipboard", 0.2)
     point = np.array([float(re.search(rf"{a}=(\S+)", text)[1]) for a in "xyz"])
     # the front view of a z-up STL sees its -y face: y is the face's, x and z inside it
     assert abs(point[1] - (offset[1] - 1.0)) < 2e-3
@@ -938,20 +943,9 @@ def test_a_click_on_a_sphere_picks_its_front_point(launch, tmp_path):
     trimesh.creation.icosphere(subdivisions=5, radius=10.0).apply_translation(centre).export(path)
     app = launch([path])
 
-    def clipboard() -> str:
-        result = subprocess.run(
-            ["xclip", "-o", "-selection", "clipboard"],
-            env=app.env,
-            capture_output=True,
-            text=True,
-            timeout=TIMEOUT,
-            check=False,
-        )
-        return result.stdout if result.stdout.startswith("x=") else ""
-
     app.key("d")
     app.xdo("mousemove", "--window", app.window, SIZE[0] // 2, SIZE[1] // 2, "click", 1)
-    text = wait_for(clipboard, TIMEOUT, "the picked point on the clipboard", 0.2)
+    text = wait_for(app.clipboard, TIMEOUT, "the picked point on the clipboard", 0.2)
     point = np.array([float(re.search(rf"{a}=(\S+)", text)[1]) for a in "xyz"])
     assert abs(np.linalg.norm(point - centre) - 10.0) < 0.05  # on it: a facet sags 0.1%
     np.testing.assert_allclose(point, centre + np.array([0.0, 0.0, 10.0]), atol=0.2)  # facing us

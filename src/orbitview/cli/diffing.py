@@ -48,11 +48,10 @@ def colour_by_comparison(reference: Any, model: Any, diff_range: float | None) -
 def run_diff_screenshot(paths: list[Path], args: argparse.Namespace) -> int:
     """Headless: load both, compare, draw B coloured with the colour bar, write the image."""
     from orbitview.camera.views import resolve_up, start_camera
-    from orbitview.cli.headless import check_image_name, draw_limit, load_model
+    from orbitview.cli.headless import check_image_name, draw_limit, load_model, write_picture
     from orbitview.cli.options import make_style
     from orbitview.gl.frame import ColorBar
     from orbitview.gl.offscreen import DEFAULT_SIZE, OffscreenRenderer
-    from orbitview.io.image import save_png
 
     size = args.size or DEFAULT_SIZE
     check_image_name(args.screenshot)
@@ -66,12 +65,5 @@ def run_diff_screenshot(paths: list[Path], args: argparse.Namespace) -> int:
         offscreen.renderer.checkpoint = draw_limit(paths[1], args.draw_timeout)
         offscreen.set_model(model, let_go=True)
         image = offscreen.render(camera, colorbar=ColorBar(limit, units))
-    try:
-        save_png(image, args.screenshot)
-    except OSError as exc:
-        raise OrbitviewError(
-            f"cannot write the image: {exc.strerror or exc}",
-            args.screenshot,
-            "check the folder is writable",
-        ) from exc
+    write_picture(image, args.screenshot)
     return EXIT_OK

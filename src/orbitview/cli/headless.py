@@ -157,7 +157,6 @@ def check_image_name(output: Path) -> None:
 def run_screenshot(path: Path, args: argparse.Namespace) -> int:
     """Headless: load, render once through EGL, write the image."""
     from orbitview.gl.offscreen import DEFAULT_SIZE
-    from orbitview.io.image import save_png
     from orbitview.mesh.pages import give_back_free_memory
 
     size = args.size or DEFAULT_SIZE
@@ -175,15 +174,23 @@ def run_screenshot(path: Path, args: argparse.Namespace) -> int:
             "a vertex far from the rest, a corrupt file? or out of the view)",
             path,
         )
+    write_picture(image, args.screenshot)
+    return EXIT_OK
+
+
+def write_picture(image: Any, output: Path) -> None:
+    """Write a screenshot in the format its extension names; a folder it cannot be
+    written to is an `OrbitviewError` naming it."""
+    from orbitview.io.image import save_png
+
     try:
-        save_png(image, args.screenshot)  # in the format the extension names
+        save_png(image, output)
     except OSError as exc:
         raise OrbitviewError(
             f"cannot write the image: {exc.strerror or exc}",
-            args.screenshot,
+            output,
             "check the folder is writable",
         ) from exc
-    return EXIT_OK
 
 
 def run_video(path: Path, args: argparse.Namespace) -> int:
